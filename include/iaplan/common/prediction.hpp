@@ -1,0 +1,99 @@
+#pragma once
+// The predictor interface shared by the planner (plan/) and the learned predictor (predict/), and the scene
+// representation both read. Everything here is in the predictor frame (DESIGN.md §3): road-aligned, origin
+// at the AV's current arc length along the road reference line, s forward along the road, d to the left of
+// the reference line (the right edge of the rightmost lane), metres and seconds.
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace iaplan {
+
+/// Sampling of predictor inputs and outputs (DESIGN.md §3): 5 Hz, 3 s of history, 5 s of horizon.
+inline constexpr int kHistoryPoints = 16;   ///< history samples including "now", oldest first
+inline constexpr int kHorizonPoints = 25;   ///< future samples t = 0.2 s ... 5.0 s
+inline constexpr double kPredictorStep_s = 0.2;
+inline constexpr int kRoadPoints = 24;      ///< road samples per scene
+inline constexpr double kRoadSpacing_m = 10.0;
+inline constexpr double kRoadBehind_m = 30.0;  ///< first road sample this far behind the rearmost vehicle
+
+/// A point in the road-aligned predictor frame.
+struct RoadPoint2 {
+  double s_m = 0.0;
+  double d_m = 0.0;
+};
+
+/// A vehicle's kinematic state in the predictor frame.
+struct RoadState {
+  double s_m = 0.0;
+  double d_m = 0.0;
+  double vs_mps = 0.0;  ///< ds/dt
+  double vd_mps = 0.0;  ///< dd/dt
+};
+
+/// One road sample: lateral positions of the target HDV's lane centre and of the road's outer edges at
+/// arc length s_m, the speed limit and the reference line's curvature there. `valid` is false past the end
+/// of the road (the predictor masks such points).
+struct RoadSample {
+  double s_m = 0.0;
+  double centre_d_m = 0.0;
+  double left_d_m = 0.0;
+  double right_d_m = 0.0;
+  double speed_limit_mps = 0.0;
+  double curvature_1pm = 0.0;
+  bool valid = false;
+};
+
+/// Everything the predictor observes about one AV–HDV pair at one instant.
+struct PredictionScene {
+  std::array<RoadState, kHistoryPoints> av_history{};   ///< oldest first; last entry is "now"
+  std::array<RoadState, kHistoryPoints> hdv_history{};
+  std::array<bool, kHistoryPoints> av_history_valid{};  ///< false where the vehicle was not yet observed
+  std::array<bool, kHistoryPoints> hdv_history_valid{};
+  std::array<RoadSample, kRoadPoints> road{};
+};
+
+/// A candidate AV plan as the predictor sees it: positions at t = 0.2 s ... 5.0 s.
+using PlanPath = std::array<RoadPoint2, kHorizonPoints>;
+/// A predicted HDV trajectory at the same instants.
+using PredictedPath = std::array<RoadPoint2, kHorizonPoints>;
+
+/// Symmetric 2×2 covariance of a prediction error in (s, d) [m²].
+struct Covariance2 {
+  double ss = 0.0;
+  double sd = 0.0;
+  double dd = 0.0;
+};
+
+enum class PredictionStatus {
+  kOk,
+  kInvalidInput,  ///< the request itself was malformed (e.g. no plans)
+  kNonFinite,     ///< the model produced NaN or Inf
+  kModelError,    ///< the model raised an error
+};
+
+const char* to_string(PredictionStatus status);
+
+/// K predicted HDV trajectories, one per candidate plan, in the order of the plans. `step_covariance` is
+/// either empty (no uncertainty model) or holds one error covariance per horizon step, shared by all K.
+struct PredictionResult {
+  PredictionStatus status = PredictionStatus::kOk;
+  std::string message;
+  std::vector<PredictedPath> hdv;
+  std::vector<Covariance2> step_covariance;
+
+  bool ok() const { return status == PredictionStatus::kOk; }
+};
+
+/// How the HDV responds to each candidate AV plan. Implementations: a constant-velocity baseline (plan/)
+/// and the learned interaction-aware transformer (predict/). Must be deterministic; must not throw for
+/// run-time failures (return a status instead). One call predicts all K plans (batched).
+class HdvPredictor {
+ public:
+  virtual ~HdvPredictor() = default;
+  virtual PredictionResult predict(const PredictionScene& scene, const std::vector<PlanPath>& plans) const = 0;
+  virtual std::string name() const = 0;
+};
+
+}  // namespace iaplan

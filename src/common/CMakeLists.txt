@@ -1,0 +1,1 @@
+iaplan_library(common SOURCES prediction.cpp files.cpp)

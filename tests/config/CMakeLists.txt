@@ -1,0 +1,1 @@
+iaplan_test(test_config SOURCES test_reader.cpp DEPS iaplan::config)
