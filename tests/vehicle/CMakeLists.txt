@@ -1,0 +1,1 @@
+iaplan_test(test_vehicle SOURCES test_bicycle.cpp DEPS iaplan::vehicle)
