@@ -1,1 +1,1 @@
-iaplan_library(common SOURCES prediction.cpp files.cpp)
+iaplan_library(common SOURCES prediction.cpp files.cpp road.cpp box.cpp DEPS nlohmann_json::nlohmann_json)

@@ -17,3 +17,34 @@ const char* to_string(PredictionStatus status) {
 }
 
 }  // namespace iaplan
+
+#include "iaplan/common/episode_log.hpp"
+
+namespace iaplan {
+
+const char* to_string(Role role) {
+  switch (role) {
+    case Role::kAv:
+      return "AV";
+    case Role::kHdv:
+      return "HDV";
+    case Role::kBackground:
+      return "BG";
+  }
+  return "?";
+}
+
+bool role_from_string(const std::string& text, Role& role) {
+  if (text == "AV") {
+    role = Role::kAv;
+  } else if (text == "HDV") {
+    role = Role::kHdv;
+  } else if (text == "BG") {
+    role = Role::kBackground;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+}  // namespace iaplan

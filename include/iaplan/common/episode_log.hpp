@@ -1,0 +1,42 @@
+#pragma once
+// One row per vehicle per step of an episode (DESIGN.md §10), shared by sim/ (producer) and data/ (CSV
+// files, datasets). World frame, vehicle centre, SI units.
+
+#include <string>
+#include <vector>
+
+namespace iaplan {
+
+enum class Role { kAv, kHdv, kBackground };
+
+/// "AV", "HDV", "BG".
+const char* to_string(Role role);
+/// Inverse of to_string; false if `text` is none of them.
+bool role_from_string(const std::string& text, Role& role);
+
+struct VehicleRecord {
+  double time_s = 0.0;
+  std::string vehicle_id;
+  Role role = Role::kHdv;
+  double x_m = 0.0;  ///< centre, world frame
+  double y_m = 0.0;
+  double vx_mps = 0.0;       ///< body frame, longitudinal
+  double vy_mps = 0.0;       ///< body frame, lateral (0 for SUMO-driven vehicles)
+  double ax_mps2 = 0.0;      ///< longitudinal acceleration
+  double heading_rad = 0.0;  ///< counter-clockwise from +x
+  double yaw_rate_radps = 0.0;
+  int lane_index = -1;  ///< SUMO lane index (0 rightmost), -1 off any lane
+  double length_m = 0.0;
+  double width_m = 0.0;
+  // AV planner/controller state; empty/-1 on other rows.
+  int selected_candidate = -1;
+  int feasible_candidates = -1;
+  std::string mpc_status;
+  double solve_time_s = 0.0;
+};
+
+/// The ids of the two encounter vehicles of every episode.
+inline constexpr const char* kEgoId = "ego";        ///< the AV (av_hdv) or the ego HDV (hdv_hdv)
+inline constexpr const char* kTargetId = "target";  ///< the target HDV
+
+}  // namespace iaplan

@@ -1,0 +1,95 @@
+#pragma once
+// One lane-exchange encounter in SUMO (DESIGN.md §4): randomised from (run seed, episode index), stepped by
+// our driver with the AV's motion from our plant, logged row by row. SUMO itself stays in src/sim/.
+
+#include "iaplan/common/episode_log.hpp"
+#include "iaplan/common/road.hpp"
+#include "iaplan/sim/policy.hpp"
+#include "iaplan/sim/sim_config.hpp"
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace iaplan::sim {
+
+/// Everything random about one episode, drawn from the config by sample_episode().
+struct EpisodeSpec {
+  int index = 0;
+  std::string name;  ///< "ep000042"
+  std::uint32_t sumo_seed = 0;
+  std::string kind;  ///< swap or merge
+  int ego_lane = 0;
+  int ego_target_lane = 0;
+  int target_lane = 0;
+  int target_target_lane = 0;
+  double ego_start_s_m = 0.0;
+  double target_start_s_m = 0.0;
+  double ego_speed_mps = 0.0;
+  double target_speed_mps = 0.0;
+  double ego_trigger_s = 0.0;
+  double target_trigger_s = 0.0;
+  double lane_change_duration_s = 3.0;
+  struct Driver {
+    double speed_factor = 1.0, sigma = 0.5, tau_s = 1.0, accel_mps2 = 2.6, decel_mps2 = 4.5;
+    double lc_assertive = 1.0, lc_cooperative = 1.0;
+  };
+  Driver ego_driver;  ///< used in hdv_hdv mode
+  Driver target_driver;
+  struct Background {
+    std::string id;
+    int lane = 0;
+    double start_s_m = 0.0;
+    double speed_mps = 0.0;
+    Driver driver;
+  };
+  std::vector<Background> background;
+};
+
+/// A pair of vehicles whose boxes overlapped, first seen at `time_s`.
+struct CollisionEvent {
+  double time_s = 0.0;
+  std::string first;
+  std::string second;
+  bool seen_by_sumo = false;   ///< SUMO's collision list reported the same pair
+  bool seen_by_boxes = false;  ///< our oriented-box test found the overlap
+};
+
+enum class EpisodeStatus { kOk, kFailed };
+
+struct EpisodeResult {
+  EpisodeStatus status = EpisodeStatus::kOk;
+  std::string reason;  ///< why it failed (empty when ok)
+  EpisodeSpec spec;
+  RoadGeometry road;
+  std::vector<VehicleRecord> rows;
+  std::vector<CollisionEvent> collisions;
+  double min_distance_m = 1e9;     ///< smallest ego–target box distance
+  double max_av_pose_error_m = 0;  ///< SUMO's reported AV centre vs the plant's, after the step (av_hdv)
+  bool ego_lane_change_done = false;
+  bool target_lane_change_done = false;
+  double target_lane_change_time_s = -1.0;  ///< when the target first reached its target lane
+  int fallbacks = 0;                        ///< policy steps that used a fallback
+  double simulated_s = 0.0;
+};
+
+using PolicyFactory = std::function<std::unique_ptr<AvPolicy>()>;
+
+/// Draws the episode's randomisation from the config, deterministically from (config.seed, index).
+/// `road` is the scenario's road (lane count and speed limits bound the choices).
+EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, int index);
+
+/// Runs one episode in SUMO. Never throws for a SUMO error inside the episode: the result is kFailed with
+/// the reason. Throws InputError for a scenario that cannot be loaded at all. `fcd_path` empty: no FCD.
+/// `policy` may be null in hdv_hdv mode; in av_hdv mode null means the scripted policy.
+EpisodeResult run_episode(const SimConfig& config, int index, AvPolicy* policy, const std::string& fcd_path = "");
+
+/// The scenario's road geometry (loads SUMO once; cached per scenario path in this process).
+RoadGeometry load_road(const SimConfig& config);
+
+/// SUMO's version string, e.g. "1.15.0".
+std::string sumo_version();
+
+}  // namespace iaplan::sim

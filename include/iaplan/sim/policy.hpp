@@ -1,0 +1,89 @@
+#pragma once
+// The AV policy interface the co-simulation driver calls every step, and the scripted policy shipped with
+// the driver (a quintic lane change at a configured speed, tracked by a feedback law through the plant).
+// The predictor–TOPSIS–MPC policy implements the same interface.
+
+#include "iaplan/common/prediction.hpp"
+#include "iaplan/common/road.hpp"
+#include "iaplan/sim/sim_config.hpp"
+#include "iaplan/vehicle/bicycle.hpp"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace iaplan::sim {
+
+/// Another vehicle as the AV perceives it (world frame, vehicle centre, and road-aligned).
+struct OtherVehicle {
+  std::string id;
+  double x_m = 0.0;
+  double y_m = 0.0;
+  double heading_rad = 0.0;
+  double speed_mps = 0.0;
+  double accel_mps2 = 0.0;
+  Frenet frenet;
+  int lane_index = -1;
+  double length_m = 0.0;
+  double width_m = 0.0;
+  bool is_target = false;  ///< the encounter's target HDV
+};
+
+/// What the policy sees each step.
+struct AvObservation {
+  double time_s = 0.0;
+  vehicle::State av;  ///< the plant state (world frame, centre of gravity)
+  Frenet av_frenet;
+  int av_lane = -1;
+  int target_lane = -1;                ///< the lane the AV is asked to reach
+  bool lane_change_requested = false;  ///< true from the ego trigger time on
+  const RoadGeometry* road = nullptr;
+  std::vector<OtherVehicle> others;
+  /// AV and target-HDV histories at 5 Hz and the road ahead, in the predictor frame at this instant.
+  PredictionScene scene;
+  double step_s = 0.1;
+};
+
+/// Planner/controller state for the log (DESIGN.md §10).
+struct AvDiagnostics {
+  int selected_candidate = -1;
+  int feasible_candidates = -1;
+  std::string mpc_status;
+  double solve_time_s = 0.0;
+  bool fallback = false;
+};
+
+struct AvCommand {
+  vehicle::Input input;
+  AvDiagnostics diagnostics;
+};
+
+class AvPolicy {
+ public:
+  virtual ~AvPolicy() = default;
+  /// Called once per episode before the first step.
+  virtual void reset() = 0;
+  /// The control input to apply over the next step. Must not throw for expected failures.
+  virtual AvCommand step(const AvObservation& observation) = 0;
+};
+
+/// Quintic lane change from the current lateral offset to the target lane's centre over
+/// `lane_change_time_s`, starting when the lane change is first requested; cruise speed
+/// `target_speed_factor` × the speed at the first step; feedback on heading and lateral offset.
+class ScriptedLaneChangePolicy : public AvPolicy {
+ public:
+  ScriptedLaneChangePolicy(ScriptedPolicyConfig config, vehicle::VehicleParams vehicle);
+  void reset() override;
+  AvCommand step(const AvObservation& observation) override;
+
+ private:
+  ScriptedPolicyConfig config_;
+  vehicle::VehicleParams vehicle_;
+  bool started_ = false;
+  double start_time_s_ = 0.0;
+  double start_d_m_ = 0.0;
+  double end_d_m_ = 0.0;
+  double cruise_speed_mps_ = -1.0;
+};
+
+}  // namespace iaplan::sim

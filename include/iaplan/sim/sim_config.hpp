@@ -1,0 +1,99 @@
+#pragma once
+// Configuration of the co-simulation: scenario, encounter randomisation, HDV drivers, background traffic,
+// the AV response profile and the scripted AV policy. Every field has a default; configs/*.yaml override.
+
+#include "iaplan/config/reader.hpp"
+#include "iaplan/vehicle/bicycle.hpp"
+
+#include <string>
+
+namespace iaplan::sim {
+
+/// A closed range [min, max] an episode samples uniformly from.
+struct Interval {
+  double min = 0.0;
+  double max = 0.0;
+};
+
+struct ScenarioConfig {
+  std::string sumocfg;            ///< path of the .sumocfg (relative paths: relative to the config file)
+  std::string route_id = "main";  ///< route the vehicles drive; the first route of the scenario if absent
+  double duration_s = 20.0;       ///< simulated time per episode
+  double step_length_s = 0.1;     ///< SUMO step (DESIGN.md §3)
+  bool fcd_output = false;        ///< also write SUMO's FCD output per episode (OUT/fcd/<episode>.xml)
+};
+
+/// Per-episode randomisation ranges of the HDVs' SUMO driver parameters (Krauss + LC2013).
+struct DriverConfig {
+  Interval speed_factor{0.95, 1.10};
+  Interval sigma{0.1, 0.5};
+  Interval tau_s{0.8, 1.6};
+  Interval accel_mps2{2.0, 3.0};
+  Interval decel_mps2{4.0, 5.5};
+  Interval lc_assertive{0.8, 1.5};
+  Interval lc_cooperative{0.5, 1.0};
+  Interval lane_change_duration_s{2.5, 4.0};  ///< SUMO's --lanechange.duration (per episode, all HDVs)
+};
+
+/// The lane-exchange encounter (DESIGN.md §4).
+struct EncounterConfig {
+  std::string mode = "av_hdv";          ///< av_hdv (AV + target HDV) or hdv_hdv (two HDVs, one labelled ego)
+  std::string kind = "random";          ///< swap, merge or random
+  double merge_probability = 0.5;       ///< with kind random: chance of a merge (needs >= 3 lanes)
+  Interval start_s_m{80.0, 120.0};      ///< ego's initial arc length along the route
+  Interval gap_m{-20.0, 20.0};          ///< target's initial arc length minus the ego's
+  Interval speed_factor{0.75, 0.95};    ///< initial speeds as a fraction of the lane speed limit
+  Interval ego_trigger_s{3.0, 5.0};     ///< when the ego (AV) wants to change lanes
+  Interval target_trigger_s{3.0, 5.0};  ///< when the target HDV is told to change lanes
+  double lane_change_request_s = 10.0;  ///< how long SUMO holds the target's lane-change request
+};
+
+struct BackgroundConfig {
+  int vehicles = 0;             ///< background HDVs per episode
+  double min_spacing_m = 25.0;  ///< between any two vehicles at insertion
+  double clear_zone_m = 30.0;   ///< kept free around the ego and target at insertion
+  double span_m = 300.0;        ///< background vehicles are placed within ±span of the ego
+};
+
+/// Parameter changes applied to an HDV while the AV is its leader, its follower, or its target-lane
+/// neighbour (DESIGN.md §4). Factors multiply the HDV's own sampled value; `min_gap_extra_m` adds.
+struct ResponseChange {
+  double tau_factor = 1.0;
+  double min_gap_extra_m = 0.0;
+  double lc_assertive_factor = 1.0;
+  double lc_cooperative_factor = 1.0;
+};
+
+struct AvResponseProfile {
+  bool enabled = true;
+  double range_m = 60.0;  ///< the AV counts as leader/follower/neighbour within this distance (arc length)
+  ResponseChange leader{1.4, 1.5, 1.0, 1.0};     ///< AV ahead in the HDV's lane: more headway
+  ResponseChange follower{1.0, 0.0, 1.2, 1.0};   ///< AV behind in the HDV's lane
+  ResponseChange neighbour{1.0, 0.0, 0.7, 0.6};  ///< AV in the lane the HDV wants: less assertive, less cooperative
+};
+
+/// The scripted AV policy: a quintic lane change at a configured speed, tracked through the plant.
+struct ScriptedPolicyConfig {
+  double lane_change_time_s = 4.5;   ///< duration of the quintic lateral move
+  double target_speed_factor = 1.0;  ///< cruise speed as a fraction of the AV's initial speed
+  double speed_gain_1ps = 0.8;       ///< longitudinal feedback gain [1/s]
+  double heading_gain_1ps = 2.5;     ///< heading feedback gain [1/s]
+  double lateral_gain_1ps = 0.6;     ///< lateral-offset feedback gain [1/s]
+};
+
+struct SimConfig {
+  ScenarioConfig scenario;
+  EncounterConfig encounter;
+  DriverConfig driver;
+  BackgroundConfig background;
+  AvResponseProfile av_response;
+  ScriptedPolicyConfig scripted_policy;
+  vehicle::VehicleParams vehicle;
+  unsigned long long seed = 1;  ///< run seed; episode seeds derive from (seed, episode index)
+};
+
+/// Reads the sections `scenario`, `encounter`, `driver`, `background`, `av_response`, `scripted_policy`,
+/// `vehicle` and the key `seed`. Relative scenario paths are resolved against `config_dir`.
+void load(config::Section root, SimConfig& config, const std::string& config_dir);
+
+}  // namespace iaplan::sim

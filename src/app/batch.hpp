@@ -1,0 +1,35 @@
+#pragma once
+// Batch runs of episodes by a pool of worker processes (libsumo: one simulation per process, not
+// thread-safe), with progress on stderr and a manifest at the end.
+
+#include "app/app_config.hpp"
+
+#include <string>
+#include <vector>
+
+namespace iaplan::app {
+
+struct BatchOptions {
+  std::string out_dir;
+  int episodes = 1;
+  int jobs = 1;
+  int shard_index = 0;  ///< 1-based; 0: not sharded
+  int shard_count = 0;
+  bool overwrite = false;
+  bool progress = true;
+  std::string command = "generate";
+};
+
+struct BatchSummary {
+  int ok = 0;
+  int failed = 0;
+  double wall_s = 0.0;
+};
+
+/// Parses "i/N" (1 <= i <= N). Throws InputError naming the value otherwise.
+void parse_shard(const std::string& text, int& index, int& count);
+
+/// Runs the episodes of this shard (index % N == i − 1) and writes OUT/ (see data/run_output.hpp).
+BatchSummary run_batch(const AppConfig& config, const BatchOptions& options);
+
+}  // namespace iaplan::app

@@ -1,0 +1,54 @@
+// iaplan merge / dataset: shard outputs into one run; episode logs into a predictor dataset.
+#include "app/command_registry.hpp"
+#include "iaplan/data/dataset.hpp"
+#include "iaplan/data/run_output.hpp"
+
+#include <cstdio>
+#include <memory>
+
+namespace iaplan::app {
+namespace {
+
+struct MergeArgs {
+  std::string out;
+  std::vector<std::string> inputs;
+};
+
+const CommandRegistration merge_command{
+    "merge", [](CLI::App& app) {
+      auto args = std::make_shared<MergeArgs>();
+      auto* cmd = app.add_subcommand("merge", "Merge shard outputs of 'iaplan generate --shard' into one run");
+      cmd->add_option("--out", args->out, "output directory")->required();
+      cmd->add_option("inputs", args->inputs, "shard output directories")->required()->check(CLI::ExistingDirectory);
+      cmd->callback([args] {
+        std::vector<std::filesystem::path> inputs(args->inputs.begin(), args->inputs.end());
+        data::merge_runs(inputs, args->out);
+        std::fprintf(stderr, "[iaplan] merged %zu shard(s) -> %s/manifest.json\n", inputs.size(), args->out.c_str());
+      });
+    }};
+
+struct DatasetArgs {
+  std::string logs;
+  std::string out;
+  data::DatasetOptions options;
+};
+
+const CommandRegistration dataset_command{
+    "dataset", [](CLI::App& app) {
+      auto args = std::make_shared<DatasetArgs>();
+      auto* cmd = app.add_subcommand("dataset", "Build a sliding-window predictor dataset from episode logs");
+      cmd->add_option("--logs", args->logs, "run directory of 'simulate'/'generate'/'import-ngsim'")
+          ->required()
+          ->check(CLI::ExistingDirectory);
+      cmd->add_option("--out", args->out, "dataset directory (meta.json, samples.f32)")->required();
+      cmd->add_option("--stride-s", args->options.stride_s, "time between windows [s]")->check(CLI::Range(0.1, 60.0));
+      cmd->add_flag("--include-failed", args->options.include_failed, "also use failed episodes");
+      cmd->callback([args] {
+        const auto stats = data::build_dataset(args->logs, args->out, args->options);
+        std::fprintf(stderr, "[iaplan] dataset: %lld samples from %d episodes (%d skipped) -> %s\n", stats.samples,
+                     stats.episodes_used, stats.episodes_skipped, args->out.c_str());
+      });
+    }};
+
+}  // namespace
+}  // namespace iaplan::app

@@ -1,0 +1,104 @@
+// iaplan simulate / generate: one encounter, or a batch of them by worker processes.
+#include "app/batch.hpp"
+#include "app/command_registry.hpp"
+
+#include <cstdio>
+#include <memory>
+
+namespace iaplan::app {
+namespace {
+
+struct RunArgs {
+  std::string config;
+  std::string scenario;
+  std::string out;
+  unsigned long long seed = 0;
+  bool seed_given = false;
+  int episodes = 1;
+  int jobs = 1;
+  std::string shard;
+  bool overwrite = false;
+  bool quiet = false;
+};
+
+AppConfig config_from(const RunArgs& a) {
+  AppConfig config = load_app_config(a.config);
+  if (!a.scenario.empty()) {
+    config.sim.scenario.sumocfg = a.scenario;
+  }
+  if (a.seed_given) {
+    config.sim.seed = a.seed;
+  }
+  return config;
+}
+
+void add_common(CLI::App* cmd, RunArgs& a) {
+  cmd->add_option("--config", a.config, "YAML config (configs/default.yaml)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--scenario", a.scenario, "SUMO scenario (.sumocfg), overrides scenario.sumocfg")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--out", a.out, "output directory")->required();
+  cmd->add_option_function<unsigned long long>(
+      "--seed",
+      [&a](const unsigned long long& s) {
+        a.seed = s;
+        a.seed_given = true;
+      },
+      "run seed (overrides the config's seed)");
+  cmd->add_flag("--overwrite", a.overwrite, "replace an existing run in --out");
+  cmd->add_flag("--quiet", a.quiet, "no progress output");
+}
+
+int report(const BatchSummary& s, const std::string& out) {
+  std::fprintf(stderr, "[iaplan] done: %d ok, %d failed in %.2f s -> %s/manifest.json\n", s.ok, s.failed, s.wall_s,
+               out.c_str());
+  return s.ok == 0 && s.failed > 0 ? 1 : 0;
+}
+
+const CommandRegistration simulate_command{
+    "simulate", [](CLI::App& app) {
+      auto args = std::make_shared<RunArgs>();
+      auto* cmd = app.add_subcommand("simulate", "Run one lane-exchange encounter and log it");
+      add_common(cmd, *args);
+      cmd->callback([args] {
+        const AppConfig config = config_from(*args);
+        BatchOptions options;
+        options.out_dir = args->out;
+        options.episodes = 1;
+        options.jobs = 1;
+        options.overwrite = args->overwrite;
+        options.progress = false;
+        options.command = "simulate";
+        const int code = report(run_batch(config, options), args->out);
+        if (code != 0) {
+          throw std::runtime_error("the episode failed; see " + args->out + "/manifest.json for the reason");
+        }
+      });
+    }};
+
+const CommandRegistration generate_command{
+    "generate", [](CLI::App& app) {
+      auto args = std::make_shared<RunArgs>();
+      auto* cmd = app.add_subcommand("generate", "Run a batch of randomised encounters (worker processes, shards)");
+      add_common(cmd, *args);
+      cmd->add_option("--episodes", args->episodes, "number of episodes")->required()->check(CLI::PositiveNumber);
+      cmd->add_option("--jobs", args->jobs, "worker processes")->check(CLI::Range(1, 256));
+      cmd->add_option("--shard", args->shard, "run only shard i of N (1-based), e.g. 2/8; merge with 'iaplan merge'");
+      cmd->callback([args] {
+        const AppConfig config = config_from(*args);
+        BatchOptions options;
+        options.out_dir = args->out;
+        options.episodes = args->episodes;
+        options.jobs = args->jobs;
+        options.overwrite = args->overwrite;
+        options.progress = !args->quiet;
+        if (!args->shard.empty()) {
+          parse_shard(args->shard, options.shard_index, options.shard_count);
+        }
+        if (report(run_batch(config, options), args->out) != 0) {
+          throw std::runtime_error("every episode failed; see " + args->out + "/manifest.json for the reasons");
+        }
+      });
+    }};
+
+}  // namespace
+}  // namespace iaplan::app

@@ -1,0 +1,3 @@
+iaplan_library(data
+  SOURCES episode_csv.cpp run_output.cpp dataset.cpp
+  DEPS iaplan::common nlohmann_json::nlohmann_json)

@@ -1,0 +1,81 @@
+#include "iaplan/sim/sim_config.hpp"
+
+#include <filesystem>
+
+namespace iaplan::sim {
+namespace {
+
+using config::Range;
+using config::Section;
+
+void read(Section& s, const std::string& key, Interval& v, Range range = {}) {
+  s.read_interval(key, v.min, v.max, range);
+}
+
+void load(Section s, ResponseChange& c) {
+  s.read("tau_factor", c.tau_factor, Range::positive());
+  s.read("min_gap_extra_m", c.min_gap_extra_m, Range::closed(-2.0, 20.0));
+  s.read("lc_assertive_factor", c.lc_assertive_factor, Range::positive());
+  s.read("lc_cooperative_factor", c.lc_cooperative_factor, Range::non_negative());
+}
+
+}  // namespace
+
+void load(config::Section root, SimConfig& c, const std::string& config_dir) {
+  root.read("seed", c.seed);
+
+  auto sc = root.section("scenario");
+  sc.read("sumocfg", c.scenario.sumocfg);
+  sc.read("route_id", c.scenario.route_id);
+  sc.read("duration_s", c.scenario.duration_s, Range::closed(1.0, 3600.0));
+  sc.read("step_length_s", c.scenario.step_length_s, Range::closed(0.01, 1.0));
+  sc.read("fcd_output", c.scenario.fcd_output);
+  if (!c.scenario.sumocfg.empty() && std::filesystem::path(c.scenario.sumocfg).is_relative() && !config_dir.empty()) {
+    c.scenario.sumocfg = (std::filesystem::path(config_dir) / c.scenario.sumocfg).lexically_normal().string();
+  }
+
+  auto en = root.section("encounter");
+  en.read("mode", c.encounter.mode, {"av_hdv", "hdv_hdv"});
+  en.read("kind", c.encounter.kind, {"swap", "merge", "random"});
+  en.read("merge_probability", c.encounter.merge_probability, Range::unit());
+  read(en, "start_s_m", c.encounter.start_s_m, Range::non_negative());
+  read(en, "gap_m", c.encounter.gap_m, Range::closed(-200.0, 200.0));
+  read(en, "speed_factor", c.encounter.speed_factor, Range::closed(0.0, 1.5));
+  read(en, "ego_trigger_s", c.encounter.ego_trigger_s, Range::non_negative());
+  read(en, "target_trigger_s", c.encounter.target_trigger_s, Range::non_negative());
+  en.read("lane_change_request_s", c.encounter.lane_change_request_s, Range::positive());
+
+  auto dr = root.section("driver");
+  read(dr, "speed_factor", c.driver.speed_factor, Range::closed(0.1, 2.0));
+  read(dr, "sigma", c.driver.sigma, Range::unit());
+  read(dr, "tau_s", c.driver.tau_s, Range::closed(0.1, 5.0));
+  read(dr, "accel_mps2", c.driver.accel_mps2, Range::closed(0.1, 10.0));
+  read(dr, "decel_mps2", c.driver.decel_mps2, Range::closed(0.1, 10.0));
+  read(dr, "lc_assertive", c.driver.lc_assertive, Range::closed(0.01, 20.0));
+  read(dr, "lc_cooperative", c.driver.lc_cooperative, Range::unit());
+  read(dr, "lane_change_duration_s", c.driver.lane_change_duration_s, Range::closed(0.1, 20.0));
+
+  auto bg = root.section("background");
+  bg.read("vehicles", c.background.vehicles, Range::closed(0, 500));
+  bg.read("min_spacing_m", c.background.min_spacing_m, Range::positive());
+  bg.read("clear_zone_m", c.background.clear_zone_m, Range::non_negative());
+  bg.read("span_m", c.background.span_m, Range::positive());
+
+  auto rp = root.section("av_response");
+  rp.read("enabled", c.av_response.enabled);
+  rp.read("range_m", c.av_response.range_m, Range::positive());
+  load(rp.section("leader"), c.av_response.leader);
+  load(rp.section("follower"), c.av_response.follower);
+  load(rp.section("neighbour"), c.av_response.neighbour);
+
+  auto sp = root.section("scripted_policy");
+  sp.read("lane_change_time_s", c.scripted_policy.lane_change_time_s, Range::closed(0.5, 20.0));
+  sp.read("target_speed_factor", c.scripted_policy.target_speed_factor, Range::closed(0.0, 2.0));
+  sp.read("speed_gain_1ps", c.scripted_policy.speed_gain_1ps, Range::positive());
+  sp.read("heading_gain_1ps", c.scripted_policy.heading_gain_1ps, Range::positive());
+  sp.read("lateral_gain_1ps", c.scripted_policy.lateral_gain_1ps, Range::positive());
+
+  vehicle::load(root.section("vehicle"), c.vehicle);
+}
+
+}  // namespace iaplan::sim

@@ -1,0 +1,22 @@
+#pragma once
+// RAII over libsumo's one simulation per process (private to sim/). Loads on construction, closes on
+// destruction; SUMO's exceptions propagate as std::exception from the constructor.
+
+#include <string>
+#include <vector>
+
+namespace iaplan::sim {
+
+class SumoSession {
+ public:
+  explicit SumoSession(const std::vector<std::string>& args);
+  ~SumoSession();
+  SumoSession(const SumoSession&) = delete;
+  SumoSession& operator=(const SumoSession&) = delete;
+};
+
+/// SUMO command-line arguments for one episode.
+std::vector<std::string> sumo_arguments(const std::string& sumocfg, double step_length_s, unsigned seed,
+                                        double lane_change_duration_s, double end_s, const std::string& fcd_path);
+
+}  // namespace iaplan::sim
