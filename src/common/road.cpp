@@ -73,15 +73,36 @@ double ReferenceLine::heading_rad(double s_m) const {
 }
 
 double ReferenceLine::curvature_1pm(double s_m) const {
+  // Heading interpolated between segment midpoints (a polyline's own heading is piecewise constant), then
+  // differentiated over ±5 m.
+  auto smooth_heading = [this](double s) {
+    const std::size_t i = segment_at(s);
+    const double mid_i = 0.5 * (cumulative_s_[i] + cumulative_s_[i + 1]);
+    std::size_t j = i;
+    if (s < mid_i && i > 0) {
+      j = i - 1;
+    } else if (s >= mid_i && i + 2 < points_.size()) {
+      j = i + 1;
+    }
+    if (j == i) {
+      return heading_rad(s);
+    }
+    const std::size_t a = std::min(i, j);
+    const std::size_t b = std::max(i, j);
+    const double mid_a = 0.5 * (cumulative_s_[a] + cumulative_s_[a + 1]);
+    const double mid_b = 0.5 * (cumulative_s_[b] + cumulative_s_[b + 1]);
+    const double ha = heading_rad(mid_a);
+    const double hb = ha + std::remainder(heading_rad(mid_b) - ha, 2.0 * M_PI);
+    const double w = std::clamp((s - mid_a) / (mid_b - mid_a), 0.0, 1.0);
+    return ha + w * (hb - ha);
+  };
   constexpr double kHalfWindow_m = 5.0;
   const double s0 = std::max(0.0, s_m - kHalfWindow_m);
   const double s1 = std::min(length_m(), s_m + kHalfWindow_m);
   if (s1 - s0 < 1e-6) {
     return 0.0;
   }
-  double dh = heading_rad(s1) - heading_rad(s0);
-  dh = std::remainder(dh, 2.0 * M_PI);
-  return dh / (s1 - s0);
+  return std::remainder(smooth_heading(s1) - smooth_heading(s0), 2.0 * M_PI) / (s1 - s0);
 }
 
 double RoadGeometry::left_edge_d_m() const {

@@ -1,0 +1,2 @@
+iaplan_test(test_sim_frame SOURCES test_frame.cpp DEPS iaplan::sim)
+iaplan_test(test_sim_cosim SOURCES test_cosim.cpp DEPS iaplan::sim iaplan::config iaplan::data LABELS sumo)

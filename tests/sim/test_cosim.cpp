@@ -1,0 +1,212 @@
+// Integration tests: real SUMO, headless, seconds of simulated time each.
+#include "iaplan/data/episode_csv.hpp"
+#include "iaplan/sim/episode.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+using namespace iaplan;
+using namespace iaplan::sim;
+
+namespace {
+
+SimConfig highway_config() {
+  SimConfig c;
+  c.scenario.sumocfg = std::string(IAPLAN_SCENARIO_DIR) + "/highway3/highway_high.sumocfg";
+  c.scenario.duration_s = 15.0;
+  c.encounter.kind = "swap";
+  return c;
+}
+
+std::vector<VehicleRecord> rows_of(const EpisodeResult& r, const std::string& id) {
+  std::vector<VehicleRecord> out;
+  std::copy_if(r.rows.begin(), r.rows.end(), std::back_inserter(out),
+               [&](const VehicleRecord& v) { return v.vehicle_id == id; });
+  return out;
+}
+
+/// A cut-in: the AV starts `gap` ahead of the target in the adjacent lane and moves into its lane early;
+/// the target never asks to change lanes. Deterministic drivers (sigma 0).
+SimConfig cut_in_config(double gap_m, double ego_trigger_s) {
+  SimConfig c = highway_config();
+  c.encounter.gap_m = {-gap_m, -gap_m};
+  c.encounter.speed_factor = {0.8, 0.8};
+  c.encounter.ego_trigger_s = {ego_trigger_s, ego_trigger_s};
+  c.encounter.target_trigger_s = {1000.0, 1000.0};
+  c.driver.sigma = {0.0, 0.0};
+  c.driver.speed_factor = {0.8, 0.8};  // the HDV wants the AV's speed: it stays behind until the cut-in
+  c.driver.tau_s = {1.0, 1.0};
+  c.scripted_policy.lane_change_time_s = 3.0;
+  return c;
+}
+
+double min_accel(const std::vector<VehicleRecord>& rows) {
+  double m = 0.0;
+  for (const auto& r : rows) {
+    m = std::min(m, r.ax_mps2);
+  }
+  return m;
+}
+
+/// Steers hard left forever: drives the AV off the road.
+class LeaveRoadPolicy : public AvPolicy {
+ public:
+  void reset() override {}
+  AvCommand step(const AvObservation&) override {
+    AvCommand c;
+    c.input.steer_rad = 0.05;
+    return c;
+  }
+};
+
+}  // namespace
+
+TEST(CoSim, AvKeepsLaneMappingThroughLaneChangeAndSumoReportsPlantPose) {
+  const SimConfig c = highway_config();
+  for (int index = 0; index < 3; ++index) {
+    const EpisodeResult r = run_episode(c, index, nullptr);
+    ASSERT_EQ(r.status, EpisodeStatus::kOk) << r.reason;
+    EXPECT_TRUE(r.ego_lane_change_done) << "episode " << index;
+    // After the one-step latency SUMO holds exactly the pose our plant produced.
+    EXPECT_LT(r.max_av_pose_error_m, 1e-3);
+    const auto av = rows_of(r, kEgoId);
+    ASSERT_GT(av.size(), 100u);
+    for (const auto& row : av) {
+      ASSERT_GE(row.lane_index, 0) << "AV unmapped at t=" << row.time_s;
+      EXPECT_EQ(row.role, Role::kAv);
+    }
+    EXPECT_EQ(av.front().lane_index, r.spec.ego_lane);
+    EXPECT_EQ(av.back().lane_index, r.spec.ego_target_lane);
+    EXPECT_NEAR(r.road.reference.to_frenet({av.back().x_m, av.back().y_m}).d_m,
+                r.road.lanes[static_cast<std::size_t>(r.spec.ego_target_lane)].centre_d_m, 0.2);
+  }
+}
+
+TEST(CoSim, TriggeredHdvLaneChangeHappens) {
+  SimConfig c = highway_config();
+  c.encounter.gap_m = {-40.0, -40.0};  // well apart: SUMO finds the change safe
+  const EpisodeResult r = run_episode(c, 0, nullptr);
+  ASSERT_EQ(r.status, EpisodeStatus::kOk) << r.reason;
+  EXPECT_TRUE(r.target_lane_change_done);
+  EXPECT_GT(r.target_lane_change_time_s, r.spec.target_trigger_s);
+  const auto hdv = rows_of(r, kTargetId);
+  EXPECT_EQ(hdv.front().lane_index, r.spec.target_lane);
+  EXPECT_EQ(hdv.back().lane_index, r.spec.target_target_lane);
+  // Continuous lateral motion (--lanechange.duration): intermediate lateral positions exist.
+  int intermediate = 0;
+  const double d0 = r.road.lanes[static_cast<std::size_t>(r.spec.target_lane)].centre_d_m;
+  const double d1 = r.road.lanes[static_cast<std::size_t>(r.spec.target_target_lane)].centre_d_m;
+  for (const auto& row : hdv) {
+    const double d = r.road.reference.to_frenet({row.x_m, row.y_m}).d_m;
+    if (std::abs(d - d0) > 0.3 && std::abs(d - d1) > 0.3) {
+      ++intermediate;
+    }
+  }
+  EXPECT_GE(intermediate, 10);
+}
+
+TEST(CoSim, HdvBrakesWhenAvCutsIn) {
+  const EpisodeResult cut = run_episode(cut_in_config(9.0, 2.0), 0, nullptr);
+  const EpisodeResult none = run_episode(cut_in_config(9.0, 1000.0), 0, nullptr);
+  ASSERT_EQ(cut.status, EpisodeStatus::kOk) << cut.reason;
+  ASSERT_EQ(none.status, EpisodeStatus::kOk) << none.reason;
+  EXPECT_TRUE(cut.ego_lane_change_done);
+  EXPECT_FALSE(none.ego_lane_change_done);
+  const double with_cut = min_accel(rows_of(cut, kTargetId));
+  const double without = min_accel(rows_of(none, kTargetId));
+  EXPECT_LT(with_cut, -1.0) << "the HDV should brake for the AV cutting in";
+  EXPECT_GT(without, -0.3);
+}
+
+TEST(CoSim, ResponseProfileIncreasesHeadwayBehindTheAv) {
+  auto mean_gap = [](bool profile) {
+    SimConfig c = cut_in_config(35.0, 1.0);
+    c.scenario.duration_s = 30.0;
+    c.driver.speed_factor = {1.0, 1.0};  // the HDV is faster and closes up behind the AV
+    c.av_response.enabled = profile;
+    const EpisodeResult r = run_episode(c, 0, nullptr);
+    EXPECT_EQ(r.status, EpisodeStatus::kOk) << r.reason;
+    const auto av = rows_of(r, kEgoId);
+    const auto hdv = rows_of(r, kTargetId);
+    double sum = 0.0;
+    int n = 0;
+    for (std::size_t i = 0; i < std::min(av.size(), hdv.size()); ++i) {
+      if (av[i].time_s >= 20.0 && av[i].lane_index == hdv[i].lane_index) {
+        sum += r.road.reference.to_frenet({av[i].x_m, av[i].y_m}).s_m -
+               r.road.reference.to_frenet({hdv[i].x_m, hdv[i].y_m}).s_m;
+        ++n;
+      }
+    }
+    EXPECT_GT(n, 50);
+    return n > 0 ? sum / n : 0.0;
+  };
+  const double with_profile = mean_gap(true);
+  const double without = mean_gap(false);
+  // tau x1.4 and +1.5 m minimum gap at ~24.4 m/s: several metres more.
+  EXPECT_GT(with_profile, without + 4.0) << "with " << with_profile << " m, without " << without << " m";
+}
+
+TEST(CoSim, HdvHdvModeHasTwoSumoDrivenVehicles) {
+  SimConfig c = highway_config();
+  c.encounter.mode = "hdv_hdv";
+  c.encounter.gap_m = {-30.0, -30.0};
+  const EpisodeResult r = run_episode(c, 1, nullptr);
+  ASSERT_EQ(r.status, EpisodeStatus::kOk) << r.reason;
+  const auto ego = rows_of(r, kEgoId);
+  ASSERT_FALSE(ego.empty());
+  EXPECT_EQ(ego.front().role, Role::kHdv);
+  EXPECT_TRUE(r.ego_lane_change_done || r.target_lane_change_done);
+}
+
+TEST(CoSim, SameSeedGivesIdenticalEpisodes) {
+  SimConfig c = highway_config();
+  c.background.vehicles = 3;
+  const auto a = data::episode_csv(run_episode(c, 4, nullptr).rows);
+  const auto b = data::episode_csv(run_episode(c, 4, nullptr).rows);
+  EXPECT_EQ(a, b);
+  c.seed = 2;
+  EXPECT_NE(a, data::episode_csv(run_episode(c, 4, nullptr).rows));
+}
+
+TEST(CoSim, AvLeavingTheRoadFailsTheEpisodeWithAReason) {
+  LeaveRoadPolicy policy;
+  const EpisodeResult r = run_episode(highway_config(), 0, &policy);
+  EXPECT_EQ(r.status, EpisodeStatus::kFailed);
+  EXPECT_NE(r.reason.find("AV maps to no lane"), std::string::npos) << r.reason;
+}
+
+TEST(CoSim, SumoErrorInsideAnEpisodeIsAResultNotAnException) {
+  SimConfig c = highway_config();
+  c.encounter.start_s_m = {2500.0, 2500.0};  // beyond the end of the 2 km road
+  c.encounter.gap_m = {0.0, 0.0};
+  const EpisodeResult r = run_episode(c, 0, nullptr);
+  EXPECT_EQ(r.status, EpisodeStatus::kFailed);
+  EXPECT_FALSE(r.reason.empty());
+}
+
+TEST(CoSim, RunsOnACurvedTwoLaneRoadWithAnotherRouteId) {
+  SimConfig c = highway_config();
+  c.scenario.sumocfg = std::string(IAPLAN_SCENARIO_DIR) + "/curved2/curved.sumocfg";
+  c.scenario.duration_s = 20.0;
+  c.encounter.start_s_m = {150.0, 150.0};  // the lane change happens in the curve
+  const EpisodeResult r = run_episode(c, 0, nullptr);
+  ASSERT_EQ(r.status, EpisodeStatus::kOk) << r.reason;
+  EXPECT_EQ(r.road.lanes.size(), 2u);
+  EXPECT_NEAR(r.road.lanes[0].width_m, 3.25, 1e-6);
+  EXPECT_TRUE(r.ego_lane_change_done);
+  EXPECT_LT(r.max_av_pose_error_m, 1e-3);
+}
+
+TEST(CoSim, MissingScenarioIsAnInputErrorNamingIt) {
+  SimConfig c = highway_config();
+  c.scenario.sumocfg = "/nonexistent/road.sumocfg";
+  try {
+    run_episode(c, 0, nullptr);
+    FAIL() << "expected InputError";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/road.sumocfg"), std::string::npos) << e.what();
+  }
+}
