@@ -50,8 +50,8 @@ TEST(ConfigReader, DefaultsSurviveEmptyDocument) {
 }
 
 TEST(ConfigReader, OverridesApply) {
-  auto doc = Document::from_string("gap_m: 3.5\nenabled: false\ninner:\n  steps: 7\n  mode: b\n  range: [0, 4]\n",
-                                   "cfg.yaml");
+  auto doc =
+      Document::from_string("gap_m: 3.5\nenabled: false\ninner:\n  steps: 7\n  mode: b\n  range: [0, 4]\n", "cfg.yaml");
   Sample s;
   load(doc, s);
   EXPECT_DOUBLE_EQ(s.gap_m, 3.5);

@@ -1,0 +1,113 @@
+#include "iaplan/common/error.hpp"
+#include "iaplan/common/files.hpp"
+#include "iaplan/common/road.hpp"
+#include "iaplan/data/episode_csv.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+using namespace iaplan;
+
+namespace {
+
+std::filesystem::path scratch(const std::string& name) {
+  return std::filesystem::temp_directory_path() / ("iaplan_data_" + name + "_" + std::to_string(::getpid()));
+}
+
+std::string error_for(const std::string& csv) {
+  const auto path = scratch("bad.csv");
+  write_file_atomic(path, csv);
+  try {
+    data::read_episode_csv(path);
+  } catch (const InputError& e) {
+    std::filesystem::remove(path);
+    return e.what();
+  }
+  std::filesystem::remove(path);
+  return "";
+}
+
+}  // namespace
+
+TEST(EpisodeCsv, RoundTripKeepsEveryColumn) {
+  VehicleRecord a;
+  a.time_s = 1.2;
+  a.vehicle_id = "ego";
+  a.role = Role::kAv;
+  a.x_m = 10.1234;
+  a.y_m = -5.25;
+  a.vx_mps = 27.5;
+  a.vy_mps = 0.1234;
+  a.ax_mps2 = -1.5;
+  a.heading_rad = 0.012345;
+  a.yaw_rate_radps = -0.004;
+  a.lane_index = 2;
+  a.length_m = 4.5;
+  a.width_m = 1.8;
+  a.selected_candidate = 3;
+  a.feasible_candidates = 17;
+  a.mpc_status = "solved";
+  a.solve_time_s = 0.0012;
+  VehicleRecord b = a;
+  b.vehicle_id = "bg0";
+  b.role = Role::kBackground;
+  const std::string text = data::episode_csv({a, b});
+  const auto path = scratch("rt.csv");
+  write_file_atomic(path, text);
+  const auto rows = data::read_episode_csv(path);
+  std::filesystem::remove(path);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].vehicle_id, "ego");
+  EXPECT_EQ(rows[0].role, Role::kAv);
+  EXPECT_DOUBLE_EQ(rows[0].x_m, 10.1234);
+  EXPECT_EQ(rows[0].lane_index, 2);
+  EXPECT_EQ(rows[0].mpc_status, "solved");
+  EXPECT_EQ(rows[0].feasible_candidates, 17);
+  EXPECT_EQ(rows[1].role, Role::kBackground);
+  EXPECT_EQ(data::episode_csv(rows), text);  // same records, same bytes
+}
+
+TEST(EpisodeCsv, MalformedFilesNameLineAndColumn) {
+  const std::string header = data::episode_csv_header() + "\n";
+  EXPECT_NE(error_for("").find("empty file"), std::string::npos);
+  EXPECT_NE(error_for("time,id\n").find(":1: column 1 should be 'time_s'"), std::string::npos);
+  const std::string bad_number = header + "0.1,ego,AV,1,2,3,4,5,6,7,1,4.5,1.8\n0.2,ego,AV,1,abc,3,4,5,6,7,1,4.5,1.8\n";
+  const std::string msg = error_for(bad_number);
+  EXPECT_NE(msg.find(":3: column 'y_m': 'abc' is not a number"), std::string::npos) << msg;
+  EXPECT_NE(error_for(header + "0.1,ego,CAR,1,2,3,4,5,6,7,1,4.5,1.8\n").find("'CAR' is not one of AV, HDV, BG"),
+            std::string::npos);
+  EXPECT_NE(error_for(header + "0.1,ego,AV,1\n").find(":2: expected at least 13 columns"), std::string::npos);
+}
+
+TEST(RoadJson, RoundTripAndErrors) {
+  RoadGeometry road;
+  road.reference = ReferenceLine({{0, 0}, {100, 0}, {200, 10}});
+  road.lanes = {{0, 3.5, 1.75, 30.0}, {1, 3.5, 5.25, 30.0}};
+  const RoadGeometry back = RoadGeometry::from_json(road.to_json(), "road.json");
+  ASSERT_EQ(back.lanes.size(), 2u);
+  EXPECT_DOUBLE_EQ(back.lanes[1].centre_d_m, 5.25);
+  EXPECT_DOUBLE_EQ(back.reference.length_m(), road.reference.length_m());
+  EXPECT_EQ(back.lane_at(4.0), 1);
+  EXPECT_EQ(back.lane_at(7.5), -1);
+  try {
+    RoadGeometry::from_json("{\"lanes\": []}", "x/road.json");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("x/road.json"), std::string::npos);
+  }
+}
+
+TEST(Files, AtomicWriteLeavesNoTemporary) {
+  const auto dir = scratch("atomic");
+  write_file_atomic(dir / "a.txt", "hello");
+  write_file_atomic(dir / "a.txt", "world");
+  EXPECT_EQ(read_file(dir / "a.txt"), "world");
+  int files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    (void)e;
+    ++files;
+  }
+  EXPECT_EQ(files, 1);
+  std::filesystem::remove_all(dir);
+}
