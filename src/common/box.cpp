@@ -28,7 +28,7 @@ Corners corners(const OrientedBox& b) {
 bool separated_on_axes(const Corners& a, const Corners& b, const Corners& axes_from) {
   for (int i = 0; i < 2; ++i) {
     const auto& p0 = axes_from[static_cast<std::size_t>(i)];
-    const auto& p1 = axes_from[static_cast<std::size_t>(i + 1)];
+    const auto& p1 = axes_from[static_cast<std::size_t>(i) + 1];
     const double ax = -(p1[1] - p0[1]);
     const double ay = p1[0] - p0[0];
     double amin = std::numeric_limits<double>::infinity();

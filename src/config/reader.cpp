@@ -93,9 +93,7 @@ std::string Section::path(const std::string& key) const {
   return state_->prefix.empty() ? key : state_->prefix + "." + key;
 }
 
-bool Section::has(const std::string& key) const {
-  return state_->node.IsMap() && state_->node[key].IsDefined();
-}
+bool Section::has(const std::string& key) const { return state_->node.IsMap() && state_->node[key].IsDefined(); }
 
 void Section::error(const std::string& key, const std::string& expected) {
   std::string where = state_->file;
@@ -152,8 +150,7 @@ void Section::read(const std::string& key, unsigned long long& value) {
   state_->used.insert(key);
   const YAML::Node n = state_->node[key];
   unsigned long long v = 0;
-  if (!n.IsScalar() || n.Scalar().find('-') != std::string::npos ||
-      !YAML::convert<unsigned long long>::decode(n, v)) {
+  if (!n.IsScalar() || n.Scalar().find('-') != std::string::npos || !YAML::convert<unsigned long long>::decode(n, v)) {
     error(key, "a non-negative integer");
     return;
   }
@@ -184,7 +181,7 @@ void Section::read(const std::string& key, std::string& value, const std::vector
     error(key, "a string");
     return;
   }
-  const std::string v = n.Scalar();
+  const std::string& v = n.Scalar();
   if (!allowed.empty()) {
     bool found = false;
     std::string list;
@@ -214,9 +211,8 @@ void Section::read(const std::string& key, std::vector<double>& value, Range ran
   for (std::size_t i = 0; i < n.size(); ++i) {
     double v = 0.0;
     if (!n[i].IsScalar() || !YAML::convert<double>::decode(n[i], v) || !in_range(v, range)) {
-      state_->errors->push_back(state_->file + line_of(n[i]) + ": key '" + path(key) + "[" +
-                                std::to_string(i) + "]': value '" + scalar_text(n[i]) + "': expected a number in " +
-                                describe_range(range));
+      state_->errors->push_back(state_->file + line_of(n[i]) + ": key '" + path(key) + "[" + std::to_string(i) +
+                                "]': value '" + scalar_text(n[i]) + "': expected a number in " + describe_range(range));
       return;
     }
     out.push_back(v);

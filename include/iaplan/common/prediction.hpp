@@ -11,10 +11,10 @@
 namespace iaplan {
 
 /// Sampling of predictor inputs and outputs (DESIGN.md §3): 5 Hz, 3 s of history, 5 s of horizon.
-inline constexpr int kHistoryPoints = 16;   ///< history samples including "now", oldest first
-inline constexpr int kHorizonPoints = 25;   ///< future samples t = 0.2 s ... 5.0 s
+inline constexpr int kHistoryPoints = 16;  ///< history samples including "now", oldest first
+inline constexpr int kHorizonPoints = 25;  ///< future samples t = 0.2 s ... 5.0 s
 inline constexpr double kPredictorStep_s = 0.2;
-inline constexpr int kRoadPoints = 24;      ///< road samples per scene
+inline constexpr int kRoadPoints = 24;  ///< road samples per scene
 inline constexpr double kRoadSpacing_m = 10.0;
 inline constexpr double kRoadBehind_m = 30.0;  ///< first road sample this far behind the rearmost vehicle
 
@@ -47,7 +47,7 @@ struct RoadSample {
 
 /// Everything the predictor observes about one AV–HDV pair at one instant.
 struct PredictionScene {
-  std::array<RoadState, kHistoryPoints> av_history{};   ///< oldest first; last entry is "now"
+  std::array<RoadState, kHistoryPoints> av_history{};  ///< oldest first; last entry is "now"
   std::array<RoadState, kHistoryPoints> hdv_history{};
   std::array<bool, kHistoryPoints> av_history_valid{};  ///< false where the vehicle was not yet observed
   std::array<bool, kHistoryPoints> hdv_history_valid{};
