@@ -198,6 +198,80 @@ void check_scenario_file(const SimConfig& config) {
   }
 }
 
+/// Steps 1–2 of an episode: our vehicle types, the encounter and background vehicles inserted and
+/// parameterised, one simulation step so that SUMO has placed them. Throws if SUMO cannot insert the ego
+/// or the target; background vehicles SUMO cannot insert are dropped.
+std::map<std::string, Tracked> insert_vehicles(const SimConfig& config, const EpisodeSpec& spec, bool av_mode,
+                                               const std::string& route) {
+  const vehicle::VehicleParams& vp = config.vehicle;
+  // 1. Vehicle types of our own, so any scenario with a route works.
+  libsumo::VehicleType::copy("DEFAULT_VEHTYPE", kTypeAv);
+  libsumo::VehicleType::copy("DEFAULT_VEHTYPE", kTypeHdv);
+  for (const char* type : {kTypeAv, kTypeHdv}) {
+    libsumo::VehicleType::setLength(type, vp.length_m);
+    libsumo::VehicleType::setWidth(type, vp.width_m);
+    libsumo::VehicleType::setMinGap(type, 2.5);
+    libsumo::VehicleType::setEmergencyDecel(type, 9.0);
+    libsumo::VehicleType::setMaxSpeed(type, 70.0);
+  }
+  libsumo::VehicleType::setColor(kTypeAv, libsumo::TraCIColor(255, 0, 0, 255));
+
+  // 2. Insert the encounter and background vehicles.
+  std::map<std::string, Tracked> tracked;
+  auto track = [&](const std::string& id, Role role, const EpisodeSpec::Driver& driver) {
+    Tracked t;
+    t.id = id;
+    t.role = role;
+    t.length_m = vp.length_m;
+    t.width_m = vp.width_m;
+    t.driver = driver;
+    tracked.emplace(id, t);
+  };
+  add_vehicle(kEgoId, route, av_mode ? kTypeAv : kTypeHdv, spec.ego_lane, spec.ego_start_s_m, vp.length_m,
+              spec.ego_speed_mps);
+  if (av_mode) {
+    libsumo::Vehicle::setSpeedMode(kEgoId, 0);
+    libsumo::Vehicle::setLaneChangeMode(kEgoId, 0);
+    track(kEgoId, Role::kAv, {});
+  } else {
+    apply_driver(kEgoId, spec.ego_driver);
+    libsumo::Vehicle::setLaneChangeMode(kEgoId, 512 + 4);
+    track(kEgoId, Role::kHdv, spec.ego_driver);
+  }
+  add_vehicle(kTargetId, route, kTypeHdv, spec.target_lane, spec.target_start_s_m, vp.length_m, spec.target_speed_mps);
+  apply_driver(kTargetId, spec.target_driver);
+  // Cooperative changes only, TraCI requests executed when SUMO judges them safe, speed adapted to find a gap.
+  libsumo::Vehicle::setLaneChangeMode(kTargetId, 512 + 4);
+  track(kTargetId, Role::kHdv, spec.target_driver);
+  for (const auto& b : spec.background) {
+    add_vehicle(b.id, route, kTypeHdv, b.lane, b.start_s_m, vp.length_m, b.speed_mps);
+    apply_driver(b.id, b.driver);
+    libsumo::Vehicle::setColor(b.id, libsumo::TraCIColor(160, 160, 160, 255));
+    track(b.id, Role::kBackground, b.driver);
+  }
+  libsumo::Simulation::step();
+  {
+    const auto present = libsumo::Vehicle::getIDList();
+    const std::set<std::string> ids(present.begin(), present.end());
+    for (const char* id : {kEgoId, kTargetId}) {
+      if (ids.count(id) == 0) {
+        throw std::runtime_error(std::string("SUMO could not insert '") + id + "' at its start position");
+      }
+    }
+    for (const auto& b : spec.background) {  // blocked background vehicles are dropped, not fatal
+      if (ids.count(b.id) == 0) {
+        libsumo::Vehicle::remove(b.id);
+        tracked.erase(b.id);
+      }
+    }
+    for (auto& [id, t] : tracked) {
+      t.base_min_gap_m = libsumo::Vehicle::getMinGap(id);
+    }
+  }
+
+  return tracked;
+}
+
 }  // namespace
 
 std::string sumo_version() {
@@ -332,71 +406,7 @@ EpisodeResult run_episode(const SimConfig& config, int index, AvPolicy* policy, 
                                        config.scenario.duration_s + 1.0, fcd_path));
     const std::string route = resolve_route(config.scenario.route_id);
 
-    // 1. Vehicle types of our own, so any scenario with a route works.
-    libsumo::VehicleType::copy("DEFAULT_VEHTYPE", kTypeAv);
-    libsumo::VehicleType::copy("DEFAULT_VEHTYPE", kTypeHdv);
-    for (const char* type : {kTypeAv, kTypeHdv}) {
-      libsumo::VehicleType::setLength(type, vp.length_m);
-      libsumo::VehicleType::setWidth(type, vp.width_m);
-      libsumo::VehicleType::setMinGap(type, 2.5);
-      libsumo::VehicleType::setEmergencyDecel(type, 9.0);
-      libsumo::VehicleType::setMaxSpeed(type, 70.0);
-    }
-    libsumo::VehicleType::setColor(kTypeAv, libsumo::TraCIColor(255, 0, 0, 255));
-
-    // 2. Insert the encounter and background vehicles.
-    std::map<std::string, Tracked> tracked;
-    auto track = [&](const std::string& id, Role role, const EpisodeSpec::Driver& driver) {
-      Tracked t;
-      t.id = id;
-      t.role = role;
-      t.length_m = vp.length_m;
-      t.width_m = vp.width_m;
-      t.driver = driver;
-      tracked.emplace(id, t);
-    };
-    add_vehicle(kEgoId, route, av_mode ? kTypeAv : kTypeHdv, spec.ego_lane, spec.ego_start_s_m, vp.length_m,
-                spec.ego_speed_mps);
-    if (av_mode) {
-      libsumo::Vehicle::setSpeedMode(kEgoId, 0);
-      libsumo::Vehicle::setLaneChangeMode(kEgoId, 0);
-      track(kEgoId, Role::kAv, {});
-    } else {
-      apply_driver(kEgoId, spec.ego_driver);
-      libsumo::Vehicle::setLaneChangeMode(kEgoId, 512 + 4);
-      track(kEgoId, Role::kHdv, spec.ego_driver);
-    }
-    add_vehicle(kTargetId, route, kTypeHdv, spec.target_lane, spec.target_start_s_m, vp.length_m,
-                spec.target_speed_mps);
-    apply_driver(kTargetId, spec.target_driver);
-    // Cooperative changes only, TraCI requests executed when SUMO judges them safe, speed adapted to find a gap.
-    libsumo::Vehicle::setLaneChangeMode(kTargetId, 512 + 4);
-    track(kTargetId, Role::kHdv, spec.target_driver);
-    for (const auto& b : spec.background) {
-      add_vehicle(b.id, route, kTypeHdv, b.lane, b.start_s_m, vp.length_m, b.speed_mps);
-      apply_driver(b.id, b.driver);
-      libsumo::Vehicle::setColor(b.id, libsumo::TraCIColor(160, 160, 160, 255));
-      track(b.id, Role::kBackground, b.driver);
-    }
-    libsumo::Simulation::step();
-    {
-      const auto present = libsumo::Vehicle::getIDList();
-      const std::set<std::string> ids(present.begin(), present.end());
-      for (const char* id : {kEgoId, kTargetId}) {
-        if (ids.count(id) == 0) {
-          throw std::runtime_error(std::string("SUMO could not insert '") + id + "' at its start position");
-        }
-      }
-      for (const auto& b : spec.background) {  // blocked background vehicles are dropped, not fatal
-        if (ids.count(b.id) == 0) {
-          libsumo::Vehicle::remove(b.id);
-          tracked.erase(b.id);
-        }
-      }
-      for (auto& [id, t] : tracked) {
-        t.base_min_gap_m = libsumo::Vehicle::getMinGap(id);
-      }
-    }
+    std::map<std::string, Tracked> tracked = insert_vehicles(config, spec, av_mode, route);
 
     // 3. The AV's plant starts where SUMO inserted it.
     vehicle::State av;
@@ -498,6 +508,7 @@ EpisodeResult run_episode(const SimConfig& config, int index, AvPolicy* policy, 
 
       // Collisions and proximity: our boxes every step; SUMO's list as a cross-check.
       std::vector<std::pair<std::string, OrientedBox>> boxes;
+      boxes.reserve(observed.size());
       for (const auto& [id, o] : observed) {
         boxes.push_back({id, {o.x_m, o.y_m, o.heading_rad, o.length_m, o.width_m}});
       }
@@ -508,7 +519,14 @@ EpisodeResult run_episode(const SimConfig& config, int index, AvPolicy* policy, 
           if (pair_is_encounter) {
             result.min_distance_m = std::min(result.min_distance_m, box_distance_m(boxes[i].second, boxes[j].second));
           }
-          if (boxes_overlap(boxes[i].second, boxes[j].second)) {
+          const OrientedBox& a = boxes[i].second;
+          const OrientedBox& b = boxes[j].second;
+          // Boxes whose circumscribed circles are apart cannot overlap: skip the exact test.
+          const double reach = 0.5 * (std::hypot(a.length_m, a.width_m) + std::hypot(b.length_m, b.width_m));
+          if (std::abs(a.x_m - b.x_m) > reach || std::abs(a.y_m - b.y_m) > reach) {
+            continue;
+          }
+          if (boxes_overlap(a, b)) {
             auto key = std::minmax(boxes[i].first, boxes[j].first);
             if (collided_pairs.insert(key).second) {
               result.collisions.push_back({t, key.first, key.second, false, true});
@@ -651,6 +669,65 @@ EpisodeResult run_episode(const SimConfig& config, int index, AvPolicy* policy, 
     result.reason = e.what();
   }
   return result;
+}
+
+int run_bare_episode(const SimConfig& config, int index) {
+  const RoadGeometry road = load_road(config);
+  const EpisodeSpec spec = sample_episode(config, road, index);
+  SumoSession session(sumo_arguments(config.scenario.sumocfg, config.scenario.step_length_s, spec.sumo_seed,
+                                     spec.lane_change_duration_s, config.scenario.duration_s + 1.0, ""));
+  const std::string route = resolve_route(config.scenario.route_id);
+  insert_vehicles(config, spec, false, route);
+  int steps = 1;
+  bool requested = false;
+  while (libsumo::Simulation::getTime() < config.scenario.duration_s - 1e-9) {
+    const double t = libsumo::Simulation::getTime();
+    if (!requested && t >= std::min(spec.ego_trigger_s, spec.target_trigger_s)) {
+      libsumo::Vehicle::changeLane(kTargetId, spec.target_target_lane, config.encounter.lane_change_request_s);
+      libsumo::Vehicle::changeLane(kEgoId, spec.ego_target_lane, config.encounter.lane_change_request_s);
+      requested = true;
+    }
+    libsumo::Simulation::step();
+    ++steps;
+  }
+  return steps;
+}
+
+std::string episode_routes_xml(const SimConfig& config, int index) {
+  const RoadGeometry road = load_road(config);
+  const EpisodeSpec spec = sample_episode(config, road, index);
+  std::string route_edges;
+  {
+    SumoSession session(sumo_arguments(config.scenario.sumocfg, config.scenario.step_length_s, 0, 3.0, 1.0, ""));
+    for (const auto& e : libsumo::Route::getEdges(resolve_route(config.scenario.route_id))) {
+      route_edges += (route_edges.empty() ? "" : " ") + e;
+    }
+  }
+  const double length = config.vehicle.length_m;
+  std::string xml =
+      "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<!-- " + spec.name +
+      " of an iaplan run: initial conditions only -->\n<routes>\n    <route id=\"iaplan_route\" edges=\"" +
+      route_edges + "\"/>\n";
+  auto vehicle = [&](const std::string& id, const EpisodeSpec::Driver& d, int lane, double s, double speed) {
+    char buf[1024];
+    std::snprintf(buf, sizeof buf,
+                  "    <vType id=\"t_%s\" length=\"%.2f\" width=\"%.2f\" minGap=\"2.5\" speedFactor=\"%.4f\" "
+                  "sigma=\"%.4f\" tau=\"%.4f\" accel=\"%.4f\" decel=\"%.4f\" emergencyDecel=\"9.0\" "
+                  "lcAssertive=\"%.4f\" lcCooperative=\"%.4f\"/>\n"
+                  "    <vehicle id=\"%s\" type=\"t_%s\" route=\"iaplan_route\" depart=\"0\" departLane=\"%d\" "
+                  "departPos=\"%.3f\" departSpeed=\"%.3f\"/>\n",
+                  id.c_str(), length, config.vehicle.width_m, d.speed_factor, d.sigma, d.tau_s, d.accel_mps2,
+                  d.decel_mps2, d.lc_assertive, d.lc_cooperative, id.c_str(), id.c_str(), lane, s + 0.5 * length,
+                  speed);
+    xml += buf;
+  };
+  vehicle(kEgoId, spec.ego_driver, spec.ego_lane, spec.ego_start_s_m, spec.ego_speed_mps);
+  vehicle(kTargetId, spec.target_driver, spec.target_lane, spec.target_start_s_m, spec.target_speed_mps);
+  for (const auto& b : spec.background) {
+    vehicle(b.id, b.driver, b.lane, b.start_s_m, b.speed_mps);
+  }
+  xml += "</routes>\n";
+  return xml;
 }
 
 }  // namespace iaplan::sim

@@ -89,6 +89,15 @@ EpisodeResult run_episode(const SimConfig& config, int index, AvPolicy* policy, 
 /// The scenario's road geometry (loads SUMO once; cached per scenario path in this process).
 RoadGeometry load_road(const SimConfig& config);
 
+/// Benchmark baseline: the same episode's SUMO load, insertion and lane-change requests in hdv_hdv mode,
+/// stepped for the episode's duration with no observation, logging or checks. Returns the steps taken.
+int run_bare_episode(const SimConfig& config, int index);
+
+/// A SUMO route file that inserts the episode's vehicles (route, lanes, positions, speeds and each
+/// driver's parameters) at t = 0, for running the same start in plain `sumo` or sumo-gui. No lane-change
+/// triggers (those need TraCI).
+std::string episode_routes_xml(const SimConfig& config, int index);
+
 /// SUMO's version string, e.g. "1.15.0".
 std::string sumo_version();
 
