@@ -1,0 +1,53 @@
+#pragma once
+// Error-ellipse geometry (paper Section III-C, Eqs. 7–8; DESIGN.md §7). Works in any Cartesian 2-D frame; the
+// planner uses the road-aligned predictor frame (first coordinate s, second d, metres).
+
+#include "iaplan/common/prediction.hpp"
+
+namespace iaplan::uq {
+
+/// A point or direction in a 2-D Cartesian frame [m].
+struct Vec2 {
+  double x = 0.0;
+  double y = 0.0;
+};
+
+/// An ellipse: centre, semi-axes (semi_major_m ≥ semi_minor_m ≥ 0) and the angle of the major axis from the
+/// frame's first axis, counter-clockwise, in (−π/2, π/2] [rad]. Semi-axes of zero are allowed (a segment or a
+/// point: the prediction is treated as exact in that direction).
+struct Ellipse {
+  Vec2 centre;
+  double semi_major_m = 0.0;
+  double semi_minor_m = 0.0;
+  double angle_rad = 0.0;
+};
+
+/// The χ² quantile with two degrees of freedom for a confidence level p ∈ (0, 1): F = −2 ln(1 − p)
+/// (0.95 → 5.991). The paper's Eq. (7) right-hand side.
+double chi_square_2dof(double confidence);
+
+/// The confidence ellipse of a 2-D Gaussian error with covariance `cov` [m²] centred at `centre`: semi-axes
+/// √(F η₁), √(F η₂) with η₁ ≥ η₂ the eigenvalues of cov and F = chi_square_2dof(confidence) (Eq. 7), rotated
+/// by the major eigenvector's angle computed with atan2 (Eq. 8 without the quadrant ambiguity).
+/// Precondition: finite entries, confidence ∈ (0, 1). Slightly negative eigenvalues (a covariance that is
+/// positive semi-definite only up to rounding) are clamped to zero.
+Ellipse ellipse_from_covariance(const Covariance2& cov, double confidence, Vec2 centre = {});
+
+/// Whether p lies inside the ellipse or on its boundary (a degenerate ellipse contains its segment/point).
+bool contains(const Ellipse& e, Vec2 p);
+
+/// The point of the ellipse's boundary closest to p, for p inside or outside (Eberly, "Distance from a point
+/// to an ellipse", robust bisection on the root of the Lagrange condition). Always finite.
+Vec2 nearest_point_on_boundary(const Ellipse& e, Vec2 p);
+
+/// The point of the filled ellipse closest to p: p itself when inside, else nearest_point_on_boundary.
+Vec2 nearest_point(const Ellipse& e, Vec2 p);
+
+/// Distance from p to the filled ellipse [m]; 0 inside.
+double distance_to_ellipse(const Ellipse& e, Vec2 p);
+
+/// Distance from the centre to the boundary along the direction `direction_rad` (frame angle) [m]: the
+/// paper's L_ell when the direction points from the HDV's predicted position to the AV.
+double radius_in_direction(const Ellipse& e, double direction_rad);
+
+}  // namespace iaplan::uq

@@ -1,0 +1,1 @@
+iaplan_library(uq SOURCES ellipse.cpp DEPS iaplan::common)

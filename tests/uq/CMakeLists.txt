@@ -1,0 +1,1 @@
+iaplan_test(test_uq SOURCES test_ellipse.cpp DEPS iaplan::uq)
