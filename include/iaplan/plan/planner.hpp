@@ -1,0 +1,160 @@
+#pragma once
+// The candidate lane-change planner (paper Section IV-A/B, DESIGN.md §8). One call is one planning cycle:
+//   1. generate candidates in the road-aligned frame (quintic lateral × jerk-limited speed profiles,
+//      optional start delays, lane keeping, braking fallback);
+//   2. predict each HDV's response to every candidate (one batched predictor call per HDV);
+//   3. check the constraints (side slip, Eq. 9 in the brief's numbering; distance with error ellipse, Eq. 10);
+//   4. evaluate the indicators (O_saf, O_sta, O_com), all costs;
+//   5. rank the feasible candidates by TOPSIS; fall back to braking when none is feasible;
+//   6. map the chosen candidate to the world frame as the MPC reference.
+// Everything before step 6 is in the predictor frame (s along the road from the AV, d left of the reference
+// line); only step 6 uses the ReferenceLine.
+
+#include "iaplan/common/prediction.hpp"
+#include "iaplan/plan/reference_line.hpp"
+#include "iaplan/plan/trajectory.hpp"
+#include "iaplan/vehicle/bicycle.hpp"
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace iaplan::config {
+class Section;
+}
+
+namespace iaplan::plan {
+
+struct PlannerConfig {
+  std::vector<double> lane_change_times_s{4.5};                   ///< lateral manoeuvre durations T
+  std::vector<double> target_speed_offsets_mps{-4, -2, 0, 2, 4};  ///< speed grid relative to the current speed
+  std::vector<double> start_delays_s{0.0, 1.0};                   ///< lane-change start delays
+  double max_accel_mps2 = 2.0;                                    ///< a_x,max of the speed profiles (both signs)
+  double max_jerk_mps3 = 2.0;                                     ///< G_max of the speed profiles
+  double braking_decel_mps2 = 4.0;                                ///< braking fallback deceleration
+  double braking_jerk_mps3 = 8.0;                                 ///< braking fallback jerk
+  double reference_step_s = 0.1;         ///< MPC reference sampling; must divide the predictor step 0.2 s
+  double side_slip_coefficient = 0.02;   ///< c in |β| ≤ |atan(c μ g)| (paper: 0.02)
+  double safe_distance_m = 2.0;          ///< S_saf: clearance between the vehicle boxes beyond L_ell
+  bool use_uncertainty = true;           ///< false: L_ell = 0 and O_saf uses the predicted centre
+  double ellipse_confidence = 0.95;      ///< confidence of the error ellipses (χ²₂ quantile)
+  double zeta_longitudinal_1pm2 = 0.01;  ///< ζ1 of O_saf
+  double zeta_lateral_1pm2 = 0.5;        ///< ζ2 of O_saf
+  double weight_safety = 0.5;            ///< TOPSIS weight of O_saf
+  double weight_stability = 0.25;        ///< TOPSIS weight of O_sta
+  double weight_comfort = 0.25;          ///< TOPSIS weight of O_com
+  /// TOPSIS weight of our optional fourth criterion O_eff (not in the paper; 0 reproduces the paper).
+  double weight_efficiency = 0.0;
+};
+
+/// Reads the `planner:` section. Errors (unknown keys, ranges, reference_step_s not dividing 0.2 s, all TOPSIS
+/// weights zero, empty grids) are collected in the document.
+void load(config::Section section, PlannerConfig& config);
+
+/// One HDV the AV must respect: the predictor's scene for this AV–HDV pair and the HDV's footprint.
+struct HdvInput {
+  PredictionScene scene;
+  double length_m = 4.5;
+  double width_m = 1.8;
+};
+
+/// Planner input, in the predictor frame (AV at s = 0 now).
+struct PlannerInput {
+  RoadState av;                                 ///< AV now: s (normally 0), d, ds/dt, dd/dt
+  double av_accel_s_mps2 = 0.0;                 ///< d²s/dt²
+  double av_accel_d_mps2 = 0.0;                 ///< d²d/dt²
+  double current_lane_centre_d_m = 0.0;         ///< lane-keeping target
+  std::vector<double> target_lane_centres_d_m;  ///< lanes the AV may change to (empty: keep lane only)
+  double speed_limit_mps = 30.0;                ///< upper bound of the target-speed grid
+  double desired_speed_mps = 30.0;              ///< speed O_eff measures against
+  double origin_arc_length_m = 0.0;             ///< reference-line arc length of the predictor frame's origin
+  std::vector<HdvInput> hdvs;
+};
+
+enum class CandidateKind { kLaneKeep, kLaneChange, kBraking };
+
+/// Why a candidate was rejected; the first violated check in this order.
+enum class RejectionReason {
+  kNone,
+  kSideSlip,        ///< |β_m| > |atan(c μ g)| at some sample
+  kSafetyDistance,  ///< S < L_ell + S_saf against some HDV at some sample
+  kNoPrediction,    ///< the predictor failed, so safety could not be checked
+};
+inline constexpr int kRejectionReasonCount = 4;
+const char* to_string(RejectionReason reason);
+const char* to_string(CandidateKind kind);
+
+/// The three TOPSIS criteria of Section IV-B, all costs (lower is better).
+struct Indicators {
+  double safety = 0.0;      ///< O_saf = Σ_m Σ_HDV exp(−(ζ1 Δs² + ζ2 Δd²)) to the nearest ellipse point
+  double stability = 0.0;   ///< O_sta = Σ_m β_m² [rad²]
+  double comfort = 0.0;     ///< O_com = Σ_m Δθ_m² [rad²], Δθ_m heading change between 5 Hz samples
+  double efficiency = 0.0;  ///< O_eff = Σ_m (v_m − v_desired)² [m²/s²] (ours; weight 0 by default)
+};
+
+struct Candidate {
+  CandidateKind kind = CandidateKind::kLaneKeep;
+  double target_d_m = 0.0;
+  double target_speed_mps = 0.0;
+  double start_delay_s = 0.0;
+  double lateral_time_s = 0.0;
+  SpeedProfile longitudinal{0.0, 0.0, 0.0, 1.0, 1.0};
+  QuinticLateral lateral{0.0, 0.0, 0.0, 0.0, 1.0};
+  PlanPath path{};  ///< positions at t = 0.2 … 5.0 s, sent to the predictor
+  Indicators indicators;
+  double max_abs_side_slip_rad = 0.0;
+  double min_distance_margin_m = 0.0;  ///< min over samples and HDVs of S − (L_ell + S_saf); < 0 violates
+  RejectionReason rejection = RejectionReason::kNone;
+  double closeness = 0.0;  ///< TOPSIS closeness among the feasible candidates (0 if not ranked)
+  bool feasible() const { return rejection == RejectionReason::kNone; }
+};
+
+/// One MPC reference sample in the world frame.
+struct ReferencePoint {
+  double t_s = 0.0;
+  double x_m = 0.0;
+  double y_m = 0.0;
+  double heading_rad = 0.0;  ///< direction of travel (CCW from +x)
+  double speed_mps = 0.0;
+  double curvature_1pm = 0.0;
+  double s_m = 0.0;  ///< predictor frame
+  double d_m = 0.0;
+};
+
+enum class PlannerStatus {
+  kOk,                ///< a feasible candidate was chosen by TOPSIS
+  kFallbackBraking,   ///< no regular candidate was feasible: the braking candidate is the reference
+  kPredictionFailed,  ///< a prediction failed or was malformed: braking, unchecked
+  kInvalidInput,      ///< non-finite or inconsistent input: braking from the given state, unchecked
+};
+const char* to_string(PlannerStatus status);
+
+struct PlannerResult {
+  PlannerStatus status = PlannerStatus::kOk;
+  std::string message;
+  std::vector<Candidate> candidates;  ///< in generation order; the braking fallback is last
+  int chosen = -1;
+  int feasible_count = 0;                                     ///< feasible regular (non-braking) candidates
+  std::array<int, kRejectionReasonCount> rejection_counts{};  ///< indexed by RejectionReason
+  std::vector<PredictionResult> predictions;                  ///< one per HDV
+  std::vector<ReferencePoint> reference;                      ///< chosen candidate, t = 0 … 5 s at reference_step_s
+};
+
+/// One planning cycle (see the file comment). Deterministic in its inputs; never throws for run-time
+/// failures: a failed prediction or invalid input gives the braking candidate with the matching status.
+/// Preconditions: `config` valid (as after load()); the ReferenceLine covers the origin.
+PlannerResult plan_cycle(const PlannerInput& input, const HdvPredictor& predictor, const ReferenceLine& reference_line,
+                         const PlannerConfig& config, const vehicle::VehicleParams& vehicle);
+
+/// Samples a candidate at time t [s] in the predictor frame (used for the reference and by tests).
+struct CandidateState {
+  double s_m = 0.0;
+  double d_m = 0.0;
+  double vs_mps = 0.0;
+  double vd_mps = 0.0;
+  double as_mps2 = 0.0;
+  double ad_mps2 = 0.0;
+};
+CandidateState sample(const Candidate& candidate, double t_s);
+
+}  // namespace iaplan::plan

@@ -1,0 +1,434 @@
+#include "iaplan/plan/planner.hpp"
+
+#include "iaplan/config/reader.hpp"
+#include "iaplan/plan/topsis.hpp"
+#include "iaplan/uq/ellipse.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace iaplan::plan {
+namespace {
+
+constexpr double kHorizon_s = kHorizonPoints * kPredictorStep_s;
+constexpr double kAtRestLateral = 0.05;  // |ḋ| [m/s] and |d̈| [m/s²] below which a start delay is allowed
+
+bool finite(const RoadState& s) {
+  return std::isfinite(s.s_m) && std::isfinite(s.d_m) && std::isfinite(s.vs_mps) && std::isfinite(s.vd_mps);
+}
+
+// Half-extent of a road-aligned box (half length hl, half width hw) along the unit direction (c, s).
+double box_support_m(double hl, double hw, double c, double s) {
+  const double ac = std::abs(c);
+  const double as = std::abs(s);
+  if (ac < 1e-12) {
+    return hw;
+  }
+  if (as < 1e-12) {
+    return hl;
+  }
+  return std::min(hl / ac, hw / as);
+}
+
+// Path curvature from the road-frame kinematics: road curvature plus the curvature of the (s, d) curve.
+double path_curvature_1pm(const CandidateState& k, double road_curvature_1pm) {
+  const double v2 = k.vs_mps * k.vs_mps + k.vd_mps * k.vd_mps;
+  if (v2 < 1e-6) {
+    return road_curvature_1pm;
+  }
+  return road_curvature_1pm + (k.vs_mps * k.ad_mps2 - k.vd_mps * k.as_mps2) / (v2 * std::sqrt(v2));
+}
+
+Candidate make_candidate(CandidateKind kind, const PlannerInput& in, double target_d, double target_speed, double delay,
+                         double lateral_time, double accel, double jerk) {
+  Candidate c;
+  c.kind = kind;
+  c.target_d_m = target_d;
+  c.target_speed_mps = target_speed;
+  c.start_delay_s = delay;
+  c.lateral_time_s = lateral_time;
+  c.longitudinal = SpeedProfile(std::max(0.0, in.av.vs_mps), in.av_accel_s_mps2, target_speed, accel, jerk);
+  c.lateral = QuinticLateral(in.av.d_m, in.av.vd_mps, in.av_accel_d_mps2, target_d, lateral_time, delay);
+  return c;
+}
+
+// Step 1: the candidate set, in a fixed order (lane keeping per speed, then lane changes per target lane,
+// speed, lateral time and delay; braking last; speeds by increasing |offset|). Ties in TOPSIS go to the
+// earliest.
+std::vector<Candidate> generate(const PlannerInput& in, const PlannerConfig& cfg) {
+  // Speeds closest to the current one first, so that ties (equal indicators) keep the current speed.
+  std::vector<double> offsets = cfg.target_speed_offsets_mps;
+  std::stable_sort(offsets.begin(), offsets.end(), [](double a, double b) {
+    return std::abs(a) < std::abs(b) || (std::abs(a) == std::abs(b) && a < b);
+  });
+  std::vector<double> speeds;
+  for (double offset : offsets) {
+    const double v = std::clamp(in.av.vs_mps + offset, 0.0, in.speed_limit_mps);
+    if (std::none_of(speeds.begin(), speeds.end(), [v](double u) { return std::abs(u - v) < 1e-9; })) {
+      speeds.push_back(v);
+    }
+  }
+  const bool at_rest_laterally =
+      std::abs(in.av.vd_mps) < kAtRestLateral && std::abs(in.av_accel_d_mps2) < kAtRestLateral;
+  std::vector<Candidate> out;
+  out.reserve(speeds.size() *
+                  (1 + in.target_lane_centres_d_m.size() * cfg.lane_change_times_s.size() * cfg.start_delays_s.size()) +
+              1);
+  const double keep_time = cfg.lane_change_times_s.front();
+  for (double v : speeds) {
+    out.push_back(make_candidate(CandidateKind::kLaneKeep, in, in.current_lane_centre_d_m, v, 0.0, keep_time,
+                                 cfg.max_accel_mps2, cfg.max_jerk_mps3));
+  }
+  for (double target : in.target_lane_centres_d_m) {
+    for (double v : speeds) {
+      for (double time : cfg.lane_change_times_s) {
+        for (double delay : cfg.start_delays_s) {
+          if (delay > 0.0 && !at_rest_laterally) {
+            continue;
+          }
+          out.push_back(make_candidate(CandidateKind::kLaneChange, in, target, v, delay, time, cfg.max_accel_mps2,
+                                       cfg.max_jerk_mps3));
+        }
+      }
+    }
+  }
+  out.push_back(make_candidate(CandidateKind::kBraking, in, in.current_lane_centre_d_m, 0.0, 0.0, keep_time,
+                               cfg.braking_decel_mps2, cfg.braking_jerk_mps3));
+  for (Candidate& c : out) {
+    for (int k = 0; k < kHorizonPoints; ++k) {
+      const CandidateState st = sample(c, (k + 1) * kPredictorStep_s);
+      c.path[k] = {st.s_m, st.d_m};
+    }
+  }
+  return out;
+}
+
+bool prediction_usable(const PredictionResult& p, std::size_t plans, std::string& why) {
+  if (!p.ok()) {
+    why = std::string(to_string(p.status)) + ": " + p.message;
+    return false;
+  }
+  if (p.hdv.size() != plans) {
+    why = "predictor returned " + std::to_string(p.hdv.size()) + " paths for " + std::to_string(plans) + " plans";
+    return false;
+  }
+  if (!p.step_covariance.empty() && static_cast<int>(p.step_covariance.size()) != kHorizonPoints) {
+    why = "predictor returned " + std::to_string(p.step_covariance.size()) + " covariances";
+    return false;
+  }
+  for (const PredictedPath& path : p.hdv) {
+    for (const RoadPoint2& q : path) {
+      if (!std::isfinite(q.s_m) || !std::isfinite(q.d_m)) {
+        why = "non-finite predicted position";
+        return false;
+      }
+    }
+  }
+  for (const Covariance2& c : p.step_covariance) {
+    if (!std::isfinite(c.ss) || !std::isfinite(c.sd) || !std::isfinite(c.dd)) {
+      why = "non-finite covariance";
+      return false;
+    }
+  }
+  return true;
+}
+
+// Steps 3 and 4 for one candidate.
+void evaluate(Candidate& c, int index, const PlannerInput& in, const std::vector<PredictionResult>& predictions,
+              const std::vector<std::vector<uq::Ellipse>>& ellipse_shapes, const ReferenceLine& line,
+              const PlannerConfig& cfg, const vehicle::VehicleParams& veh, double beta_limit) {
+  const double av_hl = 0.5 * veh.length_m;
+  const double av_hw = 0.5 * veh.width_m;
+  double theta_prev = line.evaluate(in.origin_arc_length_m + in.av.s_m).heading_rad +
+                      std::atan2(in.av.vd_mps, std::max(in.av.vs_mps, 0.0));
+  bool slip_ok = true;
+  double margin = std::numeric_limits<double>::infinity();
+  Indicators ind;
+  double max_beta = 0.0;
+  for (int k = 0; k < kHorizonPoints; ++k) {
+    const CandidateState st = sample(c, (k + 1) * kPredictorStep_s);
+    const ReferenceLinePoint road = line.evaluate(in.origin_arc_length_m + st.s_m);
+    const double kappa = path_curvature_1pm(st, road.curvature_1pm);
+    const double speed = std::hypot(st.vs_mps, st.vd_mps);
+    const double beta = vehicle::steady_state_side_slip_rad(kappa, speed, veh);
+    max_beta = std::max(max_beta, std::abs(beta));
+    slip_ok = slip_ok && std::abs(beta) <= beta_limit;
+    ind.stability += beta * beta;
+    ind.efficiency += (speed - in.desired_speed_mps) * (speed - in.desired_speed_mps);
+    const double theta = road.heading_rad + std::atan2(st.vd_mps, std::max(st.vs_mps, 0.0));
+    const double dtheta = theta - theta_prev;
+    ind.comfort += dtheta * dtheta;
+    theta_prev = theta;
+
+    for (std::size_t h = 0; h < predictions.size(); ++h) {
+      const RoadPoint2& q = predictions[h].hdv[index][k];
+      const double ds = st.s_m - q.s_m;
+      const double dd = st.d_m - q.d_m;
+      const double dist = std::hypot(ds, dd);
+      const double ux = dist > 0.0 ? ds / dist : 1.0;
+      const double uy = dist > 0.0 ? dd / dist : 0.0;
+      const double gap = dist - box_support_m(av_hl, av_hw, ux, uy) -
+                         box_support_m(0.5 * in.hdvs[h].length_m, 0.5 * in.hdvs[h].width_m, ux, uy);
+      double l_ell = 0.0;
+      double es = ds;
+      double ed = dd;
+      if (!ellipse_shapes[h].empty()) {
+        uq::Ellipse e = ellipse_shapes[h][k];
+        e.centre = {q.s_m, q.d_m};
+        l_ell = uq::radius_in_direction(e, std::atan2(uy, ux));
+        const uq::Vec2 n = uq::nearest_point(e, {st.s_m, st.d_m});
+        es = st.s_m - n.x;
+        ed = st.d_m - n.y;
+      }
+      margin = std::min(margin, gap - (l_ell + cfg.safe_distance_m));
+      ind.safety += std::exp(-(cfg.zeta_longitudinal_1pm2 * es * es + cfg.zeta_lateral_1pm2 * ed * ed));
+    }
+  }
+  c.indicators = ind;
+  c.max_abs_side_slip_rad = max_beta;
+  c.min_distance_margin_m = predictions.empty() ? std::numeric_limits<double>::infinity() : margin;
+  if (!slip_ok) {
+    c.rejection = RejectionReason::kSideSlip;
+  } else if (c.min_distance_margin_m < 0.0) {
+    c.rejection = RejectionReason::kSafetyDistance;
+  }
+}
+
+// Step 6.
+std::vector<ReferencePoint> world_reference(const Candidate& c, const PlannerInput& in, const ReferenceLine& line,
+                                            const PlannerConfig& cfg) {
+  const int n = static_cast<int>(std::lround(kHorizon_s / cfg.reference_step_s));
+  std::vector<ReferencePoint> out(n + 1);
+  for (int i = 0; i <= n; ++i) {
+    const double t = i * cfg.reference_step_s;
+    const CandidateState st = sample(c, t);
+    const double s_line = in.origin_arc_length_m + st.s_m;
+    const ReferenceLinePoint road = line.evaluate(s_line);
+    const WorldPoint w = line.to_world(s_line, st.d_m);
+    const double scale = 1.0 - road.curvature_1pm * st.d_m;  // ds on the offset curve per ds on the line
+    ReferencePoint& r = out[i];
+    r.t_s = t;
+    r.x_m = w.x_m;
+    r.y_m = w.y_m;
+    r.heading_rad = road.heading_rad + std::atan2(st.vd_mps, std::max(st.vs_mps, 0.0) * scale);
+    r.speed_mps = std::hypot(st.vs_mps * scale, st.vd_mps);
+    r.curvature_1pm = path_curvature_1pm(st, road.curvature_1pm);
+    r.s_m = st.s_m;
+    r.d_m = st.d_m;
+  }
+  return out;
+}
+
+bool input_valid(const PlannerInput& in, std::string& why) {
+  if (!finite(in.av) || !std::isfinite(in.av_accel_s_mps2) || !std::isfinite(in.av_accel_d_mps2) ||
+      !std::isfinite(in.current_lane_centre_d_m) || !std::isfinite(in.origin_arc_length_m)) {
+    why = "non-finite AV state";
+    return false;
+  }
+  if (!(in.speed_limit_mps > 0.0) || !std::isfinite(in.speed_limit_mps) || !std::isfinite(in.desired_speed_mps)) {
+    why = "speed limit must be positive";
+    return false;
+  }
+  for (double d : in.target_lane_centres_d_m) {
+    if (!std::isfinite(d)) {
+      why = "non-finite target lane";
+      return false;
+    }
+  }
+  for (const HdvInput& h : in.hdvs) {
+    if (!(h.length_m > 0.0) || !(h.width_m > 0.0)) {
+      why = "HDV footprint must be positive";
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+const char* to_string(RejectionReason reason) {
+  switch (reason) {
+    case RejectionReason::kNone:
+      return "none";
+    case RejectionReason::kSideSlip:
+      return "side_slip";
+    case RejectionReason::kSafetyDistance:
+      return "safety_distance";
+    case RejectionReason::kNoPrediction:
+      return "no_prediction";
+  }
+  return "unknown";
+}
+
+const char* to_string(CandidateKind kind) {
+  switch (kind) {
+    case CandidateKind::kLaneKeep:
+      return "lane_keep";
+    case CandidateKind::kLaneChange:
+      return "lane_change";
+    case CandidateKind::kBraking:
+      return "braking";
+  }
+  return "unknown";
+}
+
+const char* to_string(PlannerStatus status) {
+  switch (status) {
+    case PlannerStatus::kOk:
+      return "ok";
+    case PlannerStatus::kFallbackBraking:
+      return "fallback_braking";
+    case PlannerStatus::kPredictionFailed:
+      return "prediction_failed";
+    case PlannerStatus::kInvalidInput:
+      return "invalid_input";
+  }
+  return "unknown";
+}
+
+CandidateState sample(const Candidate& candidate, double t_s) {
+  const Kinematics1d lon = candidate.longitudinal.at(t_s);
+  const Kinematics1d lat = candidate.lateral.at(t_s);
+  return {lon.position, lat.position, lon.velocity, lat.velocity, lon.acceleration, lat.acceleration};
+}
+
+PlannerResult plan_cycle(const PlannerInput& input, const HdvPredictor& predictor, const ReferenceLine& reference_line,
+                         const PlannerConfig& config, const vehicle::VehicleParams& vehicle) {
+  PlannerResult result;
+  std::string why;
+  if (!input_valid(input, why)) {
+    // Brake from a sanitised state so the caller still gets a usable reference.
+    PlannerInput safe;
+    safe.av.d_m = std::isfinite(input.av.d_m) ? input.av.d_m : 0.0;
+    safe.av.vs_mps = std::isfinite(input.av.vs_mps) ? std::max(0.0, input.av.vs_mps) : 0.0;
+    safe.current_lane_centre_d_m = safe.av.d_m;
+    safe.origin_arc_length_m = std::isfinite(input.origin_arc_length_m) ? input.origin_arc_length_m : 0.0;
+    Candidate brake =
+        make_candidate(CandidateKind::kBraking, safe, safe.av.d_m, 0.0, 0.0, config.lane_change_times_s.front(),
+                       config.braking_decel_mps2, config.braking_jerk_mps3);
+    brake.rejection = RejectionReason::kNoPrediction;
+    result.status = PlannerStatus::kInvalidInput;
+    result.message = why;
+    result.candidates.push_back(brake);
+    result.chosen = 0;
+    result.rejection_counts[static_cast<int>(RejectionReason::kNoPrediction)] = 1;
+    result.reference = world_reference(brake, safe, reference_line, config);
+    return result;
+  }
+
+  // 1. Candidates.
+  result.candidates = generate(input, config);
+  const int braking = static_cast<int>(result.candidates.size()) - 1;
+  std::vector<PlanPath> plans;
+  plans.reserve(result.candidates.size());
+  for (const Candidate& c : result.candidates) {
+    plans.push_back(c.path);
+  }
+
+  // 2. Predictions, one batched call per HDV.
+  bool predictions_ok = true;
+  std::vector<std::vector<uq::Ellipse>> shapes(input.hdvs.size());
+  result.predictions.reserve(input.hdvs.size());
+  for (std::size_t h = 0; h < input.hdvs.size(); ++h) {
+    result.predictions.push_back(predictor.predict(input.hdvs[h].scene, plans));
+    if (!prediction_usable(result.predictions.back(), plans.size(), why)) {
+      predictions_ok = false;
+      result.message = "HDV " + std::to_string(h) + ": " + why;
+      break;
+    }
+    if (config.use_uncertainty && !result.predictions.back().step_covariance.empty()) {
+      for (const Covariance2& cov : result.predictions.back().step_covariance) {
+        shapes[h].push_back(uq::ellipse_from_covariance(cov, config.ellipse_confidence));
+      }
+    }
+  }
+  if (!predictions_ok) {
+    for (Candidate& c : result.candidates) {
+      c.rejection = RejectionReason::kNoPrediction;
+    }
+    result.rejection_counts[static_cast<int>(RejectionReason::kNoPrediction)] =
+        static_cast<int>(result.candidates.size());
+    result.status = PlannerStatus::kPredictionFailed;
+    result.chosen = braking;
+    result.reference = world_reference(result.candidates[braking], input, reference_line, config);
+    return result;
+  }
+
+  // 3–4. Constraints and indicators.
+  const double beta_limit =
+      std::abs(std::atan(config.side_slip_coefficient * vehicle.friction_mu * vehicle::kGravity_mps2));
+  for (int i = 0; i < static_cast<int>(result.candidates.size()); ++i) {
+    evaluate(result.candidates[i], i, input, result.predictions, shapes, reference_line, config, vehicle, beta_limit);
+    ++result.rejection_counts[static_cast<int>(result.candidates[i].rejection)];
+  }
+
+  // 5. TOPSIS among the feasible regular candidates.
+  std::vector<int> feasible;
+  std::vector<std::vector<double>> matrix;
+  for (int i = 0; i < braking; ++i) {
+    const Candidate& c = result.candidates[i];
+    if (c.feasible()) {
+      feasible.push_back(i);
+      matrix.push_back({c.indicators.safety, c.indicators.stability, c.indicators.comfort, c.indicators.efficiency});
+    }
+  }
+  result.feasible_count = static_cast<int>(feasible.size());
+  if (feasible.empty()) {
+    result.status = PlannerStatus::kFallbackBraking;
+    result.message = "no feasible candidate; braking";
+    result.chosen = braking;
+  } else {
+    const TopsisResult ranking =
+        topsis(matrix, {config.weight_safety, config.weight_stability, config.weight_comfort, config.weight_efficiency},
+               {CriterionKind::kCost, CriterionKind::kCost, CriterionKind::kCost, CriterionKind::kCost});
+    for (std::size_t j = 0; j < feasible.size(); ++j) {
+      result.candidates[feasible[j]].closeness = ranking.closeness[j];
+    }
+    result.chosen = feasible[ranking.best];
+  }
+
+  // 6. World-frame reference for the MPC.
+  result.reference = world_reference(result.candidates[result.chosen], input, reference_line, config);
+  return result;
+}
+
+void load(config::Section section, PlannerConfig& c) {
+  using config::Range;
+  section.read("lane_change_times_s", c.lane_change_times_s, Range::positive());
+  section.read("target_speed_offsets_mps", c.target_speed_offsets_mps, Range::closed(-50.0, 50.0));
+  section.read("start_delays_s", c.start_delays_s, Range::closed(0.0, 5.0));
+  section.read("max_accel_mps2", c.max_accel_mps2, Range::positive());
+  section.read("max_jerk_mps3", c.max_jerk_mps3, Range::positive());
+  section.read("braking_decel_mps2", c.braking_decel_mps2, Range::positive());
+  section.read("braking_jerk_mps3", c.braking_jerk_mps3, Range::positive());
+  section.read("reference_step_s", c.reference_step_s, Range{0.0, kPredictorStep_s, true, false});
+  section.read("side_slip_coefficient", c.side_slip_coefficient, Range::positive());
+  section.read("safe_distance_m", c.safe_distance_m, Range::non_negative());
+  section.read("use_uncertainty", c.use_uncertainty);
+  section.read("ellipse_confidence", c.ellipse_confidence, Range{0.0, 1.0, true, true});
+  section.read("zeta_longitudinal_1pm2", c.zeta_longitudinal_1pm2, Range::non_negative());
+  section.read("zeta_lateral_1pm2", c.zeta_lateral_1pm2, Range::non_negative());
+  section.read("weight_safety", c.weight_safety, Range::non_negative());
+  section.read("weight_stability", c.weight_stability, Range::non_negative());
+  section.read("weight_comfort", c.weight_comfort, Range::non_negative());
+  section.read("weight_efficiency", c.weight_efficiency, Range::non_negative());
+  if (c.lane_change_times_s.empty()) {
+    section.error("lane_change_times_s", "a non-empty list of durations");
+  }
+  if (c.target_speed_offsets_mps.empty()) {
+    section.error("target_speed_offsets_mps", "a non-empty list of speed offsets");
+  }
+  if (c.start_delays_s.empty()) {
+    section.error("start_delays_s", "a non-empty list of delays (use [0.0] for none)");
+  }
+  const double ratio = kPredictorStep_s / c.reference_step_s;
+  if (c.reference_step_s > 0.0 && std::abs(ratio - std::round(ratio)) > 1e-9) {
+    section.error("reference_step_s", "a step that divides the predictor step 0.2 s (e.g. 0.1, 0.05)");
+  }
+  if (c.weight_safety + c.weight_stability + c.weight_comfort + c.weight_efficiency <= 0.0) {
+    section.error("weight_safety", "at least one positive TOPSIS weight");
+  }
+}
+
+}  // namespace iaplan::plan

@@ -1,0 +1,130 @@
+#include "iaplan/plan/reference_line.hpp"
+
+#include "iaplan/common/error.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace iaplan::plan {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+double wrap_angle(double a) {
+  while (a > kPi) {
+    a -= 2.0 * kPi;
+  }
+  while (a <= -kPi) {
+    a += 2.0 * kPi;
+  }
+  return a;
+}
+
+}  // namespace
+
+ReferenceLine::ReferenceLine(const std::vector<WorldPoint>& points) {
+  for (const WorldPoint& p : points) {
+    if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m)) {
+      throw InputError("reference line: non-finite point");
+    }
+    if (points_.empty() || std::hypot(p.x_m - points_.back().x_m, p.y_m - points_.back().y_m) >= 1e-3) {
+      points_.push_back(p);
+    }
+  }
+  if (points_.size() < 2) {
+    throw InputError("reference line: need at least two distinct points, got " + std::to_string(points_.size()));
+  }
+  const std::size_t n = points_.size();
+  s_.assign(n, 0.0);
+  seg_heading_.resize(n - 1);
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    const double dx = points_[i + 1].x_m - points_[i].x_m;
+    const double dy = points_[i + 1].y_m - points_[i].y_m;
+    s_[i + 1] = s_[i] + std::hypot(dx, dy);
+    seg_heading_[i] = std::atan2(dy, dx);
+  }
+  vertex_heading_.resize(n);
+  vertex_curvature_.assign(n, 0.0);
+  vertex_heading_[0] = seg_heading_[0];
+  vertex_heading_[n - 1] = seg_heading_[n - 2];
+  for (std::size_t i = 1; i + 1 < n; ++i) {
+    const double turn = wrap_angle(seg_heading_[i] - seg_heading_[i - 1]);
+    vertex_heading_[i] = wrap_angle(seg_heading_[i - 1] + 0.5 * turn);
+    vertex_curvature_[i] = turn / (0.5 * (s_[i + 1] - s_[i - 1]));
+  }
+}
+
+ReferenceLine ReferenceLine::straight(WorldPoint start, double heading_rad, double length_m) {
+  return ReferenceLine(
+      {start, {start.x_m + length_m * std::cos(heading_rad), start.y_m + length_m * std::sin(heading_rad)}});
+}
+
+int ReferenceLine::segment_of(double s_m) const {
+  const auto it = std::upper_bound(s_.begin(), s_.end(), s_m);
+  const int idx = static_cast<int>(it - s_.begin()) - 1;
+  return std::clamp(idx, 0, static_cast<int>(s_.size()) - 2);
+}
+
+ReferenceLinePoint ReferenceLine::evaluate(double s_m) const {
+  ReferenceLinePoint r;
+  const std::size_t last = s_.size() - 1;
+  if (s_m <= 0.0 || s_m >= s_[last]) {
+    const bool at_start = s_m <= 0.0;
+    const WorldPoint& p = at_start ? points_[0] : points_[last];
+    const double h = at_start ? seg_heading_.front() : seg_heading_.back();
+    const double ds = at_start ? s_m : s_m - s_[last];
+    r.x_m = p.x_m + ds * std::cos(h);
+    r.y_m = p.y_m + ds * std::sin(h);
+    r.heading_rad = h;
+    r.curvature_1pm = 0.0;
+    return r;
+  }
+  const int i = segment_of(s_m);
+  const double len = s_[i + 1] - s_[i];
+  const double f = (s_m - s_[i]) / len;
+  r.x_m = points_[i].x_m + f * (points_[i + 1].x_m - points_[i].x_m);
+  r.y_m = points_[i].y_m + f * (points_[i + 1].y_m - points_[i].y_m);
+  r.heading_rad = wrap_angle(vertex_heading_[i] + f * wrap_angle(vertex_heading_[i + 1] - vertex_heading_[i]));
+  r.curvature_1pm = vertex_curvature_[i] + f * (vertex_curvature_[i + 1] - vertex_curvature_[i]);
+  return r;
+}
+
+WorldPoint ReferenceLine::to_world(double s_m, double d_m) const {
+  const ReferenceLinePoint r = evaluate(s_m);
+  return {r.x_m - d_m * std::sin(r.heading_rad), r.y_m + d_m * std::cos(r.heading_rad)};
+}
+
+FrenetPoint ReferenceLine::to_frenet(WorldPoint p) const {
+  FrenetPoint best;
+  double best_dist = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i + 1 < points_.size(); ++i) {
+    const double ux = std::cos(seg_heading_[i]);
+    const double uy = std::sin(seg_heading_[i]);
+    const double dx = p.x_m - points_[i].x_m;
+    const double dy = p.y_m - points_[i].y_m;
+    double along = dx * ux + dy * uy;
+    const double len = s_[i + 1] - s_[i];
+    const bool first = i == 0;
+    const bool last = i + 2 == points_.size();
+    if (!first) {
+      along = std::max(along, 0.0);
+    }
+    if (!last) {
+      along = std::min(along, len);
+    }
+    const double lateral = -dx * uy + dy * ux;
+    const double cx = dx - along * ux;
+    const double cy = dy - along * uy;
+    const double dist = std::hypot(cx, cy);
+    if (dist < best_dist) {
+      best_dist = dist;
+      best.s_m = s_[i] + along;
+      best.d_m = lateral;
+    }
+  }
+  return best;
+}
+
+}  // namespace iaplan::plan

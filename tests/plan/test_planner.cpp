@@ -1,0 +1,260 @@
+#include "iaplan/plan/constant_velocity_predictor.hpp"
+#include "iaplan/plan/planner.hpp"
+
+#include "iaplan/common/error.hpp"
+#include "iaplan/config/reader.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace iaplan::plan {
+namespace {
+
+constexpr double kLane = 3.5;
+
+PredictionScene scene_with_hdv(double s, double d, double vs, double vd = 0.0) {
+  PredictionScene scene;
+  for (int i = 0; i < kHistoryPoints; ++i) {
+    const double t = (i - (kHistoryPoints - 1)) * kPredictorStep_s;
+    scene.hdv_history[i] = {s + vs * t, d + vd * t, vs, vd};
+    scene.hdv_history_valid[i] = true;
+    scene.av_history_valid[i] = true;
+  }
+  return scene;
+}
+
+// AV at 20 m/s in the centre of lane 0 (d = 1.75), may change to lane 1 (d = 5.25).
+PlannerInput base_input(double speed = 20.0) {
+  PlannerInput in;
+  in.av = {0.0, 0.5 * kLane, speed, 0.0};
+  in.current_lane_centre_d_m = 0.5 * kLane;
+  in.target_lane_centres_d_m = {1.5 * kLane};
+  in.speed_limit_mps = 33.0;
+  in.origin_arc_length_m = 100.0;
+  return in;
+}
+
+int count_kind(const PlannerResult& r, CandidateKind kind) {
+  int n = 0;
+  for (const Candidate& c : r.candidates) {
+    n += c.kind == kind;
+  }
+  return n;
+}
+
+const ReferenceLine& straight() {
+  static const ReferenceLine line = ReferenceLine::straight({0.0, 0.0}, 0.0, 2000.0);
+  return line;
+}
+
+TEST(Planner, GeneratesTheCandidateGrid) {
+  const PlannerConfig cfg;  // 5 speeds, delays {0, 1}, one lateral time
+  const ConstantVelocityPredictor cv;
+  const PlannerResult r = plan_cycle(base_input(), cv, straight(), cfg, vehicle::VehicleParams{});
+  EXPECT_EQ(count_kind(r, CandidateKind::kLaneKeep), 5);
+  EXPECT_EQ(count_kind(r, CandidateKind::kLaneChange), 10);
+  EXPECT_EQ(count_kind(r, CandidateKind::kBraking), 1);
+  EXPECT_EQ(r.candidates.back().kind, CandidateKind::kBraking);
+  EXPECT_EQ(r.status, PlannerStatus::kOk);
+  EXPECT_EQ(r.feasible_count, 15);
+  // MPC reference: 0 … 5 s at 0.1 s, starting at the AV (world x = 100 on the straight line).
+  ASSERT_EQ(r.reference.size(), 51u);
+  EXPECT_NEAR(r.reference[0].x_m, 100.0, 1e-9);
+  EXPECT_NEAR(r.reference[0].y_m, 1.75, 1e-9);
+  EXPECT_NEAR(r.reference[0].speed_mps, 20.0, 1e-9);
+  // 5 Hz plan path: every second reference sample.
+  const Candidate& chosen = r.candidates[r.chosen];
+  EXPECT_NEAR(chosen.path[0].s_m + 100.0, r.reference[2].x_m, 1e-9);
+  EXPECT_NEAR(chosen.path[24].d_m, r.reference[50].y_m, 1e-9);
+}
+
+TEST(Planner, NoHdvPrefersLaneKeepingAtConstantSpeed) {
+  // Without traffic the safety indicator is zero for all; keeping the lane at the current speed has zero
+  // side slip and heading change, so it is the ideal point.
+  const PlannerConfig cfg;
+  const ConstantVelocityPredictor cv;
+  const PlannerResult r = plan_cycle(base_input(), cv, straight(), cfg, vehicle::VehicleParams{});
+  const Candidate& c = r.candidates[r.chosen];
+  EXPECT_EQ(c.kind, CandidateKind::kLaneKeep);
+  EXPECT_NEAR(c.target_speed_mps, 20.0, 1e-12);
+  EXPECT_NEAR(c.closeness, 1.0, 1e-12);
+  // With our optional efficiency criterion the AV speeds up towards the desired speed.
+  PlannerConfig eff = cfg;
+  eff.weight_efficiency = 0.5;
+  PlannerInput in = base_input();
+  in.desired_speed_mps = 30.0;
+  const PlannerResult fast = plan_cycle(in, cv, straight(), eff, vehicle::VehicleParams{});
+  EXPECT_EQ(fast.candidates[fast.chosen].kind, CandidateKind::kLaneKeep);
+  EXPECT_NEAR(fast.candidates[fast.chosen].target_speed_mps, 24.0, 1e-12);
+}
+
+TEST(Planner, SlowLeaderMakesLaneChangeTheChoice) {
+  PlannerInput in = base_input();
+  in.hdvs.push_back({scene_with_hdv(30.0, 0.5 * kLane, 12.0)});  // slow car ahead in the AV's lane
+  PlannerConfig cfg;
+  const ConstantVelocityPredictor cv;
+  const PlannerResult r = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+  EXPECT_EQ(r.status, PlannerStatus::kOk);
+  EXPECT_EQ(r.candidates[r.chosen].kind, CandidateKind::kLaneChange);
+  EXPECT_GT(r.rejection_counts[static_cast<int>(RejectionReason::kSafetyDistance)], 0);
+  EXPECT_GT(r.reference.back().y_m, 5.0);
+}
+
+TEST(Planner, AggressiveCandidateRejectedForSideSlip) {
+  PlannerConfig cfg;
+  cfg.lane_change_times_s = {1.0};  // 3.5 m in 1 s at 10 m/s: path curvature ≈ 0.2 1/m
+  cfg.start_delays_s = {0.0};
+  cfg.target_speed_offsets_mps = {0.0};
+  const ConstantVelocityPredictor cv;
+  const PlannerResult r = plan_cycle(base_input(10.0), cv, straight(), cfg, vehicle::VehicleParams{});
+  ASSERT_EQ(r.candidates.size(), 3u);  // keep, change, brake
+  EXPECT_EQ(r.candidates[1].kind, CandidateKind::kLaneChange);
+  EXPECT_EQ(r.candidates[1].rejection, RejectionReason::kSideSlip);
+  EXPECT_GT(r.candidates[1].max_abs_side_slip_rad, std::atan(0.02 * 0.85 * 9.81));
+  EXPECT_TRUE(r.candidates[0].feasible());
+  EXPECT_EQ(r.chosen, 0);
+  EXPECT_EQ(r.rejection_counts[static_cast<int>(RejectionReason::kSideSlip)], 1);
+  // The standard 4.5 s lane change at the same speed is well inside the limit.
+  cfg.lane_change_times_s = {4.5};
+  const PlannerResult ok = plan_cycle(base_input(10.0), cv, straight(), cfg, vehicle::VehicleParams{});
+  EXPECT_TRUE(ok.candidates[1].feasible());
+}
+
+TEST(Planner, ErrorEllipseRejectsCandidateOnlyWithUncertainty) {
+  // HDV in the target lane 12 m ahead at the AV's speed: the lane change ends 12 m behind it (7.5 m between
+  // the boxes). A longitudinal error σ = 3 m gives a 7.3 m semi-axis: 7.5 < 7.3 + S_saf.
+  PlannerInput in = base_input();
+  in.hdvs.push_back({scene_with_hdv(12.0, 1.5 * kLane, 20.0)});
+  PlannerConfig cfg;
+  cfg.target_speed_offsets_mps = {0.0};
+  cfg.start_delays_s = {0.0};
+  const ConstantVelocityPredictor uncertain(std::vector<Covariance2>(kHorizonPoints, Covariance2{9.0, 0.0, 0.04}));
+  cfg.use_uncertainty = false;
+  const PlannerResult without = plan_cycle(in, uncertain, straight(), cfg, vehicle::VehicleParams{});
+  ASSERT_EQ(without.candidates[1].kind, CandidateKind::kLaneChange);
+  EXPECT_TRUE(without.candidates[1].feasible()) << without.candidates[1].min_distance_margin_m;
+  cfg.use_uncertainty = true;
+  const PlannerResult with = plan_cycle(in, uncertain, straight(), cfg, vehicle::VehicleParams{});
+  EXPECT_EQ(with.candidates[1].rejection, RejectionReason::kSafetyDistance);
+  EXPECT_TRUE(with.candidates[0].feasible());
+  EXPECT_EQ(with.chosen, 0);
+  // The ellipse also raises the safety cost of the candidates that stay feasible.
+  EXPECT_GT(with.candidates[0].indicators.safety, without.candidates[0].indicators.safety);
+}
+
+TEST(Planner, MirroredScenarioGivesMirroredChoice) {
+  PlannerInput left = base_input();
+  left.hdvs.push_back({scene_with_hdv(30.0, 0.5 * kLane, 12.0)});
+  left.hdvs.push_back({scene_with_hdv(-25.0, 1.5 * kLane, 24.0, 0.1)});
+  PlannerInput right = left;
+  right.av.d_m = -left.av.d_m;
+  right.current_lane_centre_d_m = -left.current_lane_centre_d_m;
+  right.target_lane_centres_d_m = {-left.target_lane_centres_d_m[0]};
+  right.hdvs[0].scene = scene_with_hdv(30.0, -0.5 * kLane, 12.0);
+  right.hdvs[1].scene = scene_with_hdv(-25.0, -1.5 * kLane, 24.0, -0.1);
+  const PlannerConfig cfg;
+  const ConstantVelocityPredictor cv;
+  const PlannerResult a = plan_cycle(left, cv, straight(), cfg, vehicle::VehicleParams{});
+  const PlannerResult b = plan_cycle(right, cv, straight(), cfg, vehicle::VehicleParams{});
+  ASSERT_EQ(a.candidates.size(), b.candidates.size());
+  EXPECT_EQ(a.chosen, b.chosen);
+  for (std::size_t i = 0; i < a.candidates.size(); ++i) {
+    EXPECT_EQ(a.candidates[i].rejection, b.candidates[i].rejection);
+    EXPECT_NEAR(a.candidates[i].closeness, b.candidates[i].closeness, 1e-9);
+  }
+  for (std::size_t i = 0; i < a.reference.size(); ++i) {
+    EXPECT_NEAR(a.reference[i].y_m, -b.reference[i].y_m, 1e-9);
+    EXPECT_NEAR(a.reference[i].heading_rad, -b.reference[i].heading_rad, 1e-9);
+  }
+}
+
+TEST(Planner, BrakingFallbackWhenNothingIsFeasible) {
+  // A slow car just ahead in the AV's lane and another alongside in the target lane.
+  PlannerInput in = base_input();
+  in.hdvs.push_back({scene_with_hdv(8.0, 0.5 * kLane, 10.0)});
+  in.hdvs.push_back({scene_with_hdv(0.0, 1.5 * kLane, 20.0)});
+  const PlannerConfig cfg;
+  const ConstantVelocityPredictor cv;
+  const PlannerResult r = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+  EXPECT_EQ(r.status, PlannerStatus::kFallbackBraking);
+  EXPECT_EQ(r.feasible_count, 0);
+  EXPECT_EQ(r.candidates[r.chosen].kind, CandidateKind::kBraking);
+  EXPECT_LT(r.reference.back().speed_mps, r.reference.front().speed_mps);
+  int total = 0;
+  for (int n : r.rejection_counts) {
+    total += n;
+  }
+  EXPECT_EQ(total, static_cast<int>(r.candidates.size()));
+}
+
+class FailingPredictor final : public HdvPredictor {
+ public:
+  PredictionResult predict(const PredictionScene&, const std::vector<PlanPath>&) const override {
+    PredictionResult r;
+    r.status = PredictionStatus::kNonFinite;
+    r.message = "NaN in output";
+    return r;
+  }
+  std::string name() const override { return "failing"; }
+};
+
+TEST(Planner, PredictionFailureBrakes) {
+  PlannerInput in = base_input();
+  in.hdvs.push_back({scene_with_hdv(30.0, 0.5 * kLane, 12.0)});
+  const PlannerResult r = plan_cycle(in, FailingPredictor{}, straight(), PlannerConfig{}, vehicle::VehicleParams{});
+  EXPECT_EQ(r.status, PlannerStatus::kPredictionFailed);
+  EXPECT_EQ(r.candidates[r.chosen].kind, CandidateKind::kBraking);
+  EXPECT_NE(r.message.find("NaN"), std::string::npos);
+  EXPECT_FALSE(r.reference.empty());
+}
+
+TEST(Planner, InvalidInputBrakes) {
+  PlannerInput in = base_input();
+  in.av.vs_mps = std::nan("");
+  const ConstantVelocityPredictor cv;
+  const PlannerResult r = plan_cycle(in, cv, straight(), PlannerConfig{}, vehicle::VehicleParams{});
+  EXPECT_EQ(r.status, PlannerStatus::kInvalidInput);
+  ASSERT_EQ(r.reference.size(), 51u);
+  for (const ReferencePoint& p : r.reference) {
+    EXPECT_TRUE(std::isfinite(p.x_m) && std::isfinite(p.speed_mps));
+  }
+}
+
+TEST(Planner, ReferenceFollowsCurvedRoad) {
+  const double radius = 300.0;
+  std::vector<WorldPoint> pts;
+  for (int i = 0; i <= 400; ++i) {
+    const double a = i * 0.005;
+    pts.push_back({radius * std::sin(a), radius - radius * std::cos(a)});
+  }
+  const ReferenceLine arc(pts);
+  PlannerInput in = base_input();
+  in.target_lane_centres_d_m.clear();
+  const ConstantVelocityPredictor cv;
+  const PlannerResult r = plan_cycle(in, cv, arc, PlannerConfig{}, vehicle::VehicleParams{});
+  for (const ReferencePoint& p : r.reference) {
+    EXPECT_NEAR(std::hypot(p.x_m, p.y_m - radius), radius - 1.75, 0.01);
+  }
+  // Lane keeping on the arc has the steady-state side slip of curvature 1/(R − d).
+  EXPECT_GT(r.candidates[r.chosen].max_abs_side_slip_rad, 0.0);
+}
+
+TEST(Planner, ConfigLoadNamesBadKeys) {
+  auto doc = config::Document::from_string(
+      "planner:\n  reference_step_s: 0.07\n  weight_safety: -1\n  lane_change_time_s: 4\n", "p.yaml");
+  PlannerConfig cfg;
+  load(doc.root().section("planner"), cfg);
+  try {
+    doc.finish();
+    FAIL();
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("planner.reference_step_s"), std::string::npos) << m;
+    EXPECT_NE(m.find("planner.weight_safety"), std::string::npos) << m;
+    EXPECT_NE(m.find("planner.lane_change_time_s"), std::string::npos) << m;
+  }
+}
+
+}  // namespace
+}  // namespace iaplan::plan
