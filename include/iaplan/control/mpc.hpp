@@ -1,0 +1,118 @@
+#pragma once
+// The trajectory-tracking MPC of the paper's Section IV-C, Eq. (19) (DESIGN.md §9): a QP on the linear bicycle
+// model (vehicle::linearize + discretize_zoh, linearised about the current state), condensed so that only the
+// inputs and the slacks of the soft state constraints are decision variables, solved by Ipopt (kept out of
+// this header). The controller object holds the previous solution for warm starts and the fallback.
+
+#include "iaplan/vehicle/bicycle.hpp"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace iaplan::config {
+class Section;
+}
+
+namespace iaplan::control {
+
+struct MpcConfig {
+  int horizon_steps = 20;               ///< N_p
+  double step_s = 0.1;                  ///< discretisation step of the prediction
+  double weight_vx = 30.0;              ///< Q1 (Eq. 19a) [1/(m/s)²]
+  double weight_x = 300.0;              ///< Q2 [1/m²]
+  double weight_y = 300.0;              ///< Q3 [1/m²]
+  double weight_ax = 0.5;               ///< R1 [1/(m/s²)²]
+  double weight_steer = 0.1;            ///< R2 [1/rad²]
+  double slack_weight_linear = 1e4;     ///< ρ1 of the soft constraints (exact-penalty part)
+  double slack_weight_quadratic = 1e5;  ///< ρ2 of the soft constraints
+  double deadline_s = 0.02;             ///< wall-clock budget of one solve; past it the fallback is used
+  int max_iterations = 60;
+  double tolerance = 1e-6;           ///< Ipopt `tol`
+  bool warm_start = true;            ///< start from the shifted previous solution
+  double fallback_decel_mps2 = 4.0;  ///< deceleration of the braking fallback (magnitude)
+};
+
+/// Reads the `mpc:` section; errors are collected in the document.
+void load(config::Section section, MpcConfig& config);
+
+/// A reference sample in the world frame: time from now [s], CoG position [m] and speed [m/s] (Eq. 19a
+/// tracks ξ̄ = [vx, x, y]). The controller interpolates linearly at t = k·step_s, k = 1..N_p, and
+/// extrapolates past the last sample along the last segment.
+struct ReferenceSample {
+  double t_s = 0.0;
+  double x_m = 0.0;
+  double y_m = 0.0;
+  double speed_mps = 0.0;
+};
+
+enum class MpcStatus {
+  kSolved,            ///< Ipopt converged (Solve_Succeeded)
+  kSolvedAcceptable,  ///< Ipopt stopped at its "acceptable" tolerances; the solution is used
+  kDeadline,          ///< our wall-clock deadline stopped the solver
+  kMaxIterations,
+  kSolverError,   ///< any other Ipopt status (raw status kept)
+  kInvalidInput,  ///< non-finite state or reference, or fewer than two reference samples
+};
+const char* to_string(MpcStatus status);
+
+enum class FallbackKind {
+  kNone,             ///< the command comes from this solve
+  kShiftedPrevious,  ///< the previous successful input sequence, advanced by the cycles since it was computed
+  kBraking,          ///< no usable previous sequence: brake at fallback_decel, hold the last steering angle
+};
+const char* to_string(FallbackKind kind);
+
+struct MpcResult {
+  MpcStatus status = MpcStatus::kSolved;
+  int raw_status = 0;  ///< Ipopt's ApplicationReturnStatus (0 = Solve_Succeeded); 0 for kInvalidInput
+  std::string message;
+  FallbackKind fallback = FallbackKind::kNone;
+  vehicle::Input command;                 ///< the input to apply now, always within the actuator limits
+  std::vector<vehicle::Input> inputs;     ///< planned u_0 … u_{N_p−1} (solution or fallback sequence)
+  std::vector<vehicle::State> predicted;  ///< linear-model states ξ_1 … ξ_{N_p} for `inputs` (empty if unknown)
+  int iterations = 0;
+  double solve_time_s = 0.0;
+  double cost = 0.0;       ///< Eq. (19a) value including slack penalties (solved cases)
+  double max_slack = 0.0;  ///< largest soft-constraint violation in the solution [rad or rad/s]
+  bool ok() const { return fallback == FallbackKind::kNone; }
+};
+
+/// Counters since construction or reset().
+struct MpcStatistics {
+  int solves = 0;
+  int failures = 0;  ///< solves whose command came from a fallback
+  int fallback_shifted = 0;
+  int fallback_braking = 0;
+  int acceptable = 0;  ///< kSolvedAcceptable results (used, counted)
+};
+
+/// The MPC. Not thread-safe per object; solves of different objects are serialised internally (MUMPS is
+/// not thread-safe). Deterministic given the sequence of calls, except that a solve hitting the wall-clock
+/// deadline depends on timing.
+class MpcController {
+ public:
+  /// Precondition: `config` and `vehicle` valid (as after load()).
+  MpcController(const MpcConfig& config, const vehicle::VehicleParams& vehicle);
+  ~MpcController();
+  MpcController(MpcController&&) noexcept;
+  MpcController& operator=(MpcController&&) noexcept;
+
+  /// One MPC step from the measured plant state (world frame, CoG) towards `reference`. Never throws for
+  /// run-time failures: on a failed or late solve the result carries the status, Ipopt's raw status and
+  /// the fallback that produced the command (see FallbackKind).
+  MpcResult solve(const vehicle::State& state, const std::vector<ReferenceSample>& reference);
+
+  /// Forgets the previous solution (next solve is cold; a failure then brakes).
+  void reset();
+  const MpcStatistics& statistics() const;
+  const MpcConfig& config() const;
+  /// Changes the wall-clock budget of the following solves [s] (0: every solve falls back).
+  void set_deadline_s(double deadline_s);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace iaplan::control

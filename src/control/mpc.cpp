@@ -1,0 +1,303 @@
+#include "iaplan/control/mpc.hpp"
+
+#include "condensed_qp.hpp"
+#include "ipopt_qp_solver.hpp"
+
+#include "iaplan/config/reader.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace iaplan::control {
+namespace {
+
+using vehicle::kInputSize;
+using vehicle::kStateSize;
+
+// Ipopt::ApplicationReturnStatus values (IpReturnCodes_inc.h), kept here so the public header needs none.
+constexpr int kSolveSucceeded = 0;
+constexpr int kSolvedToAcceptableLevel = 1;
+constexpr int kMaximumIterationsExceeded = -1;
+constexpr int kMaximumCpuTimeExceeded = -4;
+
+bool finite(const vehicle::State& s) {
+  return std::isfinite(s.x_m) && std::isfinite(s.y_m) && std::isfinite(s.vx_mps) && std::isfinite(s.vy_mps) &&
+         std::isfinite(s.yaw_rad) && std::isfinite(s.yaw_rate_radps);
+}
+
+// Reference rows [vx, x, y] at t = k·dt, k = 1..N, by linear interpolation (extrapolation past the end).
+bool sample_reference(const std::vector<ReferenceSample>& ref, int n, double dt, Eigen::MatrixXd& out) {
+  if (ref.size() < 2) {
+    return false;
+  }
+  for (std::size_t i = 0; i < ref.size(); ++i) {
+    const ReferenceSample& r = ref[i];
+    if (!std::isfinite(r.t_s) || !std::isfinite(r.x_m) || !std::isfinite(r.y_m) || !std::isfinite(r.speed_mps)) {
+      return false;
+    }
+    if (i > 0 && !(r.t_s > ref[i - 1].t_s)) {
+      return false;
+    }
+  }
+  out.resize(n, 3);
+  std::size_t seg = 0;
+  for (int k = 0; k < n; ++k) {
+    const double t = (k + 1) * dt;
+    while (seg + 2 < ref.size() && ref[seg + 1].t_s < t) {
+      ++seg;
+    }
+    const ReferenceSample& a = ref[seg];
+    const ReferenceSample& b = ref[seg + 1];
+    double w = (t - a.t_s) / (b.t_s - a.t_s);
+    w = std::max(w, 0.0);  // before the first sample: hold it
+    out(k, 0) = a.speed_mps + w * (b.speed_mps - a.speed_mps);
+    out(k, 1) = a.x_m + w * (b.x_m - a.x_m);
+    out(k, 2) = a.y_m + w * (b.y_m - a.y_m);
+    if (t > ref.back().t_s) {
+      out(k, 0) = b.speed_mps;  // speed held past the end, position extrapolated along the last segment
+    }
+  }
+  return true;
+}
+
+vehicle::Input clamp_input(vehicle::Input u, const vehicle::VehicleParams& p) {
+  u.ax_mps2 = std::clamp(u.ax_mps2, p.min_accel_mps2, p.max_accel_mps2);
+  u.steer_rad = std::clamp(u.steer_rad, -p.max_steer_rad, p.max_steer_rad);
+  return u;
+}
+
+}  // namespace
+
+const char* to_string(MpcStatus status) {
+  switch (status) {
+    case MpcStatus::kSolved:
+      return "solved";
+    case MpcStatus::kSolvedAcceptable:
+      return "solved_acceptable";
+    case MpcStatus::kDeadline:
+      return "deadline";
+    case MpcStatus::kMaxIterations:
+      return "max_iterations";
+    case MpcStatus::kSolverError:
+      return "solver_error";
+    case MpcStatus::kInvalidInput:
+      return "invalid_input";
+  }
+  return "unknown";
+}
+
+const char* to_string(FallbackKind kind) {
+  switch (kind) {
+    case FallbackKind::kNone:
+      return "none";
+    case FallbackKind::kShiftedPrevious:
+      return "shifted_previous";
+    case FallbackKind::kBraking:
+      return "braking";
+  }
+  return "unknown";
+}
+
+struct MpcController::Impl {
+  MpcConfig config;
+  vehicle::VehicleParams vehicle;
+  MpcStatistics stats;
+  // Last successful solution and how many solves ago it was computed.
+  bool have_previous = false;
+  QpIterate previous;
+  int cycles_since_previous = 0;
+  vehicle::Input last_command;
+
+  QpIterate warm_start(const CondensedQp& qp) const {
+    QpIterate start;
+    start.z = Eigen::VectorXd::Zero(qp.n_z());
+    if (!have_previous || !config.warm_start || previous.z.size() != qp.n_z()) {
+      return start;
+    }
+    const int n = qp.horizon;
+    const int shift = std::min(cycles_since_previous, n - 1);
+    // Shift by whole stages; repeat the last stage.
+    auto shift_blocks = [n, shift](const Eigen::VectorXd& v, int offset, int block, Eigen::VectorXd& out) {
+      for (int k = 0; k < n; ++k) {
+        const int src = std::min(k + shift, n - 1);
+        out.segment(offset + block * k, block) = v.segment(offset + block * src, block);
+      }
+    };
+    shift_blocks(previous.z, 0, kInputSize, start.z);
+    shift_blocks(previous.z, qp.n_u, kSoftPerStage, start.z);
+    if (previous.has_duals()) {
+      start.z_lower.resize(qp.n_z());
+      start.z_upper.resize(qp.n_z());
+      start.lambda.resize(qp.n_rows());
+      shift_blocks(previous.z_lower, 0, kInputSize, start.z_lower);
+      shift_blocks(previous.z_lower, qp.n_u, kSoftPerStage, start.z_lower);
+      shift_blocks(previous.z_upper, 0, kInputSize, start.z_upper);
+      shift_blocks(previous.z_upper, qp.n_u, kSoftPerStage, start.z_upper);
+      shift_blocks(previous.lambda, 0, 2 * kSoftPerStage, start.lambda);
+    }
+    // Keep the primal start inside the bounds of this problem.
+    for (int i = 0; i < qp.n_u; ++i) {
+      start.z(i) = std::clamp(start.z(i), qp.u_lower(i), qp.u_upper(i));
+    }
+    return start;
+  }
+
+  void fill_prediction(const CondensedQp& qp, const Eigen::VectorXd& u, MpcResult& r) const {
+    const Eigen::VectorXd xs = qp.free_response + qp.Gamma * u;
+    r.predicted.resize(qp.horizon);
+    for (int k = 0; k < qp.horizon; ++k) {
+      r.predicted[k] = vehicle::from_vector(xs.segment<kStateSize>(kStateSize * k));
+    }
+  }
+
+  void fallback(MpcResult& r, const CondensedQp* qp) {
+    ++stats.failures;
+    const int n = config.horizon_steps;
+    if (have_previous && cycles_since_previous < n) {
+      r.fallback = FallbackKind::kShiftedPrevious;
+      ++stats.fallback_shifted;
+      r.inputs.resize(n);
+      for (int k = 0; k < n; ++k) {
+        const int src = std::min(k + cycles_since_previous, n - 1);
+        r.inputs[k] = {previous.z(kInputSize * src), previous.z(kInputSize * src + 1)};
+      }
+    } else {
+      r.fallback = FallbackKind::kBraking;
+      ++stats.fallback_braking;
+      const vehicle::Input brake{-config.fallback_decel_mps2, last_command.steer_rad};
+      r.inputs.assign(n, brake);
+    }
+    for (vehicle::Input& u : r.inputs) {
+      u = clamp_input(u, vehicle);
+    }
+    r.command = r.inputs.front();
+    if (qp != nullptr) {
+      Eigen::VectorXd u(qp->n_u);
+      for (int k = 0; k < n; ++k) {
+        u(kInputSize * k) = r.inputs[k].ax_mps2;
+        u(kInputSize * k + 1) = r.inputs[k].steer_rad;
+      }
+      fill_prediction(*qp, u, r);
+    }
+    ++cycles_since_previous;
+  }
+};
+
+MpcController::MpcController(const MpcConfig& config, const vehicle::VehicleParams& vehicle)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->config = config;
+  impl_->vehicle = vehicle;
+  prepare_ipopt();
+}
+
+MpcController::~MpcController() = default;
+MpcController::MpcController(MpcController&&) noexcept = default;
+MpcController& MpcController::operator=(MpcController&&) noexcept = default;
+
+void MpcController::reset() {
+  impl_->have_previous = false;
+  impl_->previous = QpIterate{};
+  impl_->cycles_since_previous = 0;
+  impl_->last_command = vehicle::Input{};
+  impl_->stats = MpcStatistics{};
+}
+
+const MpcStatistics& MpcController::statistics() const { return impl_->stats; }
+const MpcConfig& MpcController::config() const { return impl_->config; }
+void MpcController::set_deadline_s(double deadline_s) { impl_->config.deadline_s = deadline_s; }
+
+MpcResult MpcController::solve(const vehicle::State& state, const std::vector<ReferenceSample>& reference) {
+  Impl& m = *impl_;
+  const auto t0 = std::chrono::steady_clock::now();
+  ++m.stats.solves;
+  MpcResult r;
+  Eigen::MatrixXd ref;
+  if (!finite(state) || !sample_reference(reference, m.config.horizon_steps, m.config.step_s, ref)) {
+    r.status = MpcStatus::kInvalidInput;
+    r.message = "non-finite state, or reference with fewer than two finite samples at increasing times";
+    m.fallback(r, nullptr);
+    m.last_command = r.command;
+    r.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+  }
+
+  // 1. Condensed QP about the current state.
+  const CondensedQp qp = build_condensed_qp(state, ref, m.config, m.vehicle);
+  // 2. Warm start from the shifted previous solution.
+  const QpIterate start = m.warm_start(qp);
+  // 3. Solve with the remaining time budget.
+  QpSolverOptions options;
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  options.deadline_s = m.config.deadline_s - elapsed;
+  options.max_iterations = m.config.max_iterations;
+  options.tolerance = m.config.tolerance;
+  const QpSolution sol = solve_qp_ipopt(qp, start, options);
+  r.raw_status = sol.raw_status;
+  r.iterations = sol.iterations;
+
+  // 4. Map the status: Solve_Succeeded and Solved_To_Acceptable_Level are used, everything else falls back.
+  bool usable = false;
+  if (sol.raw_status == kSolveSucceeded) {
+    r.status = MpcStatus::kSolved;
+    usable = true;
+  } else if (sol.raw_status == kSolvedToAcceptableLevel) {
+    r.status = MpcStatus::kSolvedAcceptable;
+    ++m.stats.acceptable;
+    usable = true;
+  } else if (sol.deadline_hit || sol.raw_status == kMaximumCpuTimeExceeded) {
+    r.status = MpcStatus::kDeadline;
+    r.message = "wall-clock deadline reached";
+  } else if (sol.raw_status == kMaximumIterationsExceeded) {
+    r.status = MpcStatus::kMaxIterations;
+    r.message = "iteration limit reached";
+  } else {
+    r.status = MpcStatus::kSolverError;
+    r.message = "Ipopt returned status " + std::to_string(sol.raw_status);
+  }
+  if (usable && (sol.iterate.z.size() != qp.n_z() || !sol.iterate.z.allFinite())) {
+    usable = false;
+    r.status = MpcStatus::kSolverError;
+    r.message = "solver returned a non-finite solution";
+  }
+
+  if (usable) {
+    const Eigen::VectorXd u = sol.iterate.z.head(qp.n_u);
+    r.inputs.resize(qp.horizon);
+    for (int k = 0; k < qp.horizon; ++k) {
+      r.inputs[k] = clamp_input({u(kInputSize * k), u(kInputSize * k + 1)}, m.vehicle);
+    }
+    r.command = r.inputs.front();
+    r.cost = sol.objective;
+    r.max_slack = sol.iterate.z.tail(qp.n_s).maxCoeff();
+    m.fill_prediction(qp, u, r);
+    m.previous = sol.iterate;
+    m.have_previous = true;
+    m.cycles_since_previous = 1;
+  } else {
+    m.fallback(r, &qp);
+  }
+  m.last_command = r.command;
+  r.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+void load(config::Section section, MpcConfig& c) {
+  using config::Range;
+  section.read("horizon_steps", c.horizon_steps, Range::closed(1, 200));
+  section.read("step_s", c.step_s, Range{0.0, 1.0, true, false});
+  section.read("weight_vx", c.weight_vx, Range::non_negative());
+  section.read("weight_x", c.weight_x, Range::non_negative());
+  section.read("weight_y", c.weight_y, Range::non_negative());
+  section.read("weight_ax", c.weight_ax, Range::positive());
+  section.read("weight_steer", c.weight_steer, Range::positive());
+  section.read("slack_weight_linear", c.slack_weight_linear, Range::non_negative());
+  section.read("slack_weight_quadratic", c.slack_weight_quadratic, Range::positive());
+  section.read("deadline_s", c.deadline_s, Range::non_negative());
+  section.read("max_iterations", c.max_iterations, Range::closed(1, 10000));
+  section.read("tolerance", c.tolerance, Range::positive());
+  section.read("warm_start", c.warm_start);
+  section.read("fallback_decel_mps2", c.fallback_decel_mps2, Range::positive());
+}
+
+}  // namespace iaplan::control

@@ -1,0 +1,1 @@
+iaplan_test(test_control SOURCES test_mpc.cpp DEPS iaplan::control iaplan::config)
