@@ -35,8 +35,15 @@ std::vector<ReferenceSample> lane_change_reference(double now, double speed, dou
   return ref;
 }
 
+// Correctness tests must not depend on timing: a generous deadline (the deadline has its own test).
+MpcConfig untimed() {
+  MpcConfig c;
+  c.deadline_s = 5.0;
+  return c;
+}
+
 TEST(Mpc, StraightReferenceGivesZeroSteering) {
-  MpcController mpc(MpcConfig{}, VehicleParams{});
+  MpcController mpc(untimed(), VehicleParams{});
   State s;
   s.vx_mps = 20.0;
   const MpcResult r = mpc.solve(s, lane_change_reference(0.0, 20.0, 100.0, 0.0, 4.5));
@@ -49,14 +56,14 @@ TEST(Mpc, StraightReferenceGivesZeroSteering) {
 }
 
 TEST(Mpc, LeftLaneChangeSteersLeftFirst) {
-  MpcController mpc(MpcConfig{}, VehicleParams{});
+  MpcController mpc(untimed(), VehicleParams{});
   State s;
   s.vx_mps = 20.0;
   const MpcResult r = mpc.solve(s, lane_change_reference(0.0, 20.0, 0.0, 3.5, 4.5));
   ASSERT_TRUE(r.ok()) << to_string(r.status);
   EXPECT_GT(r.command.steer_rad, 0.0);
   // A right lane change mirrors it.
-  MpcController right(MpcConfig{}, VehicleParams{});
+  MpcController right(untimed(), VehicleParams{});
   const MpcResult m = right.solve(s, lane_change_reference(0.0, 20.0, 0.0, -3.5, 4.5));
   ASSERT_TRUE(m.ok());
   EXPECT_NEAR(m.command.steer_rad, -r.command.steer_rad, 1e-6);
@@ -73,8 +80,7 @@ struct ClosedLoop {
 // Runs the MPC at 10 Hz on the nonlinear plant for a lane change starting at t = 1 s.
 ClosedLoop run_lane_change(double speed, State start, double duration_s = 8.0) {
   const VehicleParams p;
-  MpcConfig cfg;
-  cfg.deadline_s = 1.0;  // timing must not decide a correctness test
+  MpcConfig cfg = untimed();  // timing must not decide a correctness test
   MpcController mpc(cfg, p);
   ClosedLoop out;
   State s = start;
@@ -119,8 +125,7 @@ TEST(Mpc, TracksLaneChangeOnNonlinearPlantAt20And30) {
 
 TEST(Mpc, LateralVelocityKickStaysSolvable) {
   const VehicleParams p;
-  MpcConfig cfg;
-  cfg.deadline_s = 1.0;
+  MpcConfig cfg = untimed();
   MpcController mpc(cfg, p);
   State s;
   s.vx_mps = 20.0;
@@ -143,8 +148,7 @@ TEST(Mpc, SoftConstraintsKeepHardInfeasibleStateSolvable) {
   // At 10 m/s with vy = 6 m/s the front slip bound of stage 0 would need δ_0 ≥ 0.56 rad > δ_max: with hard
   // state constraints the QP would be infeasible; the slack absorbs the violation.
   const VehicleParams p;
-  MpcConfig cfg;
-  cfg.deadline_s = 1.0;
+  MpcConfig cfg = untimed();
   MpcController mpc(cfg, p);
   State s;
   s.vx_mps = 10.0;
@@ -243,7 +247,7 @@ TEST(Mpc, FallbackEngagesWithZeroDeadline) {
   EXPECT_EQ(a.raw_status, 5);  // Ipopt User_Requested_Stop
   EXPECT_NEAR(a.command.ax_mps2, -cfg.fallback_decel_mps2, 1e-12);
   // With a previous solution: its shifted sequence.
-  mpc.set_deadline_s(1.0);
+  mpc.set_deadline_s(5.0);
   const MpcResult good = mpc.solve(s, ref);
   ASSERT_TRUE(good.ok());
   mpc.set_deadline_s(0.0);
@@ -280,8 +284,7 @@ TEST(Mpc, InvalidInputFallsBack) {
 
 TEST(Mpc, WarmStartGivesSameSolutionAsColdStart) {
   const VehicleParams p;
-  MpcConfig warm_cfg;
-  warm_cfg.deadline_s = 1.0;
+  MpcConfig warm_cfg = untimed();
   MpcConfig cold_cfg = warm_cfg;
   cold_cfg.warm_start = false;
   MpcController warm(warm_cfg, p);
