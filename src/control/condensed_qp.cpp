@@ -61,6 +61,35 @@ Eigen::MatrixXd CondensedQp::hessian() const {
   return h;
 }
 
+CondensedQp select_rows(const CondensedQp& full, const std::vector<int>& rows) {
+  CondensedQp r;
+  r.horizon = full.horizon;
+  r.n_u = full.n_u;
+  r.n_s = static_cast<int>(rows.size());
+  r.H = full.H;
+  r.f = full.f;
+  r.c0 = full.c0;
+  r.G.resize(r.n_s, full.n_u);
+  r.offset.resize(r.n_s);
+  r.bound.resize(r.n_s);
+  r.row_cols.resize(r.n_s);
+  for (int i = 0; i < r.n_s; ++i) {
+    r.G.row(i) = full.G.row(rows[i]);
+    r.offset(i) = full.offset(rows[i]);
+    r.bound(i) = full.bound(rows[i]);
+    r.row_cols[i] = full.row_cols[rows[i]];
+  }
+  r.u_lower = full.u_lower;
+  r.u_upper = full.u_upper;
+  r.rho1 = full.rho1;
+  r.rho2 = full.rho2;
+  r.Gamma = full.Gamma;
+  r.free_response = full.free_response;
+  return r;
+}
+
+Eigen::VectorXd soft_constraint_values(const CondensedQp& qp, const Eigen::VectorXd& u) { return qp.G * u + qp.offset; }
+
 CondensedQp build_condensed_qp(const vehicle::State& state, const Eigen::MatrixXd& reference, const MpcConfig& cfg,
                                const vehicle::VehicleParams& p) {
   const int n = cfg.horizon_steps;

@@ -48,6 +48,13 @@ struct CondensedQp {
   Eigen::MatrixXd hessian() const;   // dense n_z × n_z of the objective
 };
 
+/// The same QP restricted to the soft constraints `rows` (indices into the full list, increasing). Used for
+/// constraint screening: rows far from their bounds are left out and checked after the solve.
+CondensedQp select_rows(const CondensedQp& full, const std::vector<int>& rows);
+
+/// Values G_i u + o_i of all soft constraints of `qp` at inputs u.
+Eigen::VectorXd soft_constraint_values(const CondensedQp& qp, const Eigen::VectorXd& u);
+
 /// Builds the QP for one MPC step. `reference` must hold N rows [vx, x, y] for ξ_1 … ξ_N.
 CondensedQp build_condensed_qp(const vehicle::State& state, const Eigen::MatrixXd& reference, const MpcConfig& config,
                                const vehicle::VehicleParams& vehicle);

@@ -224,17 +224,91 @@ MpcResult MpcController::solve(const vehicle::State& state, const std::vector<Re
 
   // 1. Condensed QP about the current state.
   const CondensedQp qp = build_condensed_qp(state, ref, m.config, m.vehicle);
-  // 2. Warm start from the shifted previous solution.
-  const QpIterate start = m.warm_start(qp);
-  // 3. Solve with the remaining time budget.
-  QpSolverOptions options;
-  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  options.deadline_s = m.config.deadline_s - elapsed;
-  options.max_iterations = m.config.max_iterations;
-  options.tolerance = m.config.tolerance;
-  const QpSolution sol = solve_qp_ipopt(qp, start, options);
+  // 2. Warm start from the shifted previous solution (full size: every soft constraint has a slot).
+  const QpIterate full_start = m.warm_start(qp);
+  // 3. Constraint screening: keep the soft constraints that are near their bounds at the starting point; after
+  //    the solve, add any left-out constraint the solution violates and solve again.
+  std::vector<char> included(qp.n_s, 0);
+  {
+    const Eigen::VectorXd values = soft_constraint_values(qp, full_start.z.head(qp.n_u));
+    for (int i = 0; i < qp.n_s; ++i) {
+      included[i] = std::abs(values(i)) >= m.config.screening_fraction * qp.bound(i);
+    }
+  }
+  QpSolution sol;
+  QpIterate full_solution;
+  for (int round = 0;; ++round) {
+    std::vector<int> rows;
+    for (int i = 0; i < qp.n_s; ++i) {
+      if (included[i]) {
+        rows.push_back(i);
+      }
+    }
+    const CondensedQp reduced = select_rows(qp, rows);
+    QpIterate start;
+    start.z.resize(reduced.n_z());
+    start.z.head(qp.n_u) = full_start.z.head(qp.n_u);
+    const bool duals = full_start.has_duals();
+    if (duals) {
+      start.z_lower.resize(reduced.n_z());
+      start.z_upper.resize(reduced.n_z());
+      start.lambda.resize(reduced.n_rows());
+      start.z_lower.head(qp.n_u) = full_start.z_lower.head(qp.n_u);
+      start.z_upper.head(qp.n_u) = full_start.z_upper.head(qp.n_u);
+    }
+    for (int j = 0; j < reduced.n_s; ++j) {
+      const int i = rows[j];
+      start.z(qp.n_u + j) = full_start.z(qp.n_u + i);
+      if (duals) {
+        start.z_lower(qp.n_u + j) = full_start.z_lower(qp.n_u + i);
+        start.z_upper(qp.n_u + j) = full_start.z_upper(qp.n_u + i);
+        start.lambda(2 * j) = full_start.lambda(2 * i);
+        start.lambda(2 * j + 1) = full_start.lambda(2 * i + 1);
+      }
+    }
+    QpSolverOptions options;
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    options.deadline_s = m.config.deadline_s - elapsed;
+    options.max_iterations = m.config.max_iterations;
+    options.tolerance = m.config.tolerance;
+    sol = solve_qp_ipopt(reduced, start, options);
+    r.iterations += sol.iterations;
+    // Map the reduced solution back to the full layout (left-out constraints: zero slack and multipliers).
+    const QpIterate& red = sol.iterate;
+    if (red.z.size() != reduced.n_z()) {
+      break;
+    }
+    full_solution.z = Eigen::VectorXd::Zero(qp.n_z());
+    full_solution.z_lower = Eigen::VectorXd::Zero(qp.n_z());
+    full_solution.z_upper = Eigen::VectorXd::Zero(qp.n_z());
+    full_solution.lambda = Eigen::VectorXd::Zero(qp.n_rows());
+    full_solution.z.head(qp.n_u) = red.z.head(qp.n_u);
+    full_solution.z_lower.head(qp.n_u) = red.z_lower.head(qp.n_u);
+    full_solution.z_upper.head(qp.n_u) = red.z_upper.head(qp.n_u);
+    for (int j = 0; j < reduced.n_s; ++j) {
+      const int i = rows[j];
+      full_solution.z(qp.n_u + i) = red.z(qp.n_u + j);
+      full_solution.z_lower(qp.n_u + i) = red.z_lower(qp.n_u + j);
+      full_solution.lambda(2 * i) = red.lambda(2 * j);
+      full_solution.lambda(2 * i + 1) = red.lambda(2 * j + 1);
+    }
+    if (sol.raw_status != kSolveSucceeded && sol.raw_status != kSolvedToAcceptableLevel) {
+      break;
+    }
+    const Eigen::VectorXd values = soft_constraint_values(qp, red.z.head(qp.n_u));
+    bool added = false;
+    for (int i = 0; i < qp.n_s; ++i) {
+      if (!included[i] && std::abs(values(i)) > m.config.screening_fraction * qp.bound(i)) {
+        included[i] = 1;
+        added = added || std::abs(values(i)) > qp.bound(i);
+      }
+    }
+    if (!added || round >= 3) {
+      break;
+    }
+  }
+  sol.iterate = full_solution;
   r.raw_status = sol.raw_status;
-  r.iterations = sol.iterations;
 
   // 4. Map the status: Solve_Succeeded and Solved_To_Acceptable_Level are used, everything else falls back.
   bool usable = false;
@@ -297,6 +371,7 @@ void load(config::Section section, MpcConfig& c) {
   section.read("max_iterations", c.max_iterations, Range::closed(1, 10000));
   section.read("tolerance", c.tolerance, Range::positive());
   section.read("warm_start", c.warm_start);
+  section.read("screening_fraction", c.screening_fraction, Range::unit());
   section.read("fallback_decel_mps2", c.fallback_decel_mps2, Range::positive());
 }
 

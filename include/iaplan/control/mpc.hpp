@@ -28,8 +28,12 @@ struct MpcConfig {
   double slack_weight_quadratic = 1e5;  ///< ρ2 of the soft constraints
   double deadline_s = 0.02;             ///< wall-clock budget of one solve; past it the fallback is used
   int max_iterations = 60;
-  double tolerance = 1e-6;           ///< Ipopt `tol`
-  bool warm_start = true;            ///< start from the shifted previous solution
+  double tolerance = 1e-6;  ///< Ipopt `tol`
+  bool warm_start = true;   ///< start from the shifted previous solution
+  /// Constraint screening: a soft constraint enters the QP when its value at the starting point is at least
+  /// this fraction of its bound; left-out constraints violated by the solution are added and the QP solved
+  /// again. 0 keeps every constraint.
+  double screening_fraction = 0.5;
   double fallback_decel_mps2 = 4.0;  ///< deceleration of the braking fallback (magnitude)
 };
 
