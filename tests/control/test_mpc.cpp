@@ -157,6 +157,15 @@ TEST(Mpc, SoftConstraintsKeepHardInfeasibleStateSolvable) {
   EXPECT_TRUE(r.ok()) << to_string(r.status) << " raw " << r.raw_status;
   EXPECT_GT(r.max_slack, 0.01);
   EXPECT_LE(std::abs(r.command.steer_rad), p.max_steer_rad);
+  // Constraint screening (the default) gives the solution of the full QP, here with active soft constraints.
+  MpcConfig all = cfg;
+  all.screening_fraction = 0.0;
+  MpcController full(all, p);
+  const MpcResult f = full.solve(s, lane_change_reference(0.0, 10.0, 100.0, 0.0, 4.5));
+  ASSERT_TRUE(f.ok());
+  EXPECT_NEAR(f.command.steer_rad, r.command.steer_rad, 1e-5);
+  EXPECT_NEAR(f.command.ax_mps2, r.command.ax_mps2, 1e-4);
+  EXPECT_NEAR(f.max_slack, r.max_slack, 1e-5);
 }
 
 TEST(Mpc, CondensedPredictionMatchesModelSimulation) {
