@@ -1,0 +1,53 @@
+#pragma once
+// Configuration of the interaction-aware transformer predictor (DESIGN.md §6): the architecture
+// (`predictor:` section) and the training schedule (`training:` section). Plain structs with defaults;
+// torch stays out of this header.
+
+#include "iaplan/config/reader.hpp"
+
+#include <string>
+#include <vector>
+
+namespace iaplan::predict {
+
+/// Architecture of the predictor. Stored in every model file; a model is rebuilt from it on load.
+struct PredictorConfig {
+  int model_dim = 32;        ///< width of every encoder feature (history, road, V2V, V2R tokens)
+  int attention_heads = 2;   ///< heads of every multi-head attention; must divide model_dim
+  int feedforward_dim = 64;  ///< hidden width of the encoder feed-forward blocks
+  int decoder_hidden = 64;   ///< GRU cell hidden size (h0 is projected to it)
+  int head_hidden = 64;      ///< hidden width of the ReLU head mapping a GRU state to a step ΔX̂
+  int gate_hidden = 32;      ///< hidden width of the sigmoid gate network giving eps
+  double dropout = 0.1;      ///< dropout probability in the encoders (training only)
+  bool plan_input = true;    ///< false: non-interactive ablation, the AV plan input is zeroed
+
+  bool operator==(const PredictorConfig& other) const;
+  bool operator!=(const PredictorConfig& other) const { return !(*this == other); }
+};
+
+/// Optimiser and schedule of `iaplan train`.
+struct TrainingConfig {
+  int epochs = 60;                   ///< maximum number of epochs
+  int batch_size = 64;               ///< samples per optimiser step
+  double learning_rate = 1e-3;       ///< Adam initial learning rate
+  double lr_decay_per_epoch = 0.96;  ///< learning rate multiplied by this after every epoch
+  double weight_decay = 0.0;         ///< Adam L2 penalty
+  double grad_clip_norm = 5.0;       ///< gradient norm clip (0: off)
+  int early_stopping_patience = 8;   ///< stop after this many epochs without a better validation ADE
+  double validation_fraction = 0.2;  ///< share of episodes held out for validation (teacher: 80/20)
+  int threads = 1;                   ///< intra-op threads (1 for a deterministic run)
+};
+
+/// Reads the `predictor:` keys of `section` into `config` (errors are collected in the section's document).
+void read_predictor_config(config::Section section, PredictorConfig& config);
+/// Reads the `training:` keys of `section` into `config`.
+void read_training_config(config::Section section, TrainingConfig& config);
+
+/// The architecture as a JSON object string (stored in model files).
+std::string to_json(const PredictorConfig& config);
+/// Parses what to_json wrote. Throws InputError naming `source` on a malformed or incomplete object.
+PredictorConfig predictor_config_from_json(const std::string& json, const std::string& source);
+/// Human-readable differences `key: a vs b`, empty when equal.
+std::vector<std::string> differences(const PredictorConfig& a, const PredictorConfig& b);
+
+}  // namespace iaplan::predict

@@ -1,0 +1,94 @@
+#pragma once
+// Reader and writer of the on-disk predictor dataset (docs/dataset_format.md: DIR/meta.json +
+// DIR/samples.f32), conversions between a record and the planner-facing PredictionScene, the split by
+// episode, and a synthetic two-vehicle generator for tests and benchmarks.
+
+#include "iaplan/common/prediction.hpp"
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace iaplan::predict {
+
+/// Float offsets of the record fields (docs/dataset_format.md "Record fields").
+namespace layout {
+inline constexpr int kEgoHistory = 0;                                          // 16×4 s, d, vs, vd
+inline constexpr int kTargetHistory = kEgoHistory + kHistoryPoints * 4;        // 16×4
+inline constexpr int kEgoHistoryValid = kTargetHistory + kHistoryPoints * 4;   // 16
+inline constexpr int kTargetHistoryValid = kEgoHistoryValid + kHistoryPoints;  // 16
+inline constexpr int kEgoFuture = kTargetHistoryValid + kHistoryPoints;        // 25×2 s, d
+inline constexpr int kTargetFuture = kEgoFuture + kHorizonPoints * 2;          // 25×2
+inline constexpr int kRoad = kTargetFuture + kHorizonPoints * 2;               // 24×6
+inline constexpr int kRoadFloats = 6;
+inline constexpr int kRoadValid = kRoad + kRoadPoints * kRoadFloats;  // 24
+inline constexpr int kMeta = kRoadValid + kRoadPoints;                // 4
+inline constexpr int kRecordFloats = kMeta + 4;                       // 432
+}  // namespace layout
+
+struct DatasetEpisode {
+  std::string name;
+  std::int64_t first_sample = 0;
+  std::int64_t samples = 0;
+  std::string kind;  ///< "hdv_hdv" or "av_hdv"
+};
+
+/// A whole dataset in memory: `records` holds samples() × layout::kRecordFloats floats.
+struct Dataset {
+  std::vector<DatasetEpisode> episodes;
+  std::vector<float> records;
+  std::string source;  ///< directory it was read from (for messages)
+
+  std::int64_t samples() const { return static_cast<std::int64_t>(records.size()) / layout::kRecordFloats; }
+  const float* record(std::int64_t i) const { return records.data() + i * layout::kRecordFloats; }
+};
+
+/// Reads DIR/meta.json and DIR/samples.f32, checking the format name, version, sampling (16/25/0.2 s/24),
+/// record size, field offsets, the file size and the episode ranges. Throws InputError naming the file
+/// and the problem.
+Dataset read_dataset(const std::filesystem::path& dir);
+
+/// Writes `data` as DIR/meta.json + DIR/samples.f32 (each atomically). `created_by` goes into meta.json.
+void write_dataset(const std::filesystem::path& dir, const Dataset& data, const std::string& created_by);
+
+/// The episodes with the given indices (in that order), records renumbered contiguously.
+Dataset select_episodes(const Dataset& data, const std::vector<int>& episode_indices);
+
+/// Episode indices split into (train, validation) by a seeded shuffle of the `episodes` list.
+/// At least one episode goes to each side when there are two or more.
+struct EpisodeSplit {
+  std::vector<int> train;
+  std::vector<int> validation;
+};
+EpisodeSplit split_episodes(int episode_count, double validation_fraction, std::uint64_t seed);
+
+/// The observation of record `i` as the planner would hand it to a predictor.
+PredictionScene scene_of(const Dataset& data, std::int64_t i);
+/// The ego's future of record `i` (the AV plan input).
+PlanPath ego_future_of(const Dataset& data, std::int64_t i);
+/// The target HDV's actual future of record `i` (the prediction target).
+PredictedPath target_future_of(const Dataset& data, std::int64_t i);
+/// Writes a scene, plan and target future into one record (inverse of the three functions above).
+void write_record(const PredictionScene& scene, const PlanPath& plan, const PredictedPath& target,
+                  const std::array<float, 4>& meta, float* record);
+
+/// Parameters of the synthetic two-vehicle generator.
+struct SyntheticOptions {
+  int episodes = 10;
+  double duration_s = 16.0;  ///< episode length; windows need 3 s of history and 5 s of future
+  std::uint64_t seed = 1;
+  int window_stride = 1;  ///< windows every stride × 0.2 s
+  double lane_width_m = 3.5;
+  int lanes = 3;
+  double speed_limit_mps = 30.0;
+};
+
+/// Two vehicles on a straight multi-lane road at 5 Hz. The ego changes its acceleration at random times
+/// (unpredictable from its history); the target HDV follows the ego's lane-centre at a desired gap with a
+/// linear car-following law and changes lane towards the ego's lane when the ego gets ahead of it, so the
+/// target's future depends on the ego's future: an interaction-aware model can learn what a history-only
+/// model cannot. Deterministic for `options.seed`.
+Dataset make_synthetic_dataset(const SyntheticOptions& options);
+
+}  // namespace iaplan::predict

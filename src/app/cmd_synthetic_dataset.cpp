@@ -1,0 +1,40 @@
+// iaplan synthetic-dataset: a two-vehicle interaction dataset with known dynamics (tests, benchmarks).
+#include "app/command_registry.hpp"
+#include "iaplan/predict/dataset.hpp"
+
+#include <iostream>
+#include <memory>
+#include <string>
+
+namespace iaplan::app {
+namespace {
+
+struct SyntheticArgs {
+  std::string out;
+  predict::SyntheticOptions options;
+  unsigned long long seed = 1;
+};
+
+CommandRegistration reg{
+    "synthetic-dataset", [](CLI::App& app) {
+      auto args = std::make_shared<SyntheticArgs>();
+      auto* cmd = app.add_subcommand("synthetic-dataset",
+                                     "Write a synthetic ego/target dataset in the predictor dataset format");
+      cmd->add_option("--out", args->out, "Dataset directory to write")->required();
+      cmd->add_option("--episodes", args->options.episodes, "Number of episodes")->check(CLI::PositiveNumber);
+      cmd->add_option("--duration", args->options.duration_s, "Episode length [s]")->check(CLI::Range(9.0, 600.0));
+      cmd->add_option("--stride", args->options.window_stride, "Window stride [0.2 s steps]")
+          ->check(CLI::PositiveNumber);
+      cmd->add_option("--seed", args->seed, "Seed");
+      cmd->callback([args] {
+        predict::SyntheticOptions options = args->options;
+        options.seed = args->seed;
+        const predict::Dataset data = predict::make_synthetic_dataset(options);
+        predict::write_dataset(args->out, data, "iaplan synthetic-dataset");
+        std::cerr << "synthetic-dataset: " << data.samples() << " samples in " << data.episodes.size()
+                  << " episodes -> " << args->out << "\n";
+      });
+    }};
+
+}  // namespace
+}  // namespace iaplan::app

@@ -1,0 +1,387 @@
+#include "iaplan/predict/dataset.hpp"
+
+#include "iaplan/common/error.hpp"
+#include "iaplan/common/files.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <numeric>
+#include <random>
+
+namespace iaplan::predict {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+struct FieldSpec {
+  const char* name;
+  std::vector<int> shape;
+  int offset;
+};
+
+const std::vector<FieldSpec>& field_specs() {
+  static const std::vector<FieldSpec> specs = {
+      {"ego_history", {kHistoryPoints, 4}, layout::kEgoHistory},
+      {"target_history", {kHistoryPoints, 4}, layout::kTargetHistory},
+      {"ego_history_valid", {kHistoryPoints}, layout::kEgoHistoryValid},
+      {"target_history_valid", {kHistoryPoints}, layout::kTargetHistoryValid},
+      {"ego_future", {kHorizonPoints, 2}, layout::kEgoFuture},
+      {"target_future", {kHorizonPoints, 2}, layout::kTargetFuture},
+      {"road", {kRoadPoints, layout::kRoadFloats}, layout::kRoad},
+      {"road_valid", {kRoadPoints}, layout::kRoadValid},
+      {"meta", {4}, layout::kMeta},
+  };
+  return specs;
+}
+
+static_assert(layout::kRecordFloats == 432, "record layout must match docs/dataset_format.md");
+
+}  // namespace
+
+Dataset read_dataset(const fs::path& dir) {
+  const fs::path meta_path = dir / "meta.json";
+  const fs::path samples_path = dir / "samples.f32";
+  const std::string meta_name = meta_path.string();
+  if (!fs::is_directory(dir)) {
+    throw InputError("dataset directory '" + dir.string() + "' does not exist");
+  }
+  json meta;
+  try {
+    meta = json::parse(read_file(meta_path));
+  } catch (const json::exception& e) {
+    throw InputError(meta_name + ": not valid JSON: " + e.what());
+  }
+  Dataset data;
+  data.source = dir.string();
+  std::int64_t samples = 0;
+  try {
+    if (meta.at("format").get<std::string>() != "iaplan-dataset") {
+      throw InputError(meta_name + ": 'format' is '" + meta.at("format").get<std::string>() +
+                       "', expected 'iaplan-dataset'");
+    }
+    const int version = meta.at("version").get<int>();
+    if (version != 1) {
+      throw InputError(meta_name + ": unsupported version " + std::to_string(version) + " (this build reads 1)");
+    }
+    const auto expect = [&](const char* key, double value) {
+      if (std::abs(meta.at(key).get<double>() - value) > 1e-9) {
+        throw InputError(meta_name + ": '" + key + "' is " + meta.at(key).dump() + ", this build expects " +
+                         json(value).dump());
+      }
+    };
+    expect("history_points", kHistoryPoints);
+    expect("horizon_points", kHorizonPoints);
+    expect("step_s", kPredictorStep_s);
+    expect("road_points", kRoadPoints);
+    expect("record_floats", layout::kRecordFloats);
+    if (meta.contains("fields")) {
+      for (const auto& spec : field_specs()) {
+        const auto it = std::find_if(meta["fields"].begin(), meta["fields"].end(),
+                                     [&](const json& f) { return f.at("name") == spec.name; });
+        if (it == meta["fields"].end()) {
+          throw InputError(meta_name + ": field '" + spec.name + "' missing from 'fields'");
+        }
+        if (it->at("offset").get<int>() != spec.offset || it->at("shape").get<std::vector<int>>() != spec.shape) {
+          throw InputError(meta_name + ": field '" + spec.name + "' has offset/shape " + it->at("offset").dump() + "/" +
+                           it->at("shape").dump() + ", expected " + std::to_string(spec.offset) + "/" +
+                           json(spec.shape).dump());
+        }
+      }
+    }
+    samples = meta.at("samples").get<std::int64_t>();
+    std::int64_t next = 0;
+    for (const auto& e : meta.at("episodes")) {
+      DatasetEpisode ep;
+      ep.name = e.at("name").get<std::string>();
+      ep.first_sample = e.at("first_sample").get<std::int64_t>();
+      ep.samples = e.at("samples").get<std::int64_t>();
+      ep.kind = e.value("kind", std::string("unknown"));
+      if (ep.first_sample != next || ep.samples < 0) {
+        throw InputError(meta_name + ": episode '" + ep.name + "' starts at sample " + std::to_string(ep.first_sample) +
+                         ", expected " + std::to_string(next) + " (episodes must be contiguous and in order)");
+      }
+      next += ep.samples;
+      data.episodes.push_back(std::move(ep));
+    }
+    if (next != samples) {
+      throw InputError(meta_name + ": episodes cover " + std::to_string(next) + " samples but 'samples' is " +
+                       std::to_string(samples));
+    }
+  } catch (const json::exception& e) {
+    throw InputError(meta_name + ": missing or malformed key: " + e.what());
+  }
+  std::error_code ec;
+  const auto bytes = fs::file_size(samples_path, ec);
+  if (ec) {
+    throw InputError("cannot read dataset file '" + samples_path.string() + "'");
+  }
+  const std::uint64_t expected = static_cast<std::uint64_t>(samples) * layout::kRecordFloats * sizeof(float);
+  if (bytes != expected) {
+    throw InputError(samples_path.string() + ": size " + std::to_string(bytes) + " bytes, expected " +
+                     std::to_string(expected) + " (" + std::to_string(samples) + " records of " +
+                     std::to_string(layout::kRecordFloats) + " float32)");
+  }
+  const std::string raw = read_file(samples_path);
+  data.records.resize(static_cast<std::size_t>(samples) * layout::kRecordFloats);
+  std::memcpy(data.records.data(), raw.data(), raw.size());
+  for (std::size_t i = 0; i < data.records.size(); ++i) {
+    if (!std::isfinite(data.records[i])) {
+      throw InputError(samples_path.string() + ": non-finite value in record " +
+                       std::to_string(i / layout::kRecordFloats) + " at float " +
+                       std::to_string(i % layout::kRecordFloats));
+    }
+  }
+  return data;
+}
+
+void write_dataset(const fs::path& dir, const Dataset& data, const std::string& created_by) {
+  json fields = json::array();
+  for (const auto& spec : field_specs()) {
+    fields.push_back({{"name", spec.name}, {"shape", spec.shape}, {"offset", spec.offset}});
+  }
+  json episodes = json::array();
+  for (const auto& e : data.episodes) {
+    episodes.push_back({{"name", e.name}, {"first_sample", e.first_sample}, {"samples", e.samples}, {"kind", e.kind}});
+  }
+  const json meta = {{"format", "iaplan-dataset"},
+                     {"version", 1},
+                     {"history_points", kHistoryPoints},
+                     {"horizon_points", kHorizonPoints},
+                     {"step_s", kPredictorStep_s},
+                     {"road_points", kRoadPoints},
+                     {"record_floats", layout::kRecordFloats},
+                     {"fields", fields},
+                     {"samples", data.samples()},
+                     {"episodes", episodes},
+                     {"source_logs", data.source},
+                     {"created_by", created_by}};
+  std::string raw(data.records.size() * sizeof(float), '\0');
+  std::memcpy(raw.data(), data.records.data(), raw.size());
+  write_file_atomic(dir / "samples.f32", raw);
+  write_file_atomic(dir / "meta.json", meta.dump(1) + "\n");
+}
+
+Dataset select_episodes(const Dataset& data, const std::vector<int>& episode_indices) {
+  Dataset out;
+  out.source = data.source;
+  for (int idx : episode_indices) {
+    DatasetEpisode ep = data.episodes.at(static_cast<std::size_t>(idx));
+    const auto begin = data.records.begin() + ep.first_sample * layout::kRecordFloats;
+    out.records.insert(out.records.end(), begin, begin + ep.samples * layout::kRecordFloats);
+    ep.first_sample = out.samples() - ep.samples;
+    out.episodes.push_back(std::move(ep));
+  }
+  return out;
+}
+
+EpisodeSplit split_episodes(int episode_count, double validation_fraction, std::uint64_t seed) {
+  std::vector<int> order(static_cast<std::size_t>(episode_count));
+  std::iota(order.begin(), order.end(), 0);
+  std::mt19937_64 rng(seed);
+  // Fisher-Yates with our own index draw: std::shuffle's sequence is library-specific.
+  for (int i = episode_count - 1; i > 0; --i) {
+    const int j = static_cast<int>(rng() % static_cast<std::uint64_t>(i + 1));
+    std::swap(order[i], order[j]);
+  }
+  int n_val = static_cast<int>(std::lround(validation_fraction * episode_count));
+  if (episode_count >= 2) {
+    n_val = std::clamp(n_val, 1, episode_count - 1);
+  } else {
+    n_val = 0;
+  }
+  EpisodeSplit split;
+  split.validation.assign(order.begin(), order.begin() + n_val);
+  split.train.assign(order.begin() + n_val, order.end());
+  std::sort(split.validation.begin(), split.validation.end());
+  std::sort(split.train.begin(), split.train.end());
+  return split;
+}
+
+PredictionScene scene_of(const Dataset& data, std::int64_t i) {
+  const float* r = data.record(i);
+  PredictionScene scene;
+  for (int k = 0; k < kHistoryPoints; ++k) {
+    const float* e = r + layout::kEgoHistory + 4 * k;
+    const float* t = r + layout::kTargetHistory + 4 * k;
+    scene.av_history[k] = {e[0], e[1], e[2], e[3]};
+    scene.hdv_history[k] = {t[0], t[1], t[2], t[3]};
+    scene.av_history_valid[k] = r[layout::kEgoHistoryValid + k] > 0.5f;
+    scene.hdv_history_valid[k] = r[layout::kTargetHistoryValid + k] > 0.5f;
+  }
+  for (int k = 0; k < kRoadPoints; ++k) {
+    const float* p = r + layout::kRoad + layout::kRoadFloats * k;
+    scene.road[k] = {p[0], p[1], p[2], p[3], p[4], p[5], r[layout::kRoadValid + k] > 0.5f};
+  }
+  return scene;
+}
+
+PlanPath ego_future_of(const Dataset& data, std::int64_t i) {
+  const float* r = data.record(i) + layout::kEgoFuture;
+  PlanPath p;
+  for (int k = 0; k < kHorizonPoints; ++k) p[k] = {r[2 * k], r[2 * k + 1]};
+  return p;
+}
+
+PredictedPath target_future_of(const Dataset& data, std::int64_t i) {
+  const float* r = data.record(i) + layout::kTargetFuture;
+  PredictedPath p;
+  for (int k = 0; k < kHorizonPoints; ++k) p[k] = {r[2 * k], r[2 * k + 1]};
+  return p;
+}
+
+void write_record(const PredictionScene& scene, const PlanPath& plan, const PredictedPath& target,
+                  const std::array<float, 4>& meta, float* r) {
+  for (int k = 0; k < kHistoryPoints; ++k) {
+    const auto& e = scene.av_history[k];
+    const auto& t = scene.hdv_history[k];
+    float* pe = r + layout::kEgoHistory + 4 * k;
+    float* pt = r + layout::kTargetHistory + 4 * k;
+    pe[0] = static_cast<float>(e.s_m);
+    pe[1] = static_cast<float>(e.d_m);
+    pe[2] = static_cast<float>(e.vs_mps);
+    pe[3] = static_cast<float>(e.vd_mps);
+    pt[0] = static_cast<float>(t.s_m);
+    pt[1] = static_cast<float>(t.d_m);
+    pt[2] = static_cast<float>(t.vs_mps);
+    pt[3] = static_cast<float>(t.vd_mps);
+    r[layout::kEgoHistoryValid + k] = scene.av_history_valid[k] ? 1.0f : 0.0f;
+    r[layout::kTargetHistoryValid + k] = scene.hdv_history_valid[k] ? 1.0f : 0.0f;
+  }
+  for (int k = 0; k < kHorizonPoints; ++k) {
+    r[layout::kEgoFuture + 2 * k] = static_cast<float>(plan[k].s_m);
+    r[layout::kEgoFuture + 2 * k + 1] = static_cast<float>(plan[k].d_m);
+    r[layout::kTargetFuture + 2 * k] = static_cast<float>(target[k].s_m);
+    r[layout::kTargetFuture + 2 * k + 1] = static_cast<float>(target[k].d_m);
+  }
+  for (int k = 0; k < kRoadPoints; ++k) {
+    const auto& p = scene.road[k];
+    float* q = r + layout::kRoad + layout::kRoadFloats * k;
+    q[0] = static_cast<float>(p.s_m);
+    q[1] = static_cast<float>(p.centre_d_m);
+    q[2] = static_cast<float>(p.left_d_m);
+    q[3] = static_cast<float>(p.right_d_m);
+    q[4] = static_cast<float>(p.speed_limit_mps);
+    q[5] = static_cast<float>(p.curvature_1pm);
+    r[layout::kRoadValid + k] = p.valid ? 1.0f : 0.0f;
+  }
+  for (int k = 0; k < 4; ++k) r[layout::kMeta + k] = meta[k];
+}
+
+namespace {
+
+struct Track {
+  std::vector<double> s, d, vs, vd;
+};
+
+double uniform(std::mt19937_64& rng, double lo, double hi) {
+  // Our own mapping (std::uniform_real_distribution differs between standard libraries).
+  return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0));
+}
+
+}  // namespace
+
+Dataset make_synthetic_dataset(const SyntheticOptions& o) {
+  constexpr double dt = kPredictorStep_s;
+  const int steps = static_cast<int>(std::lround(o.duration_s / dt)) + 1;
+  const double road_length_m = 420.0;
+  Dataset data;
+  data.source = "synthetic(seed=" + std::to_string(o.seed) + ")";
+  std::mt19937_64 rng(o.seed);
+  for (int ep = 0; ep < o.episodes; ++ep) {
+    // 1. Ego: keeps its lane, piecewise-constant acceleration redrawn at random instants.
+    const int ego_lane = static_cast<int>(rng() % static_cast<std::uint64_t>(o.lanes));
+    const int side = ego_lane == 0 ? 1 : (ego_lane == o.lanes - 1 ? -1 : (rng() % 2 ? 1 : -1));
+    const int target_lane0 = ego_lane + side;
+    Track ego, tgt;
+    double s_e = 0.0, v_e = uniform(rng, 18.0, 26.0), a_e = 0.0, next_change = 0.0;
+    double s_t = uniform(rng, -35.0, 5.0), v_t = v_e + uniform(rng, -3.0, 3.0);
+    const double d_e = (ego_lane + 0.5) * o.lane_width_m;
+    const double d_from = (target_lane0 + 0.5) * o.lane_width_m;
+    const double lc_duration_s = uniform(rng, 3.0, 4.5);
+    const double gap_needed_m = uniform(rng, 6.0, 14.0);
+    const double time_gap_s = uniform(rng, 0.8, 1.4);
+    double lc_start = -1.0;
+    for (int k = 0; k < steps; ++k) {
+      const double t = k * dt;
+      if (t >= next_change) {
+        a_e = uniform(rng, -2.0, 2.0);
+        next_change = t + uniform(rng, 1.0, 3.0);
+      }
+      // 2. Target: merges behind the ego once the ego is far enough ahead.
+      if (lc_start < 0.0 && t > 1.0 && s_e - s_t > gap_needed_m) lc_start = t;
+      double d_t = d_from, vd_t = 0.0;
+      if (lc_start >= 0.0) {
+        const double x = std::clamp((t - lc_start) / lc_duration_s, 0.0, 1.0);
+        const double h = d_e - d_from;
+        d_t = d_from + h * (10 * x * x * x - 15 * x * x * x * x + 6 * x * x * x * x * x);
+        if (x < 1.0) vd_t = h * (30 * x * x - 60 * x * x * x + 30 * x * x * x * x) / lc_duration_s;
+      }
+      ego.s.push_back(s_e);
+      ego.d.push_back(d_e);
+      ego.vs.push_back(v_e);
+      ego.vd.push_back(0.0);
+      tgt.s.push_back(s_t);
+      tgt.d.push_back(d_t);
+      tgt.vs.push_back(v_t);
+      tgt.vd.push_back(vd_t);
+      // 3. Car following towards a time gap behind the ego, reacting to the ego's speed.
+      const double desired_gap = 5.0 + time_gap_s * v_t;
+      double a_t = 0.35 * (s_e - s_t - desired_gap) + 0.9 * (v_e - v_t);
+      a_t = std::clamp(a_t, -4.0, 2.5);
+      if (v_e + a_e * dt < 8.0 || v_e + a_e * dt > 33.0) a_e = 0.0;
+      s_e += v_e * dt + 0.5 * a_e * dt * dt;
+      v_e += a_e * dt;
+      s_t += v_t * dt + 0.5 * a_t * dt * dt;
+      v_t = std::max(0.0, v_t + a_t * dt);
+    }
+    // 4. Windows: history k-15..k (steps before 0 invalid, padded), future k+1..k+25.
+    DatasetEpisode episode;
+    char name[32];
+    std::snprintf(name, sizeof(name), "syn%06d", ep);
+    episode.name = name;
+    episode.kind = "hdv_hdv";
+    episode.first_sample = data.samples();
+    for (int k = 10; k + kHorizonPoints < steps; k += std::max(1, o.window_stride)) {
+      const double origin = ego.s[k];
+      PredictionScene scene;
+      for (int h = 0; h < kHistoryPoints; ++h) {
+        const int j = k - (kHistoryPoints - 1) + h;
+        const int jj = std::max(j, 0);
+        scene.av_history[h] = {ego.s[jj] - origin, ego.d[jj], ego.vs[jj], ego.vd[jj]};
+        scene.hdv_history[h] = {tgt.s[jj] - origin, tgt.d[jj], tgt.vs[jj], tgt.vd[jj]};
+        scene.av_history_valid[h] = j >= 0;
+        scene.hdv_history_valid[h] = j >= 0;
+      }
+      const double rear = std::min(ego.s[k], tgt.s[k]) - kRoadBehind_m;
+      const int target_lane = static_cast<int>(std::floor(tgt.d[k] / o.lane_width_m));
+      for (int p = 0; p < kRoadPoints; ++p) {
+        const double s_world = rear + p * kRoadSpacing_m;
+        scene.road[p] = {s_world - origin,         (target_lane + 0.5) * o.lane_width_m,
+                         o.lanes * o.lane_width_m, 0.0,
+                         o.speed_limit_mps,        0.0,
+                         s_world <= road_length_m};
+      }
+      PlanPath plan;
+      PredictedPath future;
+      for (int f = 0; f < kHorizonPoints; ++f) {
+        plan[f] = {ego.s[k + 1 + f] - origin, ego.d[k + 1 + f]};
+        future[f] = {tgt.s[k + 1 + f] - origin, tgt.d[k + 1 + f]};
+      }
+      data.records.resize(data.records.size() + layout::kRecordFloats);
+      write_record(scene, plan, future,
+                   {static_cast<float>(ep), static_cast<float>(k * dt), static_cast<float>(target_lane),
+                    static_cast<float>(ego_lane)},
+                   data.records.data() + data.records.size() - layout::kRecordFloats);
+    }
+    episode.samples = data.samples() - episode.first_sample;
+    data.episodes.push_back(episode);
+  }
+  return data;
+}
+
+}  // namespace iaplan::predict

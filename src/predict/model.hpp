@@ -1,0 +1,137 @@
+#pragma once
+// The interaction-aware transformer predictor network (paper Section III-A, DESIGN.md §6) and its model
+// file. Private to predict/: the only header of the project that includes torch.
+
+#include "iaplan/common/prediction.hpp"
+#include "iaplan/predict/config.hpp"
+#include "iaplan/predict/dataset.hpp"
+
+#include <torch/torch.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace iaplan::predict {
+
+/// Raw inputs in physical units (metres, m/s) in the predictor frame; B = batch.
+struct Batch {
+  torch::Tensor ego_history;     ///< (B, 16, 4) s, d, vs, vd
+  torch::Tensor target_history;  ///< (B, 16, 4)
+  torch::Tensor ego_valid;       ///< (B, 16) 1 observed / 0 not
+  torch::Tensor target_valid;    ///< (B, 16)
+  torch::Tensor road;            ///< (B, 24, 6) s, centre_d, left_d, right_d, speed_limit, curvature
+  torch::Tensor road_valid;      ///< (B, 24)
+  torch::Tensor plan;            ///< (B, 25, 2) AV plan (ego future) s, d
+  torch::Tensor target_future;   ///< (B, 25, 2) ground truth (undefined for inference batches)
+};
+
+/// The whole dataset as one (N, 432) float tensor (a copy).
+torch::Tensor records_tensor(const Dataset& data);
+/// Views of the fields of (B, 432) records.
+Batch batch_from_records(const torch::Tensor& records);
+/// One scene (batch 1) with `plans` as a (K, 25, 2) plan tensor.
+Batch batch_from_scene(const PredictionScene& scene, const std::vector<PlanPath>& plans);
+
+/// Encoder output: h0 = [AV history feature, HDV history feature, V2V tokens, V2R tokens] and the gate.
+struct Encoding {
+  torch::Tensor h0;   ///< (B, 6·model_dim)
+  torch::Tensor eps;  ///< (B, 1) in [0, 1]
+};
+
+/// Sinusoidal positional encoding, self-attention over the history (query: the last step), FFN; the last
+/// step's output is the feature.
+class HistoryEncoderImpl : public torch::nn::Module {
+ public:
+  explicit HistoryEncoderImpl(const PredictorConfig& config);
+  /// features (B, 16, 5), valid (B, 16) → (B, model_dim). The current step is never masked, so an
+  /// all-invalid history still gives a finite feature.
+  torch::Tensor forward(const torch::Tensor& features, const torch::Tensor& valid);
+
+ private:
+  torch::nn::Linear embed_{nullptr};
+  torch::nn::MultiheadAttention attention_{nullptr};
+  torch::nn::LayerNorm norm1_{nullptr}, norm2_{nullptr};
+  torch::nn::Linear ff1_{nullptr}, ff2_{nullptr};
+  torch::nn::Dropout dropout_{nullptr};
+  torch::Tensor positional_;  // (16, E), constant
+};
+TORCH_MODULE(HistoryEncoder);
+
+/// Multi-head cross-attention with residual + LayerNorm, then FFN with residual + LayerNorm.
+class CrossAttentionBlockImpl : public torch::nn::Module {
+ public:
+  explicit CrossAttentionBlockImpl(const PredictorConfig& config);
+  /// query (Lq, B, E), memory (Lk, B, E), key_padding_mask (B, Lk) bool (true = ignore; never all true).
+  torch::Tensor forward(const torch::Tensor& query, const torch::Tensor& memory, const torch::Tensor& mask);
+
+ private:
+  torch::nn::MultiheadAttention attention_{nullptr};
+  torch::nn::LayerNorm norm1_{nullptr}, norm2_{nullptr};
+  torch::nn::Linear ff1_{nullptr}, ff2_{nullptr};
+  torch::nn::Dropout dropout_{nullptr};
+};
+TORCH_MODULE(CrossAttentionBlock);
+
+class InteractionPredictorImpl : public torch::nn::Module {
+ public:
+  explicit InteractionPredictorImpl(const PredictorConfig& config);
+
+  /// Encoder (batch B) → h0 and eps.
+  Encoding encode(const Batch& batch);
+  /// Decoder: 25 chained GRU cells from h0 (B, ·); input eps·X_AV,plan(t') + X̂_HDV(t'−1) (Eq. 2, normalised
+  /// positions); X̂_HDV(t) = target_now (B, 2); plan (B, 25, 2). Returns X̂_HDV (B, 25, 2) in metres.
+  torch::Tensor decode(const Encoding& encoding, const torch::Tensor& target_now, const torch::Tensor& plan);
+  /// encode + decode on a batch whose rows each carry their own plan.
+  torch::Tensor forward(const Batch& batch);
+
+  /// Road-frame normalisation (stored as buffers, so saved with the weights): positions, velocities and
+  /// per-step displacements as (offset, scale) pairs of (s, d).
+  void set_normalisation(const torch::Tensor& pos_offset, const torch::Tensor& pos_scale,
+                         const torch::Tensor& vel_offset, const torch::Tensor& vel_scale,
+                         const torch::Tensor& delta_offset, const torch::Tensor& delta_scale);
+
+  const PredictorConfig& config() const { return config_; }
+
+  // Sub-modules, public for the module-level shape tests.
+  HistoryEncoder ego_encoder{nullptr}, target_encoder{nullptr};
+  torch::nn::Sequential road_encoder{nullptr};
+  torch::nn::MultiheadAttention v2v1{nullptr}, v2v2{nullptr};
+  torch::nn::LayerNorm v2v_norm1{nullptr}, v2v_norm2{nullptr};
+  CrossAttentionBlock v2r1{nullptr}, v2r2{nullptr};
+  torch::nn::Sequential gate{nullptr};
+  torch::nn::Linear h0_projection{nullptr};
+  torch::nn::GRUCell gru{nullptr};
+  torch::nn::Sequential head{nullptr};
+
+ private:
+  torch::Tensor history_features(const torch::Tensor& history, const torch::Tensor& valid) const;
+  torch::Tensor road_features(const torch::Tensor& road, const torch::Tensor& valid) const;
+
+  PredictorConfig config_;
+  torch::Tensor pos_offset_, pos_scale_, vel_offset_, vel_scale_, delta_offset_, delta_scale_;
+};
+TORCH_MODULE(InteractionPredictor);
+
+/// What a model file holds besides the weights.
+struct ModelMetadata {
+  PredictorConfig config;
+  std::string training_json = "{}";          ///< provenance: stage, seed, data, epochs, validation metrics
+  std::vector<Covariance2> step_covariance;  ///< empty or one per horizon step (validation errors)
+};
+
+/// Writes weights, architecture, normalisation and metadata to `path` atomically.
+void save_model_file(const std::filesystem::path& path, InteractionPredictor& model, const ModelMetadata& metadata);
+
+struct LoadedModel {
+  InteractionPredictor model{nullptr};
+  ModelMetadata metadata;
+};
+/// Reads a model file; rebuilds the network from the stored architecture. `expected` (optional): the
+/// architecture the caller requires. Throws InputError naming the file for: a missing/unreadable file, a
+/// file that is not a torch archive (truncated, other data), an archive that is not an iaplan predictor, an
+/// unsupported version, an architecture different from `expected` (listing the differing keys), and
+/// missing or mis-shaped parameters (naming them).
+LoadedModel load_model_file(const std::filesystem::path& path, const PredictorConfig* expected = nullptr);
+
+}  // namespace iaplan::predict

@@ -1,0 +1,95 @@
+// End-to-end runs of `iaplan synthetic-dataset`, `train` and `evaluate` through the real binary.
+#include "iaplan/common/files.hpp"
+#include "iaplan/predict/dataset.hpp"
+#include "iaplan/predict/evaluation.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdlib>
+#include <filesystem>
+#include <sys/wait.h>
+
+namespace fs = std::filesystem;
+using namespace iaplan;
+
+namespace {
+
+struct CliRun {
+  int exit_code = -1;
+  std::string output;  // stdout + stderr
+};
+
+CliRun run(const std::string& args) {
+  const fs::path log = fs::temp_directory_path() / ("iaplan_test_cli_" + std::to_string(::getpid()) + ".log");
+  const std::string cmd = std::string(IAPLAN_BINARY) + " " + args + " > " + log.string() + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  CliRun r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.output = read_file(log);
+  fs::remove(log);
+  return r;
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("iaplan_test_cli_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  fs::path dir_;
+};
+
+}  // namespace
+
+TEST_F(Cli, TrainThenEvaluateWritesTheDocumentedJson) {
+  CliRun r = run("synthetic-dataset --out " + path("data") + " --episodes 5 --stride 5 --duration 12 --seed 4");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  write_file_atomic(path("cfg.yaml"),
+                    "predictor:\n  model_dim: 8  # [-]\n  feedforward_dim: 16\n  decoder_hidden: 16\n"
+                    "training:\n  batch_size: 16\n  epochs: 5\n");
+  r = run("train --stage teacher --data " + path("data") + " --out " + path("m.pt") + " --config " + path("cfg.yaml") +
+          " --epochs 2 --seed 3");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("epoch   2/2"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("val ADE"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("ETA"), std::string::npos) << r.output;
+  r = run("train --data " + path("data") + " --out " + path("n.pt") + " --config " + path("cfg.yaml") +
+          " --epochs 1 --no-plan-input");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+
+  r = run("evaluate --model teacher=" + path("m.pt") + " --model ablation=" + path("n.pt") + " --data " + path("data") +
+          " --json " + path("eval.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("| teacher |"), std::string::npos) << r.output;
+  const auto json = nlohmann::json::parse(read_file(path("eval.json")));
+  const predict::Dataset data = predict::read_dataset(path("data"));
+  for (const char* name : {"teacher", "ablation", "constant_velocity", "constant_acceleration"}) {
+    ASSERT_TRUE(json["models"].contains(name)) << name;
+    const auto& m = json["models"][name];
+    EXPECT_EQ(m["samples"].get<std::int64_t>(), data.samples());
+    EXPECT_GT(m["ade_m"].get<double>(), 0.0);
+    for (const char* key : {"ade_at_s", "fde_at_s", "rmse_at_s"}) EXPECT_EQ(m[key].size(), 5u) << key;
+  }
+  const auto baselines = predict::evaluate_baselines(data);
+  EXPECT_NEAR(json["models"]["constant_velocity"]["ade_m"].get<double>(), baselines.rows[0].second.ade_m, 1e-9);
+}
+
+TEST_F(Cli, BadInputsExitTwoNamingTheCulprit) {
+  write_file_atomic(path("bad.pt"), "not a model");
+  ASSERT_EQ(run("synthetic-dataset --out " + path("data") + " --episodes 2 --stride 8").exit_code, 0);
+  CliRun r = run("evaluate --model x=" + path("bad.pt") + " --data " + path("data") + " --json " + path("e.json"));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find(path("bad.pt")), std::string::npos) << r.output;
+  write_file_atomic(path("cfg.yaml"), "predictor:\n  model_dim: 10\n  attention_heads: 4\ntraining:\n  epoch: 3\n");
+  r = run("train --data " + path("data") + " --out " + path("m.pt") + " --config " + path("cfg.yaml"));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("predictor.attention_heads"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("training.epoch"), std::string::npos) << r.output;
+  r = run("train --data " + path("nodata") + " --out " + path("m.pt"));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("nodata"), std::string::npos) << r.output;
+}

@@ -1,0 +1,166 @@
+#include "iaplan/common/error.hpp"
+#include "iaplan/common/files.hpp"
+#include "iaplan/predict/dataset.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <set>
+
+namespace fs = std::filesystem;
+using namespace iaplan;
+using namespace iaplan::predict;
+
+namespace {
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("iaplan_test_dataset_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  return dir;
+}
+
+std::string error_of(const fs::path& dir) {
+  try {
+    read_dataset(dir);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(Dataset, SyntheticWriteReadRoundTrip) {
+  SyntheticOptions opt;
+  opt.episodes = 3;
+  const Dataset data = make_synthetic_dataset(opt);
+  ASSERT_EQ(data.episodes.size(), 3u);
+  ASSERT_GT(data.samples(), 30);
+  const fs::path dir = temp_dir("roundtrip");
+  write_dataset(dir, data, "test");
+  const Dataset back = read_dataset(dir);
+  EXPECT_EQ(back.records, data.records);
+  ASSERT_EQ(back.episodes.size(), data.episodes.size());
+  EXPECT_EQ(back.episodes[2].first_sample, data.episodes[2].first_sample);
+  EXPECT_EQ(back.episodes[1].name, "syn000001");
+  const auto meta = nlohmann::json::parse(read_file(dir / "meta.json"));
+  EXPECT_EQ(meta["record_floats"], 432);
+  EXPECT_EQ(meta["fields"][6]["name"], "road");
+  EXPECT_EQ(meta["fields"][6]["offset"], 260);
+  fs::remove_all(dir);
+}
+
+TEST(Dataset, SyntheticIsDeterministicAndSeedDependent) {
+  SyntheticOptions opt;
+  opt.episodes = 2;
+  const auto a = make_synthetic_dataset(opt);
+  const auto b = make_synthetic_dataset(opt);
+  opt.seed = 2;
+  const auto c = make_synthetic_dataset(opt);
+  EXPECT_EQ(a.records, b.records);
+  EXPECT_NE(a.records, c.records);
+}
+
+TEST(Dataset, SyntheticWindowsArePhysicallyConsistent) {
+  SyntheticOptions opt;
+  opt.episodes = 2;
+  const Dataset data = make_synthetic_dataset(opt);
+  for (std::int64_t i = 0; i < data.samples(); ++i) {
+    const PredictionScene scene = scene_of(data, i);
+    // Ego at the origin of the predictor frame "now".
+    EXPECT_NEAR(scene.av_history[kHistoryPoints - 1].s_m, 0.0, 1e-4);
+    // First future step of the target is near now + v·0.2 s.
+    const auto& now = scene.hdv_history[kHistoryPoints - 1];
+    const PredictedPath future = target_future_of(data, i);
+    EXPECT_NEAR(future[0].s_m, now.s_m + now.vs_mps * kPredictorStep_s, 0.2);
+  }
+  // The first windows have a partially unobserved history (steps before the episode start).
+  const PredictionScene first = scene_of(data, 0);
+  EXPECT_FALSE(first.av_history_valid[0]);
+  EXPECT_TRUE(first.av_history_valid[kHistoryPoints - 1]);
+}
+
+TEST(Dataset, RecordRoundTripThroughScene) {
+  SyntheticOptions opt;
+  opt.episodes = 1;
+  const Dataset data = make_synthetic_dataset(opt);
+  std::vector<float> record(layout::kRecordFloats);
+  const float* original = data.record(7);
+  write_record(
+      scene_of(data, 7), ego_future_of(data, 7), target_future_of(data, 7),
+      {original[layout::kMeta], original[layout::kMeta + 1], original[layout::kMeta + 2], original[layout::kMeta + 3]},
+      record.data());
+  for (int i = 0; i < layout::kRecordFloats; ++i) EXPECT_EQ(record[i], original[i]) << "float " << i;
+}
+
+TEST(Dataset, ReaderNamesTheProblem) {
+  SyntheticOptions opt;
+  opt.episodes = 2;
+  const Dataset data = make_synthetic_dataset(opt);
+  const fs::path dir = temp_dir("errors");
+  write_dataset(dir, data, "test");
+  const std::string meta_text = read_file(dir / "meta.json");
+  auto meta = nlohmann::json::parse(meta_text);
+
+  EXPECT_NE(error_of(dir / "nope").find("does not exist"), std::string::npos);
+
+  meta["record_floats"] = 400;
+  write_file_atomic(dir / "meta.json", meta.dump());
+  std::string msg = error_of(dir);
+  EXPECT_NE(msg.find("meta.json"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("record_floats"), std::string::npos) << msg;
+
+  meta = nlohmann::json::parse(meta_text);
+  meta["fields"][5]["offset"] = 211;
+  write_file_atomic(dir / "meta.json", meta.dump());
+  msg = error_of(dir);
+  EXPECT_NE(msg.find("field 'target_future'"), std::string::npos) << msg;
+
+  meta = nlohmann::json::parse(meta_text);
+  meta["episodes"][1]["first_sample"] = 3;
+  write_file_atomic(dir / "meta.json", meta.dump());
+  msg = error_of(dir);
+  EXPECT_NE(msg.find("contiguous"), std::string::npos) << msg;
+
+  write_file_atomic(dir / "meta.json", meta_text);
+  const std::string samples = read_file(dir / "samples.f32");
+  write_file_atomic(dir / "samples.f32", samples.substr(0, samples.size() - 4));
+  msg = error_of(dir);
+  EXPECT_NE(msg.find("samples.f32"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("expected"), std::string::npos) << msg;
+
+  write_file_atomic(dir / "meta.json", "{ not json");
+  msg = error_of(dir);
+  EXPECT_NE(msg.find("not valid JSON"), std::string::npos) << msg;
+  fs::remove_all(dir);
+}
+
+TEST(Dataset, SplitByEpisodeIsSeededDisjointAndComplete) {
+  const auto a = split_episodes(10, 0.2, 5);
+  const auto b = split_episodes(10, 0.2, 5);
+  EXPECT_EQ(a.train, b.train);
+  EXPECT_EQ(a.validation, b.validation);
+  EXPECT_EQ(a.validation.size(), 2u);
+  EXPECT_EQ(a.train.size(), 8u);
+  std::set<int> all(a.train.begin(), a.train.end());
+  all.insert(a.validation.begin(), a.validation.end());
+  EXPECT_EQ(all.size(), 10u);
+  bool any_different = false;
+  for (std::uint64_t seed = 6; seed < 12; ++seed)
+    any_different |= split_episodes(10, 0.2, seed).validation != a.validation;
+  EXPECT_TRUE(any_different);
+  EXPECT_EQ(split_episodes(2, 0.2, 1).validation.size(), 1u);
+}
+
+TEST(Dataset, SelectEpisodesRenumbers) {
+  SyntheticOptions opt;
+  opt.episodes = 3;
+  const Dataset data = make_synthetic_dataset(opt);
+  const Dataset sub = select_episodes(data, {2, 0});
+  ASSERT_EQ(sub.episodes.size(), 2u);
+  EXPECT_EQ(sub.episodes[0].name, "syn000002");
+  EXPECT_EQ(sub.episodes[0].first_sample, 0);
+  EXPECT_EQ(sub.episodes[1].first_sample, data.episodes[2].samples);
+  EXPECT_EQ(sub.record(0)[0], data.record(data.episodes[2].first_sample)[0]);
+}

@@ -1,0 +1,195 @@
+// Module-level tests of the network: shapes, masking, the gate, determinism, interaction wiring.
+#include "predict/model.hpp"
+
+#include "iaplan/predict/transformer_predictor.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+using namespace iaplan;
+using namespace iaplan::predict;
+
+namespace {
+
+PredictorConfig small_config() {
+  PredictorConfig c;
+  c.model_dim = 16;
+  c.attention_heads = 2;
+  c.feedforward_dim = 32;
+  c.decoder_hidden = 24;
+  c.head_hidden = 20;
+  c.gate_hidden = 8;
+  c.dropout = 0.0;
+  return c;
+}
+
+Dataset small_data() {
+  SyntheticOptions opt;
+  opt.episodes = 2;
+  opt.window_stride = 5;
+  return make_synthetic_dataset(opt);
+}
+
+bool all_finite(const torch::Tensor& t) { return torch::isfinite(t).all().item<bool>(); }
+
+}  // namespace
+
+TEST(PredictorModel, ShapesThroughEveryModule) {
+  torch::manual_seed(1);
+  const PredictorConfig c = small_config();
+  InteractionPredictor model(c);
+  const Dataset data = small_data();
+  const Batch b = batch_from_records(records_tensor(data).narrow(0, 0, 5));
+  EXPECT_EQ(b.ego_history.sizes(), (std::vector<int64_t>{5, 16, 4}));
+  EXPECT_EQ(b.road.sizes(), (std::vector<int64_t>{5, 24, 6}));
+  EXPECT_EQ(b.plan.sizes(), (std::vector<int64_t>{5, 25, 2}));
+
+  auto features = torch::randn({5, 16, 5});
+  auto valid = torch::ones({5, 16});
+  EXPECT_EQ(model->ego_encoder(features, valid).sizes(), (std::vector<int64_t>{5, 16}));
+  auto road = model->road_encoder->forward(torch::randn({5, 24, 7}));
+  EXPECT_EQ(road.sizes(), (std::vector<int64_t>{5, 24, 16}));
+  auto query = torch::randn({2, 5, 16});
+  auto mask = torch::zeros({5, 24}, torch::kBool);
+  EXPECT_EQ(model->v2r1(query, road.transpose(0, 1), mask).sizes(), (std::vector<int64_t>{2, 5, 16}));
+  const Encoding enc = model->encode(b);
+  EXPECT_EQ(enc.h0.sizes(), (std::vector<int64_t>{5, 6 * 16}));
+  EXPECT_EQ(enc.eps.sizes(), (std::vector<int64_t>{5, 1}));
+  auto out = model->forward(b);
+  EXPECT_EQ(out.sizes(), (std::vector<int64_t>{5, 25, 2}));
+  EXPECT_TRUE(all_finite(out));
+}
+
+TEST(PredictorModel, MissingNeighbourAndMaskedRoadGiveNoNaN) {
+  torch::manual_seed(2);
+  InteractionPredictor model(small_config());
+  const Dataset data = small_data();
+  Batch b = batch_from_records(records_tensor(data).narrow(0, 0, 4));
+  b.ego_valid = torch::zeros_like(b.ego_valid);                             // neighbour never observed
+  b.road_valid.narrow(0, 0, 2).zero_();                                     // no road at all for two rows
+  b.road_valid.narrow(0, 2, 1).narrow(1, 0, 12).zero_();                    // half the road for one row
+  b.target_valid.narrow(0, 3, 1).narrow(1, 0, kHistoryPoints - 1).zero_();  // target seen only now
+  model->train();
+  auto out = model->forward(b);
+  EXPECT_TRUE(all_finite(out));
+  auto loss = torch::smooth_l1_loss(out, b.target_future);
+  loss.backward();
+  for (const auto& p : model->parameters()) {
+    if (p.grad().defined()) EXPECT_TRUE(all_finite(p.grad()));
+  }
+  model->eval();
+  EXPECT_TRUE(all_finite(model->forward(b)));
+}
+
+TEST(PredictorModel, MaskedRoadPointsDoNotInfluenceTheOutput) {
+  torch::manual_seed(3);
+  InteractionPredictor model(small_config());
+  model->eval();
+  const Dataset data = small_data();
+  Batch b = batch_from_records(records_tensor(data).narrow(0, 0, 1));
+  b.road_valid.narrow(1, 12, 12).zero_();
+  auto before = model->forward(b);
+  b.road.narrow(1, 12, 12).add_(37.0);  // garbage in masked points
+  auto after = model->forward(b);
+  EXPECT_TRUE(torch::allclose(before, after, 1e-5, 1e-5));
+}
+
+TEST(PredictorModel, GateStaysInUnitInterval) {
+  torch::manual_seed(4);
+  InteractionPredictor model(small_config());
+  const Dataset data = small_data();
+  Batch b = batch_from_records(records_tensor(data).narrow(0, 0, 8));
+  for (double scale : {1.0, 100.0, 1e4}) {
+    Batch scaled = b;
+    scaled.ego_history = b.ego_history * scale;
+    scaled.target_history = b.target_history * -scale;
+    auto eps = model->encode(scaled).eps;
+    EXPECT_GE(eps.min().item<float>(), 0.0f);
+    EXPECT_LE(eps.max().item<float>(), 1.0f);
+  }
+}
+
+TEST(PredictorModel, SameSeedSameWeightsDifferentSeedDifferentWeights) {
+  torch::manual_seed(11);
+  InteractionPredictor a(small_config());
+  torch::manual_seed(11);
+  InteractionPredictor b(small_config());
+  torch::manual_seed(12);
+  InteractionPredictor c(small_config());
+  const auto pa = a->parameters(), pb = b->parameters(), pc = c->parameters();
+  ASSERT_EQ(pa.size(), pb.size());
+  bool any_different = false;
+  for (std::size_t i = 0; i < pa.size(); ++i) {
+    EXPECT_TRUE(torch::equal(pa[i], pb[i])) << "parameter " << i;
+    any_different |= !torch::equal(pa[i], pc[i]);
+  }
+  EXPECT_TRUE(any_different);
+}
+
+TEST(PredictorApi, PlanInputChangesPredictionUnlessAblated) {
+  const Dataset data = small_data();
+  const PredictionScene scene = scene_of(data, 3);
+  PlanPath plan = ego_future_of(data, 3);
+  PlanPath other = plan;
+  for (int k = 0; k < kHorizonPoints; ++k) other[k].d_m += 3.5 * (k + 1) / kHorizonPoints;  // a lane change
+
+  PredictorConfig config = small_config();
+  auto interactive = TransformerPredictor::create_untrained(config, 5);
+  const auto r = interactive->predict(scene, {plan, other});
+  ASSERT_TRUE(r.ok()) << r.message;
+  ASSERT_EQ(r.hdv.size(), 2u);
+  double diff = 0.0;
+  for (int k = 0; k < kHorizonPoints; ++k) diff += std::abs(r.hdv[0][k].d_m - r.hdv[1][k].d_m);
+  EXPECT_GT(diff, 1e-4);
+
+  config.plan_input = false;
+  auto ablated = TransformerPredictor::create_untrained(config, 5);
+  const auto q = ablated->predict(scene, {plan, other});
+  ASSERT_TRUE(q.ok());
+  for (int k = 0; k < kHorizonPoints; ++k) {
+    EXPECT_EQ(q.hdv[0][k].s_m, q.hdv[1][k].s_m);
+    EXPECT_EQ(q.hdv[0][k].d_m, q.hdv[1][k].d_m);
+  }
+}
+
+TEST(PredictorApi, BatchedPlansEqualOneAtATime) {
+  const Dataset data = small_data();
+  const PredictionScene scene = scene_of(data, 4);
+  std::vector<PlanPath> plans;
+  for (int i = 0; i < 5; ++i) {
+    PlanPath p = ego_future_of(data, 4);
+    for (auto& x : p) x.s_m *= 0.8 + 0.1 * i;
+    plans.push_back(p);
+  }
+  auto predictor = TransformerPredictor::create_untrained(small_config(), 6);
+  const auto all = predictor->predict(scene, plans);
+  ASSERT_TRUE(all.ok());
+  for (int i = 0; i < 5; ++i) {
+    const auto one = predictor->predict(scene, {plans[i]});
+    ASSERT_TRUE(one.ok());
+    for (int k = 0; k < kHorizonPoints; ++k) {
+      EXPECT_NEAR(one.hdv[0][k].s_m, all.hdv[i][k].s_m, 1e-4);
+      EXPECT_NEAR(one.hdv[0][k].d_m, all.hdv[i][k].d_m, 1e-4);
+    }
+  }
+  // predict_records uses each record's own ego future: same answer as predict() with that plan.
+  const auto rec = predictor->predict_records(data, 4, 1);
+  ASSERT_TRUE(rec.ok());
+  const auto single = predictor->predict(scene, {ego_future_of(data, 4)});
+  EXPECT_NEAR(rec.hdv[0][24].s_m, single.hdv[0][24].s_m, 1e-4);
+}
+
+TEST(PredictorApi, BadRequestsGiveStatusNotExceptions) {
+  const Dataset data = small_data();
+  auto predictor = TransformerPredictor::create_untrained(small_config(), 7);
+  PredictionScene scene = scene_of(data, 0);
+  EXPECT_EQ(predictor->predict(scene, {}).status, PredictionStatus::kInvalidInput);
+  PlanPath plan = ego_future_of(data, 0);
+  plan[3].s_m = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(predictor->predict(scene, {plan}).status, PredictionStatus::kInvalidInput);
+  scene.hdv_history[2].vs_mps = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(predictor->predict(scene, {ego_future_of(data, 0)}).status, PredictionStatus::kInvalidInput);
+  EXPECT_EQ(predictor->predict_records(data, data.samples(), 1).status, PredictionStatus::kInvalidInput);
+}
