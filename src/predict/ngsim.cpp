@@ -1,0 +1,397 @@
+#include "iaplan/predict/ngsim.hpp"
+
+#include "iaplan/common/error.hpp"
+#include "iaplan/common/files.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+namespace iaplan::predict {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kFoot_m = 0.3048;
+constexpr std::int64_t kStep_ms = 100;  // NGSIM is 10 Hz
+
+const std::vector<std::string>& standard_columns() {
+  static const std::vector<std::string> names = {
+      "Vehicle_ID", "Frame_ID", "Total_Frames", "Global_Time", "Local_X",       "Local_Y",
+      "Global_X",   "Global_Y", "v_length",     "v_Width",     "v_Class",       "v_Vel",
+      "v_Acc",      "Lane_ID",  "Preceding",    "Following",   "Space_Headway", "Time_Headway"};
+  return names;
+}
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r\n");
+  if (b == std::string::npos) return "";
+  const auto e = s.find_last_not_of(" \t\r\n");
+  return s.substr(b, e - b + 1);
+}
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
+  return s;
+}
+
+std::vector<std::string> split_fields(const std::string& line, bool csv) {
+  std::vector<std::string> out;
+  if (csv) {
+    std::stringstream in(line);
+    std::string field;
+    while (std::getline(in, field, ',')) out.push_back(trim(field));
+    if (!line.empty() && line.back() == ',') out.push_back("");
+  } else {
+    std::istringstream in(line);
+    std::string field;
+    while (in >> field) out.push_back(field);
+  }
+  return out;
+}
+
+double parse_number(const std::string& text, const std::string& where, const std::string& column) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v)) {
+    throw InputError(where + ": column '" + column + "': value '" + text + "' is not a number");
+  }
+  return v;
+}
+
+struct Sample {
+  std::int64_t t_ms = 0;
+  double s_m = 0.0;        // longitudinal (Local_Y)
+  double local_x_m = 0.0;  // lateral from the left edge
+  double speed_mps = 0.0;
+  double acceleration_mps2 = 0.0;
+  int lane_id = 0;
+  double length_m = 0.0;
+  double width_m = 0.0;
+  // Derived.
+  double d_m = 0.0, vs_mps = 0.0, vd_mps = 0.0, heading_rad = 0.0, yaw_rate_radps = 0.0;
+  int lane_index = 0;
+};
+
+struct Track {
+  std::int64_t vehicle_id = 0;
+  std::vector<Sample> samples;  // every 100 ms, no gaps
+  std::int64_t t0() const { return samples.front().t_ms; }
+  std::int64_t t1() const { return samples.back().t_ms; }
+  const Sample* at(std::int64_t t_ms) const {
+    if (t_ms < t0() || t_ms > t1()) return nullptr;
+    return &samples[static_cast<std::size_t>((t_ms - t0()) / kStep_ms)];
+  }
+};
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+}  // namespace
+
+std::vector<NgsimRow> read_ngsim(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError("cannot read NGSIM file '" + path.string() + "'");
+  const std::string name = path.string();
+  std::vector<NgsimRow> rows;
+  std::string line;
+  int line_no = 0;
+  bool csv = false, format_known = false;
+  std::map<std::string, std::size_t> column;  // CSV: name → index
+  std::size_t csv_columns = 0;
+  for (const auto& c : standard_columns()) column[c] = column.size();
+  while (std::getline(in, line)) {
+    ++line_no;
+    const std::string where = name + ":" + std::to_string(line_no);
+    if (trim(line).empty()) continue;
+    if (!format_known) {
+      format_known = true;
+      if (lower(line).find("vehicle_id") != std::string::npos) {
+        csv = true;
+        const auto header = split_fields(line, true);
+        column.clear();
+        for (std::size_t i = 0; i < header.size(); ++i) column[lower(header[i])] = i;
+        for (const auto& c : standard_columns()) {
+          if (!column.count(lower(c))) throw InputError(where + ": header lacks the NGSIM column '" + c + "'");
+        }
+        csv_columns = header.size();
+        std::map<std::string, std::size_t> named;
+        for (const auto& c : standard_columns()) named[c] = column[lower(c)];
+        if (column.count("location")) named["Location"] = column["location"];
+        column = named;
+        continue;
+      }
+      if (line.find(',') != std::string::npos) {
+        throw InputError(where + ": comma-separated NGSIM data needs the header line (Vehicle_ID,Frame_ID,...)");
+      }
+    }
+    const auto fields = split_fields(line, csv);
+    if (csv ? fields.size() != csv_columns : fields.size() < standard_columns().size()) {
+      throw InputError(where + ": expected " + std::to_string(csv ? csv_columns : standard_columns().size()) +
+                       " columns, found " + std::to_string(fields.size()));
+    }
+    const auto get = [&](const char* c) { return parse_number(fields[column.at(c)], where, c); };
+    NgsimRow row;
+    row.line = line_no;
+    row.vehicle_id = static_cast<std::int64_t>(get("Vehicle_ID"));
+    row.global_time_ms = static_cast<std::int64_t>(std::llround(get("Global_Time")));
+    row.local_x_m = get("Local_X") * kFoot_m;
+    row.local_y_m = get("Local_Y") * kFoot_m;
+    row.length_m = get("v_length") * kFoot_m;
+    row.width_m = get("v_Width") * kFoot_m;
+    row.speed_mps = get("v_Vel") * kFoot_m;
+    row.acceleration_mps2 = get("v_Acc") * kFoot_m;
+    const double lane = get("Lane_ID");
+    if (lane < 1 || lane != std::floor(lane)) {
+      throw InputError(where + ": column 'Lane_ID': value '" + fields[column.at("Lane_ID")] +
+                       "' is not a lane number >= 1");
+    }
+    row.lane_id = static_cast<int>(lane);
+    if (column.count("Location")) row.location = fields[column.at("Location")];
+    rows.push_back(row);
+  }
+  if (rows.empty()) throw InputError("NGSIM file '" + name + "' has no data rows");
+  return rows;
+}
+
+NgsimImportSummary import_ngsim(const fs::path& input, const fs::path& out, const NgsimImportOptions& o) {
+  const std::vector<NgsimRow> rows = read_ngsim(input);
+  NgsimImportSummary summary;
+  summary.rows = static_cast<std::int64_t>(rows.size());
+  std::set<std::string> locations;
+  for (const auto& r : rows) locations.insert(r.location);
+  if (locations.size() > 1) {
+    std::string list;
+    for (const auto& l : locations) list += (list.empty() ? "" : ", ") + l;
+    throw InputError(input.string() + ": several locations (" + list +
+                     "): import one location at a time (the road geometry is per location)");
+  }
+
+  // 1. Road geometry: lane centres as medians of the lateral position per NGSIM lane, ordered right to left.
+  std::map<int, std::vector<double>> lateral_by_lane;
+  for (const auto& r : rows) lateral_by_lane[r.lane_id].push_back(r.local_x_m);
+  std::vector<std::pair<double, int>> centres;  // (local_x centre, lane id), rightmost first
+  for (const auto& [lane, xs] : lateral_by_lane) centres.emplace_back(median(xs), lane);
+  std::sort(centres.begin(), centres.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::vector<double> spacing;
+  for (std::size_t i = 1; i < centres.size(); ++i) spacing.push_back(centres[i - 1].first - centres[i].first);
+  const double lane_width_m = spacing.empty() ? 12.0 * kFoot_m : median(spacing);
+  const double right_edge_local_x = centres.front().first + 0.5 * lane_width_m;
+  std::map<int, int> lane_index_of;
+  for (std::size_t i = 0; i < centres.size(); ++i) lane_index_of[centres[i].second] = static_cast<int>(i);
+  summary.lane_count = static_cast<int>(centres.size());
+  summary.lane_width_m = lane_width_m;
+
+  // 2. Tracks on a 100 ms grid keyed on Global_Time: short gaps interpolated, long gaps split the track.
+  std::map<std::int64_t, std::vector<const NgsimRow*>> by_vehicle;
+  for (const auto& r : rows) by_vehicle[r.vehicle_id].push_back(&r);
+  std::vector<Track> tracks;
+  const std::int64_t max_gap_ms = static_cast<std::int64_t>(std::llround(o.max_interpolated_gap_s * 1000.0));
+  double s_min = 1e300, s_max = -1e300;
+  for (auto& [id, list] : by_vehicle) {
+    std::stable_sort(list.begin(), list.end(),
+                     [](const NgsimRow* a, const NgsimRow* b) { return a->global_time_ms < b->global_time_ms; });
+    Track track;
+    track.vehicle_id = id;
+    const auto flush = [&] {
+      if (track.samples.size() >= 2) tracks.push_back(track);
+      track.samples.clear();
+    };
+    for (const NgsimRow* r : list) {
+      Sample s;
+      s.t_ms = (r->global_time_ms + kStep_ms / 2) / kStep_ms * kStep_ms;
+      s.s_m = r->local_y_m;
+      s.local_x_m = r->local_x_m;
+      s.speed_mps = r->speed_mps;
+      s.acceleration_mps2 = r->acceleration_mps2;
+      s.lane_id = r->lane_id;
+      s.length_m = r->length_m;
+      s.width_m = r->width_m;
+      s_min = std::min(s_min, s.s_m);
+      s_max = std::max(s_max, s.s_m);
+      if (!track.samples.empty()) {
+        const Sample& prev = track.samples.back();
+        const std::int64_t gap = s.t_ms - prev.t_ms;
+        if (gap <= 0) continue;  // duplicate instant: keep the first row
+        if (gap > max_gap_ms) {
+          flush();
+        } else {
+          for (std::int64_t t = prev.t_ms + kStep_ms; t < s.t_ms; t += kStep_ms) {
+            const double w = static_cast<double>(t - prev.t_ms) / static_cast<double>(gap);
+            Sample m = track.samples.back();
+            m.t_ms = t;
+            m.s_m = prev.s_m + w * (s.s_m - prev.s_m);
+            m.local_x_m = prev.local_x_m + w * (s.local_x_m - prev.local_x_m);
+            m.speed_mps = prev.speed_mps + w * (s.speed_mps - prev.speed_mps);
+            m.acceleration_mps2 = prev.acceleration_mps2 + w * (s.acceleration_mps2 - prev.acceleration_mps2);
+            track.samples.push_back(m);
+          }
+        }
+      }
+      track.samples.push_back(s);
+    }
+    flush();
+  }
+  summary.vehicles = static_cast<std::int64_t>(tracks.size());
+
+  // 3. Road frame and derivatives: d from the right edge (positive left); vd from a 0.5 s moving average of
+  //    d; vs from the speed magnitude; heading from (vs, vd); yaw rate by central differences.
+  for (auto& tr : tracks) {
+    auto& ss = tr.samples;
+    const int n = static_cast<int>(ss.size());
+    std::vector<double> smooth(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      ss[i].d_m = right_edge_local_x - ss[i].local_x_m;
+      ss[i].lane_index = lane_index_of.at(ss[i].lane_id);
+    }
+    for (int i = 0; i < n; ++i) {
+      double sum = 0.0;
+      int count = 0;
+      for (int j = std::max(0, i - 2); j <= std::min(n - 1, i + 2); ++j, ++count) sum += ss[j].d_m;
+      smooth[i] = sum / count;
+    }
+    for (int i = 0; i < n; ++i) {
+      const int a = std::max(0, i - 1), b = std::min(n - 1, i + 1);
+      ss[i].vd_mps = (smooth[b] - smooth[a]) / ((b - a) * kStep_ms / 1000.0);
+      ss[i].vs_mps = std::sqrt(std::max(ss[i].speed_mps * ss[i].speed_mps - ss[i].vd_mps * ss[i].vd_mps, 0.0));
+      ss[i].heading_rad = std::atan2(ss[i].vd_mps, std::max(ss[i].vs_mps, 1e-3));
+    }
+    for (int i = 0; i < n; ++i) {
+      const int a = std::max(0, i - 1), b = std::min(n - 1, i + 1);
+      ss[i].yaw_rate_radps = (ss[b].heading_rad - ss[a].heading_rad) / ((b - a) * kStep_ms / 1000.0);
+    }
+  }
+
+  // 4. Time index for neighbour look-ups.
+  std::map<std::int64_t, std::vector<int>> present;  // t_ms → track indices
+  for (int i = 0; i < static_cast<int>(tracks.size()); ++i) {
+    for (const auto& s : tracks[i].samples) present[s.t_ms].push_back(i);
+  }
+
+  // 5. Lane changes (lane held settle_s before and after) → episodes with the closest destination-lane
+  //    neighbour as the ego.
+  const int settle = std::max(1, static_cast<int>(std::lround(o.settle_s * 1000.0 / kStep_ms)));
+  nlohmann::json episodes = nlohmann::json::array();
+  for (int ti = 0; ti < static_cast<int>(tracks.size()); ++ti) {
+    const auto& ss = tracks[ti].samples;
+    const int n = static_cast<int>(ss.size());
+    for (int i = settle; i + settle <= n; ++i) {
+      if (ss[i].lane_id == ss[i - 1].lane_id) continue;
+      bool stable = true;
+      for (int j = i - settle; j < i && stable; ++j) stable = ss[j].lane_id == ss[i - 1].lane_id;
+      for (int j = i; j < i + settle && stable; ++j) stable = ss[j].lane_id == ss[i].lane_id;
+      if (!stable) continue;
+      ++summary.lane_changes;
+      const std::int64_t t_c = ss[i].t_ms;
+      int ego = -1;
+      double best = o.max_ego_distance_m;
+      for (int other : present[t_c]) {
+        if (other == ti) continue;
+        const Sample* s = tracks[other].at(t_c);
+        if (s->lane_id != ss[i].lane_id) continue;
+        const double gap = std::abs(s->s_m - ss[i].s_m);
+        if (gap <= best) {
+          best = gap;
+          ego = other;
+        }
+      }
+      if (ego < 0) {
+        ++summary.skipped_no_ego;
+        continue;
+      }
+      const Track& target = tracks[ti];
+      const Track& neighbour = tracks[ego];
+      const std::int64_t t_start =
+          std::max({t_c - static_cast<std::int64_t>(o.history_s * 1000.0), target.t0(), neighbour.t0()});
+      const std::int64_t t_end =
+          std::min({t_c + static_cast<std::int64_t>(o.future_s * 1000.0), target.t1(), neighbour.t1()});
+      if (static_cast<double>(t_end - t_start) / 1000.0 + 1e-9 < o.min_episode_s) {
+        ++summary.skipped_short;
+        continue;
+      }
+      char name[96];
+      std::snprintf(name, sizeof(name), "ngsim_v%lld_t%lld", static_cast<long long>(target.vehicle_id),
+                    static_cast<long long>(t_c));
+      std::ostringstream csv;
+      csv << "time_s,vehicle_id,role,x_m,y_m,vx_mps,vy_mps,ax_mps2,heading_rad,yaw_rate_radps,lane_index,length_m,"
+             "width_m\n";
+      char row[320];
+      for (std::int64_t t = t_start; t <= t_end; t += kStep_ms) {
+        for (const auto& [track, role] : {std::pair<const Track*, const char*>{&neighbour, "AV"}, {&target, "HDV"}}) {
+          const Sample& s = *track->at(t);
+          std::snprintf(row, sizeof(row), "%.1f,%lld,%s,%.3f,%.3f,%.3f,%.3f,%.3f,%.5f,%.5f,%d,%.3f,%.3f\n",
+                        (t - t_start) / 1000.0, static_cast<long long>(track->vehicle_id), role, s.s_m, s.d_m, s.vs_mps,
+                        s.vd_mps, s.acceleration_mps2, s.heading_rad, s.yaw_rate_radps, s.lane_index, s.length_m,
+                        s.width_m);
+          csv << row;
+        }
+      }
+      const std::string text = csv.str();
+      write_file_atomic(out / "episodes" / (std::string(name) + ".csv"), text);
+      episodes.push_back({{"name", name},
+                          {"file", std::string("episodes/") + name + ".csv"},
+                          {"status", "ok"},
+                          {"checksum", fnv1a_hex(text)},
+                          {"kind", "hdv_hdv"},
+                          {"target_vehicle_id", target.vehicle_id},
+                          {"ego_vehicle_id", neighbour.vehicle_id},
+                          {"global_time_start_ms", t_start},
+                          {"lane_change_time_s", (t_c - t_start) / 1000.0},
+                          {"duration_s", (t_end - t_start) / 1000.0},
+                          {"from_lane_index", ss[i - 1].lane_index},
+                          {"to_lane_index", ss[i].lane_index}});
+      ++summary.episodes;
+    }
+  }
+
+  // 6. road.json and manifest.json.
+  nlohmann::json lane_centres = nlohmann::json::array(), lane_ids = nlohmann::json::array();
+  for (const auto& [x, id] : centres) {
+    lane_centres.push_back(right_edge_local_x - x);
+    lane_ids.push_back(id);
+  }
+  const nlohmann::json road = {
+      {"source", "ngsim"},
+      {"approximated", true},
+      {"frame",
+       "x_m = NGSIM Local_Y (along the road), y_m = lateral offset from the right edge of the rightmost "
+       "lane, positive to the left; straight road"},
+      {"lane_count", summary.lane_count},
+      {"lane_width_m", lane_width_m},
+      {"lane_centres_m", lane_centres},
+      {"ngsim_lane_ids", lane_ids},
+      {"left_edge_m", summary.lane_count * lane_width_m},
+      {"right_edge_m", 0.0},
+      {"speed_limit_mps", o.speed_limit_mps},
+      {"x_min_m", s_min},
+      {"x_max_m", s_max},
+      {"curvature_1pm", 0.0}};
+  write_file_atomic(out / "road.json", road.dump(1) + "\n");
+  const nlohmann::json manifest = {{"format", "iaplan-episode-logs"},
+                                   {"version", 1},
+                                   {"source", "ngsim"},
+                                   {"input", input.string()},
+                                   {"step_s", kStep_ms / 1000.0},
+                                   {"road", "road.json"},
+                                   {"episodes", episodes},
+                                   {"rows_read", summary.rows},
+                                   {"tracks", summary.vehicles},
+                                   {"lane_changes", summary.lane_changes},
+                                   {"skipped_no_ego", summary.skipped_no_ego},
+                                   {"skipped_short", summary.skipped_short}};
+  write_file_atomic(out / "manifest.json", manifest.dump(1) + "\n");
+  return summary;
+}
+
+}  // namespace iaplan::predict

@@ -1,0 +1,190 @@
+// import-ngsim on small files written here, in both NGSIM forms.
+#include "iaplan/common/error.hpp"
+#include "iaplan/common/files.hpp"
+#include "iaplan/predict/ngsim.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+namespace fs = std::filesystem;
+using namespace iaplan;
+using namespace iaplan::predict;
+
+namespace {
+
+constexpr double kFt = 0.3048;
+
+struct Row {
+  int id, frame;
+  long long time_ms;
+  double x_ft, y_ft, vel_fps;
+  int lane;
+};
+
+/// Three vehicles on a 3-lane road (12 ft lanes; NGSIM lane 1 is leftmost, centres at 6, 18, 30 ft).
+/// Vehicle 1 changes from lane 2 to lane 1 around t = 6 s; vehicle 2 drives in lane 1, 20 ft behind, with
+/// three missing frames; vehicle 3 keeps lane 3 and has a 2 s hole (its track is split there).
+std::vector<Row> scenario() {
+  std::vector<Row> rows;
+  const long long t0 = 1118846979700;
+  for (int f = 0; f < 120; ++f) {
+    const double t = f * 0.1;
+    const double u = std::clamp((t - 4.5) / 3.0, 0.0, 1.0);
+    const double x1 = 18.0 - 12.0 * (10 * u * u * u - 15 * u * u * u * u + 6 * u * u * u * u * u);
+    rows.push_back({1, f + 1, t0 + f * 100, x1, 100.0 + 50.0 * t, 50.0, x1 < 12.0 ? 1 : 2});
+    if (f < 30 || f > 32) rows.push_back({2, f + 1, t0 + f * 100, 6.0, 80.0 + 52.0 * t, 52.0, 1});
+    if (f < 40 || f >= 60) rows.push_back({3, f + 1, t0 + f * 100, 30.0, 60.0 + 55.0 * t, 55.0, 3});
+  }
+  return rows;
+}
+
+std::string whitespace_form(const std::vector<Row>& rows) {
+  std::ostringstream out;
+  for (const auto& r : rows) {
+    out << r.id << "  " << r.frame << "  120  " << r.time_ms << "  " << r.x_ft << "  " << r.y_ft
+        << "  6042000.1  2133000.2  15.0  6.0  2  " << r.vel_fps << "  0.00  " << r.lane << "  0  0  0.00  0.00\n";
+  }
+  return out.str();
+}
+
+std::string csv_form(const std::vector<Row>& rows) {
+  std::ostringstream out;
+  out << "Vehicle_ID,Frame_ID,Total_Frames,Global_Time,Local_X,Local_Y,Global_X,Global_Y,v_length,v_Width,v_Class,"
+         "v_Vel,v_Acc,Lane_ID,Preceding,Following,Space_Headway,Time_Headway\n";
+  for (const auto& r : rows) {
+    out << r.id << "," << r.frame << ",120," << r.time_ms << "," << r.x_ft << "," << r.y_ft
+        << ",6042000.1,2133000.2,15.0,6.0,2," << r.vel_fps << ",0.00," << r.lane << ",0,0,0.00,0.00\n";
+  }
+  return out.str();
+}
+
+class Ngsim : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("iaplan_test_ngsim_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+
+  std::string import_error(const std::string& text) {
+    write_file_atomic(dir_ / "bad.txt", text);
+    try {
+      import_ngsim(dir_ / "bad.txt", dir_ / "bad_out");
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  }
+};
+
+}  // namespace
+
+TEST_F(Ngsim, WhitespaceFormGivesOneLaneChangeEpisode) {
+  write_file_atomic(dir_ / "trajectories.txt", whitespace_form(scenario()));
+  const auto summary = import_ngsim(dir_ / "trajectories.txt", dir_ / "out");
+  EXPECT_EQ(summary.rows, 120 + 117 + 100);
+  EXPECT_EQ(summary.vehicles, 4);  // vehicle 3 split at its 2 s hole
+  EXPECT_EQ(summary.lane_count, 3);
+  EXPECT_NEAR(summary.lane_width_m, 12.0 * kFt, 1e-6);
+  EXPECT_EQ(summary.lane_changes, 1);
+  EXPECT_EQ(summary.episodes, 1);
+
+  const auto manifest = nlohmann::json::parse(read_file(dir_ / "out" / "manifest.json"));
+  ASSERT_EQ(manifest["episodes"].size(), 1u);
+  const auto& ep = manifest["episodes"][0];
+  EXPECT_EQ(ep["target_vehicle_id"], 1);
+  EXPECT_EQ(ep["ego_vehicle_id"], 2);
+  EXPECT_EQ(ep["from_lane_index"], 1);
+  EXPECT_EQ(ep["to_lane_index"], 2);  // NGSIM lane 1 (leftmost) is our index 2 (0 = rightmost)
+  const std::string csv = read_file(dir_ / "out" / ep["file"].get<std::string>());
+  EXPECT_EQ(ep["checksum"], fnv1a_hex(csv));
+
+  std::istringstream lines(csv);
+  std::string header, line;
+  std::getline(lines, header);
+  EXPECT_EQ(header,
+            "time_s,vehicle_id,role,x_m,y_m,vx_mps,vy_mps,ax_mps2,heading_rad,yaw_rate_radps,lane_index,length_m,"
+            "width_m");
+  int rows = 0, av = 0;
+  while (std::getline(lines, line)) {
+    ++rows;
+    if (line.find(",2,AV,") != std::string::npos) ++av;
+  }
+  EXPECT_EQ(rows, 2 * 120);  // both vehicles over 0 ... 11.9 s; vehicle 2's missing frames interpolated
+  EXPECT_EQ(av, 120);
+  // First AV row: t = 0, x = 80 ft, lane 1 centre at 30 ft from the right edge, 52 ft/s.
+  std::istringstream again(csv);
+  std::getline(again, header);
+  std::getline(again, line);
+  EXPECT_EQ(line.substr(0, 9), "0.0,2,AV,");
+  std::vector<double> v;
+  std::stringstream fields(line.substr(9));
+  std::string f;
+  while (std::getline(fields, f, ',')) v.push_back(std::stod(f));
+  EXPECT_NEAR(v[0], 80.0 * kFt, 1e-3);
+  EXPECT_NEAR(v[1], 30.0 * kFt, 1e-3);
+  EXPECT_NEAR(v[2], 52.0 * kFt, 1e-3);
+  EXPECT_EQ(v[7], 2);
+  EXPECT_NEAR(v[8], 15.0 * kFt, 1e-3);
+
+  const auto road = nlohmann::json::parse(read_file(dir_ / "out" / "road.json"));
+  EXPECT_EQ(road["lane_count"], 3);
+  EXPECT_NEAR(road["lane_centres_m"][0].get<double>(), 6.0 * kFt, 1e-6);
+  EXPECT_NEAR(road["lane_centres_m"][2].get<double>(), 30.0 * kFt, 1e-6);
+  EXPECT_GT(road["speed_limit_mps"].get<double>(), 0.0);
+}
+
+TEST_F(Ngsim, CsvFormWithHeaderGivesTheSameEpisodes) {
+  write_file_atomic(dir_ / "a.txt", whitespace_form(scenario()));
+  write_file_atomic(dir_ / "b.csv", csv_form(scenario()));
+  import_ngsim(dir_ / "a.txt", dir_ / "a");
+  import_ngsim(dir_ / "b.csv", dir_ / "b");
+  const auto ma = nlohmann::json::parse(read_file(dir_ / "a" / "manifest.json"));
+  const auto mb = nlohmann::json::parse(read_file(dir_ / "b" / "manifest.json"));
+  ASSERT_EQ(mb["episodes"].size(), 1u);
+  EXPECT_EQ(ma["episodes"][0]["checksum"], mb["episodes"][0]["checksum"]);
+  EXPECT_EQ(read_file(dir_ / "a" / "road.json"), read_file(dir_ / "b" / "road.json"));
+}
+
+TEST_F(Ngsim, NoLaneChangeNoEpisode) {
+  std::vector<Row> rows;
+  for (const auto& r : scenario()) {
+    if (r.id != 1) rows.push_back(r);
+  }
+  write_file_atomic(dir_ / "keep.txt", whitespace_form(rows));
+  const auto summary = import_ngsim(dir_ / "keep.txt", dir_ / "keep");
+  EXPECT_EQ(summary.lane_changes, 0);
+  EXPECT_EQ(summary.episodes, 0);
+  EXPECT_TRUE(nlohmann::json::parse(read_file(dir_ / "keep" / "manifest.json"))["episodes"].empty());
+}
+
+TEST_F(Ngsim, MalformedRowsNameTheLine) {
+  std::string text = whitespace_form(scenario());
+  std::istringstream in(text);
+  std::string l1, l2, l3, rest;
+  std::getline(in, l1);
+  std::getline(in, l2);
+  std::getline(in, l3);
+  std::string msg = import_error(l1 + "\n" + l2 + "\n1 2 3\n");
+  EXPECT_NE(msg.find("bad.txt:3: expected 18 columns, found 3"), std::string::npos) << msg;
+  std::string broken = l2;
+  broken.replace(broken.find("  80  "), 6, "  8x0  ");
+  msg = import_error(l1 + "\n\n" + broken + "\n");
+  EXPECT_NE(msg.find("bad.txt:3: column 'Local_Y': value '8x0' is not a number"), std::string::npos) << msg;
+  const std::string csv = csv_form(scenario());
+  const std::string header = csv.substr(0, csv.find('\n'));
+  msg = import_error(header + "\n1,2,3\n");
+  EXPECT_NE(msg.find("bad.txt:2: expected 18 columns, found 3"), std::string::npos) << msg;
+  msg = import_error("Vehicle_ID,Frame_ID,Global_Time\n1,2,3\n");
+  EXPECT_NE(msg.find("bad.txt:1: header lacks the NGSIM column 'Total_Frames'"), std::string::npos) << msg;
+  msg = import_error(csv.substr(csv.find('\n') + 1));
+  EXPECT_NE(msg.find("needs the header line"), std::string::npos) << msg;
+  msg = import_error("\n\n");
+  EXPECT_NE(msg.find("no data rows"), std::string::npos) << msg;
+}
