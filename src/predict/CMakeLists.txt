@@ -2,4 +2,4 @@
 iaplan_library(predict
   SOURCES config.cpp dataset.cpp metrics.cpp model.cpp transformer_predictor.cpp training.cpp evaluation.cpp ngsim.cpp
   DEPS iaplan::common iaplan::config
-  PRIVATE_DEPS ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})

@@ -4,6 +4,7 @@
 #include "iaplan/common/files.hpp"
 
 #include <cmath>
+#include <dlfcn.h>
 #include <map>
 #include <sstream>
 
@@ -38,6 +39,17 @@ nn::MultiheadAttention make_attention(const PredictorConfig& c) {
 nn::LayerNorm make_norm(const PredictorConfig& c) { return nn::LayerNorm(nn::LayerNormOptions({c.model_dim})); }
 
 }  // namespace
+
+void set_compute_threads(int threads) {
+  torch::set_num_threads(threads);
+  using SetThreads = void (*)(int);
+  for (const char* symbol : {"openblas_set_num_threads", "goto_set_num_threads"}) {
+    if (void* f = ::dlsym(RTLD_DEFAULT, symbol)) {
+      reinterpret_cast<SetThreads>(f)(threads);
+      break;
+    }
+  }
+}
 
 torch::Tensor records_tensor(const Dataset& data) {
   return torch::from_blob(const_cast<float*>(data.records.data()), {data.samples(), layout::kRecordFloats},

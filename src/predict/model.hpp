@@ -14,6 +14,11 @@
 
 namespace iaplan::predict {
 
+/// Sets the intra-op thread count of torch and of the BLAS library under it. Debian's libtorch calls
+/// OpenBLAS (pthreads build), which keeps its own thread pool that torch::set_num_threads does not limit:
+/// found at run time with dlsym so another BLAS still links.
+void set_compute_threads(int threads);
+
 /// Raw inputs in physical units (metres, m/s) in the predictor frame; B = batch.
 struct Batch {
   torch::Tensor ego_history;     ///< (B, 16, 4) s, d, vs, vd

@@ -97,7 +97,7 @@ void restore(InteractionPredictor& model, const std::vector<torch::Tensor>& stat
 
 TrainingReport train_model(const Dataset& data, const TrainingRequest& req, const std::filesystem::path& out) {
   const TrainingConfig& tc = req.training;
-  torch::set_num_threads(tc.threads);
+  set_compute_threads(tc.threads);
   torch::manual_seed(req.seed);
   const auto t_start = Clock::now();
 

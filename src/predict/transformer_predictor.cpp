@@ -60,7 +60,7 @@ TransformerPredictor::~TransformerPredictor() = default;
 
 std::unique_ptr<TransformerPredictor> TransformerPredictor::load(const std::filesystem::path& path,
                                                                  const PredictorConfig* expected, int threads) {
-  torch::set_num_threads(threads);
+  set_compute_threads(threads);
   auto impl = std::make_unique<Impl>();
   impl->loaded = load_model_file(path, expected);
   return std::unique_ptr<TransformerPredictor>(
@@ -69,7 +69,7 @@ std::unique_ptr<TransformerPredictor> TransformerPredictor::load(const std::file
 
 std::unique_ptr<TransformerPredictor> TransformerPredictor::create_untrained(const PredictorConfig& config,
                                                                              std::uint64_t seed, int threads) {
-  torch::set_num_threads(threads);
+  set_compute_threads(threads);
   torch::manual_seed(seed);
   auto impl = std::make_unique<Impl>();
   impl->loaded.metadata.config = config;

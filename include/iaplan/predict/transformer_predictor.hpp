@@ -17,7 +17,7 @@ namespace iaplan::predict {
 class TransformerPredictor final : public HdvPredictor {
  public:
   /// Loads a model file written by `iaplan train` (or save()). `expected`: architecture the caller requires
-  /// (nullptr: any). `threads`: torch intra-op threads, set process-wide (torch::set_num_threads).
+  /// (nullptr: any). `threads`: torch and BLAS intra-op threads, set process-wide.
   /// Throws InputError naming the file on any problem with it (see load_model_file).
   static std::unique_ptr<TransformerPredictor> load(const std::filesystem::path& path,
                                                     const PredictorConfig* expected = nullptr, int threads = 1);
