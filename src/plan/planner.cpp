@@ -95,12 +95,6 @@ std::vector<Candidate> generate(const PlannerInput& in, const PlannerConfig& cfg
   }
   out.push_back(make_candidate(CandidateKind::kBraking, in, in.current_lane_centre_d_m, 0.0, 0.0, keep_time,
                                cfg.braking_decel_mps2, cfg.braking_jerk_mps3));
-  for (Candidate& c : out) {
-    for (int k = 0; k < kHorizonPoints; ++k) {
-      const CandidateState st = sample(c, (k + 1) * kPredictorStep_s);
-      c.path[k] = {st.s_m, st.d_m};
-    }
-  }
   return out;
 }
 
@@ -134,20 +128,16 @@ bool prediction_usable(const PredictionResult& p, std::size_t plans, std::string
   return true;
 }
 
-// Steps 3 and 4 for one candidate.
-void evaluate(Candidate& c, int index, const PlannerInput& in, const std::vector<PredictionResult>& predictions,
-              const std::vector<std::vector<uq::Ellipse>>& ellipse_shapes, const ReferenceLine& line,
-              const PlannerConfig& cfg, const vehicle::VehicleParams& veh, double beta_limit) {
-  const double av_hl = 0.5 * veh.length_m;
-  const double av_hw = 0.5 * veh.width_m;
-  double theta_prev = line.evaluate(in.origin_arc_length_m + in.av.s_m).heading_rad +
-                      std::atan2(in.av.vd_mps, std::max(in.av.vs_mps, 0.0));
+// Steps 3 and 4, the part that needs no prediction: the 5 Hz plan path, side slip (Eq. 9), O_sta, O_com, O_eff.
+void evaluate_kinematics(Candidate& c, const PlannerInput& in, const ReferenceLine& line,
+                         const vehicle::VehicleParams& veh, double beta_limit, double theta0) {
+  double theta_prev = theta0;
   bool slip_ok = true;
-  double margin = std::numeric_limits<double>::infinity();
   Indicators ind;
   double max_beta = 0.0;
   for (int k = 0; k < kHorizonPoints; ++k) {
     const CandidateState st = sample(c, (k + 1) * kPredictorStep_s);
+    c.path[k] = {st.s_m, st.d_m};
     const ReferenceLinePoint road = line.evaluate(in.origin_arc_length_m + st.s_m);
     const double kappa = path_curvature_1pm(st, road.curvature_1pm);
     const double speed = std::hypot(st.vs_mps, st.vd_mps);
@@ -160,37 +150,52 @@ void evaluate(Candidate& c, int index, const PlannerInput& in, const std::vector
     const double dtheta = theta - theta_prev;
     ind.comfort += dtheta * dtheta;
     theta_prev = theta;
-
-    for (std::size_t h = 0; h < predictions.size(); ++h) {
-      const RoadPoint2& q = predictions[h].hdv[index][k];
-      const double ds = st.s_m - q.s_m;
-      const double dd = st.d_m - q.d_m;
-      const double dist = std::hypot(ds, dd);
-      const double ux = dist > 0.0 ? ds / dist : 1.0;
-      const double uy = dist > 0.0 ? dd / dist : 0.0;
-      const double gap = dist - box_support_m(av_hl, av_hw, ux, uy) -
-                         box_support_m(0.5 * in.hdvs[h].length_m, 0.5 * in.hdvs[h].width_m, ux, uy);
-      double l_ell = 0.0;
-      double es = ds;
-      double ed = dd;
-      if (!ellipse_shapes[h].empty()) {
-        uq::Ellipse e = ellipse_shapes[h][k];
-        e.centre = {q.s_m, q.d_m};
-        l_ell = uq::radius_in_direction(e, std::atan2(uy, ux));
-        const uq::Vec2 n = uq::nearest_point(e, {st.s_m, st.d_m});
-        es = st.s_m - n.x;
-        ed = st.d_m - n.y;
-      }
-      margin = std::min(margin, gap - (l_ell + cfg.safe_distance_m));
-      ind.safety += std::exp(-(cfg.zeta_longitudinal_1pm2 * es * es + cfg.zeta_lateral_1pm2 * ed * ed));
-    }
   }
   c.indicators = ind;
   c.max_abs_side_slip_rad = max_beta;
-  c.min_distance_margin_m = predictions.empty() ? std::numeric_limits<double>::infinity() : margin;
-  if (!slip_ok) {
-    c.rejection = RejectionReason::kSideSlip;
-  } else if (c.min_distance_margin_m < 0.0) {
+  c.rejection = slip_ok ? RejectionReason::kNone : RejectionReason::kSideSlip;
+}
+
+// Steps 3 and 4 against the predictions: distance constraint (Eq. 10) and O_saf.
+void evaluate_safety(Candidate& c, int index, const PlannerInput& in, const std::vector<PredictionResult>& predictions,
+                     std::vector<std::vector<uq::PreparedEllipse>>& ellipse_shapes, const PlannerConfig& cfg,
+                     const vehicle::VehicleParams& veh) {
+  const double av_hl = 0.5 * veh.length_m;
+  const double av_hw = 0.5 * veh.width_m;
+  double margin = std::numeric_limits<double>::infinity();
+  double safety = 0.0;
+  for (std::size_t h = 0; h < predictions.size(); ++h) {
+    const PredictedPath& hdv = predictions[h].hdv[index];
+    const double hl = 0.5 * in.hdvs[h].length_m;
+    const double hw = 0.5 * in.hdvs[h].width_m;
+    const bool with_ellipse = !ellipse_shapes[h].empty();
+    for (int k = 0; k < kHorizonPoints; ++k) {
+      const RoadPoint2& p = c.path[k];
+      const RoadPoint2& q = hdv[k];
+      const double ds = p.s_m - q.s_m;
+      const double dd = p.d_m - q.d_m;
+      const double dist = std::hypot(ds, dd);
+      const double ux = dist > 0.0 ? ds / dist : 1.0;
+      const double uy = dist > 0.0 ? dd / dist : 0.0;
+      const double gap = dist - box_support_m(av_hl, av_hw, ux, uy) - box_support_m(hl, hw, ux, uy);
+      double l_ell = 0.0;
+      double es = ds;
+      double ed = dd;
+      if (with_ellipse) {
+        uq::PreparedEllipse& e = ellipse_shapes[h][k];
+        e.set_centre({q.s_m, q.d_m});
+        l_ell = e.radius_along(ux, uy);
+        const uq::Vec2 n = e.nearest_point({p.s_m, p.d_m});
+        es = p.s_m - n.x;
+        ed = p.d_m - n.y;
+      }
+      margin = std::min(margin, gap - (l_ell + cfg.safe_distance_m));
+      safety += std::exp(-(cfg.zeta_longitudinal_1pm2 * es * es + cfg.zeta_lateral_1pm2 * ed * ed));
+    }
+  }
+  c.indicators.safety = safety;
+  c.min_distance_margin_m = margin;
+  if (c.rejection == RejectionReason::kNone && margin < 0.0) {
     c.rejection = RejectionReason::kSafetyDistance;
   }
 }
@@ -320,6 +325,13 @@ PlannerResult plan_cycle(const PlannerInput& input, const HdvPredictor& predicto
   // 1. Candidates.
   result.candidates = generate(input, config);
   const int braking = static_cast<int>(result.candidates.size()) - 1;
+  const double beta_limit =
+      std::abs(std::atan(config.side_slip_coefficient * vehicle.friction_mu * vehicle::kGravity_mps2));
+  const double theta0 = reference_line.evaluate(input.origin_arc_length_m + input.av.s_m).heading_rad +
+                        std::atan2(input.av.vd_mps, std::max(input.av.vs_mps, 0.0));
+  for (Candidate& c : result.candidates) {
+    evaluate_kinematics(c, input, reference_line, vehicle, beta_limit, theta0);
+  }
   std::vector<PlanPath> plans;
   plans.reserve(result.candidates.size());
   for (const Candidate& c : result.candidates) {
@@ -328,7 +340,7 @@ PlannerResult plan_cycle(const PlannerInput& input, const HdvPredictor& predicto
 
   // 2. Predictions, one batched call per HDV.
   bool predictions_ok = true;
-  std::vector<std::vector<uq::Ellipse>> shapes(input.hdvs.size());
+  std::vector<std::vector<uq::PreparedEllipse>> shapes(input.hdvs.size());
   result.predictions.reserve(input.hdvs.size());
   for (std::size_t h = 0; h < input.hdvs.size(); ++h) {
     result.predictions.push_back(predictor.predict(input.hdvs[h].scene, plans));
@@ -339,7 +351,7 @@ PlannerResult plan_cycle(const PlannerInput& input, const HdvPredictor& predicto
     }
     if (config.use_uncertainty && !result.predictions.back().step_covariance.empty()) {
       for (const Covariance2& cov : result.predictions.back().step_covariance) {
-        shapes[h].push_back(uq::ellipse_from_covariance(cov, config.ellipse_confidence));
+        shapes[h].emplace_back(uq::ellipse_from_covariance(cov, config.ellipse_confidence));
       }
     }
   }
@@ -355,12 +367,16 @@ PlannerResult plan_cycle(const PlannerInput& input, const HdvPredictor& predicto
     return result;
   }
 
-  // 3–4. Constraints and indicators.
-  const double beta_limit =
-      std::abs(std::atan(config.side_slip_coefficient * vehicle.friction_mu * vehicle::kGravity_mps2));
+  // 3–4. Distance constraint and safety indicator (side slip and the other indicators were evaluated with
+  // the candidates).
   for (int i = 0; i < static_cast<int>(result.candidates.size()); ++i) {
-    evaluate(result.candidates[i], i, input, result.predictions, shapes, reference_line, config, vehicle, beta_limit);
-    ++result.rejection_counts[static_cast<int>(result.candidates[i].rejection)];
+    Candidate& c = result.candidates[i];
+    if (result.predictions.empty()) {
+      c.min_distance_margin_m = std::numeric_limits<double>::infinity();
+    } else {
+      evaluate_safety(c, i, input, result.predictions, shapes, config, vehicle);
+    }
+    ++result.rejection_counts[static_cast<int>(c.rejection)];
   }
 
   // 5. TOPSIS among the feasible regular candidates.

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
-#include <limits>
 #include <utility>
 
 namespace iaplan::uq {
@@ -11,28 +10,26 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// Length of (a, b) without overflow.
-double robust_length(double a, double b) { return std::hypot(a, b); }
-
-// Root of g(s) = (r0 z0/(s + r0))² + (z1/(s + 1))² − 1 by bisection (Eberly). z0, z1 > 0, r0 ≥ 1.
-double get_root(double r0, double z0, double z1, double g) {
+// Root of g(s) = (r0 z0/(s + r0))² + (z1/(s + 1))² − 1 (Eberly's formulation), z0, z1 > 0, r0 ≥ 1. g is convex
+// and decreasing on s > −1. At s = max(z1 − 1, n0 − r0) one term equals 1, so g ≥ 0 there, and Newton's method
+// started there increases monotonically to the root (Eberly uses bisection, which needs up to ~1000 steps
+// near s = 0; Newton needs a handful).
+double get_root(double r0, double z0, double z1) {
   const double n0 = r0 * z0;
-  double s0 = z1 - 1.0;
-  double s1 = g < 0.0 ? 0.0 : robust_length(n0, z1) - 1.0;
-  double s = 0.0;
-  for (int i = 0; i < 200; ++i) {
-    s = 0.5 * (s0 + s1);
-    if (s == s0 || s == s1) {
+  double s = std::max(z1 - 1.0, n0 - r0);
+  for (int i = 0; i < 100; ++i) {
+    const double inv0 = 1.0 / (s + r0);
+    const double inv1 = 1.0 / (s + 1.0);
+    const double ratio0 = n0 * inv0;
+    const double ratio1 = z1 * inv1;
+    const double g = ratio0 * ratio0 + ratio1 * ratio1 - 1.0;
+    if (g <= 0.0) {
       break;
     }
-    const double ratio0 = n0 / (s + r0);
-    const double ratio1 = z1 / (s + 1.0);
-    const double gs = ratio0 * ratio0 + ratio1 * ratio1 - 1.0;
-    if (gs > 0.0) {
-      s0 = s;
-    } else if (gs < 0.0) {
-      s1 = s;
-    } else {
+    const double dg = -2.0 * (ratio0 * ratio0 * inv0 + ratio1 * ratio1 * inv1);
+    const double step = -g / dg;
+    s += step;
+    if (step <= 1e-15 * (1.0 + std::abs(s))) {
       break;
     }
   }
@@ -54,7 +51,7 @@ Vec2 nearest_first_quadrant(double e0, double e1, double y0, double y1) {
       const double g = z0 * z0 + z1 * z1 - 1.0;
       if (g != 0.0) {
         const double r0 = (e0 / e1) * (e0 / e1);
-        const double sbar = get_root(r0, z0, z1, g);
+        const double sbar = get_root(r0, z0, z1);
         return {r0 * y0 / (sbar + r0), y1 / (sbar + 1.0)};
       }
       return {y0, y1};
@@ -71,18 +68,60 @@ Vec2 nearest_first_quadrant(double e0, double e1, double y0, double y1) {
 }
 
 // p in the ellipse's own frame (major axis along the first coordinate).
-Vec2 to_local(const Ellipse& e, Vec2 p) {
-  const double c = std::cos(e.angle_rad);
-  const double s = std::sin(e.angle_rad);
+Vec2 to_local(const Ellipse& e, double c, double s, Vec2 p) {
   const double dx = p.x - e.centre.x;
   const double dy = p.y - e.centre.y;
   return {c * dx + s * dy, -s * dx + c * dy};
 }
 
-Vec2 to_frame(const Ellipse& e, Vec2 q) {
-  const double c = std::cos(e.angle_rad);
-  const double s = std::sin(e.angle_rad);
+Vec2 to_frame(const Ellipse& e, double c, double s, Vec2 q) {
   return {e.centre.x + c * q.x - s * q.y, e.centre.y + s * q.x + c * q.y};
+}
+
+bool contains_local(const Ellipse& e, Vec2 q) {
+  const double a = e.semi_major_m;
+  const double b = e.semi_minor_m;
+  constexpr double kTol = 1e-12;
+  if (a <= 0.0) {
+    return std::hypot(q.x, q.y) <= kTol;
+  }
+  if (b <= 0.0) {
+    return std::abs(q.y) <= kTol && std::abs(q.x) <= a + kTol;
+  }
+  return (q.x / a) * (q.x / a) + (q.y / b) * (q.y / b) <= 1.0 + kTol;
+}
+
+Vec2 nearest_local(const Ellipse& e, Vec2 q) {
+  double e0 = e.semi_major_m;
+  double e1 = e.semi_minor_m;
+  double y0 = std::abs(q.x);
+  double y1 = std::abs(q.y);
+  const bool swapped = e1 > e0;
+  if (swapped) {
+    std::swap(e0, e1);
+    std::swap(y0, y1);
+  }
+  Vec2 r = nearest_first_quadrant(e0, e1, y0, y1);
+  if (swapped) {
+    std::swap(r.x, r.y);
+  }
+  r.x = std::copysign(r.x, q.x);
+  r.y = std::copysign(r.y, q.y);
+  return r;
+}
+
+// Radius along the direction (c, s) given in the ellipse's own frame.
+double radius_local(const Ellipse& e, double c, double s) {
+  const double a = e.semi_major_m;
+  const double b = e.semi_minor_m;
+  if (a <= 0.0) {
+    return 0.0;
+  }
+  if (b <= 0.0) {
+    return std::abs(s) < 1e-12 ? a : 0.0;
+  }
+  // r such that (r c / a)² + (r s / b)² = 1.
+  return a * b / std::sqrt(b * b * c * c + a * a * s * s);
 }
 
 }  // namespace
@@ -112,64 +151,41 @@ Ellipse ellipse_from_covariance(const Covariance2& cov, double confidence, Vec2 
   return e;
 }
 
-bool contains(const Ellipse& e, Vec2 p) {
-  const Vec2 q = to_local(e, p);
-  const double a = e.semi_major_m;
-  const double b = e.semi_minor_m;
-  constexpr double kTol = 1e-12;
-  if (a <= 0.0) {
-    return std::hypot(q.x, q.y) <= kTol;
-  }
-  if (b <= 0.0) {
-    return std::abs(q.y) <= kTol && std::abs(q.x) <= a + kTol;
-  }
-  return (q.x / a) * (q.x / a) + (q.y / b) * (q.y / b) <= 1.0 + kTol;
+PreparedEllipse::PreparedEllipse(const Ellipse& e) : e_(e), cos_(std::cos(e.angle_rad)), sin_(std::sin(e.angle_rad)) {}
+
+bool PreparedEllipse::contains(Vec2 p) const { return contains_local(e_, to_local(e_, cos_, sin_, p)); }
+
+Vec2 PreparedEllipse::nearest_point_on_boundary(Vec2 p) const {
+  return to_frame(e_, cos_, sin_, nearest_local(e_, to_local(e_, cos_, sin_, p)));
 }
 
-Vec2 nearest_point_on_boundary(const Ellipse& e, Vec2 p) {
-  const Vec2 q = to_local(e, p);
-  double e0 = e.semi_major_m;
-  double e1 = e.semi_minor_m;
-  double y0 = std::abs(q.x);
-  double y1 = std::abs(q.y);
-  const bool swapped = e1 > e0;
-  if (swapped) {
-    std::swap(e0, e1);
-    std::swap(y0, y1);
-  }
-  Vec2 r = nearest_first_quadrant(e0, e1, y0, y1);
-  if (swapped) {
-    std::swap(r.x, r.y);
-  }
-  r.x = std::copysign(r.x, q.x);
-  r.y = std::copysign(r.y, q.y);
-  return to_frame(e, r);
+Vec2 PreparedEllipse::nearest_point(Vec2 p) const {
+  const Vec2 q = to_local(e_, cos_, sin_, p);
+  return contains_local(e_, q) ? p : to_frame(e_, cos_, sin_, nearest_local(e_, q));
 }
 
-Vec2 nearest_point(const Ellipse& e, Vec2 p) { return contains(e, p) ? p : nearest_point_on_boundary(e, p); }
+double PreparedEllipse::radius_along(double ux, double uy) const {
+  return radius_local(e_, cos_ * ux + sin_ * uy, -sin_ * ux + cos_ * uy);
+}
+
+bool contains(const Ellipse& e, Vec2 p) { return PreparedEllipse(e).contains(p); }
+
+Vec2 nearest_point_on_boundary(const Ellipse& e, Vec2 p) { return PreparedEllipse(e).nearest_point_on_boundary(p); }
+
+Vec2 nearest_point(const Ellipse& e, Vec2 p) { return PreparedEllipse(e).nearest_point(p); }
 
 double distance_to_ellipse(const Ellipse& e, Vec2 p) {
-  if (contains(e, p)) {
+  const PreparedEllipse pe(e);
+  if (pe.contains(p)) {
     return 0.0;
   }
-  const Vec2 n = nearest_point_on_boundary(e, p);
+  const Vec2 n = pe.nearest_point_on_boundary(p);
   return std::hypot(p.x - n.x, p.y - n.y);
 }
 
 double radius_in_direction(const Ellipse& e, double direction_rad) {
-  const double a = e.semi_major_m;
-  const double b = e.semi_minor_m;
   const double phi = direction_rad - e.angle_rad;
-  const double c = std::cos(phi);
-  const double s = std::sin(phi);
-  if (a <= 0.0) {
-    return 0.0;
-  }
-  if (b <= 0.0) {
-    return std::abs(s) < 1e-12 ? a : 0.0;
-  }
-  // r such that (r c / a)² + (r s / b)² = 1.
-  return a * b / std::sqrt(b * b * c * c + a * a * s * s);
+  return radius_local(e, std::cos(phi), std::sin(phi));
 }
 
 }  // namespace iaplan::uq

@@ -37,7 +37,8 @@ Ellipse ellipse_from_covariance(const Covariance2& cov, double confidence, Vec2 
 bool contains(const Ellipse& e, Vec2 p);
 
 /// The point of the ellipse's boundary closest to p, for p inside or outside (Eberly, "Distance from a point
-/// to an ellipse", robust bisection on the root of the Lagrange condition). Always finite.
+/// to an ellipse": the root of the Lagrange condition, found by monotone Newton iteration instead of his
+/// bisection). Always finite.
 Vec2 nearest_point_on_boundary(const Ellipse& e, Vec2 p);
 
 /// The point of the filled ellipse closest to p: p itself when inside, else nearest_point_on_boundary.
@@ -49,5 +50,26 @@ double distance_to_ellipse(const Ellipse& e, Vec2 p);
 /// Distance from the centre to the boundary along the direction `direction_rad` (frame angle) [m]: the
 /// paper's L_ell when the direction points from the HDV's predicted position to the AV.
 double radius_in_direction(const Ellipse& e, double direction_rad);
+
+/// An ellipse with its rotation precomputed, for evaluating many points against the same ellipse (the planner
+/// checks every candidate against the same per-step ellipses). Same results as the free functions.
+class PreparedEllipse {
+ public:
+  PreparedEllipse() = default;
+  explicit PreparedEllipse(const Ellipse& e);
+  const Ellipse& ellipse() const { return e_; }
+  /// Moves the centre (rotation and axes unchanged).
+  void set_centre(Vec2 centre) { e_.centre = centre; }
+  bool contains(Vec2 p) const;
+  Vec2 nearest_point(Vec2 p) const;
+  Vec2 nearest_point_on_boundary(Vec2 p) const;
+  /// radius_in_direction for a unit direction vector (ux, uy) instead of an angle.
+  double radius_along(double ux, double uy) const;
+
+ private:
+  Ellipse e_;
+  double cos_ = 1.0;
+  double sin_ = 0.0;
+};
 
 }  // namespace iaplan::uq
