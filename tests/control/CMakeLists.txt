@@ -1,1 +1,1 @@
-iaplan_test(test_control SOURCES test_mpc.cpp DEPS iaplan::control iaplan::config)
+iaplan_test(test_control SOURCES test_mpc.cpp test_weight_search.cpp DEPS iaplan::control iaplan::plan iaplan::config)

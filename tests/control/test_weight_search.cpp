@@ -1,0 +1,87 @@
+#include "iaplan/control/weight_search.hpp"
+
+#include "iaplan/common/error.hpp"
+#include "iaplan/config/reader.hpp"
+#include "iaplan/plan/planner.hpp"
+
+#include <gtest/gtest.h>
+
+namespace iaplan::control {
+namespace {
+
+MpcConfig untimed() {
+  MpcConfig c;
+  c.deadline_s = 5.0;
+  return c;
+}
+
+TEST(WeightSearch, ReferenceLaneChangeMetrics) {
+  WeightSearchConfig s;
+  s.duration_s = 7.0;
+  const LaneChangeMetrics good = run_reference_lane_change(untimed(), vehicle::VehicleParams{}, s, 20.0);
+  EXPECT_EQ(good.steps, 70);
+  EXPECT_EQ(good.fallbacks, 0);
+  EXPECT_LE(good.rms_lateral_error_m, 0.10);
+  EXPECT_GT(good.max_abs_steer_rad, 0.0);
+  EXPECT_GT(good.mean_steer_rate_sq, 0.0);
+  // Weak lateral tracking weight against a heavy steering penalty: visibly worse tracking.
+  MpcConfig weak = untimed();
+  weak.weight_y = 0.3;
+  weak.weight_steer = 1000.0;
+  const LaneChangeMetrics bad = run_reference_lane_change(weak, vehicle::VehicleParams{}, s, 20.0);
+  EXPECT_GT(bad.rms_lateral_error_m, 2.0 * good.rms_lateral_error_m);
+}
+
+TEST(WeightSearch, SearchKeepsScaleAndReturnsBestTrial) {
+  WeightSearchConfig s;
+  s.speeds_mps = {20.0};
+  s.duration_s = 6.0;
+  s.max_evaluations = 6;
+  const WeightSearchResult r = search_mpc_weights(untimed(), vehicle::VehicleParams{}, s);
+  ASSERT_FALSE(r.trials.empty());
+  EXPECT_LE(static_cast<int>(r.trials.size()), 6);
+  EXPECT_FALSE(r.status.empty());
+  EXPECT_DOUBLE_EQ(r.trials[0].weight_vx, 30.0);
+  EXPECT_DOUBLE_EQ(r.trials[0].weight_steer, 0.1);
+  ASSERT_GE(r.best, 0);
+  for (const WeightTrial& t : r.trials) {
+    EXPECT_DOUBLE_EQ(t.weight_x, 300.0);
+    EXPECT_GE(t.objective, r.trials[r.best].objective);
+  }
+}
+
+TEST(WeightSearch, ConfigLoadNamesBadKeys) {
+  auto doc = config::Document::from_string("tune_mpc:\n  algorithm: genetic\n  speeds_mps: []\n", "t.yaml");
+  WeightSearchConfig c;
+  load(doc.root().section("tune_mpc"), c);
+  try {
+    doc.finish();
+    FAIL();
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("tune_mpc.algorithm"), std::string::npos) << m;
+    EXPECT_NE(m.find("tune_mpc.speeds_mps"), std::string::npos) << m;
+  }
+}
+
+TEST(WeightSearch, ExampleConfigLoadsCleanly) {
+  auto doc = config::Document::from_file(std::string(IAPLAN_CONFIG_DIR) + "/control_example.yaml");
+  auto root = doc.root();
+  vehicle::VehicleParams v;
+  MpcConfig m;
+  WeightSearchConfig s;
+  plan::PlannerConfig p;
+  vehicle::load(root.section("vehicle"), v);
+  load(root.section("mpc"), m);
+  load(root.section("tune_mpc"), s);
+  plan::load(root.section("planner"), p);
+  EXPECT_NO_THROW(doc.finish());
+  // The example restates the defaults.
+  EXPECT_EQ(m.weight_y, MpcConfig{}.weight_y);
+  EXPECT_EQ(p.lane_change_times_s, plan::PlannerConfig{}.lane_change_times_s);
+  EXPECT_EQ(v.max_steer_rad, vehicle::VehicleParams{}.max_steer_rad);
+  EXPECT_EQ(s.max_evaluations, WeightSearchConfig{}.max_evaluations);
+}
+
+}  // namespace
+}  // namespace iaplan::control
