@@ -131,6 +131,8 @@ bool prediction_usable(const PredictionResult& p, std::size_t plans, std::string
 // Steps 3 and 4, the part that needs no prediction: the 5 Hz plan path, side slip (Eq. 9), O_sta, O_com, O_eff.
 void evaluate_kinematics(Candidate& c, const PlannerInput& in, const ReferenceLine& line,
                          const vehicle::VehicleParams& veh, double beta_limit, double theta0) {
+  // Steady-state side slip β = κ (l_r − m l_f v² / (2 c_r L)) = κ (l_r − k v²) (vehicle::steady_state_side_slip_rad).
+  const double slip_k = veh.mass_kg * veh.cg_to_front_m / (2.0 * veh.cornering_rear_npr * vehicle::wheelbase_m(veh));
   double theta_prev = theta0;
   bool slip_ok = true;
   Indicators ind;
@@ -140,8 +142,9 @@ void evaluate_kinematics(Candidate& c, const PlannerInput& in, const ReferenceLi
     c.path[k] = {st.s_m, st.d_m};
     const ReferenceLinePoint road = line.evaluate(in.origin_arc_length_m + st.s_m);
     const double kappa = path_curvature_1pm(st, road.curvature_1pm);
-    const double speed = std::hypot(st.vs_mps, st.vd_mps);
-    const double beta = vehicle::steady_state_side_slip_rad(kappa, speed, veh);
+    const double speed2 = st.vs_mps * st.vs_mps + st.vd_mps * st.vd_mps;
+    const double speed = std::sqrt(speed2);
+    const double beta = kappa * (veh.cg_to_rear_m - slip_k * speed2);
     max_beta = std::max(max_beta, std::abs(beta));
     slip_ok = slip_ok && std::abs(beta) <= beta_limit;
     ind.stability += beta * beta;
@@ -174,7 +177,7 @@ void evaluate_safety(Candidate& c, int index, const PlannerInput& in, const std:
       const RoadPoint2& q = hdv[k];
       const double ds = p.s_m - q.s_m;
       const double dd = p.d_m - q.d_m;
-      const double dist = std::hypot(ds, dd);
+      const double dist = std::sqrt(ds * ds + dd * dd);
       const double ux = dist > 0.0 ? ds / dist : 1.0;
       const double uy = dist > 0.0 ? dd / dist : 0.0;
       const double gap = dist - box_support_m(av_hl, av_hw, ux, uy) - box_support_m(hl, hw, ux, uy);

@@ -29,7 +29,7 @@ double get_root(double r0, double z0, double z1) {
     const double dg = -2.0 * (ratio0 * ratio0 * inv0 + ratio1 * ratio1 * inv1);
     const double step = -g / dg;
     s += step;
-    if (step <= 1e-15 * (1.0 + std::abs(s))) {
+    if (step <= 1e-11 * (1.0 + std::abs(s))) {  // quadratic convergence: the next step is ~1e-22
       break;
     }
   }
