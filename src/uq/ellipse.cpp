@@ -11,15 +11,20 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 // Root of g(s) = (r0 z0/(s + r0))² + (z1/(s + 1))² − 1 (Eberly's formulation), z0, z1 > 0, r0 ≥ 1. g is convex
-// and decreasing on s > −1. At s = max(z1 − 1, n0 − r0) one term equals 1, so g ≥ 0 there, and Newton's method
-// started there increases monotonically to the root (Eberly uses bisection, which needs up to ~1000 steps
+// and decreasing on s > −1. Started at a lower bound of the root (g ≥ 0 there), Newton's method increases
+// monotonically to the root (Eberly uses bisection, which needs up to ~1000 steps
 // near s = 0; Newton needs a handful).
 double get_root(double r0, double z0, double z1) {
   const double n0 = r0 * z0;
-  double s = std::max(z1 - 1.0, n0 - r0);
+  // Lower bounds of the root: one term of g equals 1 at z1 − 1 and at n0 − r0; and since s + 1 ≤ s + r0,
+  // g(|(n0, z1)| − r0) ≥ 0 as well (the tightest far from the ellipse).
+  double s = std::max({z1 - 1.0, n0 - r0, std::sqrt(n0 * n0 + z1 * z1) - r0});
   for (int i = 0; i < 100; ++i) {
-    const double inv0 = 1.0 / (s + r0);
-    const double inv1 = 1.0 / (s + 1.0);
+    const double a = s + r0;
+    const double b = s + 1.0;
+    const double inv_ab = 1.0 / (a * b);  // one division for both reciprocals
+    const double inv0 = b * inv_ab;
+    const double inv1 = a * inv_ab;
     const double ratio0 = n0 * inv0;
     const double ratio1 = z1 * inv1;
     const double g = ratio0 * ratio0 + ratio1 * ratio1 - 1.0;
@@ -36,8 +41,33 @@ double get_root(double r0, double z0, double z1) {
   return s;
 }
 
+// Constants of the first-quadrant problem for e0 ≥ e1 > 0.
+struct QuadrantConstants {
+  double e0 = 0.0;
+  double e1 = 0.0;
+  double inv_e0 = 0.0;
+  double inv_e1 = 0.0;
+  double r0 = 1.0;      // (e0/e1)²
+  double denom0 = 0.0;  // e0² − e1²
+};
+
+QuadrantConstants quadrant_constants(double e0, double e1) {
+  QuadrantConstants q;
+  q.e0 = e0;
+  q.e1 = e1;
+  if (e0 > 0.0 && e1 > 0.0) {
+    q.inv_e0 = 1.0 / e0;
+    q.inv_e1 = 1.0 / e1;
+    q.r0 = (e0 * q.inv_e1) * (e0 * q.inv_e1);
+  }
+  q.denom0 = e0 * e0 - e1 * e1;
+  return q;
+}
+
 // Nearest point on the axis-aligned ellipse (x/e0)² + (y/e1)² = 1, e0 ≥ e1 ≥ 0, to (y0, y1) with y0, y1 ≥ 0.
-Vec2 nearest_first_quadrant(double e0, double e1, double y0, double y1) {
+Vec2 nearest_first_quadrant(const QuadrantConstants& k, double y0, double y1) {
+  const double e0 = k.e0;
+  const double e1 = k.e1;
   if (e0 <= 0.0) {
     return {0.0, 0.0};
   }
@@ -46,22 +76,20 @@ Vec2 nearest_first_quadrant(double e0, double e1, double y0, double y1) {
   }
   if (y1 > 0.0) {
     if (y0 > 0.0) {
-      const double z0 = y0 / e0;
-      const double z1 = y1 / e1;
+      const double z0 = y0 * k.inv_e0;
+      const double z1 = y1 * k.inv_e1;
       const double g = z0 * z0 + z1 * z1 - 1.0;
       if (g != 0.0) {
-        const double r0 = (e0 / e1) * (e0 / e1);
-        const double sbar = get_root(r0, z0, z1);
-        return {r0 * y0 / (sbar + r0), y1 / (sbar + 1.0)};
+        const double sbar = get_root(k.r0, z0, z1);
+        return {k.r0 * y0 / (sbar + k.r0), y1 / (sbar + 1.0)};
       }
       return {y0, y1};
     }
     return {0.0, e1};
   }
   const double numer0 = e0 * y0;
-  const double denom0 = e0 * e0 - e1 * e1;
-  if (numer0 < denom0) {
-    const double xde0 = numer0 / denom0;
+  if (numer0 < k.denom0) {
+    const double xde0 = numer0 / k.denom0;
     return {e0 * xde0, e1 * std::sqrt(std::max(0.0, 1.0 - xde0 * xde0))};
   }
   return {e0, 0.0};
@@ -91,17 +119,13 @@ bool contains_local(const Ellipse& e, Vec2 q) {
   return (q.x / a) * (q.x / a) + (q.y / b) * (q.y / b) <= 1.0 + kTol;
 }
 
-Vec2 nearest_local(const Ellipse& e, Vec2 q) {
-  double e0 = e.semi_major_m;
-  double e1 = e.semi_minor_m;
+Vec2 nearest_local(const QuadrantConstants& k, bool swapped, Vec2 q) {
   double y0 = std::abs(q.x);
   double y1 = std::abs(q.y);
-  const bool swapped = e1 > e0;
   if (swapped) {
-    std::swap(e0, e1);
     std::swap(y0, y1);
   }
-  Vec2 r = nearest_first_quadrant(e0, e1, y0, y1);
+  Vec2 r = nearest_first_quadrant(k, y0, y1);
   if (swapped) {
     std::swap(r.x, r.y);
   }
@@ -151,17 +175,32 @@ Ellipse ellipse_from_covariance(const Covariance2& cov, double confidence, Vec2 
   return e;
 }
 
-PreparedEllipse::PreparedEllipse(const Ellipse& e) : e_(e), cos_(std::cos(e.angle_rad)), sin_(std::sin(e.angle_rad)) {}
+PreparedEllipse::PreparedEllipse(const Ellipse& e) : e_(e), cos_(std::cos(e.angle_rad)), sin_(std::sin(e.angle_rad)) {
+  swapped_ = e.semi_minor_m > e.semi_major_m;
+  const QuadrantConstants k = swapped_ ? quadrant_constants(e.semi_minor_m, e.semi_major_m)
+                                       : quadrant_constants(e.semi_major_m, e.semi_minor_m);
+  e0_ = k.e0;
+  e1_ = k.e1;
+  inv_e0_ = k.inv_e0;
+  inv_e1_ = k.inv_e1;
+  r0_ = k.r0;
+  denom0_ = k.denom0;
+}
 
 bool PreparedEllipse::contains(Vec2 p) const { return contains_local(e_, to_local(e_, cos_, sin_, p)); }
 
 Vec2 PreparedEllipse::nearest_point_on_boundary(Vec2 p) const {
-  return to_frame(e_, cos_, sin_, nearest_local(e_, to_local(e_, cos_, sin_, p)));
+  const QuadrantConstants k{e0_, e1_, inv_e0_, inv_e1_, r0_, denom0_};
+  return to_frame(e_, cos_, sin_, nearest_local(k, swapped_, to_local(e_, cos_, sin_, p)));
 }
 
 Vec2 PreparedEllipse::nearest_point(Vec2 p) const {
   const Vec2 q = to_local(e_, cos_, sin_, p);
-  return contains_local(e_, q) ? p : to_frame(e_, cos_, sin_, nearest_local(e_, q));
+  if (contains_local(e_, q)) {
+    return p;
+  }
+  const QuadrantConstants k{e0_, e1_, inv_e0_, inv_e1_, r0_, denom0_};
+  return to_frame(e_, cos_, sin_, nearest_local(k, swapped_, q));
 }
 
 double PreparedEllipse::radius_along(double ux, double uy) const {

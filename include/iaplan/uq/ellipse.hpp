@@ -70,6 +70,14 @@ class PreparedEllipse {
   Ellipse e_;
   double cos_ = 1.0;
   double sin_ = 0.0;
+  // First-quadrant problem constants (Eberly): axes ordered e0 ≥ e1, swapped_ when the minor axis is first.
+  bool swapped_ = false;
+  double e0_ = 0.0;
+  double e1_ = 0.0;
+  double inv_e0_ = 0.0;
+  double inv_e1_ = 0.0;
+  double r0_ = 1.0;
+  double denom0_ = 0.0;
 };
 
 }  // namespace iaplan::uq
