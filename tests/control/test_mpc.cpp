@@ -123,6 +123,34 @@ TEST(Mpc, TracksLaneChangeOnNonlinearPlantAt20And30) {
   }
 }
 
+TEST(Mpc, TracksCircularArcWithOneLinearisationPerSolve) {
+  // Left-hand arc of radius 150 m at 25 m/s (lateral acceleration 4.2 m/s²), starting straight: the model is
+  // linearised about the current yaw each cycle; the receding horizon absorbs the heading change.
+  const VehicleParams p;
+  MpcController mpc(untimed(), p);
+  const double radius = 150.0;
+  const double v = 25.0;
+  State s;
+  s.vx_mps = v;
+  double sum_sq = 0.0;
+  int fallbacks = 0;
+  for (int k = 0; k < 100; ++k) {
+    std::vector<ReferenceSample> ref;
+    for (int i = 0; i <= 50; ++i) {
+      const double a = v * 0.1 * (k + i) / radius;
+      ref.push_back({0.1 * i, radius * std::sin(a), radius - radius * std::cos(a), v});
+    }
+    const MpcResult r = mpc.solve(s, ref);
+    fallbacks += r.ok() ? 0 : 1;
+    s = vehicle::step_plant(s, r.command, 0.1, p);
+    const double e = std::hypot(s.x_m, s.y_m - radius) - radius;
+    sum_sq += e * e;
+  }
+  EXPECT_EQ(fallbacks, 0);
+  EXPECT_LE(std::sqrt(sum_sq / 100), 0.05);
+  EXPECT_GT(s.yaw_rad, 1.5);  // 10 s at 25 m/s on R = 150 m: 1.67 rad of heading change
+}
+
 TEST(Mpc, LateralVelocityKickStaysSolvable) {
   const VehicleParams p;
   MpcConfig cfg = untimed();
