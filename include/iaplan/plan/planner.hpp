@@ -35,7 +35,7 @@ struct PlannerConfig {
   double braking_jerk_mps3 = 8.0;                                 ///< braking fallback jerk
   double reference_step_s = 0.1;         ///< MPC reference sampling; must divide the predictor step 0.2 s
   double side_slip_coefficient = 0.02;   ///< c in |β| ≤ |atan(c μ g)| (paper: 0.02)
-  double safe_distance_m = 2.0;          ///< S_saf: clearance between the vehicle boxes beyond L_ell
+  double safe_distance_m = 1.0;          ///< S_saf: clearance between the vehicle boxes beyond L_ell
   bool use_uncertainty = true;           ///< false: L_ell = 0 and O_saf uses the predicted centre
   double ellipse_confidence = 0.95;      ///< confidence of the error ellipses (χ²₂ quantile)
   double zeta_longitudinal_1pm2 = 0.01;  ///< ζ1 of O_saf

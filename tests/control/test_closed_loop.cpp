@@ -1,0 +1,100 @@
+// Planner + MPC + nonlinear plant on a straight three-lane road: the AV (20 m/s, lane 0) comes up behind a
+// slow HDV (12 m/s) and must change to lane 1. The planner replans every 0.5 s with the constant-velocity
+// predictor; the MPC tracks the latest reference at 10 Hz.
+#include "iaplan/control/mpc.hpp"
+#include "iaplan/plan/constant_velocity_predictor.hpp"
+#include "iaplan/plan/planner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace iaplan {
+namespace {
+
+constexpr double kLane = 3.5;
+
+PredictionScene hdv_scene(double s_now, double d, double vs) {
+  PredictionScene scene;
+  for (int i = 0; i < kHistoryPoints; ++i) {
+    const double t = (i - (kHistoryPoints - 1)) * kPredictorStep_s;
+    scene.hdv_history[i] = {s_now + vs * t, d, vs, 0.0};
+    scene.hdv_history_valid[i] = true;
+  }
+  return scene;
+}
+
+TEST(ClosedLoop, PlannerAndMpcOvertakeSlowLeader) {
+  const vehicle::VehicleParams veh;
+  const plan::PlannerConfig pcfg;
+  control::MpcConfig mcfg;
+  mcfg.deadline_s = 5.0;
+  control::MpcController mpc(mcfg, veh);
+  const plan::ConstantVelocityPredictor predictor;
+  const plan::ReferenceLine road = plan::ReferenceLine::straight({0.0, 0.0}, 0.0, 3000.0);
+
+  vehicle::State av;
+  av.x_m = 0.0;
+  av.y_m = 0.5 * kLane;
+  av.vx_mps = 20.0;
+  double hdv_x = 45.0;
+  const double hdv_v = 12.0;
+
+  std::vector<control::ReferenceSample> reference;
+  double plan_time = 0.0;
+  double min_gap = 1e9;
+  int fallbacks = 0;
+  int planner_not_ok = 0;
+  bool changed_lane = false;
+  double prev_vd = 0.0;
+  for (int k = 0; k < 120; ++k) {
+    const double t = 0.1 * k;
+    if (k % 5 == 0) {
+      plan::PlannerInput in;
+      const double vs = av.vx_mps * std::cos(av.yaw_rad) - av.vy_mps * std::sin(av.yaw_rad);
+      const double vd = av.vx_mps * std::sin(av.yaw_rad) + av.vy_mps * std::cos(av.yaw_rad);
+      in.av = {0.0, av.y_m, vs, vd};
+      in.av_accel_d_mps2 = k == 0 ? 0.0 : (vd - prev_vd) / 0.5;
+      prev_vd = vd;
+      const bool in_lane_1 = av.y_m > kLane;
+      in.current_lane_centre_d_m = in_lane_1 ? 1.5 * kLane : 0.5 * kLane;
+      if (!in_lane_1) {
+        in.target_lane_centres_d_m = {1.5 * kLane};
+      }
+      in.speed_limit_mps = 25.0;
+      in.desired_speed_mps = 20.0;
+      in.origin_arc_length_m = av.x_m;
+      in.hdvs.push_back({hdv_scene(hdv_x - av.x_m, 0.5 * kLane, hdv_v)});
+      const plan::PlannerResult r = plan::plan_cycle(in, predictor, road, pcfg, veh);
+      planner_not_ok += r.status == plan::PlannerStatus::kOk ? 0 : 1;
+      reference.clear();
+      for (const plan::ReferencePoint& p : r.reference) {
+        reference.push_back({p.t_s, p.x_m, p.y_m, p.speed_mps});
+      }
+      plan_time = t;
+    }
+    std::vector<control::ReferenceSample> now = reference;
+    for (control::ReferenceSample& s : now) {
+      s.t_s -= t - plan_time;  // the reference was planned at plan_time
+    }
+    const control::MpcResult u = mpc.solve(av, now);
+    fallbacks += u.ok() ? 0 : 1;
+    av = vehicle::step_plant(av, u.command, 0.1, veh);
+    hdv_x += hdv_v * 0.1;
+    // Gap between the (axis-aligned) boxes when they overlap laterally.
+    const double lateral = std::abs(av.y_m - 0.5 * kLane);
+    if (lateral < 0.5 * (veh.width_m + 1.8)) {
+      min_gap = std::min(min_gap, std::abs(hdv_x - av.x_m) - 0.5 * (veh.length_m + 4.5));
+    }
+    changed_lane = changed_lane || av.y_m > 1.5 * kLane - 0.2;
+  }
+  EXPECT_EQ(fallbacks, 0);
+  EXPECT_EQ(planner_not_ok, 0);
+  EXPECT_TRUE(changed_lane);
+  EXPECT_NEAR(av.y_m, 1.5 * kLane, 0.2);
+  EXPECT_GT(min_gap, pcfg.safe_distance_m);
+  EXPECT_GT(av.x_m, hdv_x);  // overtaken
+}
+
+}  // namespace
+}  // namespace iaplan
