@@ -5,8 +5,9 @@
 
 namespace iaplan::control {
 
-using vehicle::kInputSize;
-using vehicle::kStateSize;
+// Eigen::Index-typed sizes, so index products are computed in the index type.
+constexpr Eigen::Index kInputSize = vehicle::kInputSize;
+constexpr Eigen::Index kStateSize = vehicle::kStateSize;
 
 double CondensedQp::objective(const Eigen::VectorXd& z) const {
   const auto u = z.head(n_u);
@@ -24,7 +25,7 @@ Eigen::VectorXd CondensedQp::gradient(const Eigen::VectorXd& z) const {
 Eigen::VectorXd CondensedQp::constraints(const Eigen::VectorXd& z) const {
   const Eigen::VectorXd gu = G * z.head(n_u);
   Eigen::VectorXd g(n_rows());
-  for (int i = 0; i < n_s; ++i) {
+  for (Eigen::Index i = 0; i < n_s; ++i) {
     g(2 * i) = gu(i) - z(n_u + i);
     g(2 * i + 1) = gu(i) + z(n_u + i);
   }
@@ -35,7 +36,7 @@ void CondensedQp::row_bounds(Eigen::VectorXd& lower, Eigen::VectorXd& upper) con
   constexpr double kInf = 2e19;  // Ipopt's default nlp_upper_bound_inf is 1e19
   lower.resize(n_rows());
   upper.resize(n_rows());
-  for (int i = 0; i < n_s; ++i) {
+  for (Eigen::Index i = 0; i < n_s; ++i) {
     lower(2 * i) = -kInf;
     upper(2 * i) = bound(i) - offset(i);
     lower(2 * i + 1) = -bound(i) - offset(i);
@@ -45,7 +46,7 @@ void CondensedQp::row_bounds(Eigen::VectorXd& lower, Eigen::VectorXd& upper) con
 
 Eigen::MatrixXd CondensedQp::jacobian() const {
   Eigen::MatrixXd J = Eigen::MatrixXd::Zero(n_rows(), n_z());
-  for (int i = 0; i < n_s; ++i) {
+  for (Eigen::Index i = 0; i < n_s; ++i) {
     J.row(2 * i).head(n_u) = G.row(i);
     J.row(2 * i + 1).head(n_u) = G.row(i);
     J(2 * i, n_u + i) = -1.0;

@@ -12,8 +12,9 @@
 namespace iaplan::control {
 namespace {
 
-using vehicle::kInputSize;
-using vehicle::kStateSize;
+// Eigen::Index-typed sizes, so index products are computed in the index type.
+constexpr Eigen::Index kInputSize = vehicle::kInputSize;
+constexpr Eigen::Index kStateSize = vehicle::kStateSize;
 
 // Ipopt::ApplicationReturnStatus values (IpReturnCodes_inc.h), kept here so the public header needs none.
 constexpr int kSolveSucceeded = 0;
@@ -256,8 +257,8 @@ MpcResult MpcController::solve(const vehicle::State& state, const std::vector<Re
       start.z_lower.head(qp.n_u) = full_start.z_lower.head(qp.n_u);
       start.z_upper.head(qp.n_u) = full_start.z_upper.head(qp.n_u);
     }
-    for (int j = 0; j < reduced.n_s; ++j) {
-      const int i = rows[j];
+    for (Eigen::Index j = 0; j < reduced.n_s; ++j) {
+      const Eigen::Index i = rows[j];
       start.z(qp.n_u + j) = full_start.z(qp.n_u + i);
       if (duals) {
         start.z_lower(qp.n_u + j) = full_start.z_lower(qp.n_u + i);
@@ -285,8 +286,8 @@ MpcResult MpcController::solve(const vehicle::State& state, const std::vector<Re
     full_solution.z.head(qp.n_u) = red.z.head(qp.n_u);
     full_solution.z_lower.head(qp.n_u) = red.z_lower.head(qp.n_u);
     full_solution.z_upper.head(qp.n_u) = red.z_upper.head(qp.n_u);
-    for (int j = 0; j < reduced.n_s; ++j) {
-      const int i = rows[j];
+    for (Eigen::Index j = 0; j < reduced.n_s; ++j) {
+      const Eigen::Index i = rows[j];
       full_solution.z(qp.n_u + i) = red.z(qp.n_u + j);
       full_solution.z_lower(qp.n_u + i) = red.z_lower(qp.n_u + j);
       full_solution.lambda(2 * i) = red.lambda(2 * j);
