@@ -63,7 +63,7 @@ void report(benchmark::State& state, std::vector<double>& times_s, double iterat
   }
   std::sort(times_s.begin(), times_s.end());
   const auto pick = [&](double q) {
-    return times_s[std::min(times_s.size() - 1, static_cast<std::size_t>(q * (times_s.size() - 1) + 0.5))];
+    return times_s[std::min(times_s.size() - 1, static_cast<std::size_t>(std::lround(q * (times_s.size() - 1))))];
   };
   state.counters["median_us"] = pick(0.5) * 1e6;
   state.counters["p99_us"] = pick(0.99) * 1e6;

@@ -216,7 +216,7 @@ TEST(Mpc, CondensedPredictionMatchesModelSimulation) {
   }
   const Eigen::VectorXd xs = qp.free_response + qp.Gamma * u;
   vehicle::StateVector x = vehicle::to_vector(s);
-  for (int k = 0; k < 10; ++k) {
+  for (Eigen::Index k = 0; k < 10; ++k) {
     x = m.A * x + m.B * u.segment<2>(2 * k) + m.c;
     EXPECT_LT((x - xs.segment<6>(6 * k)).norm(), 1e-9) << k;
   }
