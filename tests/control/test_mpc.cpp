@@ -134,6 +134,7 @@ TEST(Mpc, TracksCircularArcWithOneLinearisationPerSolve) {
   s.vx_mps = v;
   double sum_sq = 0.0;
   int fallbacks = 0;
+  int late_iterations = 0;
   for (int k = 0; k < 100; ++k) {
     std::vector<ReferenceSample> ref;
     for (int i = 0; i <= 50; ++i) {
@@ -142,6 +143,9 @@ TEST(Mpc, TracksCircularArcWithOneLinearisationPerSolve) {
     }
     const MpcResult r = mpc.solve(s, ref);
     fallbacks += r.ok() ? 0 : 1;
+    if (k >= 50) {
+      late_iterations += r.iterations;
+    }
     s = vehicle::step_plant(s, r.command, 0.1, p);
     const double e = std::hypot(s.x_m, s.y_m - radius) - radius;
     sum_sq += e * e;
@@ -149,6 +153,9 @@ TEST(Mpc, TracksCircularArcWithOneLinearisationPerSolve) {
   EXPECT_EQ(fallbacks, 0);
   EXPECT_LE(std::sqrt(sum_sq / 100), 0.05);
   EXPECT_GT(s.yaw_rad, 1.5);  // 10 s at 25 m/s on R = 150 m: 1.67 rad of heading change
+  // On the steady arc half of the soft constraints are near their bounds; the screened set must stay stable
+  // so that warm starts remain cheap (a flickering set costs 9–12 Ipopt iterations per solve).
+  EXPECT_LE(late_iterations / 50.0, 6.0);
 }
 
 TEST(Mpc, LateralVelocityKickStaysSolvable) {
