@@ -54,6 +54,7 @@ planner:                                  # candidate planner (paper Section IV-
   weight_stability: 0.25                  # [-] TOPSIS weight of O_sta
   weight_comfort: 0.25                    # [-] TOPSIS weight of O_com
   weight_efficiency: 0.0                  # [-] TOPSIS weight of O_eff (ours; 0 = paper)
+  safety_negligible: 1.0e-4               # [-] O_saf below this ranks as 0 (0 = paper)
 
 tune_mpc:                                 # `iaplan tune-mpc`: NLopt search of Q, R
   speeds_mps: [20.0, 30.0]                # [m/s] one reference lane change per speed

@@ -389,7 +389,8 @@ PlannerResult plan_cycle(const PlannerInput& input, const HdvPredictor& predicto
     const Candidate& c = result.candidates[i];
     if (c.feasible()) {
       feasible.push_back(i);
-      matrix.push_back({c.indicators.safety, c.indicators.stability, c.indicators.comfort, c.indicators.efficiency});
+      const double safety = c.indicators.safety < config.safety_negligible ? 0.0 : c.indicators.safety;
+      matrix.push_back({safety, c.indicators.stability, c.indicators.comfort, c.indicators.efficiency});
     }
   }
   result.feasible_count = static_cast<int>(feasible.size());
@@ -432,6 +433,7 @@ void load(config::Section section, PlannerConfig& c) {
   section.read("weight_stability", c.weight_stability, Range::non_negative());
   section.read("weight_comfort", c.weight_comfort, Range::non_negative());
   section.read("weight_efficiency", c.weight_efficiency, Range::non_negative());
+  section.read("safety_negligible", c.safety_negligible, Range::non_negative());
   if (c.lane_change_times_s.empty()) {
     section.error("lane_change_times_s", "a non-empty list of durations");
   }

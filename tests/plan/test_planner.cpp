@@ -101,6 +101,25 @@ TEST(Planner, SlowLeaderMakesLaneChangeTheChoice) {
   EXPECT_GT(r.reference.back().y_m, 5.0);
 }
 
+TEST(Planner, NegligibleRiskDoesNotDominateRanking) {
+  // A far HDV ahead in the AV's lane (100 m, same speed): O_saf is ~1e-30 for every candidate. Without the
+  // floor, vector normalisation turns these into full-range differences and the safety weight picks the
+  // slowest candidate; with it, the efficiency criterion decides.
+  PlannerInput in = base_input();
+  in.target_lane_centres_d_m.clear();
+  in.desired_speed_mps = 30.0;
+  in.hdvs.push_back({scene_with_hdv(100.0, 0.5 * kLane, 20.0)});
+  PlannerConfig cfg;
+  cfg.weight_efficiency = 0.5;
+  const ConstantVelocityPredictor cv;
+  const PlannerResult floored = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+  EXPECT_LT(floored.candidates[floored.chosen].indicators.safety, 1e-20);
+  EXPECT_NEAR(floored.candidates[floored.chosen].target_speed_mps, 24.0, 1e-12);
+  cfg.safety_negligible = 0.0;  // the paper's TOPSIS
+  const PlannerResult paper = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+  EXPECT_LT(paper.candidates[paper.chosen].target_speed_mps, 24.0);
+}
+
 TEST(Planner, AggressiveCandidateRejectedForSideSlip) {
   PlannerConfig cfg;
   cfg.lane_change_times_s = {1.0};  // 3.5 m in 1 s at 10 m/s: path curvature ≈ 0.2 1/m

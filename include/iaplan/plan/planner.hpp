@@ -45,6 +45,10 @@ struct PlannerConfig {
   double weight_comfort = 0.25;          ///< TOPSIS weight of O_com
   /// TOPSIS weight of our optional fourth criterion O_eff (not in the paper; 0 reproduces the paper).
   double weight_efficiency = 0.0;
+  /// O_saf below this counts as 0 in the ranking (reported unchanged): vector normalisation would otherwise
+  /// give full weight to differences between negligible risks (e.g. 1e-30 vs 1e-20 for a far HDV).
+  /// 0 reproduces the paper.
+  double safety_negligible = 1e-4;
 };
 
 /// Reads the `planner:` section. Errors (unknown keys, ranges, reference_step_s not dividing 0.2 s, all TOPSIS
