@@ -158,6 +158,29 @@ TEST(Mpc, TracksCircularArcWithOneLinearisationPerSolve) {
   EXPECT_LE(late_iterations / 50.0, 6.0);
 }
 
+TEST(Mpc, StartsFromStandstill) {
+  // The linear model clamps vx at 1 m/s and the plant is kinematic at low speed; the MPC must still solve
+  // and follow an accelerating reference from rest.
+  const VehicleParams p;
+  MpcController mpc(untimed(), p);
+  State s;
+  int fallbacks = 0;
+  for (int k = 0; k < 30; ++k) {
+    std::vector<ReferenceSample> ref;
+    for (int i = 0; i <= 50; ++i) {
+      const double t = 0.1 * (k + i);
+      ref.push_back({0.1 * i, t * t, 0.0, 2.0 * t});  // 2 m/s² from rest
+    }
+    const MpcResult r = mpc.solve(s, ref);
+    fallbacks += r.ok() ? 0 : 1;
+    s = vehicle::step_plant(s, r.command, 0.1, p);
+  }
+  EXPECT_EQ(fallbacks, 0);
+  EXPECT_NEAR(s.vx_mps, 6.0, 0.3);
+  EXPECT_NEAR(s.x_m, 9.0, 0.5);
+  EXPECT_NEAR(s.y_m, 0.0, 1e-6);
+}
+
 TEST(Mpc, LateralVelocityKickStaysSolvable) {
   const VehicleParams p;
   MpcConfig cfg = untimed();
