@@ -123,6 +123,64 @@ TEST(Mpc, TracksLaneChangeOnNonlinearPlantAt20And30) {
   }
 }
 
+TEST(Mpc, TracksCircularArcWithOneLinearisationPerSolve) {
+  // Left-hand arc of radius 150 m at 25 m/s (lateral acceleration 4.2 m/s²), starting straight: the model is
+  // linearised about the current yaw each cycle; the receding horizon absorbs the heading change.
+  const VehicleParams p;
+  MpcController mpc(untimed(), p);
+  const double radius = 150.0;
+  const double v = 25.0;
+  State s;
+  s.vx_mps = v;
+  double sum_sq = 0.0;
+  int fallbacks = 0;
+  int late_iterations = 0;
+  for (int k = 0; k < 100; ++k) {
+    std::vector<ReferenceSample> ref;
+    for (int i = 0; i <= 50; ++i) {
+      const double a = v * 0.1 * (k + i) / radius;
+      ref.push_back({0.1 * i, radius * std::sin(a), radius - radius * std::cos(a), v});
+    }
+    const MpcResult r = mpc.solve(s, ref);
+    fallbacks += r.ok() ? 0 : 1;
+    if (k >= 50) {
+      late_iterations += r.iterations;
+    }
+    s = vehicle::step_plant(s, r.command, 0.1, p);
+    const double e = std::hypot(s.x_m, s.y_m - radius) - radius;
+    sum_sq += e * e;
+  }
+  EXPECT_EQ(fallbacks, 0);
+  EXPECT_LE(std::sqrt(sum_sq / 100), 0.05);
+  EXPECT_GT(s.yaw_rad, 1.5);  // 10 s at 25 m/s on R = 150 m: 1.67 rad of heading change
+  // On the steady arc half of the soft constraints are near their bounds; the screened set must stay stable
+  // so that warm starts remain cheap (a flickering set costs 9–12 Ipopt iterations per solve).
+  EXPECT_LE(late_iterations / 50.0, 6.0);
+}
+
+TEST(Mpc, StartsFromStandstill) {
+  // The linear model clamps vx at 1 m/s and the plant is kinematic at low speed; the MPC must still solve
+  // and follow an accelerating reference from rest.
+  const VehicleParams p;
+  MpcController mpc(untimed(), p);
+  State s;
+  int fallbacks = 0;
+  for (int k = 0; k < 30; ++k) {
+    std::vector<ReferenceSample> ref;
+    for (int i = 0; i <= 50; ++i) {
+      const double t = 0.1 * (k + i);
+      ref.push_back({0.1 * i, t * t, 0.0, 2.0 * t});  // 2 m/s² from rest
+    }
+    const MpcResult r = mpc.solve(s, ref);
+    fallbacks += r.ok() ? 0 : 1;
+    s = vehicle::step_plant(s, r.command, 0.1, p);
+  }
+  EXPECT_EQ(fallbacks, 0);
+  EXPECT_NEAR(s.vx_mps, 6.0, 0.3);
+  EXPECT_NEAR(s.x_m, 9.0, 0.5);
+  EXPECT_NEAR(s.y_m, 0.0, 1e-6);
+}
+
 TEST(Mpc, LateralVelocityKickStaysSolvable) {
   const VehicleParams p;
   MpcConfig cfg = untimed();
@@ -188,7 +246,7 @@ TEST(Mpc, CondensedPredictionMatchesModelSimulation) {
   }
   const Eigen::VectorXd xs = qp.free_response + qp.Gamma * u;
   vehicle::StateVector x = vehicle::to_vector(s);
-  for (int k = 0; k < 10; ++k) {
+  for (Eigen::Index k = 0; k < 10; ++k) {
     x = m.A * x + m.B * u.segment<2>(2 * k) + m.c;
     EXPECT_LT((x - xs.segment<6>(6 * k)).norm(), 1e-9) << k;
   }
