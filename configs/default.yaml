@@ -62,13 +62,69 @@ scripted_policy:                          # the AV policy shipped with the drive
   heading_gain_1ps: 2.5                   # [1/s] heading feedback
   lateral_gain_1ps: 0.6                   # [1/s] lateral-offset feedback
 
-vehicle:                                  # the AV (paper Table I)
+vehicle:                                  # the AV (paper Table I) and its actuator limits
   mass_kg: 1274.0                         # [kg]
   yaw_inertia_kgm2: 606.1                 # [kg m^2]
-  cornering_front_npr: 85000.0            # [N/rad] per tyre
+  cornering_front_npr: 85000.0            # [N/rad] per tyre (axle force 2 c alpha)
   cornering_rear_npr: 112000.0            # [N/rad] per tyre
   cg_to_front_m: 1.016                    # [m]
   cg_to_rear_m: 1.562                     # [m]
   friction_mu: 0.85                       # [-]
   length_m: 4.5                           # [m]
   width_m: 1.8                            # [m]
+  max_steer_rad: 0.5                      # [rad] |delta| bound (Eq. 19c)
+  min_accel_mps2: -6.0                    # [m/s^2] a_x lower bound (Eq. 19b)
+  max_accel_mps2: 3.0                     # [m/s^2] a_x upper bound (Eq. 19b)
+  kinematic_blend_low_mps: 0.5            # [m/s] plant purely kinematic below this speed
+  kinematic_blend_high_mps: 1.5           # [m/s] plant purely dynamic above this speed
+
+mpc:                                      # trajectory-tracking MPC (paper Eq. 19)
+  horizon_steps: 20                       # [-] N_p
+  step_s: 0.1                             # [s] prediction step
+  weight_vx: 30.0                         # [1/(m/s)^2] Q1
+  weight_x: 300.0                         # [1/m^2] Q2
+  weight_y: 300.0                         # [1/m^2] Q3
+  weight_ax: 0.5                          # [1/(m/s^2)^2] R1
+  weight_steer: 0.1                       # [1/rad^2] R2
+  slack_weight_linear: 10000.0            # [1/rad] linear penalty of soft-constraint slacks
+  slack_weight_quadratic: 100000.0        # [1/rad^2] quadratic penalty of soft-constraint slacks
+  deadline_s: 0.02                        # [s] wall-clock budget per solve, then fallback
+  max_iterations: 60                      # [-] Ipopt max_iter
+  tolerance: 1.0e-6                       # [-] Ipopt tol
+  warm_start: true                        # [-] start from the shifted previous solution
+  screening_fraction: 0.5                 # [-] soft constraints enter the QP above this fraction of their bound
+  fallback_decel_mps2: 4.0                # [m/s^2] braking fallback deceleration
+
+planner:                                  # candidate planner (paper Section IV-A/B)
+  lane_change_times_s: [4.5]              # [s] lateral manoeuvre durations
+  target_speed_offsets_mps: [-4.0, -2.0, 0.0, 2.0, 4.0]  # [m/s] target speeds relative to the current speed
+  start_delays_s: [0.0, 1.0]              # [s] lane-change start delays
+  max_accel_mps2: 2.0                     # [m/s^2] a_x,max of the speed profiles
+  max_jerk_mps3: 2.0                      # [m/s^3] G_max of the speed profiles
+  braking_decel_mps2: 4.0                 # [m/s^2] braking fallback
+  braking_jerk_mps3: 8.0                  # [m/s^3] braking fallback
+  reference_step_s: 0.1                   # [s] MPC reference sampling (divides 0.2 s)
+  side_slip_coefficient: 0.02             # [s^2/m] c in |beta| <= atan(c mu g) (Eq. 9)
+  safe_distance_m: 1.0                    # [m] S_saf, clearance between the vehicle boxes
+  use_uncertainty: true                   # [-] false: L_ell = 0, O_saf against the predicted centre
+  ellipse_confidence: 0.95                # [-] confidence of the error ellipses
+  zeta_longitudinal_1pm2: 0.01            # [1/m^2] zeta_1 of O_saf
+  zeta_lateral_1pm2: 0.5                  # [1/m^2] zeta_2 of O_saf
+  weight_safety: 0.5                      # [-] TOPSIS weight of O_saf
+  weight_stability: 0.25                  # [-] TOPSIS weight of O_sta
+  weight_comfort: 0.25                    # [-] TOPSIS weight of O_com
+  weight_efficiency: 0.0                  # [-] TOPSIS weight of O_eff (ours; 0 = paper)
+  safety_negligible: 1.0e-4               # [-] O_saf below this ranks as 0 (0 = paper)
+
+tune_mpc:                                 # `iaplan tune-mpc`: NLopt search of Q, R
+  speeds_mps: [20.0, 30.0]                # [m/s] one reference lane change per speed
+  lane_change_offset_m: 3.5               # [m] H
+  lane_change_time_s: 4.5                 # [s] T
+  start_time_s: 1.0                       # [s] lane change starts
+  duration_s: 8.0                         # [s] simulated time per run
+  effort_accel_weight: 0.01               # [m^2/(m/s^2)^2] objective weight of mean a_x^2
+  effort_steer_rate_weight: 1.0           # [m^2/(rad/s)^2] objective weight of mean (d delta/dt)^2
+  fallback_penalty: 10.0                  # [m^2] objective added per fallback step
+  algorithm: bobyqa                       # [-] bobyqa or neldermead
+  max_evaluations: 40                     # [-] closed-loop trials
+  log10_range: 1.5                        # [-] search +- this around the starting log10-weights

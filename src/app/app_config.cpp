@@ -10,6 +10,11 @@ AppConfig load_app_config(const std::string& path) {
   const std::string dir = path.empty() ? std::string() : std::filesystem::path(path).parent_path().string();
   auto root = doc.root();
   sim::load(root, out.sim, dir.empty() ? "." : dir);
+  plan::load(root.section("planner"), out.planner);
+  control::load(root.section("mpc"), out.mpc);
+  control::load(root.section("tune_mpc"), out.tune_mpc);
+  predict::read_predictor_config(root.section("predictor"), out.predictor);
+  predict::read_training_config(root.section("training"), out.training);
   doc.finish();
   out.source = doc.name();
   out.config_hash = doc.source_hash();

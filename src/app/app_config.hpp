@@ -1,7 +1,12 @@
 #pragma once
 // The application's configuration: every stage's config struct, read from one YAML file with all errors
-// reported together (STYLE.md).
+// reported together (STYLE.md). Every command reads the same file, so configs/default.yaml works with all
+// of them; each command uses the sections it needs.
 
+#include "iaplan/control/mpc.hpp"
+#include "iaplan/control/weight_search.hpp"
+#include "iaplan/plan/planner.hpp"
+#include "iaplan/predict/config.hpp"
 #include "iaplan/sim/sim_config.hpp"
 
 #include <string>
@@ -9,7 +14,12 @@
 namespace iaplan::app {
 
 struct AppConfig {
-  sim::SimConfig sim;
+  sim::SimConfig sim;  ///< seed, scenario, encounter, driver, background, av_response, scripted_policy, vehicle
+  plan::PlannerConfig planner;
+  control::MpcConfig mpc;
+  control::WeightSearchConfig tune_mpc;
+  predict::PredictorConfig predictor;
+  predict::TrainingConfig training;
   std::string source;       ///< the config file path ("<defaults>" without one)
   std::string config_hash;  ///< hash of the file's text
 };

@@ -1,6 +1,7 @@
 // iaplan tune-mpc: the paper's search for the MPC weights Q and R (Section IV-C) with NLopt on a reference
-// lane change on the nonlinear plant. Reads the `vehicle:`, `mpc:` and `tune_mpc:` sections of --config (and
-// validates `planner:` if present).
+// lane change on the nonlinear plant. Reads the `vehicle:`, `mpc:` and `tune_mpc:` sections of --config (the
+// whole file is validated, so configs/default.yaml works).
+#include "app/app_config.hpp"
 #include "app/command_registry.hpp"
 
 #include "iaplan/config/reader.hpp"
@@ -16,17 +17,10 @@ namespace iaplan::app {
 namespace {
 
 void run_tune_mpc(const std::string& path) {
-  auto doc = config::Document::from_file(path);
-  auto root = doc.root();
-  vehicle::VehicleParams vehicle;
-  control::MpcConfig mpc;
-  control::WeightSearchConfig search;
-  vehicle::load(root.section("vehicle"), vehicle);
-  control::load(root.section("mpc"), mpc);
-  control::load(root.section("tune_mpc"), search);
-  plan::PlannerConfig planner;  // validated so that one file can carry every planning/control section
-  plan::load(root.section("planner"), planner);
-  doc.finish();
+  const AppConfig config = load_app_config(path);
+  const vehicle::VehicleParams& vehicle = config.sim.vehicle;
+  const control::MpcConfig& mpc = config.mpc;
+  const control::WeightSearchConfig& search = config.tune_mpc;
 
   std::printf("tune-mpc: %s, %d evaluations max, speeds", search.algorithm.c_str(), search.max_evaluations);
   for (double v : search.speeds_mps) {

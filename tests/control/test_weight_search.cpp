@@ -64,24 +64,5 @@ TEST(WeightSearch, ConfigLoadNamesBadKeys) {
   }
 }
 
-TEST(WeightSearch, ExampleConfigLoadsCleanly) {
-  auto doc = config::Document::from_file(std::string(IAPLAN_CONFIG_DIR) + "/control_example.yaml");
-  auto root = doc.root();
-  vehicle::VehicleParams v;
-  MpcConfig m;
-  WeightSearchConfig s;
-  plan::PlannerConfig p;
-  vehicle::load(root.section("vehicle"), v);
-  load(root.section("mpc"), m);
-  load(root.section("tune_mpc"), s);
-  plan::load(root.section("planner"), p);
-  EXPECT_NO_THROW(doc.finish());
-  // The example restates the defaults.
-  EXPECT_EQ(m.weight_y, MpcConfig{}.weight_y);
-  EXPECT_EQ(p.lane_change_times_s, plan::PlannerConfig{}.lane_change_times_s);
-  EXPECT_EQ(v.max_steer_rad, vehicle::VehicleParams{}.max_steer_rad);
-  EXPECT_EQ(s.max_evaluations, WeightSearchConfig{}.max_evaluations);
-}
-
 }  // namespace
 }  // namespace iaplan::control

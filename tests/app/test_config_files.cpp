@@ -1,0 +1,25 @@
+// The shipped configs load through the application's one loader; default.yaml restates the defaults of the
+// planning, control and predictor stages.
+#include "app/app_config.hpp"
+
+#include <gtest/gtest.h>
+
+using namespace iaplan;
+
+TEST(ShippedConfigs, DefaultLoadsAndRestatesStageDefaults) {
+  const app::AppConfig c = app::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/default.yaml");
+  EXPECT_EQ(c.sim.encounter.mode, "av_hdv");
+  EXPECT_NE(c.sim.scenario.sumocfg.find("highway_high.sumocfg"), std::string::npos);
+  EXPECT_EQ(c.mpc.weight_y, control::MpcConfig{}.weight_y);
+  EXPECT_EQ(c.mpc.horizon_steps, control::MpcConfig{}.horizon_steps);
+  EXPECT_EQ(c.planner.lane_change_times_s, plan::PlannerConfig{}.lane_change_times_s);
+  EXPECT_EQ(c.planner.safe_distance_m, plan::PlannerConfig{}.safe_distance_m);
+  EXPECT_EQ(c.sim.vehicle.max_steer_rad, vehicle::VehicleParams{}.max_steer_rad);
+  EXPECT_EQ(c.tune_mpc.max_evaluations, control::WeightSearchConfig{}.max_evaluations);
+}
+
+TEST(ShippedConfigs, HdvDatasetLoads) {
+  const app::AppConfig c = app::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/hdv_dataset.yaml");
+  EXPECT_EQ(c.sim.encounter.mode, "hdv_hdv");
+  EXPECT_GT(c.sim.background.vehicles, 0);
+}
