@@ -18,4 +18,7 @@ training:
   grad_clip_norm: 5.0           # [-] gradient-norm clip, 0 = off
   early_stopping_patience: 8    # [epochs] stop after this many epochs without a better validation ADE
   validation_fraction: 0.2      # [-] share of episodes held out for validation (teacher: 80/20 by episode)
+  student_validation_fraction: 0.1  # [-] the same for the student stages hint and distill (90/10 by episode)
+  distill_weight: 0.4           # [-] nu of Eq. (4): weight of the bounded teacher loss L_T
+  distill_margin_m2: 0.0        # [m^2] n of Eq. (3), compared with per-sample mean squared errors
   threads: 1                    # [-] torch + BLAS intra-op threads; 1 for a deterministic run (--threads)

@@ -18,6 +18,8 @@ struct TrainArgs {
   std::string data;
   std::string out;
   std::string config;
+  std::string teacher;
+  std::string init;
   unsigned long long seed = 1;
   int epochs = 0;
   int threads = 0;
@@ -43,6 +45,8 @@ void run(const TrainArgs& args) {
   if (args.threads > 0) req.training.threads = args.threads;
   if (args.no_plan_input) req.model.plan_input = false;
   req.seed = args.seed;
+  req.teacher_model = args.teacher;
+  req.init_model = args.init;
   const predict::Dataset data = predict::read_dataset(args.data);
   std::cerr << "train: stage " << args.stage << ", " << data.samples() << " samples in " << data.episodes.size()
             << " episodes from " << args.data << ", seed " << args.seed << ", " << req.training.threads
@@ -50,9 +54,10 @@ void run(const TrainArgs& args) {
   req.on_epoch = [](const predict::EpochProgress& p) {
     char line[256];
     std::snprintf(line, sizeof(line),
-                  "epoch %3d/%d  loss %.4f  val ADE %.3f m  FDE %.3f m  lr %.2e  %.0f samples/s  ETA %s%s\n", p.epoch,
-                  p.max_epochs, p.train_loss, p.validation_ade_m, p.validation_fde_m, p.learning_rate, p.samples_per_s,
-                  format_duration(p.eta_s).c_str(), p.improved ? "  *" : "");
+                  "epoch %3d/%d  loss %.4f  val loss %.4f  val ADE %.3f m  FDE %.3f m  lr %.2e  %.0f samples/s  "
+                  "ETA %s%s\n",
+                  p.epoch, p.max_epochs, p.train_loss, p.validation_loss, p.validation_ade_m, p.validation_fde_m,
+                  p.learning_rate, p.samples_per_s, format_duration(p.eta_s).c_str(), p.improved ? "  *" : "");
     std::cerr << line << std::flush;
   };
   const predict::TrainingReport r = predict::train_model(data, req, args.out);

@@ -35,6 +35,9 @@ void read_training_config(config::Section s, TrainingConfig& c) {
   s.read("grad_clip_norm", c.grad_clip_norm, Range::non_negative());
   s.read("early_stopping_patience", c.early_stopping_patience, Range::closed(1, 100000));
   s.read("validation_fraction", c.validation_fraction, {0.0, 1.0, true, true});
+  s.read("student_validation_fraction", c.student_validation_fraction, {0.0, 1.0, true, true});
+  s.read("distill_weight", c.distill_weight, Range::non_negative());
+  s.read("distill_margin_m2", c.distill_margin_m2, Range::non_negative());
   s.read("threads", c.threads, Range::closed(1, 256));
 }
 

@@ -239,6 +239,30 @@ torch::Tensor InteractionPredictorImpl::forward(const Batch& batch) {
   return decode(encode(batch), now, batch.plan);
 }
 
+torch::Tensor bounded_teacher_loss(const torch::Tensor& student, const torch::Tensor& teacher,
+                                   const torch::Tensor& truth, double margin_m2) {
+  auto e_student = (student - truth).pow(2).mean({1, 2});
+  auto e_teacher = (teacher.detach() - truth).pow(2).mean({1, 2});
+  auto active = (e_student.detach() + margin_m2 > e_teacher).to(student.scalar_type());
+  return (active * e_student).mean();
+}
+
+std::vector<torch::Tensor> encoder_parameters(InteractionPredictor& m) {
+  std::vector<torch::Tensor> out;
+  for (const std::shared_ptr<nn::Module>& module : std::initializer_list<std::shared_ptr<nn::Module>>{
+           m->ego_encoder.ptr(), m->target_encoder.ptr(), m->road_encoder.ptr(), m->v2v1.ptr(), m->v2v2.ptr(),
+           m->v2v_norm1.ptr(), m->v2v_norm2.ptr(), m->v2r1.ptr(), m->v2r2.ptr()}) {
+    for (const auto& p : module->parameters()) out.push_back(p);
+  }
+  return out;
+}
+
+void copy_normalisation(InteractionPredictor& from, InteractionPredictor& to) {
+  auto b = from->named_buffers();
+  to->set_normalisation(b["pos_offset"], b["pos_scale"], b["vel_offset"], b["vel_scale"], b["delta_offset"],
+                        b["delta_scale"]);
+}
+
 // ---------------------------------------------------------------------------------------------------------
 void save_model_file(const fs::path& path, InteractionPredictor& model, const ModelMetadata& meta) {
   torch::serialize::OutputArchive archive;

@@ -118,6 +118,17 @@ class InteractionPredictorImpl : public torch::nn::Module {
 };
 TORCH_MODULE(InteractionPredictor);
 
+/// The bounded regression loss L_T of Eq. (3), averaged over the batch: per sample, the student's mean
+/// squared error e_S if e_S + margin > e_T (the teacher's), else 0. Gradients flow through the student only.
+torch::Tensor bounded_teacher_loss(const torch::Tensor& student, const torch::Tensor& teacher,
+                                   const torch::Tensor& truth, double margin_m2);
+
+/// Parameters of the modules that produce h0 (the hint stage's "guided layers").
+std::vector<torch::Tensor> encoder_parameters(InteractionPredictor& model);
+
+/// Copies the normalisation buffers of `from` into `to`.
+void copy_normalisation(InteractionPredictor& from, InteractionPredictor& to);
+
 /// What a model file holds besides the weights.
 struct ModelMetadata {
   PredictorConfig config;

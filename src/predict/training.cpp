@@ -10,18 +10,25 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <stdexcept>
 
 namespace iaplan::predict {
 
 TrainingStage parse_training_stage(const std::string& name) {
   if (name == "teacher") return TrainingStage::kTeacher;
-  throw InputError("unknown training stage '" + name + "' (known: teacher)");
+  if (name == "hint") return TrainingStage::kHint;
+  if (name == "distill") return TrainingStage::kDistill;
+  throw InputError("unknown training stage '" + name + "' (known: teacher, hint, distill)");
 }
 
 const char* to_string(TrainingStage stage) {
   switch (stage) {
     case TrainingStage::kTeacher:
       return "teacher";
+    case TrainingStage::kHint:
+      return "hint";
+    case TrainingStage::kDistill:
+      return "distill";
   }
   return "unknown";
 }
@@ -81,6 +88,49 @@ Evaluation evaluate(InteractionPredictor& model, const torch::Tensor& records, i
   return ev;
 }
 
+/// The stage's loss on one batch (teacher may be null for the teacher stage).
+torch::Tensor stage_loss(TrainingStage stage, InteractionPredictor& model, InteractionPredictor* teacher,
+                         const Batch& b, const TrainingConfig& tc) {
+  switch (stage) {
+    case TrainingStage::kTeacher:
+      return torch::smooth_l1_loss(model->forward(b), b.target_future);
+    case TrainingStage::kHint: {
+      torch::Tensor h0_teacher;
+      {
+        torch::NoGradGuard no_grad;
+        h0_teacher = (*teacher)->encode(b).h0;
+      }
+      return 0.5 * (model->encode(b).h0 - h0_teacher).pow(2).sum(1).mean();  // Eq. (6)
+    }
+    case TrainingStage::kDistill: {
+      torch::Tensor teacher_prediction;
+      {
+        torch::NoGradGuard no_grad;
+        teacher_prediction = (*teacher)->forward(b);
+      }
+      auto prediction = model->forward(b);
+      return torch::smooth_l1_loss(prediction, b.target_future) +
+             tc.distill_weight *
+                 bounded_teacher_loss(prediction, teacher_prediction, b.target_future, tc.distill_margin_m2);
+    }
+  }
+  throw std::logic_error("unhandled training stage");
+}
+
+double mean_stage_loss(TrainingStage stage, InteractionPredictor& model, InteractionPredictor* teacher,
+                       const torch::Tensor& records, const TrainingConfig& tc) {
+  torch::NoGradGuard no_grad;
+  model->eval();
+  double sum = 0.0;
+  const auto n = records.size(0);
+  for (std::int64_t i = 0; i < n; i += 256) {
+    const auto count = std::min<std::int64_t>(256, n - i);
+    sum += stage_loss(stage, model, teacher, batch_from_records(records.narrow(0, i, count)), tc).item<double>() *
+           static_cast<double>(count);
+  }
+  return sum / static_cast<double>(std::max<std::int64_t>(n, 1));
+}
+
 std::vector<torch::Tensor> snapshot(InteractionPredictor& model) {
   std::vector<torch::Tensor> state;
   for (const auto& p : model->parameters()) state.push_back(p.detach().clone());
@@ -97,12 +147,14 @@ void restore(InteractionPredictor& model, const std::vector<torch::Tensor>& stat
 
 TrainingReport train_model(const Dataset& data, const TrainingRequest& req, const std::filesystem::path& out) {
   const TrainingConfig& tc = req.training;
+  const bool student = req.stage != TrainingStage::kTeacher;
   set_compute_threads(tc.threads);
   torch::manual_seed(req.seed);
   const auto t_start = Clock::now();
 
   // 1. Split by episode (never by window) and build tensors.
-  const EpisodeSplit split = split_episodes(static_cast<int>(data.episodes.size()), tc.validation_fraction, req.seed);
+  const double validation_fraction = student ? tc.student_validation_fraction : tc.validation_fraction;
+  const EpisodeSplit split = split_episodes(static_cast<int>(data.episodes.size()), validation_fraction, req.seed);
   const Dataset train = select_episodes(data, split.train);
   const Dataset validation = select_episodes(data, split.validation);
   if (train.samples() == 0 || validation.samples() == 0) {
@@ -113,16 +165,44 @@ TrainingReport train_model(const Dataset& data, const TrainingRequest& req, cons
   const torch::Tensor train_records = records_tensor(train);
   const torch::Tensor validation_records = records_tensor(validation);
 
-  // 2. Network, normalisation from the training split, optimiser.
-  InteractionPredictor model(req.model);
-  fit_normalisation(model, train_records);
-  torch::optim::Adam optimiser(model->parameters(),
+  // 2. Teacher (student stages), network (fresh or from init_model), normalisation, optimiser.
+  LoadedModel teacher;
+  if (student) {
+    if (req.teacher_model.empty()) {
+      throw InputError(std::string("training stage '") + to_string(req.stage) + "' needs a teacher model (--teacher)");
+    }
+    teacher = load_model_file(req.teacher_model);
+    teacher.model->eval();
+  }
+  InteractionPredictor model{nullptr};
+  PredictorConfig architecture = req.model;
+  if (!req.init_model.empty()) {
+    LoadedModel init = load_model_file(req.init_model);
+    model = init.model;
+    architecture = init.metadata.config;
+  } else {
+    torch::manual_seed(req.seed);  // loading the teacher drew from the generator: initialise from the seed alone
+    model = InteractionPredictor(req.model);
+    if (student) {
+      copy_normalisation(teacher.model, model);
+    } else {
+      fit_normalisation(model, train_records);
+    }
+  }
+  if (req.stage == TrainingStage::kHint && architecture.model_dim != teacher.metadata.config.model_dim) {
+    throw InputError("hint stage: the student's h0 (model_dim " + std::to_string(architecture.model_dim) +
+                     ") must match the teacher's (model_dim " + std::to_string(teacher.metadata.config.model_dim) +
+                     " in '" + req.teacher_model.string() + "')");
+  }
+  InteractionPredictor* teacher_net = student ? &teacher.model : nullptr;
+  torch::optim::Adam optimiser(req.stage == TrainingStage::kHint ? encoder_parameters(model) : model->parameters(),
                                torch::optim::AdamOptions(tc.learning_rate).weight_decay(tc.weight_decay));
 
   TrainingReport report;
   report.train_samples = train.samples();
   report.validation_samples = validation.samples();
   report.best_validation_ade_m = std::numeric_limits<double>::infinity();
+  double best_criterion = std::numeric_limits<double>::infinity();
   std::vector<torch::Tensor> best_state = snapshot(model);
   std::mt19937_64 rng(req.seed ^ 0x9e3779b97f4a7c15ULL);
   std::vector<std::int64_t> order(static_cast<std::size_t>(train.samples()));
@@ -147,7 +227,7 @@ TrainingReport train_model(const Dataset& data, const TrainingRequest& req, cons
       auto index = torch::from_blob(order.data() + first, {static_cast<std::int64_t>(count)}, torch::kInt64);
       const Batch b = batch_from_records(train_records.index_select(0, index));
       optimiser.zero_grad();
-      auto loss = torch::smooth_l1_loss(model->forward(b), b.target_future);
+      auto loss = stage_loss(req.stage, model, teacher_net, b, tc);
       loss.backward();
       if (tc.grad_clip_norm > 0.0) torch::nn::utils::clip_grad_norm_(model->parameters(), tc.grad_clip_norm);
       optimiser.step();
@@ -158,12 +238,17 @@ TrainingReport train_model(const Dataset& data, const TrainingRequest& req, cons
     stepped_samples += train.samples();
     const double train_loss = loss_sum / static_cast<double>(std::max<std::int64_t>(batches, 1));
 
-    // 4. Validation, early stopping on ADE, learning-rate schedule.
+    // 4. Validation, early stopping (ADE; hint stage: the hint loss), learning-rate schedule.
     const Evaluation ev = evaluate(model, validation_records, 256);
+    const double validation_loss = student
+                                       ? mean_stage_loss(req.stage, model, teacher_net, validation_records, tc)
+                                       : torch::smooth_l1_loss(ev.errors, torch::zeros_like(ev.errors)).item<double>();
+    const double criterion = req.stage == TrainingStage::kHint ? validation_loss : ev.ade_m;
     EpochProgress progress;
     progress.epoch = epoch;
     progress.max_epochs = tc.epochs;
     progress.train_loss = train_loss;
+    progress.validation_loss = validation_loss;
     progress.validation_ade_m = ev.ade_m;
     progress.validation_fde_m = ev.fde_m;
     progress.learning_rate = learning_rate;
@@ -172,7 +257,8 @@ TrainingReport train_model(const Dataset& data, const TrainingRequest& req, cons
     if (epoch == 1) report.first_train_loss = train_loss;
     report.last_train_loss = train_loss;
     report.epochs_run = epoch;
-    if (std::isfinite(ev.ade_m) && ev.ade_m < report.best_validation_ade_m) {
+    if (std::isfinite(criterion) && criterion < best_criterion) {
+      best_criterion = criterion;
       report.best_validation_ade_m = ev.ade_m;
       report.best_validation_fde_m = ev.fde_m;
       report.best_epoch = epoch;
@@ -193,7 +279,7 @@ TrainingReport train_model(const Dataset& data, const TrainingRequest& req, cons
 
   // 5. Per-step error covariance of the best model on the validation split (uncertainty, DESIGN.md §7).
   ModelMetadata meta;
-  meta.config = req.model;
+  meta.config = architecture;
   {
     const Evaluation ev = evaluate(model, validation_records, 256);
     auto e = ev.errors.to(torch::kFloat64);
@@ -210,6 +296,8 @@ TrainingReport train_model(const Dataset& data, const TrainingRequest& req, cons
   meta.training_json = nlohmann::json{{"stage", to_string(req.stage)},
                                       {"seed", req.seed},
                                       {"data", data.source},
+                                      {"teacher", req.teacher_model.string()},
+                                      {"init", req.init_model.string()},
                                       {"train_episodes", split.train.size()},
                                       {"validation_episodes", split.validation.size()},
                                       {"train_samples", report.train_samples},

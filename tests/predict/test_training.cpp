@@ -129,5 +129,93 @@ TEST(Training, UnsplittableDataIsAnInputError) {
   req.model = small_config();
   EXPECT_THROW(train_model(data, req, temp_file("never.pt")), InputError);
   EXPECT_THROW(parse_training_stage("distil"), InputError);
+  EXPECT_EQ(parse_training_stage("hint"), TrainingStage::kHint);
   EXPECT_EQ(parse_training_stage("teacher"), TrainingStage::kTeacher);
+}
+
+TEST(Training, BoundedTeacherLossFollowsEquation3) {
+  // Sample 0: student MSE 1, teacher MSE 0.25 → active. Sample 1: student 0.25, teacher 1 → inactive unless
+  // the margin lifts it above the teacher's.
+  auto truth = torch::zeros({2, kHorizonPoints, 2});
+  auto student = torch::cat({torch::full({1, kHorizonPoints, 2}, 1.0f), torch::full({1, kHorizonPoints, 2}, 0.5f)});
+  auto teacher = torch::cat({torch::full({1, kHorizonPoints, 2}, 0.5f), torch::full({1, kHorizonPoints, 2}, 1.0f)});
+  EXPECT_NEAR(bounded_teacher_loss(student, teacher, truth, 0.0).item<double>(), 0.5, 1e-6);
+  EXPECT_NEAR(bounded_teacher_loss(student, teacher, truth, 1.0).item<double>(), (1.0 + 0.25) / 2, 1e-6);
+}
+
+TEST(Training, HintThenDistillTrainTheStudent) {
+  const Dataset data = tiny_data(5, 4);
+  const fs::path teacher = temp_file("teacher.pt"), hint = temp_file("hint.pt"), distill = temp_file("distill.pt");
+  TrainingRequest t;
+  t.model = small_config();
+  t.training.epochs = 3;
+  t.seed = 1;
+  train_model(data, t, teacher);
+
+  // (b) Hint: only the encoder learns, towards the teacher's h0; the decoder keeps its initial weights.
+  TrainingRequest h;
+  h.stage = TrainingStage::kHint;
+  h.model = small_config();
+  h.model.feedforward_dim = 16;  // same family, smaller FFN; h0 size must match
+  h.teacher_model = teacher;
+  h.training.epochs = 25;
+  h.training.learning_rate = 3e-3;
+  h.training.early_stopping_patience = 1000;
+  h.training.student_validation_fraction = 0.2;
+  h.seed = 2;
+  std::vector<double> losses;
+  h.on_epoch = [&](const EpochProgress& p) { losses.push_back(p.train_loss); };
+  train_model(data, h, hint);
+  ASSERT_EQ(losses.size(), 25u);
+  EXPECT_LT(losses.back(), losses.front() / 5.0) << losses.front() << " -> " << losses.back();
+  torch::manual_seed(2);
+  InteractionPredictor fresh(h.model);
+  const LoadedModel student = load_model_file(hint), frozen = load_model_file(teacher);
+  auto fresh_params = fresh->named_parameters(), student_params = student.model->named_parameters();
+  EXPECT_TRUE(torch::equal(fresh_params["gru.weight_hh"], student_params["gru.weight_hh"]));
+  EXPECT_TRUE(torch::equal(fresh_params["head.0.weight"], student_params["head.0.weight"]));
+  EXPECT_FALSE(torch::equal(fresh_params["v2r1.ff1.weight"], student_params["v2r1.ff1.weight"]));
+  EXPECT_TRUE(torch::equal(student.model->named_buffers()["pos_scale"], frozen.model->named_buffers()["pos_scale"]));
+  EXPECT_EQ(nlohmann::json::parse(student.metadata.training_json)["stage"], "hint");
+
+  // (c) Distillation of the whole student from the hint-stage weights.
+  TrainingRequest d;
+  d.stage = TrainingStage::kDistill;
+  d.teacher_model = teacher;
+  d.init_model = hint;
+  d.training.epochs = 6;
+  d.training.early_stopping_patience = 1000;
+  d.seed = 3;
+  const TrainingReport r = train_model(data, d, distill);
+  EXPECT_LT(r.last_train_loss, r.first_train_loss);
+  const LoadedModel distilled = load_model_file(distill);
+  EXPECT_EQ(distilled.metadata.config, h.model);  // architecture from --init
+  EXPECT_EQ(nlohmann::json::parse(distilled.metadata.training_json)["teacher"], teacher.string());
+  for (const auto& p : {teacher, hint, distill}) fs::remove(p);
+}
+
+TEST(Training, StudentStagesNeedAUsableTeacher) {
+  const Dataset data = tiny_data(4, 6);
+  TrainingRequest h;
+  h.stage = TrainingStage::kHint;
+  h.model = small_config();
+  h.training.epochs = 1;
+  EXPECT_THROW(train_model(data, h, temp_file("x.pt")), InputError);
+  const fs::path teacher = temp_file("t.pt");
+  TrainingRequest t;
+  t.model = small_config();
+  t.training.epochs = 1;
+  train_model(data, t, teacher);
+  h.teacher_model = teacher;
+  h.model.model_dim = 8;
+  try {
+    train_model(data, h, temp_file("x.pt"));
+    ADD_FAILURE() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("model_dim 8"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("model_dim 16"), std::string::npos) << e.what();
+  }
+  h.teacher_model = temp_file("missing.pt");
+  EXPECT_THROW(train_model(data, h, temp_file("x.pt")), InputError);
+  fs::remove(teacher);
 }

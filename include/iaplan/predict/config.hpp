@@ -27,15 +27,18 @@ struct PredictorConfig {
 
 /// Optimiser and schedule of `iaplan train`.
 struct TrainingConfig {
-  int epochs = 60;                   ///< maximum number of epochs
-  int batch_size = 64;               ///< samples per optimiser step
-  double learning_rate = 1e-3;       ///< Adam initial learning rate
-  double lr_decay_per_epoch = 0.96;  ///< learning rate multiplied by this after every epoch
-  double weight_decay = 0.0;         ///< Adam L2 penalty
-  double grad_clip_norm = 5.0;       ///< gradient norm clip (0: off)
-  int early_stopping_patience = 8;   ///< stop after this many epochs without a better validation ADE
-  double validation_fraction = 0.2;  ///< share of episodes held out for validation (teacher: 80/20)
-  int threads = 1;                   ///< intra-op threads (1 for a deterministic run)
+  int epochs = 60;                           ///< maximum number of epochs
+  int batch_size = 64;                       ///< samples per optimiser step
+  double learning_rate = 1e-3;               ///< Adam initial learning rate
+  double lr_decay_per_epoch = 0.96;          ///< learning rate multiplied by this after every epoch
+  double weight_decay = 0.0;                 ///< Adam L2 penalty
+  double grad_clip_norm = 5.0;               ///< gradient norm clip (0: off)
+  int early_stopping_patience = 8;           ///< stop after this many epochs without a better validation ADE
+  double validation_fraction = 0.2;          ///< share of episodes held out for validation (teacher: 80/20)
+  double student_validation_fraction = 0.1;  ///< the same for the hint and distill stages (90/10)
+  double distill_weight = 0.4;               ///< ν of Eq. (4), weight of the bounded teacher loss L_T
+  double distill_margin_m2 = 0.0;            ///< n of Eq. (3) [m²], on the per-sample mean squared error
+  int threads = 1;                           ///< intra-op threads (1 for a deterministic run)
 };
 
 /// Reads the `predictor:` keys of `section` into `config` (errors are collected in the section's document).

@@ -1,6 +1,6 @@
 #pragma once
-// `iaplan train`: the teacher stage of the paper's transfer-learning scheme (Section III-B, Algorithm 1
-// step (a)). The stage enum leaves room for the student stages (hint, distillation), not implemented yet.
+// `iaplan train`: the stages of the paper's transfer-learning scheme (Section III-B, Fig. 5, Algorithm 1):
+// (a) teacher, (b) hint (student encoder guided by the frozen teacher's h0), (c) bounded distillation.
 
 #include "iaplan/predict/config.hpp"
 #include "iaplan/predict/dataset.hpp"
@@ -13,10 +13,12 @@
 namespace iaplan::predict {
 
 enum class TrainingStage {
-  kTeacher,  ///< HDV–HDV data, the "plan" input is the other vehicle's actual future; 80/20 split by episode
+  kTeacher,  ///< SmoothL1 on the data (HDV–HDV for the teacher; AV–HDV for HAI, or fine-tuning with init_model)
+  kHint,     ///< student encoder only: L_gui = ½‖h0_T − h0_S‖² (Eq. 6) against the frozen teacher
+  kDistill,  ///< whole student: SmoothL1(X̂_S, X_R) + ν·L_T (Eqs. 3–4), bounded by the frozen teacher
 };
 
-/// Parses "teacher"; throws InputError listing the known stages otherwise.
+/// Parses "teacher", "hint", "distill"; throws InputError listing the known stages otherwise.
 TrainingStage parse_training_stage(const std::string& name);
 const char* to_string(TrainingStage stage);
 
@@ -24,7 +26,8 @@ const char* to_string(TrainingStage stage);
 struct EpochProgress {
   int epoch = 0;  ///< 1-based
   int max_epochs = 0;
-  double train_loss = 0.0;  ///< mean SmoothL1 [m] over the epoch's training batches
+  double train_loss = 0.0;       ///< mean stage loss over the epoch's training batches
+  double validation_loss = 0.0;  ///< stage loss on the validation split (the early-stopping criterion for hint)
   double validation_ade_m = 0.0;
   double validation_fde_m = 0.0;
   double learning_rate = 0.0;
@@ -38,6 +41,10 @@ struct TrainingRequest {
   PredictorConfig model;
   TrainingConfig training;
   std::uint64_t seed = 1;
+  std::filesystem::path teacher_model;  ///< hint, distill: the frozen teacher (required)
+  /// Optional start weights; the architecture and normalisation then come from this file (`model` is
+  /// ignored). Teacher stage: fine-tuning; distill: the hint-stage student.
+  std::filesystem::path init_model;
   std::function<void(const EpochProgress&)> on_epoch;  ///< optional
 };
 
@@ -54,10 +61,13 @@ struct TrainingReport {
   double wall_time_s = 0.0;
 };
 
-/// Trains a model on `data` (split by episode with `request.seed`), keeps the weights with the best
-/// validation ADE (early stopping), computes the per-step validation error covariance, and writes the model
-/// file to `out` atomically. Deterministic for a seed with training.threads = 1. Throws InputError if the
-/// data cannot be split (fewer than two episodes or an empty side).
+/// Trains a model on `data` (split by episode with `request.seed`: training.validation_fraction for the
+/// teacher stage, training.student_validation_fraction for hint/distill), keeps the weights with the best
+/// validation criterion (ADE; the hint loss for the hint stage), computes the per-step validation error
+/// covariance, and writes the model file to `out` atomically. Students use the teacher's normalisation.
+/// Deterministic for a seed with training.threads = 1. Throws InputError if the data cannot be split, a
+/// model file is unusable (named), the teacher is missing for a student stage, or the hint stage's student
+/// and teacher h0 sizes differ.
 TrainingReport train_model(const Dataset& data, const TrainingRequest& request, const std::filesystem::path& out);
 
 }  // namespace iaplan::predict
