@@ -26,6 +26,8 @@ CommandRegistration reg{
       cmd->add_option("--stride", args->options.window_stride, "Window stride [0.2 s steps]")
           ->check(CLI::PositiveNumber);
       cmd->add_option("--seed", args->seed, "Seed");
+      cmd->add_option("--kind", args->options.kind, "Target response: hdv_hdv (teacher data) or av_hdv")
+          ->check(CLI::IsMember({"hdv_hdv", "av_hdv"}));
       cmd->callback([args] {
         predict::SyntheticOptions options = args->options;
         options.seed = args->seed;

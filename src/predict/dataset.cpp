@@ -289,8 +289,14 @@ Dataset make_synthetic_dataset(const SyntheticOptions& o) {
   constexpr double dt = kPredictorStep_s;
   const int steps = static_cast<int>(std::lround(o.duration_s / dt)) + 1;
   const double road_length_m = 420.0;
+  if (o.kind != "hdv_hdv" && o.kind != "av_hdv") {
+    throw InputError("synthetic dataset: unknown kind '" + o.kind + "' (hdv_hdv or av_hdv)");
+  }
+  const bool av = o.kind == "av_hdv";
+  const double gap_gain = av ? 0.2 : 0.35;
+  const double speed_gain = av ? 0.6 : 0.9;
   Dataset data;
-  data.source = "synthetic(seed=" + std::to_string(o.seed) + ")";
+  data.source = "synthetic(seed=" + std::to_string(o.seed) + ", kind=" + o.kind + ")";
   std::mt19937_64 rng(o.seed);
   for (int ep = 0; ep < o.episodes; ++ep) {
     // 1. Ego: keeps its lane, piecewise-constant acceleration redrawn at random instants.
@@ -303,8 +309,8 @@ Dataset make_synthetic_dataset(const SyntheticOptions& o) {
     const double d_e = (ego_lane + 0.5) * o.lane_width_m;
     const double d_from = (target_lane0 + 0.5) * o.lane_width_m;
     const double lc_duration_s = uniform(rng, 3.0, 4.5);
-    const double gap_needed_m = uniform(rng, 6.0, 14.0);
-    const double time_gap_s = uniform(rng, 0.8, 1.4);
+    const double gap_needed_m = av ? uniform(rng, 12.0, 22.0) : uniform(rng, 6.0, 14.0);
+    const double time_gap_s = av ? uniform(rng, 1.4, 2.0) : uniform(rng, 0.8, 1.4);
     double lc_start = -1.0;
     for (int k = 0; k < steps; ++k) {
       const double t = k * dt;
@@ -331,7 +337,7 @@ Dataset make_synthetic_dataset(const SyntheticOptions& o) {
       tgt.vd.push_back(vd_t);
       // 3. Car following towards a time gap behind the ego, reacting to the ego's speed.
       const double desired_gap = 5.0 + time_gap_s * v_t;
-      double a_t = 0.35 * (s_e - s_t - desired_gap) + 0.9 * (v_e - v_t);
+      double a_t = gap_gain * (s_e - s_t - desired_gap) + speed_gain * (v_e - v_t);
       a_t = std::clamp(a_t, -4.0, 2.5);
       if (v_e + a_e * dt < 8.0 || v_e + a_e * dt > 33.0) a_e = 0.0;
       s_e += v_e * dt + 0.5 * a_e * dt * dt;
@@ -344,7 +350,7 @@ Dataset make_synthetic_dataset(const SyntheticOptions& o) {
     char name[32];
     std::snprintf(name, sizeof(name), "syn%06d", ep);
     episode.name = name;
-    episode.kind = "hdv_hdv";
+    episode.kind = o.kind;
     episode.first_sample = data.samples();
     for (int k = 10; k + kHorizonPoints < steps; k += std::max(1, o.window_stride)) {
       const double origin = ego.s[k];

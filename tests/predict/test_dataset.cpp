@@ -60,6 +60,14 @@ TEST(Dataset, SyntheticIsDeterministicAndSeedDependent) {
   const auto c = make_synthetic_dataset(opt);
   EXPECT_EQ(a.records, b.records);
   EXPECT_NE(a.records, c.records);
+  opt.seed = 1;
+  opt.kind = "av_hdv";
+  const auto d = make_synthetic_dataset(opt);
+  EXPECT_EQ(d.episodes[0].kind, "av_hdv");
+  EXPECT_EQ(d.samples(), a.samples());
+  EXPECT_NE(d.records, a.records);  // same ego motion, different response
+  opt.kind = "bg";
+  EXPECT_THROW(make_synthetic_dataset(opt), InputError);
 }
 
 TEST(Dataset, SyntheticWindowsArePhysicallyConsistent) {

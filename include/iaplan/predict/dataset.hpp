@@ -82,13 +82,17 @@ struct SyntheticOptions {
   double lane_width_m = 3.5;
   int lanes = 3;
   double speed_limit_mps = 30.0;
+  /// The target's response to the ego: "hdv_hdv" (teacher data) or "av_hdv", where the target keeps a
+  /// longer time gap, reacts more softly and waits for a larger gap before merging (the premise of the
+  /// transfer stage: HDVs respond to an AV differently). Also the episodes' `kind`.
+  std::string kind = "hdv_hdv";
 };
 
 /// Two vehicles on a straight multi-lane road at 5 Hz. The ego changes its acceleration at random times
 /// (unpredictable from its history); the target HDV follows the ego's lane-centre at a desired gap with a
 /// linear car-following law and changes lane towards the ego's lane when the ego gets ahead of it, so the
 /// target's future depends on the ego's future: an interaction-aware model can learn what a history-only
-/// model cannot. Deterministic for `options.seed`.
+/// model cannot. Deterministic for `options.seed`. Throws InputError for an unknown `kind`.
 Dataset make_synthetic_dataset(const SyntheticOptions& options);
 
 }  // namespace iaplan::predict
