@@ -1,4 +1,4 @@
-// iaplan train: trains the interaction-aware predictor (teacher stage; DESIGN.md §6).
+// iaplan train: trains the interaction-aware predictor (teacher, hint, distill stages; DESIGN.md §6).
 #include "app/command_registry.hpp"
 #include "iaplan/config/reader.hpp"
 #include "iaplan/predict/config.hpp"
@@ -75,8 +75,14 @@ CommandRegistration reg{
     "train", [](CLI::App& app) {
       auto args = std::make_shared<TrainArgs>();
       auto* cmd = app.add_subcommand("train", "Train the interaction-aware HDV predictor");
-      cmd->add_option("--stage", args->stage, "Training stage (teacher; student stages hint/distill to come)")
-          ->check(CLI::IsMember({"teacher"}));
+      cmd->add_option("--stage", args->stage,
+                      "teacher (SmoothL1; with --init: fine-tuning), hint (student encoder vs the teacher's h0), "
+                      "distill (bounded distillation from the teacher)")
+          ->check(CLI::IsMember({"teacher", "hint", "distill"}));
+      cmd->add_option("--teacher", args->teacher, "Frozen teacher model (hint, distill)");
+      cmd->add_option("--init", args->init,
+                      "Start from this model's weights, architecture and normalisation (fine-tuning; distill "
+                      "after hint)");
       cmd->add_option("--data", args->data, "Dataset directory (meta.json + samples.f32)")->required();
       cmd->add_option("--out", args->out, "Model file to write")->required();
       cmd->add_option("--config", args->config, "YAML with predictor: and training: sections");

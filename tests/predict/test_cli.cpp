@@ -80,6 +80,27 @@ TEST_F(Cli, TrainThenEvaluateWritesTheDocumentedJson) {
   EXPECT_NEAR(json["models"]["constant_velocity"]["ade_m"].get<double>(), baselines.rows[0].second.ade_m, 1e-9);
 }
 
+TEST_F(Cli, StudentStagesRunFromTheCommandLine) {
+  ASSERT_EQ(run("synthetic-dataset --out " + path("hdv") + " --episodes 4 --stride 6 --duration 12").exit_code, 0);
+  ASSERT_EQ(
+      run("synthetic-dataset --kind av_hdv --out " + path("av") + " --episodes 4 --stride 6 --duration 12").exit_code,
+      0);
+  const std::string small = " --epochs 1 --seed 2";
+  CliRun r = run("train --data " + path("hdv") + " --out " + path("t.pt") + small);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = run("train --stage hint --teacher " + path("t.pt") + " --data " + path("av") + " --out " + path("h.pt") + small);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("stage hint"), std::string::npos) << r.output;
+  r = run("train --stage distill --teacher " + path("t.pt") + " --init " + path("h.pt") + " --data " + path("av") +
+          " --out " + path("s.pt") + small);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = run("train --stage teacher --init " + path("t.pt") + " --data " + path("av") + " --out " + path("f.pt") + small);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = run("train --stage distill --data " + path("av") + " --out " + path("x.pt") + small);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--teacher"), std::string::npos) << r.output;
+}
+
 TEST_F(Cli, BadInputsExitTwoNamingTheCulprit) {
   write_file_atomic(path("bad.pt"), "not a model");
   ASSERT_EQ(run("synthetic-dataset --out " + path("data") + " --episodes 2 --stride 8").exit_code, 0);
