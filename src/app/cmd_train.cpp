@@ -5,6 +5,7 @@
 #include "iaplan/predict/dataset.hpp"
 #include "iaplan/predict/training.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -28,8 +29,8 @@ struct TrainArgs {
 
 std::string format_duration(double s) {
   char buf[32];
-  const int total = static_cast<int>(s + 0.5);
-  std::snprintf(buf, sizeof(buf), "%dm%02ds", total / 60, total % 60);
+  const long total = std::lround(s);
+  std::snprintf(buf, sizeof(buf), "%ldm%02lds", total / 60, total % 60);
   return buf;
 }
 

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <numeric>
 #include <random>
@@ -205,7 +206,7 @@ EpisodeSplit split_episodes(int episode_count, double validation_fraction, std::
 PredictionScene scene_of(const Dataset& data, std::int64_t i) {
   const float* r = data.record(i);
   PredictionScene scene;
-  for (int k = 0; k < kHistoryPoints; ++k) {
+  for (std::ptrdiff_t k = 0; k < kHistoryPoints; ++k) {
     const float* e = r + layout::kEgoHistory + 4 * k;
     const float* t = r + layout::kTargetHistory + 4 * k;
     scene.av_history[k] = {e[0], e[1], e[2], e[3]};
@@ -213,7 +214,7 @@ PredictionScene scene_of(const Dataset& data, std::int64_t i) {
     scene.av_history_valid[k] = r[layout::kEgoHistoryValid + k] > 0.5f;
     scene.hdv_history_valid[k] = r[layout::kTargetHistoryValid + k] > 0.5f;
   }
-  for (int k = 0; k < kRoadPoints; ++k) {
+  for (std::ptrdiff_t k = 0; k < kRoadPoints; ++k) {
     const float* p = r + layout::kRoad + layout::kRoadFloats * k;
     scene.road[k] = {p[0], p[1], p[2], p[3], p[4], p[5], r[layout::kRoadValid + k] > 0.5f};
   }
@@ -223,20 +224,20 @@ PredictionScene scene_of(const Dataset& data, std::int64_t i) {
 PlanPath ego_future_of(const Dataset& data, std::int64_t i) {
   const float* r = data.record(i) + layout::kEgoFuture;
   PlanPath p;
-  for (int k = 0; k < kHorizonPoints; ++k) p[k] = {r[2 * k], r[2 * k + 1]};
+  for (std::ptrdiff_t k = 0; k < kHorizonPoints; ++k) p[k] = {r[2 * k], r[2 * k + 1]};
   return p;
 }
 
 PredictedPath target_future_of(const Dataset& data, std::int64_t i) {
   const float* r = data.record(i) + layout::kTargetFuture;
   PredictedPath p;
-  for (int k = 0; k < kHorizonPoints; ++k) p[k] = {r[2 * k], r[2 * k + 1]};
+  for (std::ptrdiff_t k = 0; k < kHorizonPoints; ++k) p[k] = {r[2 * k], r[2 * k + 1]};
   return p;
 }
 
 void write_record(const PredictionScene& scene, const PlanPath& plan, const PredictedPath& target,
                   const std::array<float, 4>& meta, float* r) {
-  for (int k = 0; k < kHistoryPoints; ++k) {
+  for (std::ptrdiff_t k = 0; k < kHistoryPoints; ++k) {
     const auto& e = scene.av_history[k];
     const auto& t = scene.hdv_history[k];
     float* pe = r + layout::kEgoHistory + 4 * k;
@@ -252,13 +253,13 @@ void write_record(const PredictionScene& scene, const PlanPath& plan, const Pred
     r[layout::kEgoHistoryValid + k] = scene.av_history_valid[k] ? 1.0f : 0.0f;
     r[layout::kTargetHistoryValid + k] = scene.hdv_history_valid[k] ? 1.0f : 0.0f;
   }
-  for (int k = 0; k < kHorizonPoints; ++k) {
+  for (std::ptrdiff_t k = 0; k < kHorizonPoints; ++k) {
     r[layout::kEgoFuture + 2 * k] = static_cast<float>(plan[k].s_m);
     r[layout::kEgoFuture + 2 * k + 1] = static_cast<float>(plan[k].d_m);
     r[layout::kTargetFuture + 2 * k] = static_cast<float>(target[k].s_m);
     r[layout::kTargetFuture + 2 * k + 1] = static_cast<float>(target[k].d_m);
   }
-  for (int k = 0; k < kRoadPoints; ++k) {
+  for (std::ptrdiff_t k = 0; k < kRoadPoints; ++k) {
     const auto& p = scene.road[k];
     float* q = r + layout::kRoad + layout::kRoadFloats * k;
     q[0] = static_cast<float>(p.s_m);

@@ -5,7 +5,9 @@
 namespace iaplan::predict {
 
 namespace {
-constexpr int kStepsPerSecond = static_cast<int>(1.0 / kPredictorStep_s + 0.5);
+constexpr int kStepsPerSecond = 5;
+static_assert(kStepsPerSecond * kPredictorStep_s > 1.0 - 1e-12 && kStepsPerSecond * kPredictorStep_s < 1.0 + 1e-12,
+              "metrics assume 5 Hz predictor samples");
 static_assert(kStepsPerSecond * kMetricSeconds == kHorizonPoints, "metrics assume a 5 s horizon at 5 Hz");
 }  // namespace
 
