@@ -8,6 +8,7 @@ predictor:
   head_hidden: 64        # [-] hidden width of the ReLU head that maps a GRU state to a step dX
   gate_hidden: 32        # [-] hidden width of the sigmoid gate network giving eps in [0, 1]
   dropout: 0.1           # [-] dropout probability in the encoders, training only, in [0, 1)
+  decoder_input: concat  # [-] GRU input: concat = [eps*X_AV, X_HDV] (default); sum = eps*X_AV + X_HDV (Eq. 2)
   plan_input: true       # [bool] false: non-interactive ablation, AV plan input zeroed (same as --no-plan-input)
 training:
   epochs: 60                    # [-] maximum number of epochs (--epochs overrides)

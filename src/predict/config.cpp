@@ -21,6 +21,7 @@ void read_predictor_config(config::Section s, PredictorConfig& c) {
   s.read("gate_hidden", c.gate_hidden, Range::closed(1, 4096));
   s.read("dropout", c.dropout, {0.0, 1.0, false, true});
   s.read("plan_input", c.plan_input);
+  s.read("decoder_input", c.decoder_input, {"concat", "sum"});
   if (c.attention_heads > 0 && c.model_dim % c.attention_heads != 0) {
     s.error("attention_heads", "a divisor of model_dim (" + std::to_string(c.model_dim) + ")");
   }
@@ -50,7 +51,8 @@ nlohmann::json as_json(const PredictorConfig& c) {
                         {"head_hidden", c.head_hidden},
                         {"gate_hidden", c.gate_hidden},
                         {"dropout", c.dropout},
-                        {"plan_input", c.plan_input}};
+                        {"plan_input", c.plan_input},
+                        {"decoder_input", c.decoder_input}};
 }
 }  // namespace
 
@@ -68,11 +70,13 @@ PredictorConfig predictor_config_from_json(const std::string& text, const std::s
     c.gate_hidden = j.at("gate_hidden").get<int>();
     c.dropout = j.at("dropout").get<double>();
     c.plan_input = j.at("plan_input").get<bool>();
+    c.decoder_input = j.value("decoder_input", std::string("sum"));  // files before the option: Eq. (2) sum
   } catch (const nlohmann::json::exception& e) {
     throw InputError(source + ": malformed predictor architecture entry: " + e.what());
   }
   if (c.model_dim <= 0 || c.attention_heads <= 0 || c.model_dim % c.attention_heads != 0 || c.feedforward_dim <= 0 ||
-      c.decoder_hidden <= 0 || c.head_hidden <= 0 || c.gate_hidden <= 0) {
+      c.decoder_hidden <= 0 || c.head_hidden <= 0 || c.gate_hidden <= 0 ||
+      (c.decoder_input != "sum" && c.decoder_input != "concat")) {
     throw InputError(source + ": invalid predictor architecture " + text);
   }
   return c;

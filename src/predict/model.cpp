@@ -25,7 +25,7 @@ torch::Tensor sinusoidal_encoding(int length, int dim) {
   auto pe = torch::zeros({length, dim});
   for (int pos = 0; pos < length; ++pos) {
     for (int i = 0; i < dim; ++i) {
-      const double freq = std::pow(10000.0, -2.0 * (i / 2) / dim);
+      const double freq = std::pow(10000.0, -2.0 * static_cast<double>(i / 2) / dim);  // pairs share a frequency
       pe[pos][i] = (i % 2 == 0) ? std::sin(pos * freq) : std::cos(pos * freq);
     }
   }
@@ -149,7 +149,7 @@ InteractionPredictorImpl::InteractionPredictorImpl(const PredictorConfig& c) : c
   gate = register_module("gate", nn::Sequential(nn::Linear(h0_dim, c.gate_hidden), nn::ReLU(),
                                                 nn::Linear(c.gate_hidden, 1), nn::Sigmoid()));
   h0_projection = register_module("h0_projection", nn::Linear(h0_dim, c.decoder_hidden));
-  gru = register_module("gru", nn::GRUCell(nn::GRUCellOptions(2, c.decoder_hidden)));
+  gru = register_module("gru", nn::GRUCell(nn::GRUCellOptions(c.decoder_input == "sum" ? 2 : 4, c.decoder_hidden)));
   head = register_module(
       "head", nn::Sequential(nn::Linear(c.decoder_hidden, c.head_hidden), nn::ReLU(), nn::Linear(c.head_hidden, 2)));
   pos_offset_ = register_buffer("pos_offset", torch::zeros({2}));
@@ -224,8 +224,11 @@ torch::Tensor InteractionPredictorImpl::decode(const Encoding& enc, const torch:
   std::vector<torch::Tensor> steps;
   steps.reserve(kHorizonPoints);
   for (int t = 0; t < kHorizonPoints; ++t) {
-    // Eq. (2): X_in(t') = eps · X_AV,planned(t') + X̂_HDV(t'−1).
-    auto input = enc.eps * plan_n.select(1, t) + (pos - pos_offset_) / pos_scale_;
+    // Eq. (2): X_in(t') = eps · X_AV,planned(t') + X̂_HDV(t'−1) ("sum"), or the two terms side by side
+    // ("concat": the same with untied input weights).
+    auto plan_term = enc.eps * plan_n.select(1, t);
+    auto own_term = (pos - pos_offset_) / pos_scale_;
+    auto input = config_.decoder_input == "sum" ? plan_term + own_term : torch::cat({plan_term, own_term}, 1);
     hidden = gru(input, hidden);
     auto delta = head->forward(hidden) * delta_scale_ + delta_offset_;
     pos = pos + delta;

@@ -144,6 +144,15 @@ TEST(PredictorApi, PlanInputChangesPredictionUnlessAblated) {
   for (int k = 0; k < kHorizonPoints; ++k) diff += std::abs(r.hdv[0][k].d_m - r.hdv[1][k].d_m);
   EXPECT_GT(diff, 1e-4);
 
+  PredictorConfig printed = config;  // Eq. (2) exactly: the sum of the two terms
+  printed.decoder_input = "sum";
+  auto summed = TransformerPredictor::create_untrained(printed, 5);
+  const auto rs = summed->predict(scene, {plan, other});
+  ASSERT_TRUE(rs.ok()) << rs.message;
+  double diff_sum = 0.0;
+  for (int k = 0; k < kHorizonPoints; ++k) diff_sum += std::abs(rs.hdv[0][k].d_m - rs.hdv[1][k].d_m);
+  EXPECT_GT(diff_sum, 1e-4);
+
   config.plan_input = false;
   auto ablated = TransformerPredictor::create_untrained(config, 5);
   const auto q = ablated->predict(scene, {plan, other});

@@ -20,6 +20,11 @@ struct PredictorConfig {
   int gate_hidden = 32;      ///< hidden width of the sigmoid gate network giving eps
   double dropout = 0.1;      ///< dropout probability in the encoders (training only)
   bool plan_input = true;    ///< false: non-interactive ablation, the AV plan input is zeroed
+  /// GRU input of Eq. (2). "sum": eps·X_AV,planned(t') + X̂_HDV(t'−1) exactly as printed; "concat":
+  /// [eps·X_AV,planned(t'), X̂_HDV(t'−1)]. The GRU's first operation is linear, so "sum" is "concat" with the
+  /// two input weight blocks tied; untying them keeps the plan and the HDV's own position apart, which made
+  /// training reliably find the interactive solution (docs/predictor.md).
+  std::string decoder_input = "concat";
 
   bool operator==(const PredictorConfig& other) const;
   bool operator!=(const PredictorConfig& other) const { return !(*this == other); }
