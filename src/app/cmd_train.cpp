@@ -1,10 +1,11 @@
-// iaplan train: trains the interaction-aware predictor (teacher stage; DESIGN.md §6).
+// iaplan train: trains the interaction-aware predictor (teacher, hint, distill stages; DESIGN.md §6).
 #include "app/command_registry.hpp"
 #include "iaplan/config/reader.hpp"
 #include "iaplan/predict/config.hpp"
 #include "iaplan/predict/dataset.hpp"
 #include "iaplan/predict/training.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -18,6 +19,8 @@ struct TrainArgs {
   std::string data;
   std::string out;
   std::string config;
+  std::string teacher;
+  std::string init;
   unsigned long long seed = 1;
   int epochs = 0;
   int threads = 0;
@@ -26,8 +29,8 @@ struct TrainArgs {
 
 std::string format_duration(double s) {
   char buf[32];
-  const int total = static_cast<int>(s + 0.5);
-  std::snprintf(buf, sizeof(buf), "%dm%02ds", total / 60, total % 60);
+  const long total = std::lround(s);
+  std::snprintf(buf, sizeof(buf), "%ldm%02lds", total / 60, total % 60);
   return buf;
 }
 
@@ -43,6 +46,8 @@ void run(const TrainArgs& args) {
   if (args.threads > 0) req.training.threads = args.threads;
   if (args.no_plan_input) req.model.plan_input = false;
   req.seed = args.seed;
+  req.teacher_model = args.teacher;
+  req.init_model = args.init;
   const predict::Dataset data = predict::read_dataset(args.data);
   std::cerr << "train: stage " << args.stage << ", " << data.samples() << " samples in " << data.episodes.size()
             << " episodes from " << args.data << ", seed " << args.seed << ", " << req.training.threads
@@ -50,9 +55,10 @@ void run(const TrainArgs& args) {
   req.on_epoch = [](const predict::EpochProgress& p) {
     char line[256];
     std::snprintf(line, sizeof(line),
-                  "epoch %3d/%d  loss %.4f  val ADE %.3f m  FDE %.3f m  lr %.2e  %.0f samples/s  ETA %s%s\n", p.epoch,
-                  p.max_epochs, p.train_loss, p.validation_ade_m, p.validation_fde_m, p.learning_rate, p.samples_per_s,
-                  format_duration(p.eta_s).c_str(), p.improved ? "  *" : "");
+                  "epoch %3d/%d  loss %.4f  val loss %.4f  val ADE %.3f m  FDE %.3f m  lr %.2e  %.0f samples/s  "
+                  "ETA %s%s\n",
+                  p.epoch, p.max_epochs, p.train_loss, p.validation_loss, p.validation_ade_m, p.validation_fde_m,
+                  p.learning_rate, p.samples_per_s, format_duration(p.eta_s).c_str(), p.improved ? "  *" : "");
     std::cerr << line << std::flush;
   };
   const predict::TrainingReport r = predict::train_model(data, req, args.out);
@@ -70,8 +76,14 @@ CommandRegistration reg{
     "train", [](CLI::App& app) {
       auto args = std::make_shared<TrainArgs>();
       auto* cmd = app.add_subcommand("train", "Train the interaction-aware HDV predictor");
-      cmd->add_option("--stage", args->stage, "Training stage (teacher; student stages hint/distill to come)")
-          ->check(CLI::IsMember({"teacher"}));
+      cmd->add_option("--stage", args->stage,
+                      "teacher (SmoothL1; with --init: fine-tuning), hint (student encoder vs the teacher's h0), "
+                      "distill (bounded distillation from the teacher)")
+          ->check(CLI::IsMember({"teacher", "hint", "distill"}));
+      cmd->add_option("--teacher", args->teacher, "Frozen teacher model (hint, distill)");
+      cmd->add_option("--init", args->init,
+                      "Start from this model's weights, architecture and normalisation (fine-tuning; distill "
+                      "after hint)");
       cmd->add_option("--data", args->data, "Dataset directory (meta.json + samples.f32)")->required();
       cmd->add_option("--out", args->out, "Model file to write")->required();
       cmd->add_option("--config", args->config, "YAML with predictor: and training: sections");

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <numeric>
 #include <random>
@@ -205,7 +206,7 @@ EpisodeSplit split_episodes(int episode_count, double validation_fraction, std::
 PredictionScene scene_of(const Dataset& data, std::int64_t i) {
   const float* r = data.record(i);
   PredictionScene scene;
-  for (int k = 0; k < kHistoryPoints; ++k) {
+  for (std::ptrdiff_t k = 0; k < kHistoryPoints; ++k) {
     const float* e = r + layout::kEgoHistory + 4 * k;
     const float* t = r + layout::kTargetHistory + 4 * k;
     scene.av_history[k] = {e[0], e[1], e[2], e[3]};
@@ -213,7 +214,7 @@ PredictionScene scene_of(const Dataset& data, std::int64_t i) {
     scene.av_history_valid[k] = r[layout::kEgoHistoryValid + k] > 0.5f;
     scene.hdv_history_valid[k] = r[layout::kTargetHistoryValid + k] > 0.5f;
   }
-  for (int k = 0; k < kRoadPoints; ++k) {
+  for (std::ptrdiff_t k = 0; k < kRoadPoints; ++k) {
     const float* p = r + layout::kRoad + layout::kRoadFloats * k;
     scene.road[k] = {p[0], p[1], p[2], p[3], p[4], p[5], r[layout::kRoadValid + k] > 0.5f};
   }
@@ -223,20 +224,20 @@ PredictionScene scene_of(const Dataset& data, std::int64_t i) {
 PlanPath ego_future_of(const Dataset& data, std::int64_t i) {
   const float* r = data.record(i) + layout::kEgoFuture;
   PlanPath p;
-  for (int k = 0; k < kHorizonPoints; ++k) p[k] = {r[2 * k], r[2 * k + 1]};
+  for (std::ptrdiff_t k = 0; k < kHorizonPoints; ++k) p[k] = {r[2 * k], r[2 * k + 1]};
   return p;
 }
 
 PredictedPath target_future_of(const Dataset& data, std::int64_t i) {
   const float* r = data.record(i) + layout::kTargetFuture;
   PredictedPath p;
-  for (int k = 0; k < kHorizonPoints; ++k) p[k] = {r[2 * k], r[2 * k + 1]};
+  for (std::ptrdiff_t k = 0; k < kHorizonPoints; ++k) p[k] = {r[2 * k], r[2 * k + 1]};
   return p;
 }
 
 void write_record(const PredictionScene& scene, const PlanPath& plan, const PredictedPath& target,
                   const std::array<float, 4>& meta, float* r) {
-  for (int k = 0; k < kHistoryPoints; ++k) {
+  for (std::ptrdiff_t k = 0; k < kHistoryPoints; ++k) {
     const auto& e = scene.av_history[k];
     const auto& t = scene.hdv_history[k];
     float* pe = r + layout::kEgoHistory + 4 * k;
@@ -252,13 +253,13 @@ void write_record(const PredictionScene& scene, const PlanPath& plan, const Pred
     r[layout::kEgoHistoryValid + k] = scene.av_history_valid[k] ? 1.0f : 0.0f;
     r[layout::kTargetHistoryValid + k] = scene.hdv_history_valid[k] ? 1.0f : 0.0f;
   }
-  for (int k = 0; k < kHorizonPoints; ++k) {
+  for (std::ptrdiff_t k = 0; k < kHorizonPoints; ++k) {
     r[layout::kEgoFuture + 2 * k] = static_cast<float>(plan[k].s_m);
     r[layout::kEgoFuture + 2 * k + 1] = static_cast<float>(plan[k].d_m);
     r[layout::kTargetFuture + 2 * k] = static_cast<float>(target[k].s_m);
     r[layout::kTargetFuture + 2 * k + 1] = static_cast<float>(target[k].d_m);
   }
-  for (int k = 0; k < kRoadPoints; ++k) {
+  for (std::ptrdiff_t k = 0; k < kRoadPoints; ++k) {
     const auto& p = scene.road[k];
     float* q = r + layout::kRoad + layout::kRoadFloats * k;
     q[0] = static_cast<float>(p.s_m);
@@ -289,8 +290,14 @@ Dataset make_synthetic_dataset(const SyntheticOptions& o) {
   constexpr double dt = kPredictorStep_s;
   const int steps = static_cast<int>(std::lround(o.duration_s / dt)) + 1;
   const double road_length_m = 420.0;
+  if (o.kind != "hdv_hdv" && o.kind != "av_hdv") {
+    throw InputError("synthetic dataset: unknown kind '" + o.kind + "' (hdv_hdv or av_hdv)");
+  }
+  const bool av = o.kind == "av_hdv";
+  const double gap_gain = av ? 0.2 : 0.35;
+  const double speed_gain = av ? 0.6 : 0.9;
   Dataset data;
-  data.source = "synthetic(seed=" + std::to_string(o.seed) + ")";
+  data.source = "synthetic(seed=" + std::to_string(o.seed) + ", kind=" + o.kind + ")";
   std::mt19937_64 rng(o.seed);
   for (int ep = 0; ep < o.episodes; ++ep) {
     // 1. Ego: keeps its lane, piecewise-constant acceleration redrawn at random instants.
@@ -303,8 +310,8 @@ Dataset make_synthetic_dataset(const SyntheticOptions& o) {
     const double d_e = (ego_lane + 0.5) * o.lane_width_m;
     const double d_from = (target_lane0 + 0.5) * o.lane_width_m;
     const double lc_duration_s = uniform(rng, 3.0, 4.5);
-    const double gap_needed_m = uniform(rng, 6.0, 14.0);
-    const double time_gap_s = uniform(rng, 0.8, 1.4);
+    const double gap_needed_m = av ? uniform(rng, 12.0, 22.0) : uniform(rng, 6.0, 14.0);
+    const double time_gap_s = av ? uniform(rng, 1.4, 2.0) : uniform(rng, 0.8, 1.4);
     double lc_start = -1.0;
     for (int k = 0; k < steps; ++k) {
       const double t = k * dt;
@@ -331,7 +338,7 @@ Dataset make_synthetic_dataset(const SyntheticOptions& o) {
       tgt.vd.push_back(vd_t);
       // 3. Car following towards a time gap behind the ego, reacting to the ego's speed.
       const double desired_gap = 5.0 + time_gap_s * v_t;
-      double a_t = 0.35 * (s_e - s_t - desired_gap) + 0.9 * (v_e - v_t);
+      double a_t = gap_gain * (s_e - s_t - desired_gap) + speed_gain * (v_e - v_t);
       a_t = std::clamp(a_t, -4.0, 2.5);
       if (v_e + a_e * dt < 8.0 || v_e + a_e * dt > 33.0) a_e = 0.0;
       s_e += v_e * dt + 0.5 * a_e * dt * dt;
@@ -344,7 +351,7 @@ Dataset make_synthetic_dataset(const SyntheticOptions& o) {
     char name[32];
     std::snprintf(name, sizeof(name), "syn%06d", ep);
     episode.name = name;
-    episode.kind = "hdv_hdv";
+    episode.kind = o.kind;
     episode.first_sample = data.samples();
     for (int k = 10; k + kHorizonPoints < steps; k += std::max(1, o.window_stride)) {
       const double origin = ego.s[k];
