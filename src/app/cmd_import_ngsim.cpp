@@ -1,6 +1,6 @@
 // iaplan import-ngsim: NGSIM trajectory file → episode logs (docs/ngsim_import.md).
 #include "app/command_registry.hpp"
-#include "iaplan/predict/ngsim.hpp"
+#include "iaplan/data/ngsim.hpp"
 
 #include <iostream>
 #include <memory>
@@ -12,7 +12,7 @@ namespace {
 struct ImportArgs {
   std::string in;
   std::string out;
-  predict::NgsimImportOptions options;
+  data::NgsimImportOptions options;
 };
 
 CommandRegistration reg{
@@ -24,7 +24,7 @@ CommandRegistration reg{
       cmd->add_option("--speed-limit", args->options.speed_limit_mps, "Speed limit for road.json [m/s]")
           ->check(CLI::PositiveNumber);
       cmd->callback([args] {
-        const auto s = predict::import_ngsim(args->in, args->out, args->options);
+        const auto s = data::import_ngsim(args->in, args->out, args->options);
         std::cerr << "import-ngsim: " << s.rows << " rows, " << s.vehicles << " tracks, " << s.lane_count
                   << " lanes of " << s.lane_width_m << " m, " << s.lane_changes << " lane changes -> " << s.episodes
                   << " episodes (" << s.skipped_no_ego << " without a destination-lane neighbour, " << s.skipped_short

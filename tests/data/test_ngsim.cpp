@@ -1,7 +1,11 @@
 // import-ngsim on small files written here, in both NGSIM forms.
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
-#include "iaplan/predict/ngsim.hpp"
+#include "iaplan/common/road.hpp"
+#include "iaplan/data/dataset.hpp"
+#include "iaplan/data/episode_csv.hpp"
+#include "iaplan/data/ngsim.hpp"
+#include "iaplan/data/run_output.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -12,7 +16,7 @@
 
 namespace fs = std::filesystem;
 using namespace iaplan;
-using namespace iaplan::predict;
+using namespace iaplan::data;
 
 namespace {
 
@@ -95,49 +99,46 @@ TEST_F(Ngsim, WhitespaceFormGivesOneLaneChangeEpisode) {
   EXPECT_EQ(summary.lane_changes, 1);
   EXPECT_EQ(summary.episodes, 1);
 
-  const auto manifest = nlohmann::json::parse(read_file(dir_ / "out" / "manifest.json"));
-  ASSERT_EQ(manifest["episodes"].size(), 1u);
-  const auto& ep = manifest["episodes"][0];
-  EXPECT_EQ(ep["target_vehicle_id"], 1);
-  EXPECT_EQ(ep["ego_vehicle_id"], 2);
-  EXPECT_EQ(ep["from_lane_index"], 1);
-  EXPECT_EQ(ep["to_lane_index"], 2);  // NGSIM lane 1 (leftmost) is our index 2 (0 = rightmost)
-  const std::string csv = read_file(dir_ / "out" / ep["file"].get<std::string>());
-  EXPECT_EQ(ep["checksum"], fnv1a_hex(csv));
+  // The same run-directory formats as a SUMO run: Manifest, road.json, episode CSVs.
+  const Manifest manifest = Manifest::read(dir_ / "out");
+  ASSERT_EQ(manifest.episodes.size(), 1u);
+  const EpisodeEntry& ep = manifest.episodes[0];
+  EXPECT_EQ(manifest.info.command, "import-ngsim");
+  EXPECT_EQ(ep.summary["target_vehicle_id"], 1);
+  EXPECT_EQ(ep.summary["ego_vehicle_id"], 2);
+  EXPECT_EQ(ep.summary["from_lane_index"], 1);
+  EXPECT_EQ(ep.summary["to_lane_index"], 2);  // NGSIM lane 1 (leftmost) is our index 2 (0 = rightmost)
+  const std::string csv = read_file(episode_csv_path(dir_ / "out", ep.name));
+  EXPECT_EQ(ep.checksum, fnv1a_hex(csv));
 
-  std::istringstream lines(csv);
-  std::string header, line;
-  std::getline(lines, header);
-  EXPECT_EQ(header,
-            "time_s,vehicle_id,role,x_m,y_m,vx_mps,vy_mps,ax_mps2,heading_rad,yaw_rate_radps,lane_index,length_m,"
-            "width_m");
-  int rows = 0, av = 0;
-  while (std::getline(lines, line)) {
-    ++rows;
-    if (line.find(",2,AV,") != std::string::npos) ++av;
+  const auto rows = read_episode_csv(episode_csv_path(dir_ / "out", ep.name));
+  EXPECT_EQ(rows.size(), 2u * 120u);  // both vehicles over 0 ... 11.9 s; vehicle 2's missing frames interpolated
+  int av = 0;
+  for (const auto& r : rows) {
+    av += r.role == Role::kAv ? 1 : 0;
   }
-  EXPECT_EQ(rows, 2 * 120);  // both vehicles over 0 ... 11.9 s; vehicle 2's missing frames interpolated
   EXPECT_EQ(av, 120);
-  // First AV row: t = 0, x = 80 ft, lane 1 centre at 30 ft from the right edge, 52 ft/s.
-  std::istringstream again(csv);
-  std::getline(again, header);
-  std::getline(again, line);
-  EXPECT_EQ(line.substr(0, 9), "0.0,2,AV,");
-  std::vector<double> v;
-  std::stringstream fields(line.substr(9));
-  std::string f;
-  while (std::getline(fields, f, ',')) v.push_back(std::stod(f));
-  EXPECT_NEAR(v[0], 80.0 * kFt, 1e-3);
-  EXPECT_NEAR(v[1], 30.0 * kFt, 1e-3);
-  EXPECT_NEAR(v[2], 52.0 * kFt, 1e-3);
-  EXPECT_EQ(v[7], 2);
-  EXPECT_NEAR(v[8], 15.0 * kFt, 1e-3);
+  // First ego row: t = 0, x = 80 ft, lane 1 centre at 30 ft from the right edge, 52 ft/s, 15 ft long.
+  const VehicleRecord& first = rows[0];
+  EXPECT_EQ(first.vehicle_id, kEgoId);
+  EXPECT_EQ(first.role, Role::kAv);
+  EXPECT_DOUBLE_EQ(first.time_s, 0.0);
+  EXPECT_NEAR(first.x_m, 80.0 * kFt, 1e-3);
+  EXPECT_NEAR(first.y_m, 30.0 * kFt, 1e-3);
+  EXPECT_NEAR(first.vx_mps, 52.0 * kFt, 1e-3);
+  EXPECT_EQ(first.lane_index, 2);
+  EXPECT_NEAR(first.length_m, 15.0 * kFt, 1e-2);
 
-  const auto road = nlohmann::json::parse(read_file(dir_ / "out" / "road.json"));
-  EXPECT_EQ(road["lane_count"], 3);
-  EXPECT_NEAR(road["lane_centres_m"][0].get<double>(), 6.0 * kFt, 1e-6);
-  EXPECT_NEAR(road["lane_centres_m"][2].get<double>(), 30.0 * kFt, 1e-6);
-  EXPECT_GT(road["speed_limit_mps"].get<double>(), 0.0);
+  const RoadGeometry road = RoadGeometry::from_json(read_file(dir_ / "out" / "road.json"), "road.json");
+  ASSERT_EQ(road.lanes.size(), 3u);
+  EXPECT_NEAR(road.lanes[0].centre_d_m, 6.0 * kFt, 1e-6);
+  EXPECT_NEAR(road.lanes[2].centre_d_m, 30.0 * kFt, 1e-6);
+  EXPECT_GT(road.lanes[0].speed_limit_mps, 0.0);
+
+  // `iaplan dataset` reads the import like any run: 11.9 s episode, windows t0 = 3.0 ... 6.8 s.
+  const DatasetStats stats = build_dataset(dir_ / "out", dir_ / "ds", DatasetOptions{});
+  EXPECT_EQ(stats.episodes_used, 1);
+  EXPECT_EQ(stats.samples, 20);
 }
 
 TEST_F(Ngsim, CsvFormWithHeaderGivesTheSameEpisodes) {

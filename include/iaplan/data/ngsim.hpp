@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace iaplan::predict {
+namespace iaplan::data {
 
 struct NgsimImportOptions {
   double speed_limit_mps = 29.06;       ///< not in NGSIM; 65 mph (US-101, I-80) by default
@@ -56,4 +56,4 @@ struct NgsimImportSummary {
 NgsimImportSummary import_ngsim(const std::filesystem::path& input, const std::filesystem::path& out,
                                 const NgsimImportOptions& options = {});
 
-}  // namespace iaplan::predict
+}  // namespace iaplan::data

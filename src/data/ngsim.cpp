@@ -1,7 +1,11 @@
-#include "iaplan/predict/ngsim.hpp"
+#include "iaplan/data/ngsim.hpp"
 
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
+#include "iaplan/common/road.hpp"
+#include "iaplan/data/episode_csv.hpp"
+#include "iaplan/data/run_output.hpp"
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -15,7 +19,7 @@
 #include <set>
 #include <sstream>
 
-namespace iaplan::predict {
+namespace iaplan::data {
 
 namespace fs = std::filesystem;
 
@@ -282,7 +286,7 @@ NgsimImportSummary import_ngsim(const fs::path& input, const fs::path& out, cons
   // 5. Lane changes (lane held settle_s before and after) → episodes with the closest destination-lane
   //    neighbour as the ego.
   const int settle = std::max(1, static_cast<int>(std::lround(o.settle_s * 1000.0 / kStep_ms)));
-  nlohmann::json episodes = nlohmann::json::array();
+  Manifest manifest;
   for (int ti = 0; ti < static_cast<int>(tracks.size()); ++ti) {
     const auto& ss = tracks[ti].samples;
     const int n = static_cast<int>(ss.size());
@@ -323,75 +327,67 @@ NgsimImportSummary import_ngsim(const fs::path& input, const fs::path& out, cons
       char name[96];
       std::snprintf(name, sizeof(name), "ngsim_v%lld_t%lld", static_cast<long long>(target.vehicle_id),
                     static_cast<long long>(t_c));
-      std::ostringstream csv;
-      csv << "time_s,vehicle_id,role,x_m,y_m,vx_mps,vy_mps,ax_mps2,heading_rad,yaw_rate_radps,lane_index,length_m,"
-             "width_m\n";
-      char row[320];
+      // Episode log in the project's format: the neighbour as the ego (role AV), the lane-changer as the
+      // target. x = Local_Y, y = lateral offset from the right road edge; SUMO-like kinematic vehicles
+      // (body-frame vy = 0, heading along the velocity).
+      std::vector<VehicleRecord> rows;
       for (std::int64_t t = t_start; t <= t_end; t += kStep_ms) {
-        for (const auto& [track, role] : {std::pair<const Track*, const char*>{&neighbour, "AV"}, {&target, "HDV"}}) {
-          const Sample& s = *track->at(t);
-          std::snprintf(row, sizeof(row), "%.1f,%lld,%s,%.3f,%.3f,%.3f,%.3f,%.3f,%.5f,%.5f,%d,%.3f,%.3f\n",
-                        (t - t_start) / 1000.0, static_cast<long long>(track->vehicle_id), role, s.s_m, s.d_m, s.vs_mps,
-                        s.vd_mps, s.acceleration_mps2, s.heading_rad, s.yaw_rate_radps, s.lane_index, s.length_m,
-                        s.width_m);
-          csv << row;
+        for (const auto& [track, id, role] :
+             {std::tuple<const Track*, const char*, Role>{&neighbour, kEgoId, Role::kAv},
+              {&target, kTargetId, Role::kHdv}}) {
+          const Sample& smp = *track->at(t);
+          VehicleRecord r;
+          r.time_s = static_cast<double>(t - t_start) / 1000.0;
+          r.vehicle_id = id;
+          r.role = role;
+          r.x_m = smp.s_m;
+          r.y_m = smp.d_m;
+          r.vx_mps = std::hypot(smp.vs_mps, smp.vd_mps);
+          r.ax_mps2 = smp.acceleration_mps2;
+          r.heading_rad = smp.heading_rad;
+          r.yaw_rate_radps = smp.yaw_rate_radps;
+          r.lane_index = smp.lane_index;
+          r.length_m = smp.length_m;
+          r.width_m = smp.width_m;
+          rows.push_back(std::move(r));
         }
       }
-      const std::string text = csv.str();
-      write_file_atomic(out / "episodes" / (std::string(name) + ".csv"), text);
-      episodes.push_back({{"name", name},
-                          {"file", std::string("episodes/") + name + ".csv"},
-                          {"status", "ok"},
-                          {"checksum", fnv1a_hex(text)},
-                          {"kind", "hdv_hdv"},
-                          {"target_vehicle_id", target.vehicle_id},
-                          {"ego_vehicle_id", neighbour.vehicle_id},
-                          {"global_time_start_ms", t_start},
-                          {"lane_change_time_s", (t_c - t_start) / 1000.0},
-                          {"duration_s", (t_end - t_start) / 1000.0},
-                          {"from_lane_index", ss[i - 1].lane_index},
-                          {"to_lane_index", ss[i].lane_index}});
+      const std::string text = episode_csv(rows);
+      write_file_atomic(episode_csv_path(out, name), text);
+      EpisodeEntry entry;
+      entry.index = static_cast<int>(manifest.episodes.size());
+      entry.name = name;
+      entry.status = "ok";
+      entry.checksum = fnv1a_hex(text);
+      entry.summary = {{"kind", "hdv_hdv"},
+                       {"target_vehicle_id", target.vehicle_id},
+                       {"ego_vehicle_id", neighbour.vehicle_id},
+                       {"global_time_start_ms", t_start},
+                       {"lane_change_time_s", static_cast<double>(t_c - t_start) / 1000.0},
+                       {"duration_s", static_cast<double>(t_end - t_start) / 1000.0},
+                       {"from_lane_index", ss[i - 1].lane_index},
+                       {"to_lane_index", ss[i].lane_index}};
+      manifest.episodes.push_back(std::move(entry));
       ++summary.episodes;
     }
   }
 
-  // 6. road.json and manifest.json.
-  nlohmann::json lane_centres = nlohmann::json::array(), lane_ids = nlohmann::json::array();
-  for (const auto& [x, id] : centres) {
-    lane_centres.push_back(right_edge_local_x - x);
-    lane_ids.push_back(id);
+  // 6. road.json (straight road along +x) and manifest.json in the formats of a SUMO run.
+  RoadGeometry road;
+  road.reference = ReferenceLine({{s_min - 50.0, 0.0}, {s_max + 50.0, 0.0}});
+  for (std::size_t i = 0; i < centres.size(); ++i) {
+    road.lanes.push_back({static_cast<int>(i), lane_width_m, right_edge_local_x - centres[i].first, o.speed_limit_mps});
   }
-  const nlohmann::json road = {
-      {"source", "ngsim"},
-      {"approximated", true},
-      {"frame",
-       "x_m = NGSIM Local_Y (along the road), y_m = lateral offset from the right edge of the rightmost "
-       "lane, positive to the left; straight road"},
-      {"lane_count", summary.lane_count},
-      {"lane_width_m", lane_width_m},
-      {"lane_centres_m", lane_centres},
-      {"ngsim_lane_ids", lane_ids},
-      {"left_edge_m", summary.lane_count * lane_width_m},
-      {"right_edge_m", 0.0},
-      {"speed_limit_mps", o.speed_limit_mps},
-      {"x_min_m", s_min},
-      {"x_max_m", s_max},
-      {"curvature_1pm", 0.0}};
-  write_file_atomic(out / "road.json", road.dump(1) + "\n");
-  const nlohmann::json manifest = {{"format", "iaplan-episode-logs"},
-                                   {"version", 1},
-                                   {"source", "ngsim"},
-                                   {"input", input.string()},
-                                   {"step_s", kStep_ms / 1000.0},
-                                   {"road", "road.json"},
-                                   {"episodes", episodes},
-                                   {"rows_read", summary.rows},
-                                   {"tracks", summary.vehicles},
-                                   {"lane_changes", summary.lane_changes},
-                                   {"skipped_no_ego", summary.skipped_no_ego},
-                                   {"skipped_short", summary.skipped_short}};
-  write_file_atomic(out / "manifest.json", manifest.dump(1) + "\n");
+  write_file_atomic(out / "road.json", road.to_json());
+  manifest.info.command = "import-ngsim";
+  manifest.info.config_hash = fnv1a_hex(read_file(input));
+  manifest.info.scenario = input.filename().string();
+  manifest.info.mode = "hdv_hdv";
+  manifest.info.sumo_version = "none (NGSIM)";
+  manifest.info.episodes_requested = static_cast<int>(manifest.episodes.size());
+  fs::create_directories(out / "episodes");
+  write_file_atomic(out / "manifest.json", manifest.to_json());
   return summary;
 }
 
-}  // namespace iaplan::predict
+}  // namespace iaplan::data
