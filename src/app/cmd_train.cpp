@@ -1,6 +1,6 @@
 // iaplan train: trains the interaction-aware predictor (teacher, hint, distill stages; DESIGN.md §6).
 #include "app/command_registry.hpp"
-#include "iaplan/config/reader.hpp"
+#include "app/app_config.hpp"
 #include "iaplan/predict/config.hpp"
 #include "iaplan/predict/dataset.hpp"
 #include "iaplan/predict/training.hpp"
@@ -37,11 +37,9 @@ std::string format_duration(double s) {
 void run(const TrainArgs& args) {
   predict::TrainingRequest req;
   req.stage = predict::parse_training_stage(args.stage);
-  config::Document doc = args.config.empty() ? config::Document::empty() : config::Document::from_file(args.config);
-  auto root = doc.root();
-  predict::read_predictor_config(root.section("predictor"), req.model);
-  predict::read_training_config(root.section("training"), req.training);
-  doc.finish();
+  const AppConfig config = load_app_config(args.config);
+  req.model = config.predictor;
+  req.training = config.training;
   if (args.epochs > 0) req.training.epochs = args.epochs;
   if (args.threads > 0) req.training.threads = args.threads;
   if (args.no_plan_input) req.model.plan_input = false;
@@ -86,7 +84,8 @@ CommandRegistration reg{
                       "after hint)");
       cmd->add_option("--data", args->data, "Dataset directory (meta.json + samples.f32)")->required();
       cmd->add_option("--out", args->out, "Model file to write")->required();
-      cmd->add_option("--config", args->config, "YAML with predictor: and training: sections");
+      cmd->add_option("--config", args->config,
+                      "YAML config (its predictor: and training: sections; e.g. configs/default.yaml)");
       cmd->add_option("--seed", args->seed, "Seed: split, initialisation, shuffling, dropout");
       cmd->add_option("--epochs", args->epochs, "Override training.epochs")->check(CLI::PositiveNumber);
       cmd->add_option("--threads", args->threads, "Override training.threads")->check(CLI::PositiveNumber);

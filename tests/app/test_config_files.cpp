@@ -16,6 +16,10 @@ TEST(ShippedConfigs, DefaultLoadsAndRestatesStageDefaults) {
   EXPECT_EQ(c.planner.safe_distance_m, plan::PlannerConfig{}.safe_distance_m);
   EXPECT_EQ(c.sim.vehicle.max_steer_rad, vehicle::VehicleParams{}.max_steer_rad);
   EXPECT_EQ(c.tune_mpc.max_evaluations, control::WeightSearchConfig{}.max_evaluations);
+  EXPECT_EQ(c.predictor, predict::PredictorConfig{});
+  EXPECT_EQ(c.training.epochs, predict::TrainingConfig{}.epochs);
+  EXPECT_EQ(c.training.early_stopping_patience, predict::TrainingConfig{}.early_stopping_patience);
+  EXPECT_DOUBLE_EQ(c.training.lr_decay_per_epoch, predict::TrainingConfig{}.lr_decay_per_epoch);
 }
 
 TEST(ShippedConfigs, HdvDatasetLoads) {

@@ -116,16 +116,3 @@ TEST_F(Cli, BadInputsExitTwoNamingTheCulprit) {
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("nodata"), std::string::npos) << r.output;
 }
-
-TEST(PredictorConfigFile, ShippedExampleLoadsWithTheDefaults) {
-  auto doc = config::Document::from_file(std::string(IAPLAN_CONFIG_DIR) + "/predictor_example.yaml");
-  predict::PredictorConfig model;
-  predict::TrainingConfig training;
-  predict::read_predictor_config(doc.root().section("predictor"), model);
-  predict::read_training_config(doc.root().section("training"), training);
-  doc.finish();
-  EXPECT_EQ(model, predict::PredictorConfig{});
-  EXPECT_EQ(training.epochs, predict::TrainingConfig{}.epochs);
-  EXPECT_EQ(training.early_stopping_patience, predict::TrainingConfig{}.early_stopping_patience);
-  EXPECT_DOUBLE_EQ(training.lr_decay_per_epoch, predict::TrainingConfig{}.lr_decay_per_epoch);
-}
