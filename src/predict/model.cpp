@@ -25,7 +25,8 @@ torch::Tensor sinusoidal_encoding(int length, int dim) {
   auto pe = torch::zeros({length, dim});
   for (int pos = 0; pos < length; ++pos) {
     for (int i = 0; i < dim; ++i) {
-      const double freq = std::pow(10000.0, -2.0 * static_cast<double>(i / 2) / dim);  // pairs share a frequency
+      const double freq =
+          std::pow(10000.0, -2.0 * static_cast<double>(i - i % 2) / 2.0 / dim);  // pairs share a frequency
       pe[pos][i] = (i % 2 == 0) ? std::sin(pos * freq) : std::cos(pos * freq);
     }
   }
@@ -60,14 +61,14 @@ torch::Tensor records_tensor(const Dataset& data) {
 Batch batch_from_records(const torch::Tensor& r) {
   const auto b = r.size(0);
   Batch batch;
-  batch.ego_history = r.narrow(1, layout::kEgoHistory, kHistoryPoints * 4).view({b, kHistoryPoints, 4});
-  batch.target_history = r.narrow(1, layout::kTargetHistory, kHistoryPoints * 4).view({b, kHistoryPoints, 4});
+  batch.ego_history = r.narrow(1, layout::kEgoHistory, int64_t{kHistoryPoints} * 4).view({b, kHistoryPoints, 4});
+  batch.target_history = r.narrow(1, layout::kTargetHistory, int64_t{kHistoryPoints} * 4).view({b, kHistoryPoints, 4});
   batch.ego_valid = r.narrow(1, layout::kEgoHistoryValid, kHistoryPoints);
   batch.target_valid = r.narrow(1, layout::kTargetHistoryValid, kHistoryPoints);
-  batch.plan = r.narrow(1, layout::kEgoFuture, kHorizonPoints * 2).view({b, kHorizonPoints, 2});
-  batch.target_future = r.narrow(1, layout::kTargetFuture, kHorizonPoints * 2).view({b, kHorizonPoints, 2});
-  batch.road =
-      r.narrow(1, layout::kRoad, kRoadPoints * layout::kRoadFloats).view({b, kRoadPoints, layout::kRoadFloats});
+  batch.plan = r.narrow(1, layout::kEgoFuture, int64_t{kHorizonPoints} * 2).view({b, kHorizonPoints, 2});
+  batch.target_future = r.narrow(1, layout::kTargetFuture, int64_t{kHorizonPoints} * 2).view({b, kHorizonPoints, 2});
+  batch.road = r.narrow(1, layout::kRoad, int64_t{kRoadPoints} * layout::kRoadFloats)
+                   .view({b, kRoadPoints, layout::kRoadFloats});
   batch.road_valid = r.narrow(1, layout::kRoadValid, kRoadPoints);
   return batch;
 }
@@ -77,7 +78,7 @@ Batch batch_from_scene(const PredictionScene& scene, const std::vector<PlanPath>
   write_record(scene, PlanPath{}, PredictedPath{}, {0, 0, 0, 0}, record.data());
   Batch batch = batch_from_records(torch::from_blob(record.data(), {1, layout::kRecordFloats}).clone());
   const auto k = static_cast<std::int64_t>(plans.size());
-  std::vector<float> plan(static_cast<std::size_t>(k) * kHorizonPoints * 2);
+  std::vector<float> plan(static_cast<std::size_t>(k) * int64_t{kHorizonPoints} * 2);
   for (std::int64_t i = 0; i < k; ++i) {
     for (int t = 0; t < kHorizonPoints; ++t) {
       plan[(i * kHorizonPoints + t) * 2] = static_cast<float>(plans[i][t].s_m);
