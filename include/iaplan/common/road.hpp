@@ -4,48 +4,12 @@
 // offsets from it. Built by sim/ from the SUMO network; read back from road.json by data/.
 
 #include "iaplan/common/prediction.hpp"
+#include "iaplan/common/reference_line.hpp"
 
 #include <string>
 #include <vector>
 
 namespace iaplan {
-
-struct Point2 {
-  double x_m = 0.0;
-  double y_m = 0.0;
-};
-
-/// Road-aligned coordinates of a world point.
-struct Frenet {
-  double s_m = 0.0;
-  double d_m = 0.0;
-};
-
-/// A polyline with arc length; projection to (s, d) and back. Beyond its ends the first/last segment is
-/// extended, so points slightly before or after the road still project continuously.
-class ReferenceLine {
- public:
-  ReferenceLine() = default;
-  /// Precondition: at least two points, consecutive points distinct.
-  explicit ReferenceLine(std::vector<Point2> points);
-
-  double length_m() const { return cumulative_s_.empty() ? 0.0 : cumulative_s_.back(); }
-  const std::vector<Point2>& points() const { return points_; }
-
-  /// Nearest-segment projection of a world point [m] to (s, d) [m].
-  Frenet to_frenet(const Point2& p) const;
-  /// World point at arc length s and lateral offset d.
-  Point2 to_world(const Frenet& f) const;
-  /// Heading of the line at s [rad, counter-clockwise from +x].
-  double heading_rad(double s_m) const;
-  /// Signed curvature at s [1/m], positive turning left (finite differences of the heading over ±5 m).
-  double curvature_1pm(double s_m) const;
-
- private:
-  std::size_t segment_at(double s_m) const;
-  std::vector<Point2> points_;
-  std::vector<double> cumulative_s_;
-};
 
 struct LaneInfo {
   int index = 0;  ///< SUMO lane index: 0 is the rightmost lane

@@ -1,4 +1,4 @@
-#include "iaplan/plan/reference_line.hpp"
+#include "iaplan/common/reference_line.hpp"
 
 #include "iaplan/common/error.hpp"
 
@@ -7,7 +7,7 @@
 #include <limits>
 #include <string>
 
-namespace iaplan::plan {
+namespace iaplan {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -24,8 +24,8 @@ double wrap_angle(double a) {
 
 }  // namespace
 
-ReferenceLine::ReferenceLine(const std::vector<WorldPoint>& points) {
-  for (const WorldPoint& p : points) {
+ReferenceLine::ReferenceLine(const std::vector<Point2>& points) {
+  for (const Point2& p : points) {
     if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m)) {
       throw InputError("reference line: non-finite point");
     }
@@ -56,7 +56,7 @@ ReferenceLine::ReferenceLine(const std::vector<WorldPoint>& points) {
   }
 }
 
-ReferenceLine ReferenceLine::straight(WorldPoint start, double heading_rad, double length_m) {
+ReferenceLine ReferenceLine::straight(Point2 start, double heading_rad, double length_m) {
   return ReferenceLine(
       {start, {start.x_m + length_m * std::cos(heading_rad), start.y_m + length_m * std::sin(heading_rad)}});
 }
@@ -72,7 +72,7 @@ ReferenceLinePoint ReferenceLine::evaluate(double s_m) const {
   const std::size_t last = s_.size() - 1;
   if (s_m <= 0.0 || s_m >= s_[last]) {
     const bool at_start = s_m <= 0.0;
-    const WorldPoint& p = at_start ? points_[0] : points_[last];
+    const Point2& p = at_start ? points_[0] : points_[last];
     const double h = at_start ? seg_heading_.front() : seg_heading_.back();
     const double ds = at_start ? s_m : s_m - s_[last];
     r.x_m = p.x_m + ds * std::cos(h);
@@ -91,13 +91,13 @@ ReferenceLinePoint ReferenceLine::evaluate(double s_m) const {
   return r;
 }
 
-WorldPoint ReferenceLine::to_world(double s_m, double d_m) const {
+Point2 ReferenceLine::to_world(double s_m, double d_m) const {
   const ReferenceLinePoint r = evaluate(s_m);
   return {r.x_m - d_m * std::sin(r.heading_rad), r.y_m + d_m * std::cos(r.heading_rad)};
 }
 
-FrenetPoint ReferenceLine::to_frenet(WorldPoint p) const {
-  FrenetPoint best;
+Frenet ReferenceLine::to_frenet(Point2 p) const {
+  Frenet best;
   double best_dist = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i + 1 < points_.size(); ++i) {
     const double ux = std::cos(seg_heading_[i]);
@@ -124,7 +124,22 @@ FrenetPoint ReferenceLine::to_frenet(WorldPoint p) const {
       best.d_m = lateral;
     }
   }
+  // Refine along the interpolated heading so that to_frenet inverts to_world (which offsets along the
+  // interpolated normal): a few Newton steps on the along-track error.
+  for (int k = 0; k < 3; ++k) {
+    const ReferenceLinePoint r = evaluate(best.s_m);
+    const double tx = std::cos(r.heading_rad);
+    const double ty = std::sin(r.heading_rad);
+    const double dx = p.x_m - r.x_m;
+    const double dy = p.y_m - r.y_m;
+    const double along = dx * tx + dy * ty;
+    best.d_m = -dx * ty + dy * tx;
+    if (std::abs(along) < 1e-9) {
+      break;
+    }
+    best.s_m += along / std::max(0.1, 1.0 - r.curvature_1pm * best.d_m);
+  }
   return best;
 }
 
-}  // namespace iaplan::plan
+}  // namespace iaplan
