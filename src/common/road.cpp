@@ -84,7 +84,7 @@ RoadGeometry RoadGeometry::from_json(const std::string& text, const std::string&
     if (pts.size() < 2) {
       throw InputError(source + ": 'reference_line' needs at least two points");
     }
-    road.reference = ReferenceLine(std::move(pts));
+    road.reference = ReferenceLine(pts);
     for (const auto& l : j.at("lanes")) {
       road.lanes.push_back({l.at("index").get<int>(), l.at("width_m").get<double>(), l.at("centre_d_m").get<double>(),
                             l.at("speed_limit_mps").get<double>()});

@@ -98,7 +98,7 @@ RoadGeometry road_from_network(const std::string& route_id) {
     const double ny = (b.x_m - a.x_m) / len;
     edge_line[i] = {centre[i].x_m - half * nx, centre[i].y_m - half * ny};
   }
-  road.reference = ReferenceLine(std::move(edge_line));
+  road.reference = ReferenceLine(edge_line);
   return road;
 }
 
