@@ -425,7 +425,17 @@ EpisodeResult run_episode(const SimConfig& config, int index, AvPolicy* policy, 
     double target_request_until = 0.0;
     bool ego_requested = false;
     double ego_request_until = 0.0;
-    std::set<std::pair<std::string, std::string>> collided_pairs;
+    // One event per vehicle pair (SUMO repeats its records while boxes overlap), marked by who saw it.
+    std::map<std::pair<std::string, std::string>, std::size_t> collision_index;
+    auto record_collision = [&](const std::string& a, const std::string& b, double time_s, bool by_boxes) {
+      const auto [first, second] = std::minmax(a, b);
+      const auto [it, inserted] = collision_index.emplace(std::make_pair(first, second), result.collisions.size());
+      if (inserted) {
+        result.collisions.push_back({time_s, first, second, false, false});
+      }
+      CollisionEvent& event = result.collisions[it->second];
+      (by_boxes ? event.seen_by_boxes : event.seen_by_sumo) = true;
+    };
 
     // 4. Step loop: observe, decide, integrate, push, step, check, log.
     while (true) {
@@ -527,30 +537,12 @@ EpisodeResult run_episode(const SimConfig& config, int index, AvPolicy* policy, 
             continue;
           }
           if (boxes_overlap(a, b)) {
-            auto key = std::minmax(boxes[i].first, boxes[j].first);
-            if (collided_pairs.insert(key).second) {
-              result.collisions.push_back({t, key.first, key.second, false, true});
-            } else {
-              for (auto& c : result.collisions) {
-                if (c.first == key.first && c.second == key.second) {
-                  c.seen_by_boxes = true;
-                }
-              }
-            }
+            record_collision(boxes[i].first, boxes[j].first, t, true);
           }
         }
       }
       for (const auto& c : libsumo::Simulation::getCollisions()) {
-        auto key = std::minmax(c.collider, c.victim);
-        if (collided_pairs.insert(key).second) {
-          result.collisions.push_back({t, key.first, key.second, true, false});
-        } else {
-          for (auto& e : result.collisions) {
-            if (e.first == key.first && e.second == key.second) {
-              e.seen_by_sumo = true;
-            }
-          }
-        }
+        record_collision(c.collider, c.victim, t, false);
       }
 
       // Lane-change progress.

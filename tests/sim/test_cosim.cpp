@@ -149,6 +149,20 @@ TEST(CoSim, ResponseProfileIncreasesHeadwayBehindTheAv) {
   EXPECT_GT(with_profile, without + 4.0) << "with " << with_profile << " m, without " << without << " m";
 }
 
+TEST(CoSim, SideswipeIsOneCollisionEventSeenByOurBoxes) {
+  SimConfig c = cut_in_config(0.0, 1.0);  // side by side, then a 1 s lane change into the HDV
+  c.scripted_policy.lane_change_time_s = 1.0;
+  const EpisodeResult r = run_episode(c, 0, nullptr);
+  ASSERT_EQ(r.status, EpisodeStatus::kOk) << r.reason;
+  ASSERT_EQ(r.collisions.size(), 1u);  // one event per pair, however long the boxes overlap
+  const CollisionEvent& e = r.collisions.front();
+  EXPECT_EQ(e.first, kEgoId);
+  EXPECT_EQ(e.second, kTargetId);
+  EXPECT_TRUE(e.seen_by_boxes);
+  EXPECT_GT(e.time_s, 1.0);
+  EXPECT_EQ(r.min_distance_m, 0.0);
+}
+
 TEST(CoSim, HdvHdvModeHasTwoSumoDrivenVehicles) {
   SimConfig c = highway_config();
   c.encounter.mode = "hdv_hdv";
