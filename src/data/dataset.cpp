@@ -4,6 +4,7 @@
 #include "iaplan/common/files.hpp"
 #include "iaplan/common/road.hpp"
 #include "iaplan/data/episode_csv.hpp"
+#include "iaplan/data/record.hpp"
 #include "iaplan/data/run_output.hpp"
 
 #include <nlohmann/json.hpp>
@@ -20,29 +21,22 @@ namespace fs = std::filesystem;
 struct Field {
   const char* name;
   std::vector<int> shape;
+  int offset;
 };
 
 const std::vector<Field>& fields() {
   static const std::vector<Field> f = {
-      {"ego_history", {kHistoryPoints, 4}},
-      {"target_history", {kHistoryPoints, 4}},
-      {"ego_history_valid", {kHistoryPoints}},
-      {"target_history_valid", {kHistoryPoints}},
-      {"ego_future", {kHorizonPoints, 2}},
-      {"target_future", {kHorizonPoints, 2}},
-      {"road", {kRoadPoints, 6}},
-      {"road_valid", {kRoadPoints}},
-      {"meta", {4}},
+      {"ego_history", {kHistoryPoints, 4}, layout::kEgoHistory},
+      {"target_history", {kHistoryPoints, 4}, layout::kTargetHistory},
+      {"ego_history_valid", {kHistoryPoints}, layout::kEgoHistoryValid},
+      {"target_history_valid", {kHistoryPoints}, layout::kTargetHistoryValid},
+      {"ego_future", {kHorizonPoints, 2}, layout::kEgoFuture},
+      {"target_future", {kHorizonPoints, 2}, layout::kTargetFuture},
+      {"road", {kRoadPoints, layout::kRoadFloats}, layout::kRoad},
+      {"road_valid", {kRoadPoints}, layout::kRoadValid},
+      {"meta", {4}, layout::kMeta},
   };
   return f;
-}
-
-int field_size(const Field& f) {
-  int n = 1;
-  for (int d : f.shape) {
-    n *= d;
-  }
-  return n;
 }
 
 /// One vehicle's track indexed by step number (time / 0.1 s, rounded).
@@ -64,13 +58,7 @@ RoadState to_road(const RoadGeometry& road, const VehicleRecord& r) {
 
 }  // namespace
 
-int dataset_record_floats() {
-  int n = 0;
-  for (const auto& f : fields()) {
-    n += field_size(f);
-  }
-  return n;
-}
+int dataset_record_floats() { return layout::kRecordFloats; }
 
 DatasetStats build_dataset(const fs::path& logs, const fs::path& out, const DatasetOptions& options) {
   const Manifest manifest = Manifest::read(logs);
@@ -131,47 +119,34 @@ DatasetStats build_dataset(const fs::path& logs, const fs::path& out, const Data
       if (!complete) {
         continue;
       }
-      std::fill(rec.begin(), rec.end(), 0.0f);
-      float* p = rec.data();
       const RoadState ego_now = to_road(road, ego.by_step.at(k0));
       const RoadState target_now = to_road(road, target.by_step.at(k0));
       const double origin = ego_now.s_m;
-      for (const Track* track : {&ego, &target}) {
-        for (int i = 0; i < kHistoryPoints; ++i) {
-          const RoadState st = to_road(road, track->by_step.at(k0 - 2L * (kHistoryPoints - 1 - i)));
-          *p++ = static_cast<float>(st.s_m - origin);
-          *p++ = static_cast<float>(st.d_m);
-          *p++ = static_cast<float>(st.vs_mps);
-          *p++ = static_cast<float>(st.vd_mps);
+      PredictionScene scene;
+      for (int i = 0; i < kHistoryPoints; ++i) {
+        const long k = k0 - 2L * (kHistoryPoints - 1 - i);
+        for (auto [track, out] : {std::pair{&ego, &scene.av_history}, std::pair{&target, &scene.hdv_history}}) {
+          RoadState st = to_road(road, track->by_step.at(k));
+          st.s_m -= origin;
+          (*out)[static_cast<std::size_t>(i)] = st;
         }
       }
-      for (int i = 0; i < 2 * kHistoryPoints; ++i) {
-        *p++ = 1.0f;  // both histories fully observed
-      }
-      for (const Track* track : {&ego, &target}) {
-        for (int i = 1; i <= kHorizonPoints; ++i) {
+      scene.av_history_valid.fill(true);  // both histories fully observed
+      scene.hdv_history_valid.fill(true);
+      PlanPath ego_future{};
+      PredictedPath target_future{};
+      for (int i = 1; i <= kHorizonPoints; ++i) {
+        for (auto [track, out] : {std::pair{&ego, &ego_future}, std::pair{&target, &target_future}}) {
           const RoadState st = to_road(road, track->by_step.at(k0 + 2L * i));
-          *p++ = static_cast<float>(st.s_m - origin);
-          *p++ = static_cast<float>(st.d_m);
+          (*out)[static_cast<std::size_t>(i - 1)] = {st.s_m - origin, st.d_m};
         }
       }
       const int target_lane = road.lane_at(target_now.d_m);
-      const auto samples = road.samples(std::min(ego_now.s_m, target_now.s_m) - kRoadBehind_m, origin, target_lane);
-      for (const auto& s : samples) {
-        *p++ = static_cast<float>(s.s_m);
-        *p++ = static_cast<float>(s.centre_d_m);
-        *p++ = static_cast<float>(s.left_d_m);
-        *p++ = static_cast<float>(s.right_d_m);
-        *p++ = static_cast<float>(s.speed_limit_mps);
-        *p++ = static_cast<float>(s.curvature_1pm);
-      }
-      for (const auto& s : samples) {
-        *p++ = s.valid ? 1.0f : 0.0f;
-      }
-      *p++ = static_cast<float>(ordinal);
-      *p++ = static_cast<float>(k0 * kLogStep_s);
-      *p++ = static_cast<float>(target_lane);
-      *p++ = static_cast<float>(road.lane_at(ego_now.d_m));
+      scene.road = road.samples(std::min(ego_now.s_m, target_now.s_m) - kRoadBehind_m, origin, target_lane);
+      const std::array<float, 4> meta = {static_cast<float>(ordinal), static_cast<float>(k0 * kLogStep_s),
+                                         static_cast<float>(target_lane),
+                                         static_cast<float>(road.lane_at(ego_now.d_m))};
+      write_record(scene, ego_future, target_future, meta, rec.data());
       blob.append(reinterpret_cast<const char*>(rec.data()), rec.size() * sizeof(float));
       ++stats.samples;
     }
@@ -197,10 +172,8 @@ DatasetStats build_dataset(const fs::path& logs, const fs::path& out, const Data
   meta["road_points"] = kRoadPoints;
   meta["record_floats"] = record;
   nlohmann::json fl = nlohmann::json::array();
-  int offset = 0;
   for (const auto& f : fields()) {
-    fl.push_back({{"name", f.name}, {"shape", f.shape}, {"offset", offset}});
-    offset += field_size(f);
+    fl.push_back({{"name", f.name}, {"shape", f.shape}, {"offset", f.offset}});
   }
   meta["fields"] = fl;
   meta["samples"] = stats.samples;

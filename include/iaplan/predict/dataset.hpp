@@ -4,6 +4,7 @@
 // episode, and a synthetic two-vehicle generator for tests and benchmarks.
 
 #include "iaplan/common/prediction.hpp"
+#include "iaplan/data/record.hpp"
 
 #include <cstdint>
 #include <filesystem>
@@ -12,20 +13,9 @@
 
 namespace iaplan::predict {
 
-/// Float offsets of the record fields (docs/dataset_format.md "Record fields").
-namespace layout {
-inline constexpr int kEgoHistory = 0;                                          // 16×4 s, d, vs, vd
-inline constexpr int kTargetHistory = kEgoHistory + kHistoryPoints * 4;        // 16×4
-inline constexpr int kEgoHistoryValid = kTargetHistory + kHistoryPoints * 4;   // 16
-inline constexpr int kTargetHistoryValid = kEgoHistoryValid + kHistoryPoints;  // 16
-inline constexpr int kEgoFuture = kTargetHistoryValid + kHistoryPoints;        // 25×2 s, d
-inline constexpr int kTargetFuture = kEgoFuture + kHorizonPoints * 2;          // 25×2
-inline constexpr int kRoad = kTargetFuture + kHorizonPoints * 2;               // 24×6
-inline constexpr int kRoadFloats = 6;
-inline constexpr int kRoadValid = kRoad + kRoadPoints * kRoadFloats;  // 24
-inline constexpr int kMeta = kRoadValid + kRoadPoints;                // 4
-inline constexpr int kRecordFloats = kMeta + 4;                       // 432
-}  // namespace layout
+/// The record layout and writer are the data stage's (one definition of the on-disk format).
+namespace layout = data::layout;
+using data::write_record;
 
 struct DatasetEpisode {
   std::string name;
@@ -69,10 +59,6 @@ PredictionScene scene_of(const Dataset& data, std::int64_t i);
 PlanPath ego_future_of(const Dataset& data, std::int64_t i);
 /// The target HDV's actual future of record `i` (the prediction target).
 PredictedPath target_future_of(const Dataset& data, std::int64_t i);
-/// Writes a scene, plan and target future into one record (inverse of the three functions above).
-void write_record(const PredictionScene& scene, const PlanPath& plan, const PredictedPath& target,
-                  const std::array<float, 4>& meta, float* record);
-
 /// Parameters of the synthetic two-vehicle generator.
 struct SyntheticOptions {
   int episodes = 10;
