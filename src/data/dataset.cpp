@@ -18,27 +18,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Field {
-  const char* name;
-  std::vector<int> shape;
-  int offset;
-};
-
-const std::vector<Field>& fields() {
-  static const std::vector<Field> f = {
-      {"ego_history", {kHistoryPoints, 4}, layout::kEgoHistory},
-      {"target_history", {kHistoryPoints, 4}, layout::kTargetHistory},
-      {"ego_history_valid", {kHistoryPoints}, layout::kEgoHistoryValid},
-      {"target_history_valid", {kHistoryPoints}, layout::kTargetHistoryValid},
-      {"ego_future", {kHorizonPoints, 2}, layout::kEgoFuture},
-      {"target_future", {kHorizonPoints, 2}, layout::kTargetFuture},
-      {"road", {kRoadPoints, layout::kRoadFloats}, layout::kRoad},
-      {"road_valid", {kRoadPoints}, layout::kRoadValid},
-      {"meta", {4}, layout::kMeta},
-  };
-  return f;
-}
-
 /// One vehicle's track indexed by step number (time / 0.1 s, rounded).
 struct Track {
   std::map<long, VehicleRecord> by_step;
@@ -172,7 +151,7 @@ DatasetStats build_dataset(const fs::path& logs, const fs::path& out, const Data
   meta["road_points"] = kRoadPoints;
   meta["record_floats"] = record;
   nlohmann::json fl = nlohmann::json::array();
-  for (const auto& f : fields()) {
+  for (const auto& f : layout::fields()) {
     fl.push_back({{"name", f.name}, {"shape", f.shape}, {"offset", f.offset}});
   }
   meta["fields"] = fl;

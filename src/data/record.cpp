@@ -4,6 +4,21 @@
 
 namespace iaplan::data {
 
+const std::vector<layout::Field>& layout::fields() {
+  static const std::vector<Field> table = {
+      {"ego_history", {kHistoryPoints, 4}, kEgoHistory},
+      {"target_history", {kHistoryPoints, 4}, kTargetHistory},
+      {"ego_history_valid", {kHistoryPoints}, kEgoHistoryValid},
+      {"target_history_valid", {kHistoryPoints}, kTargetHistoryValid},
+      {"ego_future", {kHorizonPoints, 2}, kEgoFuture},
+      {"target_future", {kHorizonPoints, 2}, kTargetFuture},
+      {"road", {kRoadPoints, kRoadFloats}, kRoad},
+      {"road_valid", {kRoadPoints}, kRoadValid},
+      {"meta", {4}, kMeta},
+  };
+  return table;
+}
+
 void write_record(const PredictionScene& scene, const PlanPath& plan, const PredictedPath& target,
                   const std::array<float, 4>& meta, float* r) {
   for (std::ptrdiff_t k = 0; k < kHistoryPoints; ++k) {

@@ -213,7 +213,7 @@ std::vector<ReferencePoint> world_reference(const Candidate& c, const PlannerInp
     const CandidateState st = sample(c, t);
     const double s_line = in.origin_arc_length_m + st.s_m;
     const ReferenceLinePoint road = line.evaluate(s_line);
-    const WorldPoint w = line.to_world(s_line, st.d_m);
+    const Point2 w = line.to_world(s_line, st.d_m);
     const double scale = 1.0 - road.curvature_1pm * st.d_m;  // ds on the offset curve per ds on the line
     ReferencePoint& r = out[i];
     r.t_s = t;

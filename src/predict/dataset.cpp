@@ -17,32 +17,7 @@ namespace iaplan::predict {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-namespace {
-
-struct FieldSpec {
-  const char* name;
-  std::vector<int> shape;
-  int offset;
-};
-
-const std::vector<FieldSpec>& field_specs() {
-  static const std::vector<FieldSpec> specs = {
-      {"ego_history", {kHistoryPoints, 4}, layout::kEgoHistory},
-      {"target_history", {kHistoryPoints, 4}, layout::kTargetHistory},
-      {"ego_history_valid", {kHistoryPoints}, layout::kEgoHistoryValid},
-      {"target_history_valid", {kHistoryPoints}, layout::kTargetHistoryValid},
-      {"ego_future", {kHorizonPoints, 2}, layout::kEgoFuture},
-      {"target_future", {kHorizonPoints, 2}, layout::kTargetFuture},
-      {"road", {kRoadPoints, layout::kRoadFloats}, layout::kRoad},
-      {"road_valid", {kRoadPoints}, layout::kRoadValid},
-      {"meta", {4}, layout::kMeta},
-  };
-  return specs;
-}
-
 static_assert(layout::kRecordFloats == 432, "record layout must match docs/dataset_format.md");
-
-}  // namespace
 
 Dataset read_dataset(const fs::path& dir) {
   const fs::path meta_path = dir / "meta.json";
@@ -81,7 +56,7 @@ Dataset read_dataset(const fs::path& dir) {
     expect("road_points", kRoadPoints);
     expect("record_floats", layout::kRecordFloats);
     if (meta.contains("fields")) {
-      for (const auto& spec : field_specs()) {
+      for (const auto& spec : layout::fields()) {
         const auto it = std::find_if(meta["fields"].begin(), meta["fields"].end(),
                                      [&](const json& f) { return f.at("name") == spec.name; });
         if (it == meta["fields"].end()) {
@@ -142,7 +117,7 @@ Dataset read_dataset(const fs::path& dir) {
 
 void write_dataset(const fs::path& dir, const Dataset& data, const std::string& created_by) {
   json fields = json::array();
-  for (const auto& spec : field_specs()) {
+  for (const auto& spec : layout::fields()) {
     fields.push_back({{"name", spec.name}, {"shape", spec.shape}, {"offset", spec.offset}});
   }
   json episodes = json::array();

@@ -31,7 +31,7 @@ TEST(ClosedLoop, PlannerAndMpcOvertakeSlowLeader) {
   mcfg.deadline_s = 5.0;
   control::MpcController mpc(mcfg, veh);
   const plan::ConstantVelocityPredictor predictor;
-  const plan::ReferenceLine road = plan::ReferenceLine::straight({0.0, 0.0}, 0.0, 3000.0);
+  const ReferenceLine road = ReferenceLine::straight({0.0, 0.0}, 0.0, 3000.0);
 
   vehicle::State av;
   av.x_m = 0.0;

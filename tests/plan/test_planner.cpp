@@ -242,7 +242,7 @@ TEST(Planner, InvalidInputBrakes) {
 
 TEST(Planner, ReferenceFollowsCurvedRoad) {
   const double radius = 300.0;
-  std::vector<WorldPoint> pts;
+  std::vector<Point2> pts;
   for (int i = 0; i <= 400; ++i) {
     const double a = i * 0.005;
     pts.push_back({radius * std::sin(a), radius - radius * std::cos(a)});

@@ -1,4 +1,4 @@
-#include "iaplan/plan/reference_line.hpp"
+#include "iaplan/common/reference_line.hpp"
 #include "iaplan/plan/trajectory.hpp"
 
 #include "iaplan/common/error.hpp"
@@ -107,9 +107,9 @@ TEST(ReferenceLine, StraightLine) {
   EXPECT_NEAR(p.x_m, 10.0, 1e-12);
   EXPECT_NEAR(p.y_m, 25.0, 1e-12);
   EXPECT_NEAR(p.heading_rad, kPi / 2, 1e-12);
-  const WorldPoint w = line.to_world(20.0, 3.5);  // left of a northbound line is west
+  const Point2 w = line.to_world(20.0, 3.5);  // left of a northbound line is west
   EXPECT_NEAR(w.x_m, 6.5, 1e-12);
-  const FrenetPoint f = line.to_frenet(w);
+  const Frenet f = line.to_frenet(w);
   EXPECT_NEAR(f.s_m, 20.0, 1e-12);
   EXPECT_NEAR(f.d_m, 3.5, 1e-12);
   EXPECT_NEAR(line.evaluate(150.0).y_m, 155.0, 1e-12);  // extrapolated
@@ -117,7 +117,7 @@ TEST(ReferenceLine, StraightLine) {
 
 TEST(ReferenceLine, CircularArcCurvatureAndOffsets) {
   const double radius = 200.0;
-  std::vector<WorldPoint> pts;
+  std::vector<Point2> pts;
   for (int i = 0; i <= 100; ++i) {
     const double a = i * 0.01;                                             // 1 rad of arc, 2 m spacing
     pts.push_back({radius * std::sin(a), radius - radius * std::cos(a)});  // left turn from the origin
@@ -129,10 +129,10 @@ TEST(ReferenceLine, CircularArcCurvatureAndOffsets) {
   EXPECT_NEAR(p.heading_rad, 0.5, 1e-3);
   // A point 3.5 m left of the line lies on the circle of radius R − 3.5 about the centre (0, R).
   for (double s : {30.0, 101.0, 170.0}) {
-    const WorldPoint w = line.to_world(s, 3.5);
+    const Point2 w = line.to_world(s, 3.5);
     // Up to the chord's sagitta (2 m)²/(8R) = 2.5 mm.
     EXPECT_NEAR(std::hypot(w.x_m, w.y_m - radius), radius - 3.5, 3e-3) << s;
-    const FrenetPoint f = line.to_frenet(w);
+    const Frenet f = line.to_frenet(w);
     EXPECT_NEAR(f.s_m, s, 0.05);
     EXPECT_NEAR(f.d_m, 3.5, 3e-3);
   }
@@ -140,7 +140,7 @@ TEST(ReferenceLine, CircularArcCurvatureAndOffsets) {
 
 TEST(ReferenceLine, RejectsDegenerateInput) {
   EXPECT_THROW(ReferenceLine({{0.0, 0.0}, {0.0, 0.0}}), InputError);
-  EXPECT_THROW(ReferenceLine(std::vector<WorldPoint>{{1.0, 1.0}}), InputError);
+  EXPECT_THROW(ReferenceLine(std::vector<Point2>{{1.0, 1.0}}), InputError);
 }
 
 }  // namespace

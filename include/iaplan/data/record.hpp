@@ -6,6 +6,7 @@
 #include "iaplan/common/prediction.hpp"
 
 #include <array>
+#include <vector>
 
 namespace iaplan::data {
 
@@ -22,6 +23,16 @@ inline constexpr int kRoadFloats = 6;
 inline constexpr int kRoadValid = kRoad + kRoadPoints * kRoadFloats;  // 24
 inline constexpr int kMeta = kRoadValid + kRoadPoints;                // 4
 inline constexpr int kRecordFloats = kMeta + 4;                       // 432
+
+/// One named field of the record: its shape and float offset, as listed in meta.json's "fields".
+struct Field {
+  const char* name;
+  std::vector<int> shape;
+  int offset;
+};
+
+/// Every field of the record in order (the one table behind the writer, the reader and meta.json).
+const std::vector<Field>& fields();
 }  // namespace layout
 
 /// Writes a scene, plan and target future into one record (inverse of predict::scene_of, ego_future_of and

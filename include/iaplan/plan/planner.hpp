@@ -11,7 +11,7 @@
 // line); only step 6 uses the ReferenceLine.
 
 #include "iaplan/common/prediction.hpp"
-#include "iaplan/plan/reference_line.hpp"
+#include "iaplan/common/reference_line.hpp"
 #include "iaplan/plan/trajectory.hpp"
 #include "iaplan/vehicle/bicycle.hpp"
 
