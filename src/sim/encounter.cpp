@@ -1,0 +1,141 @@
+// Encounter sampling (DESIGN.md §4): everything random about an episode, drawn from (run seed, episode index).
+#include "iaplan/sim/episode.hpp"
+
+#include "sim/rng.hpp"
+#include "sim/road_network.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace iaplan::sim {
+namespace {
+
+double draw(EpisodeRng& rng, const Interval& range) { return rng.uniform(range.min, range.max); }
+
+EpisodeSpec::Driver draw_driver(EpisodeRng& rng, const DriverConfig& c) {
+  EpisodeSpec::Driver d;
+  d.speed_factor = draw(rng, c.speed_factor);
+  d.sigma = draw(rng, c.sigma);
+  d.tau_s = draw(rng, c.tau_s);
+  d.accel_mps2 = draw(rng, c.accel_mps2);
+  d.decel_mps2 = draw(rng, c.decel_mps2);
+  d.lc_assertive = draw(rng, c.lc_assertive);
+  d.lc_cooperative = draw(rng, c.lc_cooperative);
+  return d;
+}
+
+}  // namespace
+
+EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, int index) {
+  EpisodeRng rng(config.seed, static_cast<std::uint64_t>(index));
+  const EncounterConfig& en = config.encounter;
+  EpisodeSpec spec;
+  spec.index = index;
+  char name[32];
+  std::snprintf(name, sizeof name, "ep%06d", index);
+  spec.name = name;
+  spec.sumo_seed = static_cast<std::uint32_t>(rng.next() & 0x7fffffffU);
+  const int lanes = static_cast<int>(road.lanes.size());
+  bool merge = en.kind == "merge";
+  if (en.kind == "random") {
+    merge = rng.unit() < en.merge_probability;
+  }
+  merge = merge && lanes >= 3;
+  spec.kind = merge ? "merge" : "swap";
+  if (merge) {
+    const int middle = rng.integer(1, lanes - 2);
+    const bool ego_right = rng.unit() < 0.5;
+    spec.ego_lane = ego_right ? middle - 1 : middle + 1;
+    spec.target_lane = ego_right ? middle + 1 : middle - 1;
+    spec.ego_target_lane = middle;
+    spec.target_target_lane = middle;
+  } else {
+    const int right = rng.integer(0, lanes - 2);
+    const bool ego_right = rng.unit() < 0.5;
+    spec.ego_lane = ego_right ? right : right + 1;
+    spec.target_lane = ego_right ? right + 1 : right;
+    spec.ego_target_lane = spec.target_lane;
+    spec.target_target_lane = spec.ego_lane;
+  }
+  spec.ego_start_s_m = draw(rng, en.start_s_m);
+  spec.target_start_s_m = std::max(5.0, spec.ego_start_s_m + draw(rng, en.gap_m));
+  spec.ego_speed_mps = draw(rng, en.speed_factor) * road.lanes[static_cast<std::size_t>(spec.ego_lane)].speed_limit_mps;
+  spec.target_speed_mps =
+      draw(rng, en.speed_factor) * road.lanes[static_cast<std::size_t>(spec.target_lane)].speed_limit_mps;
+  spec.ego_trigger_s = draw(rng, en.ego_trigger_s);
+  spec.target_trigger_s = draw(rng, en.target_trigger_s);
+  spec.lane_change_duration_s = draw(rng, config.driver.lane_change_duration_s);
+  spec.ego_driver = draw_driver(rng, config.driver);
+  spec.target_driver = draw_driver(rng, config.driver);
+
+  const double road_length = road.reference.length_m();
+  std::vector<std::pair<int, double>> placed = {{spec.ego_lane, spec.ego_start_s_m},
+                                                {spec.target_lane, spec.target_start_s_m}};
+  const BackgroundConfig& bg = config.background;
+  for (int i = 0; i < bg.vehicles; ++i) {
+    for (int attempt = 0; attempt < 50; ++attempt) {
+      const int lane = rng.integer(0, lanes - 1);
+      const double lo = std::max(10.0, spec.ego_start_s_m - bg.span_m);
+      const double hi = std::min(road_length - 50.0, spec.ego_start_s_m + bg.span_m);
+      if (hi <= lo) {
+        break;
+      }
+      const double s = rng.uniform(lo, hi);
+      bool ok =
+          std::abs(s - spec.ego_start_s_m) >= bg.clear_zone_m && std::abs(s - spec.target_start_s_m) >= bg.clear_zone_m;
+      for (const auto& [pl, ps] : placed) {
+        ok = ok && !(pl == lane && std::abs(ps - s) < bg.min_spacing_m);
+      }
+      if (!ok) {
+        continue;
+      }
+      EpisodeSpec::Background b;
+      b.id = "bg" + std::to_string(i);
+      b.lane = lane;
+      b.start_s_m = s;
+      b.driver = draw_driver(rng, config.driver);
+      b.speed_mps = draw(rng, en.speed_factor) * road.lanes[static_cast<std::size_t>(lane)].speed_limit_mps;
+      placed.emplace_back(lane, s);
+      spec.background.push_back(b);
+      break;
+    }
+  }
+  return spec;
+}
+
+std::string episode_routes_xml(const SimConfig& config, int index) {
+  const RoadGeometry road = load_road(config);
+  const EpisodeSpec spec = sample_episode(config, road, index);
+  std::string edges;
+  for (const auto& e : route_edges(config)) {
+    edges += (edges.empty() ? "" : " ") + e;
+  }
+  const double length = config.vehicle.length_m;
+  std::string xml =
+      "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<!-- " + spec.name +
+      " of an iaplan run: initial conditions only -->\n<routes>\n    <route id=\"iaplan_route\" edges=\"" + edges +
+      "\"/>\n";
+  auto vehicle = [&](const std::string& id, const EpisodeSpec::Driver& d, int lane, double s, double speed) {
+    char buf[1024];
+    std::snprintf(buf, sizeof buf,
+                  "    <vType id=\"t_%s\" length=\"%.2f\" width=\"%.2f\" minGap=\"2.5\" speedFactor=\"%.4f\" "
+                  "sigma=\"%.4f\" tau=\"%.4f\" accel=\"%.4f\" decel=\"%.4f\" emergencyDecel=\"9.0\" "
+                  "lcAssertive=\"%.4f\" lcCooperative=\"%.4f\"/>\n"
+                  "    <vehicle id=\"%s\" type=\"t_%s\" route=\"iaplan_route\" depart=\"0\" departLane=\"%d\" "
+                  "departPos=\"%.3f\" departSpeed=\"%.3f\"/>\n",
+                  id.c_str(), length, config.vehicle.width_m, d.speed_factor, d.sigma, d.tau_s, d.accel_mps2,
+                  d.decel_mps2, d.lc_assertive, d.lc_cooperative, id.c_str(), id.c_str(), lane, s + 0.5 * length,
+                  speed);
+    xml += buf;
+  };
+  vehicle(kEgoId, spec.ego_driver, spec.ego_lane, spec.ego_start_s_m, spec.ego_speed_mps);
+  vehicle(kTargetId, spec.target_driver, spec.target_lane, spec.target_start_s_m, spec.target_speed_mps);
+  for (const auto& b : spec.background) {
+    vehicle(b.id, b.driver, b.lane, b.start_s_m, b.speed_mps);
+  }
+  xml += "</routes>\n";
+  return xml;
+}
+
+}  // namespace iaplan::sim

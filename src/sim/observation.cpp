@@ -1,0 +1,47 @@
+#include "sim/observation.hpp"
+
+#include <algorithm>
+
+namespace iaplan::sim {
+
+void fill_history(const std::deque<RoadState>& history, double origin_s_m, std::array<RoadState, kHistoryPoints>& out,
+                  std::array<bool, kHistoryPoints>& valid) {
+  const int n = static_cast<int>(history.size());
+  for (int i = 0; i < kHistoryPoints; ++i) {
+    const int back = 2 * (kHistoryPoints - 1 - i);  // steps before now
+    const int idx = n - 1 - back;
+    const bool ok = idx >= 0;
+    RoadState st = ok ? history[static_cast<std::size_t>(idx)] : history.front();
+    st.s_m -= origin_s_m;
+    out[static_cast<std::size_t>(i)] = st;
+    valid[static_cast<std::size_t>(i)] = ok;
+  }
+}
+
+AvObservation make_observation(const Snapshot& snap, const SumoWorld& world, const RoadGeometry& road,
+                               const EpisodeSpec& spec, const vehicle::State& av, double step_s) {
+  const OtherVehicle& ego = snap.ego();
+  const OtherVehicle& target = snap.target();
+  AvObservation obs;
+  obs.time_s = snap.time_s;
+  obs.av = av;
+  obs.av_frenet = ego.frenet;
+  obs.av_lane = road.lane_at(ego.frenet.d_m);
+  obs.target_lane = spec.ego_target_lane;
+  obs.lane_change_requested = snap.time_s >= spec.ego_trigger_s;
+  obs.road = &road;
+  obs.step_s = step_s;
+  for (const auto& [id, o] : snap.vehicles) {
+    if (id != kEgoId) {
+      obs.others.push_back(o);
+    }
+  }
+  const double origin = ego.frenet.s_m;
+  fill_history(world.vehicle(kEgoId).history, origin, obs.scene.av_history, obs.scene.av_history_valid);
+  fill_history(world.vehicle(kTargetId).history, origin, obs.scene.hdv_history, obs.scene.hdv_history_valid);
+  obs.scene.road = road.samples(std::min(ego.frenet.s_m, target.frenet.s_m) - kRoadBehind_m, origin,
+                                road.lane_at(target.frenet.d_m));
+  return obs;
+}
+
+}  // namespace iaplan::sim

@@ -1,0 +1,254 @@
+#include "sim/sumo_world.hpp"
+
+#include "iaplan/sim/frame.hpp"
+#include "sim/road_network.hpp"
+
+#include <libsumo/libsumo.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <set>
+#include <stdexcept>
+
+namespace iaplan::sim {
+namespace {
+
+constexpr const char* kTypeAv = "iaplan_av";
+constexpr const char* kTypeHdv = "iaplan_hdv";
+constexpr std::size_t kHistorySteps = 31;  // 3 s at 0.1 s: enough for 16 samples at 5 Hz
+
+std::string format(const char* fmt, double a) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, fmt, a);
+  return buf;
+}
+
+void apply_driver(const std::string& id, const EpisodeSpec::Driver& d) {
+  libsumo::Vehicle::setSpeedFactor(id, d.speed_factor);
+  libsumo::Vehicle::setImperfection(id, d.sigma);
+  libsumo::Vehicle::setTau(id, d.tau_s);
+  libsumo::Vehicle::setAccel(id, d.accel_mps2);
+  libsumo::Vehicle::setDecel(id, d.decel_mps2);
+  libsumo::Vehicle::setParameter(id, "laneChangeModel.lcAssertive", format("%.6f", d.lc_assertive));
+  libsumo::Vehicle::setParameter(id, "laneChangeModel.lcCooperative", format("%.6f", d.lc_cooperative));
+}
+
+void add_vehicle(const std::string& id, const std::string& route, const std::string& type, int lane, double centre_s_m,
+                 double length_m, double speed_mps) {
+  libsumo::Vehicle::add(id, route, type, "now", std::to_string(lane), format("%.3f", centre_s_m + 0.5 * length_m),
+                        format("%.3f", speed_mps));
+}
+
+RoadState road_state(const RoadGeometry& road, double x, double y, double course_rad, double speed_mps,
+                     Frenet* frenet_out) {
+  const Frenet f = road.reference.to_frenet({x, y});
+  const double rel = course_rad - road.reference.heading_rad(f.s_m);
+  *frenet_out = f;
+  return {f.s_m, f.d_m, speed_mps * std::cos(rel), speed_mps * std::sin(rel)};
+}
+
+PoseWorld sumo_pose(const std::string& id, double length_m) {
+  const auto p = libsumo::Vehicle::getPosition(id);
+  return from_sumo({p.x, p.y, libsumo::Vehicle::getAngle(id)}, length_m);
+}
+
+}  // namespace
+
+SumoWorld::SumoWorld(const SimConfig& config, const EpisodeSpec& spec, const RoadGeometry& road, bool av_mode,
+                     const std::string& fcd_path)
+    : config_(config),
+      spec_(spec),
+      road_(road),
+      av_mode_(av_mode),
+      session_(sumo_arguments(config.scenario.sumocfg, config.scenario.step_length_s, spec.sumo_seed,
+                              spec.lane_change_duration_s, config.scenario.duration_s + 1.0, fcd_path)),
+      route_(resolve_route(config.scenario.route_id)) {
+  insert_vehicles();
+}
+
+void SumoWorld::insert_vehicles() {
+  const vehicle::VehicleParams& vp = config_.vehicle;
+  // 1. Vehicle types of our own, so any scenario with a route works.
+  libsumo::VehicleType::copy("DEFAULT_VEHTYPE", kTypeAv);
+  libsumo::VehicleType::copy("DEFAULT_VEHTYPE", kTypeHdv);
+  for (const char* type : {kTypeAv, kTypeHdv}) {
+    libsumo::VehicleType::setLength(type, vp.length_m);
+    libsumo::VehicleType::setWidth(type, vp.width_m);
+    libsumo::VehicleType::setMinGap(type, 2.5);
+    libsumo::VehicleType::setEmergencyDecel(type, 9.0);
+    libsumo::VehicleType::setMaxSpeed(type, 70.0);
+  }
+  libsumo::VehicleType::setColor(kTypeAv, libsumo::TraCIColor(255, 0, 0, 255));
+
+  // 2. The encounter and background vehicles.
+  auto track = [&](const std::string& id, Role role, const EpisodeSpec::Driver& driver) {
+    TrackedVehicle t;
+    t.id = id;
+    t.role = role;
+    t.length_m = vp.length_m;
+    t.width_m = vp.width_m;
+    t.driver = driver;
+    tracked_.emplace(id, t);
+  };
+  add_vehicle(kEgoId, route_, av_mode_ ? kTypeAv : kTypeHdv, spec_.ego_lane, spec_.ego_start_s_m, vp.length_m,
+              spec_.ego_speed_mps);
+  if (av_mode_) {
+    libsumo::Vehicle::setSpeedMode(kEgoId, 0);
+    libsumo::Vehicle::setLaneChangeMode(kEgoId, 0);
+    track(kEgoId, Role::kAv, {});
+  } else {
+    apply_driver(kEgoId, spec_.ego_driver);
+    libsumo::Vehicle::setLaneChangeMode(kEgoId, 512 + 4);
+    track(kEgoId, Role::kHdv, spec_.ego_driver);
+  }
+  add_vehicle(kTargetId, route_, kTypeHdv, spec_.target_lane, spec_.target_start_s_m, vp.length_m,
+              spec_.target_speed_mps);
+  apply_driver(kTargetId, spec_.target_driver);
+  // Cooperative changes only, TraCI requests executed when SUMO judges them safe, speed adapted to find a gap.
+  libsumo::Vehicle::setLaneChangeMode(kTargetId, 512 + 4);
+  track(kTargetId, Role::kHdv, spec_.target_driver);
+  for (const auto& b : spec_.background) {
+    add_vehicle(b.id, route_, kTypeHdv, b.lane, b.start_s_m, vp.length_m, b.speed_mps);
+    apply_driver(b.id, b.driver);
+    libsumo::Vehicle::setColor(b.id, libsumo::TraCIColor(160, 160, 160, 255));
+    track(b.id, Role::kBackground, b.driver);
+  }
+  libsumo::Simulation::step();
+
+  // 3. The encounter vehicles must be in; blocked background vehicles are dropped, not fatal.
+  const auto present = libsumo::Vehicle::getIDList();
+  const std::set<std::string> ids(present.begin(), present.end());
+  for (const char* id : {kEgoId, kTargetId}) {
+    if (ids.count(id) == 0) {
+      throw std::runtime_error(std::string("SUMO could not insert '") + id + "' at its start position");
+    }
+  }
+  for (const auto& b : spec_.background) {
+    if (ids.count(b.id) == 0) {
+      libsumo::Vehicle::remove(b.id);
+      tracked_.erase(b.id);
+    }
+  }
+  for (auto& [id, t] : tracked_) {
+    t.base_min_gap_m = libsumo::Vehicle::getMinGap(id);
+  }
+}
+
+bool SumoWorld::encounter_present() const { return present(kEgoId) && present(kTargetId); }
+
+bool SumoWorld::present(const std::string& id) const {
+  const auto ids = libsumo::Vehicle::getIDList();
+  return std::find(ids.begin(), ids.end(), id) != ids.end();
+}
+
+double SumoWorld::time_s() const { return libsumo::Simulation::getTime(); }
+
+vehicle::State SumoWorld::inserted_av_state() const {
+  vehicle::State av;
+  const PoseWorld pose = sumo_pose(kEgoId, config_.vehicle.length_m);
+  av.x_m = pose.x_m;
+  av.y_m = pose.y_m;
+  av.yaw_rad = pose.heading_rad;
+  av.vx_mps = libsumo::Vehicle::getSpeed(kEgoId);
+  return av;
+}
+
+Snapshot SumoWorld::observe(const vehicle::State& av, double av_accel_mps2) {
+  Snapshot snap;
+  snap.time_s = libsumo::Simulation::getTime();
+  for (const auto& id : libsumo::Vehicle::getIDList()) {
+    auto it = tracked_.find(id);
+    if (it == tracked_.end()) {
+      continue;
+    }
+    TrackedVehicle& tv = it->second;
+    const bool is_av = av_mode_ && id == kEgoId;
+    OtherVehicle o;
+    o.id = id;
+    o.length_m = tv.length_m;
+    o.width_m = tv.width_m;
+    o.is_target = id == kTargetId;
+    double course = 0.0;
+    if (is_av) {
+      o.x_m = av.x_m;
+      o.y_m = av.y_m;
+      o.heading_rad = av.yaw_rad;
+      o.speed_mps = std::hypot(av.vx_mps, av.vy_mps);
+      o.accel_mps2 = av_accel_mps2;
+      course = av.yaw_rad + std::atan2(av.vy_mps, std::max(av.vx_mps, 0.1));
+    } else {
+      const PoseWorld pose = sumo_pose(id, tv.length_m);
+      o.x_m = pose.x_m;
+      o.y_m = pose.y_m;
+      o.heading_rad = pose.heading_rad;
+      o.speed_mps = libsumo::Vehicle::getSpeed(id);
+      o.accel_mps2 = from_sumo_value(libsumo::Vehicle::getAcceleration(id)).value_or(0.0);
+      course = o.heading_rad;
+    }
+    o.lane_index = libsumo::Vehicle::getLaneIndex(id);
+    tv.history.push_back(road_state(road_, o.x_m, o.y_m, course, o.speed_mps, &o.frenet));
+    if (tv.history.size() > kHistorySteps) {
+      tv.history.pop_front();
+    }
+    snap.vehicles.emplace(id, o);
+  }
+  return snap;
+}
+
+std::vector<std::pair<std::string, std::string>> SumoWorld::sumo_collisions() const {
+  std::vector<std::pair<std::string, std::string>> pairs;
+  for (const auto& c : libsumo::Simulation::getCollisions()) {
+    pairs.emplace_back(c.collider, c.victim);
+  }
+  return pairs;
+}
+
+void SumoWorld::request_lane_change(const std::string& id, int lane, double duration_s) {
+  libsumo::Vehicle::changeLane(id, lane, duration_s);
+}
+
+void SumoWorld::set_relation(const std::string& id, AvRelation relation, const AvResponseProfile& profile) {
+  TrackedVehicle& v = tracked_.at(id);
+  if (relation == v.relation) {
+    return;
+  }
+  v.relation = relation;
+  ResponseChange change;  // identity
+  if (relation == AvRelation::kLeader) {
+    change = profile.leader;
+  } else if (relation == AvRelation::kFollower) {
+    change = profile.follower;
+  } else if (relation == AvRelation::kNeighbour) {
+    change = profile.neighbour;
+  }
+  libsumo::Vehicle::setTau(id, v.driver.tau_s * change.tau_factor);
+  libsumo::Vehicle::setMinGap(id, std::max(0.0, v.base_min_gap_m + change.min_gap_extra_m));
+  libsumo::Vehicle::setParameter(id, "laneChangeModel.lcAssertive",
+                                 format("%.6f", v.driver.lc_assertive * change.lc_assertive_factor));
+  libsumo::Vehicle::setParameter(id, "laneChangeModel.lcCooperative",
+                                 format("%.6f", std::min(1.0, v.driver.lc_cooperative * change.lc_cooperative_factor)));
+}
+
+void SumoWorld::push_av(const vehicle::State& av) {
+  const PoseSumo pose = to_sumo({av.x_m, av.y_m, av.yaw_rad}, config_.vehicle.length_m);
+  libsumo::Vehicle::moveToXY(kEgoId, "", -1, pose.front_x_m, pose.front_y_m, pose.angle_deg, 2);
+  libsumo::Vehicle::setSpeed(kEgoId, std::max(0.0, av.vx_mps));
+}
+
+void SumoWorld::step() { libsumo::Simulation::step(); }
+
+double SumoWorld::check_av_on_road(const vehicle::State& av) const {
+  const std::string lane_id = libsumo::Vehicle::getLaneID(kEgoId);
+  const Frenet f = road_.reference.to_frenet({av.x_m, av.y_m});
+  if (lane_id.empty() || libsumo::Vehicle::getLaneIndex(kEgoId) < 0 || road_.lane_at(f.d_m) < 0) {
+    char msg[160];
+    std::snprintf(msg, sizeof msg, "AV maps to no lane at t=%.1f s (x=%.2f m, y=%.2f m, d=%.2f m)",
+                  libsumo::Simulation::getTime(), av.x_m, av.y_m, f.d_m);
+    throw std::runtime_error(msg);
+  }
+  const PoseWorld reported = sumo_pose(kEgoId, config_.vehicle.length_m);
+  return std::hypot(reported.x_m - av.x_m, reported.y_m - av.y_m);
+}
+
+}  // namespace iaplan::sim

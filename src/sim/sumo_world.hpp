@@ -1,0 +1,91 @@
+#pragma once
+// The SUMO side of one episode (private to sim/): the session, our vehicle types and the inserted vehicles,
+// reading every vehicle through the frame adapter, lane-change requests, the AV response profile's parameter
+// changes, pushing the AV's pose, and stepping. Nothing outside this file and road_network.cpp calls libsumo
+// during an episode.
+
+#include "iaplan/common/episode_log.hpp"
+#include "iaplan/common/road.hpp"
+#include "iaplan/sim/episode.hpp"
+#include "iaplan/sim/policy.hpp"
+#include "sim/sumo_session.hpp"
+
+#include <deque>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace iaplan::sim {
+
+/// How the AV stands to an HDV for the response profile (DESIGN.md §4).
+enum class AvRelation { kNone, kLeader, kFollower, kNeighbour };
+
+/// A vehicle of the episode as we track it.
+struct TrackedVehicle {
+  std::string id;
+  Role role = Role::kHdv;
+  double length_m = 4.5;
+  double width_m = 1.8;
+  EpisodeSpec::Driver driver;
+  double base_min_gap_m = 2.5;
+  AvRelation relation = AvRelation::kNone;
+  std::deque<RoadState> history;  ///< road-frame states at every step, newest last (3 s)
+};
+
+/// Every tracked vehicle at one instant, by id (the ids' order is the log's row order).
+struct Snapshot {
+  double time_s = 0.0;
+  std::map<std::string, OtherVehicle> vehicles;
+  const OtherVehicle& ego() const { return vehicles.at(kEgoId); }
+  const OtherVehicle& target() const { return vehicles.at(kTargetId); }
+};
+
+class SumoWorld {
+ public:
+  /// Loads SUMO for the episode and inserts its vehicles (one simulation step, so that SUMO has placed
+  /// them); `av_mode`: the ego is the AV (moved by us) rather than a SUMO-driven HDV. Throws
+  /// std::runtime_error if SUMO cannot load or cannot insert the ego or the target.
+  SumoWorld(const SimConfig& config, const EpisodeSpec& spec, const RoadGeometry& road, bool av_mode,
+            const std::string& fcd_path);
+
+  /// True while both encounter vehicles are in the simulation (neither has reached the route's end).
+  bool encounter_present() const;
+  bool present(const std::string& id) const;
+  double time_s() const;
+  /// The AV's plant state where SUMO inserted it (av_hdv mode).
+  vehicle::State inserted_av_state() const;
+
+  /// Reads every tracked vehicle and appends its road-frame state to its history. In av_hdv mode the AV
+  /// is taken from `av` (the plant state) and `av_accel_mps2` instead of SUMO.
+  Snapshot observe(const vehicle::State& av, double av_accel_mps2);
+
+  /// SUMO's collision records of the last step as (collider, victim) pairs.
+  std::vector<std::pair<std::string, std::string>> sumo_collisions() const;
+  /// A TraCI lane-change request (SUMO executes it when it judges it safe).
+  void request_lane_change(const std::string& id, int lane, double duration_s);
+  /// Applies the response profile's parameter change for `relation` (no-op when it did not change).
+  void set_relation(const std::string& id, AvRelation relation, const AvResponseProfile& profile);
+  /// Pushes the AV pose for the next step (SUMO applies a move one step later, DESIGN.md §4).
+  void push_av(const vehicle::State& av);
+  void step();
+  /// After a step: throws std::runtime_error if the AV maps onto no lane of the road; returns the distance
+  /// between SUMO's reported AV centre and the plant's [m].
+  double check_av_on_road(const vehicle::State& av) const;
+
+  std::map<std::string, TrackedVehicle>& vehicles() { return tracked_; }
+  const TrackedVehicle& vehicle(const std::string& id) const { return tracked_.at(id); }
+
+ private:
+  void insert_vehicles();
+
+  const SimConfig& config_;
+  const EpisodeSpec& spec_;
+  const RoadGeometry& road_;
+  bool av_mode_;
+  SumoSession session_;
+  std::string route_;
+  std::map<std::string, TrackedVehicle> tracked_;
+};
+
+}  // namespace iaplan::sim
