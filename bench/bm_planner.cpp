@@ -4,6 +4,7 @@
 // grid is n_speeds × (1 lane keep + n_delays lane changes) + 1 braking fallback; the exact count is reported.
 #include "iaplan/plan/constant_velocity_predictor.hpp"
 #include "iaplan/plan/planner.hpp"
+#include "iaplan/uq/calibration.hpp"
 
 #include <benchmark/benchmark.h>
 
@@ -49,7 +50,7 @@ void BM_PlannerCycle(benchmark::State& state) {
     const double t = (i + 1) * kPredictorStep_s;
     cov.push_back({0.1 + 0.2 * t * t, 0.0, 0.01 + 0.02 * t * t});
   }
-  const ConstantVelocityPredictor predictor(cov);
+  const ConstantVelocityPredictor predictor(uq::gaussian_regions(cov, 0.95));
   const ReferenceLine line = ReferenceLine::straight({0.0, 0.0}, 0.0, 2000.0);
   const vehicle::VehicleParams vehicle;
   int candidates = 0;

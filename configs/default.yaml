@@ -107,7 +107,6 @@ planner:                                  # candidate planner (paper Section IV-
   side_slip_coefficient: 0.02             # [s^2/m] c in |beta| <= atan(c mu g) (Eq. 9)
   safe_distance_m: 1.0                    # [m] S_saf, clearance between the vehicle boxes
   use_uncertainty: true                   # [-] false: L_ell = 0, O_saf against the predicted centre
-  ellipse_confidence: 0.95                # [-] confidence of the error ellipses
   zeta_longitudinal_1pm2: 0.01            # [1/m^2] zeta_1 of O_saf
   zeta_lateral_1pm2: 0.5                  # [1/m^2] zeta_2 of O_saf
   weight_safety: 0.5                      # [-] TOPSIS weight of O_saf

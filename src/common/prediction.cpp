@@ -16,6 +16,16 @@ const char* to_string(PredictionStatus status) {
   return "unknown";
 }
 
+std::vector<PredictionResult> HdvPredictor::predict_many(const std::vector<PredictionScene>& scenes,
+                                                         const std::vector<PlanPath>& plans) const {
+  std::vector<PredictionResult> results;
+  results.reserve(scenes.size());
+  for (const PredictionScene& scene : scenes) {
+    results.push_back(predict(scene, plans));
+  }
+  return results;
+}
+
 }  // namespace iaplan
 
 #include "iaplan/common/episode_log.hpp"

@@ -6,9 +6,9 @@
 
 namespace iaplan::plan {
 
-ConstantVelocityPredictor::ConstantVelocityPredictor(std::vector<Covariance2> step_covariance)
-    : step_covariance_(std::move(step_covariance)) {
-  assert(step_covariance_.empty() || static_cast<int>(step_covariance_.size()) == kHorizonPoints);
+ConstantVelocityPredictor::ConstantVelocityPredictor(std::vector<StepUncertainty> step_uncertainty)
+    : step_uncertainty_(std::move(step_uncertainty)) {
+  assert(step_uncertainty_.empty() || static_cast<int>(step_uncertainty_.size()) == kHorizonPoints);
 }
 
 PredictionResult ConstantVelocityPredictor::predict(const PredictionScene& scene,
@@ -36,7 +36,7 @@ PredictionResult ConstantVelocityPredictor::predict(const PredictionScene& scene
     path[k] = {now.s_m + now.vs_mps * t, now.d_m + now.vd_mps * t};
   }
   result.hdv.assign(plans.size(), path);
-  result.step_covariance = step_covariance_;
+  result.step_uncertainty = step_uncertainty_;
   return result;
 }
 

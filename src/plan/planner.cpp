@@ -98,7 +98,7 @@ std::vector<Candidate> generate(const PlannerInput& in, const PlannerConfig& cfg
   return out;
 }
 
-bool prediction_usable(const PredictionResult& p, std::size_t plans, std::string& why) {
+bool prediction_usable(const PredictionResult& p, std::size_t plans, bool need_uncertainty, std::string& why) {
   if (!p.ok()) {
     why = std::string(to_string(p.status)) + ": " + p.message;
     return false;
@@ -107,8 +107,12 @@ bool prediction_usable(const PredictionResult& p, std::size_t plans, std::string
     why = "predictor returned " + std::to_string(p.hdv.size()) + " paths for " + std::to_string(plans) + " plans";
     return false;
   }
-  if (!p.step_covariance.empty() && static_cast<int>(p.step_covariance.size()) != kHorizonPoints) {
-    why = "predictor returned " + std::to_string(p.step_covariance.size()) + " covariances";
+  if (!p.step_uncertainty.empty() && static_cast<int>(p.step_uncertainty.size()) != kHorizonPoints) {
+    why = "predictor returned " + std::to_string(p.step_uncertainty.size()) + " error regions";
+    return false;
+  }
+  if (need_uncertainty && p.step_uncertainty.empty()) {
+    why = "planner.use_uncertainty is true but the predictor gave no error regions (attach a calibration)";
     return false;
   }
   for (const PredictedPath& path : p.hdv) {
@@ -119,10 +123,54 @@ bool prediction_usable(const PredictionResult& p, std::size_t plans, std::string
       }
     }
   }
-  for (const Covariance2& c : p.step_covariance) {
-    if (!std::isfinite(c.ss) || !std::isfinite(c.sd) || !std::isfinite(c.dd)) {
-      why = "non-finite covariance";
+  for (const StepUncertainty& u : p.step_uncertainty) {
+    const Covariance2& c = u.covariance;
+    if (!std::isfinite(c.ss) || !std::isfinite(c.sd) || !std::isfinite(c.dd) || !std::isfinite(u.radius) ||
+        !std::isfinite(u.bias.s_m) || !std::isfinite(u.bias.d_m)) {
+      why = "non-finite error region";
       return false;
+    }
+  }
+  return true;
+}
+
+// Step 2: every HDV's response to every plan. The interactive HDVs in one batched call, the others by the
+// fallback; an interactive prediction that is unusable is replaced by the fallback's. Returns false (with
+// `why`) when some HDV has no usable prediction at all.
+bool predict_all(const PlannerInput& in, const std::vector<PlanPath>& plans, const PlannerPredictors& predictors,
+                 bool need_uncertainty, PlannerResult& result, std::string& why) {
+  const std::size_t count = in.hdvs.size();
+  result.predictions.assign(count, PredictionResult{});
+  for (const bool interactive : {true, false}) {
+    std::vector<std::size_t> members;
+    std::vector<PredictionScene> scenes;
+    for (std::size_t h = 0; h < count; ++h) {
+      if (in.hdvs[h].interactive == interactive) {
+        members.push_back(h);
+        scenes.push_back(in.hdvs[h].scene);
+      }
+    }
+    if (members.empty()) {
+      continue;
+    }
+    const HdvPredictor& predictor = interactive ? predictors.interactive : predictors.fallback;
+    std::vector<PredictionResult> answers = predictor.predict_many(scenes, plans);
+    answers.resize(members.size());  // a predictor answering too few scenes leaves failed results
+    for (std::size_t i = 0; i < members.size(); ++i) {
+      const std::size_t h = members[i];
+      std::string problem;
+      if (!prediction_usable(answers[i], plans.size(), need_uncertainty, problem) && interactive) {
+        result.message += (result.message.empty() ? "" : "; ") + std::string("HDV ") + in.hdvs[h].id + ": " +
+                          predictor.name() + " failed (" + problem + "), " + predictors.fallback.name() + " used";
+        ++result.prediction_fallbacks;
+        answers[i] = predictors.fallback.predict(scenes[i], plans);
+        problem.clear();
+      }
+      if (!problem.empty() || !prediction_usable(answers[i], plans.size(), need_uncertainty, problem)) {
+        why = "HDV " + in.hdvs[h].id + ": " + problem;
+        return false;
+      }
+      result.predictions[h] = std::move(answers[i]);
     }
   }
   return true;
@@ -163,6 +211,8 @@ void evaluate_kinematics(Candidate& c, const PlannerInput& in, const ReferenceLi
 void evaluate_safety(Candidate& c, int index, const PlannerInput& in, const std::vector<PredictionResult>& predictions,
                      std::vector<std::vector<uq::PreparedEllipse>>& ellipse_shapes, const PlannerConfig& cfg,
                      const vehicle::VehicleParams& veh) {
+  // Eq. 10: box gap S ≥ L_ell + S_saf, L_ell the region's radius from its centre (prediction + bias) towards
+  // the AV; O_saf from the AV point to the region's nearest point.
   const double av_hl = 0.5 * veh.length_m;
   const double av_hw = 0.5 * veh.width_m;
   double margin = std::numeric_limits<double>::infinity();
@@ -174,7 +224,12 @@ void evaluate_safety(Candidate& c, int index, const PlannerInput& in, const std:
     const bool with_ellipse = !ellipse_shapes[h].empty();
     for (int k = 0; k < kHorizonPoints; ++k) {
       const RoadPoint2& p = c.path[k];
-      const RoadPoint2& q = hdv[k];
+      // The HDV's centre: the prediction, shifted by the mean error when the calibrated region is used.
+      RoadPoint2 q = hdv[k];
+      if (with_ellipse) {
+        const RoadPoint2& bias = predictions[h].step_uncertainty[k].bias;
+        q = {q.s_m + bias.s_m, q.d_m + bias.d_m};
+      }
       const double ds = p.s_m - q.s_m;
       const double dd = p.d_m - q.d_m;
       const double dist = std::sqrt(ds * ds + dd * dd);
@@ -303,6 +358,12 @@ CandidateState sample(const Candidate& candidate, double t_s) {
 
 PlannerResult plan_cycle(const PlannerInput& input, const HdvPredictor& predictor, const ReferenceLine& reference_line,
                          const PlannerConfig& config, const vehicle::VehicleParams& vehicle) {
+  return plan_cycle(input, PlannerPredictors{predictor, predictor}, reference_line, config, vehicle);
+}
+
+PlannerResult plan_cycle(const PlannerInput& input, const PlannerPredictors& predictors,
+                         const ReferenceLine& reference_line, const PlannerConfig& config,
+                         const vehicle::VehicleParams& vehicle) {
   PlannerResult result;
   std::string why;
   if (!input_valid(input, why)) {
@@ -341,24 +402,18 @@ PlannerResult plan_cycle(const PlannerInput& input, const HdvPredictor& predicto
     plans.push_back(c.path);
   }
 
-  // 2. Predictions, one batched call per HDV.
-  bool predictions_ok = true;
+  // 2. Predictions: all interactive HDVs in one batched call, the others by the fallback.
+  const bool predictions_ok = predict_all(input, plans, predictors, config.use_uncertainty, result, why);
   std::vector<std::vector<uq::PreparedEllipse>> shapes(input.hdvs.size());
-  result.predictions.reserve(input.hdvs.size());
-  for (std::size_t h = 0; h < input.hdvs.size(); ++h) {
-    result.predictions.push_back(predictor.predict(input.hdvs[h].scene, plans));
-    if (!prediction_usable(result.predictions.back(), plans.size(), why)) {
-      predictions_ok = false;
-      result.message = "HDV " + std::to_string(h) + ": " + why;
-      break;
-    }
-    if (config.use_uncertainty && !result.predictions.back().step_covariance.empty()) {
-      for (const Covariance2& cov : result.predictions.back().step_covariance) {
-        shapes[h].emplace_back(uq::ellipse_from_covariance(cov, config.ellipse_confidence));
+  if (predictions_ok && config.use_uncertainty) {
+    for (std::size_t h = 0; h < input.hdvs.size(); ++h) {
+      for (const StepUncertainty& u : result.predictions[h].step_uncertainty) {
+        shapes[h].emplace_back(uq::ellipse_from_uncertainty(u, {0.0, 0.0}));
       }
     }
   }
   if (!predictions_ok) {
+    result.message += (result.message.empty() ? "" : "; ") + why;
     for (Candidate& c : result.candidates) {
       c.rejection = RejectionReason::kNoPrediction;
     }
@@ -396,7 +451,7 @@ PlannerResult plan_cycle(const PlannerInput& input, const HdvPredictor& predicto
   result.feasible_count = static_cast<int>(feasible.size());
   if (feasible.empty()) {
     result.status = PlannerStatus::kFallbackBraking;
-    result.message = "no feasible candidate; braking";
+    result.message += (result.message.empty() ? "" : "; ") + std::string("no feasible candidate; braking");
     result.chosen = braking;
   } else {
     const TopsisResult ranking =
@@ -426,7 +481,6 @@ void load(config::Section section, PlannerConfig& c) {
   section.read("side_slip_coefficient", c.side_slip_coefficient, Range::positive());
   section.read("safe_distance_m", c.safe_distance_m, Range::non_negative());
   section.read("use_uncertainty", c.use_uncertainty);
-  section.read("ellipse_confidence", c.ellipse_confidence, Range{0.0, 1.0, true, true});
   section.read("zeta_longitudinal_1pm2", c.zeta_longitudinal_1pm2, Range::non_negative());
   section.read("zeta_lateral_1pm2", c.zeta_lateral_1pm2, Range::non_negative());
   section.read("weight_safety", c.weight_safety, Range::non_negative());

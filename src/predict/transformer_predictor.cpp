@@ -8,6 +8,7 @@ namespace iaplan::predict {
 
 struct TransformerPredictor::Impl {
   LoadedModel loaded;
+  std::vector<StepUncertainty> step_uncertainty;  // from an attached calibration; empty: none
 };
 
 namespace {
@@ -29,24 +30,43 @@ bool scene_finite(const PredictionScene& scene) {
   return true;
 }
 
-PredictionResult to_result(const torch::Tensor& out, const std::vector<Covariance2>& covariance) {
+// Rows [first, first + count) of a (N, 25, 2) output as one result.
+PredictionResult to_result(const torch::Tensor& out, std::int64_t first, std::int64_t count,
+                           const std::vector<StepUncertainty>& uncertainty) {
   PredictionResult result;
-  auto x = out.to(torch::kFloat64).contiguous();
+  auto x = out.narrow(0, first, count).to(torch::kFloat64).contiguous();
   if (!torch::isfinite(x).all().item<bool>()) {
     result.status = PredictionStatus::kNonFinite;
     result.message = "network output contains NaN or Inf";
     return result;
   }
-  const auto k = x.size(0);
   const double* p = x.data_ptr<double>();
-  result.hdv.resize(static_cast<std::size_t>(k));
-  for (std::int64_t i = 0; i < k; ++i) {
+  result.hdv.resize(static_cast<std::size_t>(count));
+  for (std::int64_t i = 0; i < count; ++i) {
     for (int t = 0; t < kHorizonPoints; ++t) {
       result.hdv[i][t] = {p[(i * kHorizonPoints + t) * 2], p[(i * kHorizonPoints + t) * 2 + 1]};
     }
   }
-  result.step_covariance = covariance;
+  result.step_uncertainty = uncertainty;
   return result;
+}
+
+PredictionResult failure(PredictionStatus status, const std::string& message) {
+  PredictionResult result;
+  result.status = status;
+  result.message = message;
+  return result;
+}
+
+bool plans_finite(const std::vector<PlanPath>& plans) {
+  for (const auto& plan : plans) {
+    for (const auto& p : plan) {
+      if (!std::isfinite(p.s_m) || !std::isfinite(p.d_m)) {
+        return false;
+      }
+    }
+  }
+  return true;
 }
 
 }  // namespace
@@ -78,42 +98,60 @@ std::unique_ptr<TransformerPredictor> TransformerPredictor::create_untrained(con
 }
 
 PredictionResult TransformerPredictor::predict(const PredictionScene& scene, const std::vector<PlanPath>& plans) const {
-  PredictionResult result;
-  if (plans.empty()) {
-    result.status = PredictionStatus::kInvalidInput;
-    result.message = "no candidate plans";
-    return result;
+  return predict_many({scene}, plans).front();
+}
+
+std::vector<PredictionResult> TransformerPredictor::predict_many(const std::vector<PredictionScene>& scenes,
+                                                                 const std::vector<PlanPath>& plans) const {
+  std::vector<PredictionResult> results(scenes.size());
+  if (scenes.empty()) {
+    return results;
   }
-  if (!scene_finite(scene)) {
-    result.status = PredictionStatus::kInvalidInput;
-    result.message = "scene contains NaN or Inf";
-    return result;
+  if (plans.empty() || !plans_finite(plans)) {
+    const auto why = plans.empty() ? "no candidate plans" : "a plan contains NaN or Inf";
+    std::fill(results.begin(), results.end(), failure(PredictionStatus::kInvalidInput, why));
+    return results;
   }
-  for (const auto& plan : plans) {
-    for (const auto& p : plan) {
-      if (!std::isfinite(p.s_m) || !std::isfinite(p.d_m)) {
-        result.status = PredictionStatus::kInvalidInput;
-        result.message = "a plan contains NaN or Inf";
-        return result;
-      }
+  // Scenes with non-finite inputs get their own failure; the others go into one batch.
+  std::vector<std::size_t> batch_members;
+  for (std::size_t m = 0; m < scenes.size(); ++m) {
+    if (scene_finite(scenes[m])) {
+      batch_members.push_back(m);
+    } else {
+      results[m] = failure(PredictionStatus::kInvalidInput, "scene contains NaN or Inf");
     }
+  }
+  if (batch_members.empty()) {
+    return results;
   }
   try {
     c10::InferenceMode guard;
     auto& model = impl_->loaded.model;
-    const Batch batch = batch_from_scene(scene, plans);
-    const auto k = batch.plan.size(0);
-    // The encoder sees only the scene: run it once and share h0 and eps across the K plans.
+    const auto m_count = static_cast<std::int64_t>(batch_members.size());
+    const auto k = static_cast<std::int64_t>(plans.size());
+    // One record per scene (the encoder's input), then every scene against every plan (M × K decoder rows).
+    std::vector<float> records(static_cast<std::size_t>(m_count) * layout::kRecordFloats, 0.0f);
+    for (std::int64_t i = 0; i < m_count; ++i) {
+      write_record(scenes[batch_members[i]], PlanPath{}, PredictedPath{}, {0, 0, 0, 0},
+                   records.data() + i * layout::kRecordFloats);
+    }
+    Batch batch = batch_from_records(torch::from_blob(records.data(), {m_count, layout::kRecordFloats}));
     Encoding enc = model->encode(batch);
-    enc.h0 = enc.h0.expand({k, -1});
-    enc.eps = enc.eps.expand({k, -1});
-    auto now = batch.target_history.select(1, kHistoryPoints - 1).narrow(1, 0, 2).expand({k, -1});
-    return to_result(model->decode(enc, now, batch.plan), impl_->loaded.metadata.step_covariance);
+    enc.h0 = enc.h0.repeat_interleave(k, 0);
+    enc.eps = enc.eps.repeat_interleave(k, 0);
+    auto now = batch.target_history.select(1, kHistoryPoints - 1).narrow(1, 0, 2).repeat_interleave(k, 0);
+    const Batch plan_batch = batch_from_scene(scenes[batch_members.front()], plans);
+    const auto plan = plan_batch.plan.repeat({m_count, 1, 1});
+    const torch::Tensor out = model->decode(enc, now, plan);
+    for (std::int64_t i = 0; i < m_count; ++i) {
+      results[batch_members[i]] = to_result(out, i * k, k, impl_->step_uncertainty);
+    }
   } catch (const std::exception& e) {
-    result.status = PredictionStatus::kModelError;
-    result.message = e.what();
-    return result;
+    for (std::size_t m : batch_members) {
+      results[m] = failure(PredictionStatus::kModelError, e.what());
+    }
   }
+  return results;
 }
 
 PredictionResult TransformerPredictor::predict_records(const Dataset& data, std::int64_t first,
@@ -127,7 +165,7 @@ PredictionResult TransformerPredictor::predict_records(const Dataset& data, std:
   try {
     c10::InferenceMode guard;
     auto records = torch::from_blob(const_cast<float*>(data.record(first)), {count, layout::kRecordFloats});
-    return to_result(impl_->loaded.model->forward(batch_from_records(records)), impl_->loaded.metadata.step_covariance);
+    return to_result(impl_->loaded.model->forward(batch_from_records(records)), 0, count, impl_->step_uncertainty);
   } catch (const std::exception& e) {
     result.status = PredictionStatus::kModelError;
     result.message = e.what();
@@ -137,6 +175,16 @@ PredictionResult TransformerPredictor::predict_records(const Dataset& data, std:
 
 void TransformerPredictor::save(const std::filesystem::path& path) const {
   save_model_file(path, impl_->loaded.model, impl_->loaded.metadata);
+}
+
+void TransformerPredictor::set_step_uncertainty(std::vector<StepUncertainty> steps) {
+  impl_->step_uncertainty = std::move(steps);
+}
+
+bool TransformerPredictor::has_uncertainty() const { return !impl_->step_uncertainty.empty(); }
+
+const std::vector<Covariance2>& TransformerPredictor::validation_covariance() const {
+  return impl_->loaded.metadata.step_covariance;
 }
 
 const PredictorConfig& TransformerPredictor::config() const { return impl_->loaded.metadata.config; }

@@ -1,1 +1,1 @@
-iaplan_library(uq SOURCES ellipse.cpp DEPS iaplan::common)
+iaplan_library(uq SOURCES ellipse.cpp calibration.cpp DEPS iaplan::common PRIVATE_DEPS nlohmann_json::nlohmann_json)

@@ -156,7 +156,15 @@ double chi_square_2dof(double confidence) {
 }
 
 Ellipse ellipse_from_covariance(const Covariance2& cov, double confidence, Vec2 centre) {
-  const double f = chi_square_2dof(confidence);
+  return ellipse_from_radius(cov, std::sqrt(chi_square_2dof(confidence)), centre);
+}
+
+Ellipse ellipse_from_uncertainty(const StepUncertainty& u, Vec2 predicted) {
+  return ellipse_from_radius(u.covariance, u.radius, {predicted.x + u.bias.s_m, predicted.y + u.bias.d_m});
+}
+
+Ellipse ellipse_from_radius(const Covariance2& cov, double radius, Vec2 centre) {
+  const double f = radius * radius;
   const double mean = 0.5 * (cov.ss + cov.dd);
   const double half_diff = 0.5 * (cov.ss - cov.dd);
   const double root = std::hypot(half_diff, cov.sd);

@@ -26,7 +26,8 @@ PredictionScene hdv_scene(double s_now, double d, double vs) {
 
 TEST(ClosedLoop, PlannerAndMpcOvertakeSlowLeader) {
   const vehicle::VehicleParams veh;
-  const plan::PlannerConfig pcfg;
+  plan::PlannerConfig pcfg;
+  pcfg.use_uncertainty = false;
   control::MpcConfig mcfg;
   mcfg.deadline_s = 5.0;
   control::MpcController mpc(mcfg, veh);

@@ -1,11 +1,13 @@
 #include "iaplan/plan/constant_velocity_predictor.hpp"
 #include "iaplan/plan/planner.hpp"
+#include "iaplan/uq/calibration.hpp"
 
 #include "iaplan/common/error.hpp"
 #include "iaplan/config/reader.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace iaplan::plan {
@@ -43,13 +45,21 @@ int count_kind(const PlannerResult& r, CandidateKind kind) {
   return n;
 }
 
+// The tests with the bare constant-velocity predictor (no error regions) plan without the uncertainty
+// constraint; with it, such a predictor is a configuration error (tested below).
+PlannerConfig no_uncertainty() {
+  PlannerConfig cfg;
+  cfg.use_uncertainty = false;
+  return cfg;
+}
+
 const ReferenceLine& straight() {
   static const ReferenceLine line = ReferenceLine::straight({0.0, 0.0}, 0.0, 2000.0);
   return line;
 }
 
 TEST(Planner, GeneratesTheCandidateGrid) {
-  const PlannerConfig cfg;  // 5 speeds, delays {0, 1}, one lateral time
+  const PlannerConfig cfg = no_uncertainty();  // 5 speeds, delays {0, 1}, one lateral time
   const ConstantVelocityPredictor cv;
   const PlannerResult r = plan_cycle(base_input(), cv, straight(), cfg, vehicle::VehicleParams{});
   EXPECT_EQ(count_kind(r, CandidateKind::kLaneKeep), 5);
@@ -72,7 +82,7 @@ TEST(Planner, GeneratesTheCandidateGrid) {
 TEST(Planner, NoHdvPrefersLaneKeepingAtConstantSpeed) {
   // Without traffic the safety indicator is zero for all; keeping the lane at the current speed has zero
   // side slip and heading change, so it is the ideal point.
-  const PlannerConfig cfg;
+  const PlannerConfig cfg = no_uncertainty();
   const ConstantVelocityPredictor cv;
   const PlannerResult r = plan_cycle(base_input(), cv, straight(), cfg, vehicle::VehicleParams{});
   const Candidate& c = r.candidates[r.chosen];
@@ -93,6 +103,7 @@ TEST(Planner, SlowLeaderMakesLaneChangeTheChoice) {
   PlannerInput in = base_input();
   in.hdvs.push_back({scene_with_hdv(30.0, 0.5 * kLane, 12.0)});  // slow car ahead in the AV's lane
   PlannerConfig cfg;
+  cfg.use_uncertainty = false;
   const ConstantVelocityPredictor cv;
   const PlannerResult r = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
   EXPECT_EQ(r.status, PlannerStatus::kOk);
@@ -110,6 +121,7 @@ TEST(Planner, NegligibleRiskDoesNotDominateRanking) {
   in.desired_speed_mps = 30.0;
   in.hdvs.push_back({scene_with_hdv(100.0, 0.5 * kLane, 20.0)});
   PlannerConfig cfg;
+  cfg.use_uncertainty = false;
   cfg.weight_efficiency = 0.5;
   const ConstantVelocityPredictor cv;
   const PlannerResult floored = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
@@ -121,7 +133,7 @@ TEST(Planner, NegligibleRiskDoesNotDominateRanking) {
 }
 
 TEST(Planner, AggressiveCandidateRejectedForSideSlip) {
-  PlannerConfig cfg;
+  PlannerConfig cfg = no_uncertainty();
   cfg.lane_change_times_s = {1.0};  // 3.5 m in 1 s at 10 m/s: path curvature ≈ 0.2 1/m
   cfg.start_delays_s = {0.0};
   cfg.target_speed_offsets_mps = {0.0};
@@ -148,7 +160,8 @@ TEST(Planner, ErrorEllipseRejectsCandidateOnlyWithUncertainty) {
   PlannerConfig cfg;
   cfg.target_speed_offsets_mps = {0.0};
   cfg.start_delays_s = {0.0};
-  const ConstantVelocityPredictor uncertain(std::vector<Covariance2>(kHorizonPoints, Covariance2{9.0, 0.0, 0.04}));
+  const ConstantVelocityPredictor uncertain(
+      uq::gaussian_regions(std::vector<Covariance2>(kHorizonPoints, Covariance2{9.0, 0.0, 0.04}), 0.95));
   cfg.use_uncertainty = false;
   const PlannerResult without = plan_cycle(in, uncertain, straight(), cfg, vehicle::VehicleParams{});
   ASSERT_EQ(without.candidates[1].kind, CandidateKind::kLaneChange);
@@ -172,7 +185,7 @@ TEST(Planner, MirroredScenarioGivesMirroredChoice) {
   right.target_lane_centres_d_m = {-left.target_lane_centres_d_m[0]};
   right.hdvs[0].scene = scene_with_hdv(30.0, -0.5 * kLane, 12.0);
   right.hdvs[1].scene = scene_with_hdv(-25.0, -1.5 * kLane, 24.0, -0.1);
-  const PlannerConfig cfg;
+  const PlannerConfig cfg = no_uncertainty();
   const ConstantVelocityPredictor cv;
   const PlannerResult a = plan_cycle(left, cv, straight(), cfg, vehicle::VehicleParams{});
   const PlannerResult b = plan_cycle(right, cv, straight(), cfg, vehicle::VehicleParams{});
@@ -193,7 +206,7 @@ TEST(Planner, BrakingFallbackWhenNothingIsFeasible) {
   PlannerInput in = base_input();
   in.hdvs.push_back({scene_with_hdv(8.0, 0.5 * kLane, 10.0)});
   in.hdvs.push_back({scene_with_hdv(0.0, 1.5 * kLane, 20.0)});
-  const PlannerConfig cfg;
+  const PlannerConfig cfg = no_uncertainty();
   const ConstantVelocityPredictor cv;
   const PlannerResult r = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
   EXPECT_EQ(r.status, PlannerStatus::kFallbackBraking);
@@ -216,6 +229,7 @@ class FailingPredictor final : public HdvPredictor {
     return r;
   }
   std::string name() const override { return "failing"; }
+  bool has_uncertainty() const override { return false; }
 };
 
 TEST(Planner, PredictionFailureBrakes) {
@@ -232,7 +246,7 @@ TEST(Planner, InvalidInputBrakes) {
   PlannerInput in = base_input();
   in.av.vs_mps = std::nan("");
   const ConstantVelocityPredictor cv;
-  const PlannerResult r = plan_cycle(in, cv, straight(), PlannerConfig{}, vehicle::VehicleParams{});
+  const PlannerResult r = plan_cycle(in, cv, straight(), no_uncertainty(), vehicle::VehicleParams{});
   EXPECT_EQ(r.status, PlannerStatus::kInvalidInput);
   ASSERT_EQ(r.reference.size(), 51u);
   for (const ReferencePoint& p : r.reference) {
@@ -251,12 +265,144 @@ TEST(Planner, ReferenceFollowsCurvedRoad) {
   PlannerInput in = base_input();
   in.target_lane_centres_d_m.clear();
   const ConstantVelocityPredictor cv;
-  const PlannerResult r = plan_cycle(in, cv, arc, PlannerConfig{}, vehicle::VehicleParams{});
+  const PlannerResult r = plan_cycle(in, cv, arc, no_uncertainty(), vehicle::VehicleParams{});
   for (const ReferencePoint& p : r.reference) {
     EXPECT_NEAR(std::hypot(p.x_m, p.y_m - radius), radius - 1.75, 0.01);
   }
   // Lane keeping on the arc has the steady-state side slip of curvature 1/(R − d).
   EXPECT_GT(r.candidates[r.chosen].max_abs_side_slip_rad, 0.0);
+}
+
+/// A what-if predictor whose answer depends on the plan: the HDV (20 m ahead in the target lane at the AV's
+/// speed) brakes hard into the AV's path for plans that end in the target lane, and keeps its speed for the
+/// others. Only the lane changes may be rejected, and every one of them must be.
+class CutInResponsePredictor final : public HdvPredictor {
+ public:
+  PredictionResult predict(const PredictionScene& scene, const std::vector<PlanPath>& plans) const override {
+    PredictionResult r;
+    const RoadState& now = scene.hdv_history[kHistoryPoints - 1];
+    for (const PlanPath& plan : plans) {
+      const bool changes_lane = plan.back().d_m > kLane;
+      PredictedPath path;
+      for (int k = 0; k < kHorizonPoints; ++k) {
+        const double t = (k + 1) * kPredictorStep_s;
+        const double braking = changes_lane ? 0.5 * 3.0 * t * t : 0.0;
+        path[k] = {now.s_m + now.vs_mps * t - braking, now.d_m};
+      }
+      r.hdv.push_back(path);
+    }
+    ++calls_;
+    return r;
+  }
+  std::string name() const override { return "cut_in_response"; }
+  bool has_uncertainty() const override { return false; }
+  mutable int calls_ = 0;
+};
+
+TEST(Planner, PlanDependentPredictionRejectsExactlyTheCandidatesItEndangers) {
+  PlannerInput in = base_input();
+  in.hdvs.push_back({scene_with_hdv(20.0, 1.5 * kLane, 20.0)});
+  PlannerConfig cfg = no_uncertainty();
+  cfg.target_speed_offsets_mps = {0.0};  // same speed as the HDV: only its braking can close the gap
+  const CutInResponsePredictor predictor;
+  const PlannerResult r = plan_cycle(in, predictor, straight(), cfg, vehicle::VehicleParams{});
+  int lane_changes = 0;
+  for (const Candidate& c : r.candidates) {
+    if (c.kind == CandidateKind::kLaneChange) {
+      ++lane_changes;
+      EXPECT_EQ(c.rejection, RejectionReason::kSafetyDistance) << "delay " << c.start_delay_s;
+    } else if (c.kind == CandidateKind::kLaneKeep) {
+      EXPECT_TRUE(c.feasible());
+    }
+  }
+  EXPECT_GT(lane_changes, 0);
+  EXPECT_EQ(r.candidates[r.chosen].kind, CandidateKind::kLaneKeep);
+  // With the same predictor the constant answer (no braking) leaves the lane changes feasible.
+  const ConstantVelocityPredictor cv;
+  const PlannerResult calm = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+  EXPECT_TRUE(std::any_of(calm.candidates.begin(), calm.candidates.end(),
+                          [](const Candidate& c) { return c.kind == CandidateKind::kLaneChange && c.feasible(); }));
+}
+
+/// Counts the scenes it is asked about and fails for HDVs whose current d is above `fail_above_d`.
+class SelectiveFailingPredictor final : public HdvPredictor {
+ public:
+  explicit SelectiveFailingPredictor(double fail_above_d) : fail_above_d_(fail_above_d) {}
+  PredictionResult predict(const PredictionScene& scene, const std::vector<PlanPath>& plans) const override {
+    ++scenes_seen_;
+    if (scene.hdv_history[kHistoryPoints - 1].d_m > fail_above_d_) {
+      PredictionResult r;
+      r.status = PredictionStatus::kNonFinite;
+      r.message = "NaN in output";
+      return r;
+    }
+    return ConstantVelocityPredictor{}.predict(scene, plans);
+  }
+  std::vector<PredictionResult> predict_many(const std::vector<PredictionScene>& scenes,
+                                             const std::vector<PlanPath>& plans) const override {
+    ++batches_;
+    return HdvPredictor::predict_many(scenes, plans);
+  }
+  std::string name() const override { return "selective"; }
+  bool has_uncertainty() const override { return false; }
+  mutable int scenes_seen_ = 0;
+  mutable int batches_ = 0;
+
+ private:
+  double fail_above_d_;
+};
+
+TEST(Planner, InteractiveHdvsInOneBatchAndAFailedOneFallsBackToConstantVelocity) {
+  PlannerInput in = base_input();
+  in.hdvs.push_back({scene_with_hdv(30.0, 0.5 * kLane, 12.0), 4.5, 1.8, true, "slow"});
+  in.hdvs.push_back({scene_with_hdv(-40.0, 1.5 * kLane, 20.0), 4.5, 1.8, true, "behind"});
+  in.hdvs.push_back({scene_with_hdv(150.0, 0.5 * kLane, 20.0), 4.5, 1.8, false, "far"});
+  const SelectiveFailingPredictor interactive(kLane);  // fails for the HDV in lane 1
+  const ConstantVelocityPredictor fallback;
+  const PlannerResult r =
+      plan_cycle(in, PlannerPredictors{interactive, fallback}, straight(), no_uncertainty(), vehicle::VehicleParams{});
+  EXPECT_EQ(interactive.batches_, 1);      // one batched call
+  EXPECT_EQ(interactive.scenes_seen_, 2);  // the two interactive HDVs only
+  EXPECT_EQ(r.prediction_fallbacks, 1);
+  EXPECT_NE(r.message.find("HDV behind: selective failed (non_finite"), std::string::npos) << r.message;
+  EXPECT_EQ(r.status, PlannerStatus::kOk);  // planning goes on with constant velocity for that HDV
+  ASSERT_EQ(r.predictions.size(), 3u);
+  EXPECT_TRUE(r.predictions[1].ok());
+  EXPECT_EQ(r.candidates[r.chosen].kind, CandidateKind::kLaneChange);
+}
+
+TEST(Planner, UncertaintyWithoutErrorRegionsIsAnError) {
+  PlannerInput in = base_input();
+  in.hdvs.push_back({scene_with_hdv(30.0, 0.5 * kLane, 12.0), 4.5, 1.8, true, "h"});
+  PlannerConfig cfg;
+  cfg.use_uncertainty = true;
+  const ConstantVelocityPredictor bare;
+  const PlannerResult r = plan_cycle(in, bare, straight(), cfg, vehicle::VehicleParams{});
+  EXPECT_EQ(r.status, PlannerStatus::kPredictionFailed);
+  EXPECT_NE(r.message.find("use_uncertainty"), std::string::npos) << r.message;
+  EXPECT_EQ(r.candidates[r.chosen].kind, CandidateKind::kBraking);
+}
+
+TEST(Planner, CalibratedBiasShiftsTheRegion) {
+  // The HDV 16 m ahead in the target lane (11.5 m between the boxes at the end of the lane change). A region
+  // biased 10 m backwards (the HDV tends to fall behind its constant-velocity prediction) rejects the lane
+  // change that the unbiased region of the same size (2 m along s) allows.
+  PlannerInput in = base_input();
+  in.hdvs.push_back({scene_with_hdv(16.0, 1.5 * kLane, 20.0)});
+  PlannerConfig cfg;
+  cfg.target_speed_offsets_mps = {0.0};
+  cfg.start_delays_s = {0.0};
+  std::vector<StepUncertainty> regions(kHorizonPoints, StepUncertainty{{1.0, 0.0, 0.04}, 2.0, {0.0, 0.0}});
+  const ConstantVelocityPredictor unbiased(regions);
+  for (auto& u : regions) {
+    u.bias = {-10.0, 0.0};
+  }
+  const ConstantVelocityPredictor biased(regions);
+  const PlannerResult a = plan_cycle(in, unbiased, straight(), cfg, vehicle::VehicleParams{});
+  const PlannerResult b = plan_cycle(in, biased, straight(), cfg, vehicle::VehicleParams{});
+  ASSERT_EQ(a.candidates[1].kind, CandidateKind::kLaneChange);
+  EXPECT_TRUE(a.candidates[1].feasible()) << a.candidates[1].min_distance_margin_m;
+  EXPECT_EQ(b.candidates[1].rejection, RejectionReason::kSafetyDistance);
 }
 
 TEST(Planner, ConfigLoadNamesBadKeys) {

@@ -103,10 +103,10 @@ TEST(Training, SameSeedSameModelDifferentSeedDifferentModel) {
   EXPECT_EQ(provenance["seed"], 9);
   EXPECT_EQ(provenance["validation_episodes"], 1);
   // Per-step covariance from the validation errors: positive variances growing over the horizon.
-  const auto r = qa->predict(scene_of(data, 0), {ego_future_of(data, 0)});
-  ASSERT_EQ(r.step_covariance.size(), static_cast<std::size_t>(kHorizonPoints));
-  EXPECT_GT(r.step_covariance[0].ss, 0.0);
-  EXPECT_GT(r.step_covariance[24].ss, r.step_covariance[0].ss);
+  const auto& cov = qa->validation_covariance();
+  ASSERT_EQ(cov.size(), static_cast<std::size_t>(kHorizonPoints));
+  EXPECT_GT(cov[0].ss, 0.0);
+  EXPECT_GT(cov[24].ss, cov[0].ss);
   for (const auto& p : {a, b, c}) fs::remove(p);
 }
 

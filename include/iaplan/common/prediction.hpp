@@ -66,6 +66,17 @@ struct Covariance2 {
   double dd = 0.0;
 };
 
+/// The calibrated error region of one horizon step (DESIGN.md §7): the points x with
+/// (x − p − bias)ᵀ covariance⁻¹ (x − p − bias) ≤ radius², p the predicted position. For a Gaussian error
+/// with covariance Σ and zero mean, radius = √χ²₂(confidence) gives the paper's ellipse (Eq. 7); a
+/// split-conformal calibration (uq/calibration.hpp) chooses radius so that the stated share of calibration
+/// errors falls inside.
+struct StepUncertainty {
+  Covariance2 covariance;  ///< error covariance in (s, d) [m²]
+  double radius = 0.0;     ///< Mahalanobis radius of the region [-]
+  RoadPoint2 bias;         ///< mean error, truth − prediction [m]
+};
+
 enum class PredictionStatus {
   kOk,
   kInvalidInput,  ///< the request itself was malformed (e.g. no plans)
@@ -75,13 +86,13 @@ enum class PredictionStatus {
 
 const char* to_string(PredictionStatus status);
 
-/// K predicted HDV trajectories, one per candidate plan, in the order of the plans. `step_covariance` is
-/// either empty (no uncertainty model) or holds one error covariance per horizon step, shared by all K.
+/// K predicted HDV trajectories, one per candidate plan, in the order of the plans. `step_uncertainty` is
+/// either empty (no uncertainty model) or holds one error region per horizon step, shared by all K.
 struct PredictionResult {
   PredictionStatus status = PredictionStatus::kOk;
   std::string message;
   std::vector<PredictedPath> hdv;
-  std::vector<Covariance2> step_covariance;
+  std::vector<StepUncertainty> step_uncertainty;
 
   bool ok() const { return status == PredictionStatus::kOk; }
 };
@@ -93,7 +104,13 @@ class HdvPredictor {
  public:
   virtual ~HdvPredictor() = default;
   virtual PredictionResult predict(const PredictionScene& scene, const std::vector<PlanPath>& plans) const = 0;
+  /// Every scene's HDV against the same K plans: one result per scene, in order. The default calls
+  /// predict() per scene; the learned predictor runs all M × K in one batch.
+  virtual std::vector<PredictionResult> predict_many(const std::vector<PredictionScene>& scenes,
+                                                     const std::vector<PlanPath>& plans) const;
   virtual std::string name() const = 0;
+  /// Whether results carry step_uncertainty (a calibration is attached).
+  virtual bool has_uncertainty() const = 0;
 };
 
 }  // namespace iaplan

@@ -9,19 +9,20 @@
 namespace iaplan::plan {
 
 /// Predicts that the HDV keeps its current velocity (s and d rates of the last history sample), whatever the
-/// AV plans. Optionally reports a fixed per-step error covariance (e.g. a calibrated one) so the planner's
-/// uncertainty constraint can be exercised without the learned model.
+/// AV plans. Optionally reports fixed per-step error regions (its own calibration, `iaplan calibrate --model
+/// cv`) for the planner's uncertainty constraint.
 class ConstantVelocityPredictor final : public HdvPredictor {
  public:
-  /// `step_covariance` empty (no uncertainty) or kHorizonPoints entries.
-  explicit ConstantVelocityPredictor(std::vector<Covariance2> step_covariance = {});
+  /// `step_uncertainty` empty (no uncertainty) or kHorizonPoints entries.
+  explicit ConstantVelocityPredictor(std::vector<StepUncertainty> step_uncertainty = {});
 
   /// kInvalidInput if there are no plans, the HDV's current sample is not valid, or it is non-finite.
   PredictionResult predict(const PredictionScene& scene, const std::vector<PlanPath>& plans) const override;
   std::string name() const override { return "constant_velocity"; }
+  bool has_uncertainty() const override { return !step_uncertainty_.empty(); }
 
  private:
-  std::vector<Covariance2> step_covariance_;
+  std::vector<StepUncertainty> step_uncertainty_;
 };
 
 }  // namespace iaplan::plan

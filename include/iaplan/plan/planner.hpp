@@ -33,11 +33,12 @@ struct PlannerConfig {
   double max_jerk_mps3 = 2.0;                                     ///< G_max of the speed profiles
   double braking_decel_mps2 = 4.0;                                ///< braking fallback deceleration
   double braking_jerk_mps3 = 8.0;                                 ///< braking fallback jerk
-  double reference_step_s = 0.1;         ///< MPC reference sampling; must divide the predictor step 0.2 s
-  double side_slip_coefficient = 0.02;   ///< c in |β| ≤ |atan(c μ g)| (paper: 0.02)
-  double safe_distance_m = 1.0;          ///< S_saf: clearance between the vehicle boxes beyond L_ell
-  bool use_uncertainty = true;           ///< false: L_ell = 0 and O_saf uses the predicted centre
-  double ellipse_confidence = 0.95;      ///< confidence of the error ellipses (χ²₂ quantile)
+  double reference_step_s = 0.1;        ///< MPC reference sampling; must divide the predictor step 0.2 s
+  double side_slip_coefficient = 0.02;  ///< c in |β| ≤ |atan(c μ g)| (paper: 0.02)
+  double safe_distance_m = 1.0;         ///< S_saf: clearance between the vehicle boxes beyond L_ell
+  /// false: L_ell = 0 and O_saf uses the predicted centre. true: every prediction must carry its calibrated
+  /// error regions (StepUncertainty); one that does not is a failed prediction.
+  bool use_uncertainty = true;
   double zeta_longitudinal_1pm2 = 0.01;  ///< ζ1 of O_saf
   double zeta_lateral_1pm2 = 0.5;        ///< ζ2 of O_saf
   double weight_safety = 0.5;            ///< TOPSIS weight of O_saf
@@ -60,6 +61,17 @@ struct HdvInput {
   PredictionScene scene;
   double length_m = 4.5;
   double width_m = 1.8;
+  /// Predicted by the interactive predictor (within its interaction range); false: by the fallback.
+  bool interactive = true;
+  std::string id;  ///< for messages
+};
+
+/// The predictors of a planning cycle: `interactive` (the learned what-if model) for the HDVs marked
+/// interactive, `fallback` (constant velocity) for the others and for any HDV whose interactive prediction
+/// failed or was not finite.
+struct PlannerPredictors {
+  const HdvPredictor& interactive;
+  const HdvPredictor& fallback;
 };
 
 /// Planner input, in the predictor frame (AV at s = 0 now).
@@ -140,13 +152,22 @@ struct PlannerResult {
   int chosen = -1;
   int feasible_count = 0;                                     ///< feasible regular (non-braking) candidates
   std::array<int, kRejectionReasonCount> rejection_counts{};  ///< indexed by RejectionReason
-  std::vector<PredictionResult> predictions;                  ///< one per HDV
-  std::vector<ReferencePoint> reference;                      ///< chosen candidate, t = 0 … 5 s at reference_step_s
+  std::vector<PredictionResult> predictions;                  ///< one per HDV (after any fallback)
+  /// HDVs whose interactive prediction failed and were predicted by the fallback instead (each counted
+  /// once per cycle; the reasons are in `message`).
+  int prediction_fallbacks = 0;
+  std::vector<ReferencePoint> reference;  ///< chosen candidate, t = 0 … 5 s at reference_step_s
 };
 
 /// One planning cycle (see the file comment). Deterministic in its inputs; never throws for run-time
-/// failures: a failed prediction or invalid input gives the braking candidate with the matching status.
-/// Preconditions: `config` valid (as after load()); the ReferenceLine covers the origin.
+/// failures: an interactive prediction that fails falls back to the fallback predictor for that HDV; a
+/// fallback prediction that fails, a missing error region with use_uncertainty, or invalid input gives the
+/// braking candidate with the matching status. Preconditions: `config` valid (as after load()); the
+/// ReferenceLine covers the origin.
+PlannerResult plan_cycle(const PlannerInput& input, const PlannerPredictors& predictors,
+                         const ReferenceLine& reference_line, const PlannerConfig& config,
+                         const vehicle::VehicleParams& vehicle);
+/// The same with one predictor for every HDV (also as its own fallback).
 PlannerResult plan_cycle(const PlannerInput& input, const HdvPredictor& predictor, const ReferenceLine& reference_line,
                          const PlannerConfig& config, const vehicle::VehicleParams& vehicle);
 

@@ -28,9 +28,18 @@ class TransformerPredictor final : public HdvPredictor {
   /// The HDV's response to each of the K plans, predicted in one batched pass (the encoder runs once per
   /// scene, the decoder over K). Positions in the predictor frame [m]. Returns kInvalidInput for no plans or
   /// non-finite inputs, kNonFinite if the network output is not finite, kModelError if torch raised; never
-  /// throws. `step_covariance` is the per-step validation error covariance stored with the model, if any.
+  /// throws. `step_uncertainty` is the attached calibration's (empty without one).
   PredictionResult predict(const PredictionScene& scene, const std::vector<PlanPath>& plans) const override;
+  /// M scenes × K plans in one batch: the encoder over M, the decoder over M·K. A scene with non-finite
+  /// input fails alone (kInvalidInput); the others are unaffected.
+  std::vector<PredictionResult> predict_many(const std::vector<PredictionScene>& scenes,
+                                             const std::vector<PlanPath>& plans) const override;
   std::string name() const override { return name_; }
+  /// Whether a calibration is attached.
+  bool has_uncertainty() const override;
+  /// Attaches calibrated error regions (kHorizonPoints entries; the caller checks that they belong to this
+  /// model, see pipeline::load_predictor).
+  void set_step_uncertainty(std::vector<StepUncertainty> steps);
 
   /// Predictions for `count` dataset records from `first`, each with its own ego future as the plan
   /// (evaluation). Same status rules as predict().
@@ -40,6 +49,9 @@ class TransformerPredictor final : public HdvPredictor {
   void save(const std::filesystem::path& path) const;
 
   const PredictorConfig& config() const;
+  /// The per-step error covariance of the validation split stored with the model at training time (the
+  /// split early stopping used, so not a calibration; empty for untrained models).
+  const std::vector<Covariance2>& validation_covariance() const;
   /// Provenance JSON stored at training time ("{}" for untrained models).
   const std::string& training_json() const;
 

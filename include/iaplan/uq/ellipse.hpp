@@ -33,6 +33,13 @@ double chi_square_2dof(double confidence);
 /// positive semi-definite only up to rounding) are clamped to zero.
 Ellipse ellipse_from_covariance(const Covariance2& cov, double confidence, Vec2 centre = {});
 
+/// The ellipse {x : (x − centre)ᵀ cov⁻¹ (x − centre) ≤ radius²}: semi-axes radius·√η (Eq. 7 with F = radius²).
+Ellipse ellipse_from_radius(const Covariance2& cov, double radius, Vec2 centre = {});
+
+/// The calibrated region of one horizon step around the predicted position `predicted` (road frame):
+/// centre predicted + bias, semi-axes radius·√η (see StepUncertainty).
+Ellipse ellipse_from_uncertainty(const StepUncertainty& u, Vec2 predicted);
+
 /// Whether p lies inside the ellipse or on its boundary (a degenerate ellipse contains its segment/point).
 bool contains(const Ellipse& e, Vec2 p);
 
