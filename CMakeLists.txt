@@ -18,7 +18,7 @@ include(IaplanHelpers)
 
 # One library per pipeline stage (STYLE.md). A stage is added when its directory exists, so the layout
 # grows one issue at a time without editing this list.
-set(IAPLAN_STAGES common config vehicle uq plan control predict sim data)
+set(IAPLAN_STAGES common config vehicle uq plan control predict sim data pipeline)
 foreach(stage IN LISTS IAPLAN_STAGES)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/src/${stage}/CMakeLists.txt")
     add_subdirectory(src/${stage})

@@ -1,5 +1,7 @@
 #include "app/app_config.hpp"
 
+#include "iaplan/common/error.hpp"
+
 #include <filesystem>
 
 namespace iaplan::app {
@@ -10,15 +12,54 @@ AppConfig load_app_config(const std::string& path) {
   const std::string dir = path.empty() ? std::string() : std::filesystem::path(path).parent_path().string();
   auto root = doc.root();
   sim::load(root, out.sim, dir.empty() ? "." : dir);
+  root.read("policy", out.policy, {"scripted", "pipeline", "sumo_driver"});
+  pipeline::load(root.section("pipeline"), out.pipeline);
+  out.predictors = pipeline::load_predictor_files(root.section("predictors"), dir.empty() ? "." : dir);
   plan::load(root.section("planner"), out.planner);
   control::load(root.section("mpc"), out.mpc);
   control::load(root.section("tune_mpc"), out.tune_mpc);
   predict::read_predictor_config(root.section("predictor"), out.predictor);
   predict::read_training_config(root.section("training"), out.training);
+  if (out.policy == "pipeline" && out.predictors.count(out.pipeline.predictor) == 0) {
+    root.section("pipeline").error("predictor", "the name of an entry of predictors: (or cv)");
+  }
   doc.finish();
   out.source = doc.name();
   out.config_hash = doc.source_hash();
+  out.sim.metrics.safe_distance_m = out.planner.safe_distance_m;  // one S_saf for the planner and the metrics
+  set_policy(out, out.policy, out.source + ": policy");
   return out;
+}
+
+void set_policy(AppConfig& config, const std::string& policy, const std::string& what) {
+  if (policy != "scripted" && policy != "pipeline" && policy != "sumo_driver") {
+    throw InputError(what + ": '" + policy + "' is not a policy (scripted, pipeline, sumo_driver)");
+  }
+  if (policy == "pipeline" && config.predictors.count(config.pipeline.predictor) == 0) {
+    throw InputError(what + ": pipeline needs pipeline.predictor ('" + config.pipeline.predictor +
+                     "') to name an entry of predictors: in " + config.source);
+  }
+  config.policy = policy;
+  config.sim.encounter.av_driver = policy == "sumo_driver" ? "sumo" : "plant";
+}
+
+std::unique_ptr<sim::AvPolicy> make_policy(const AppConfig& config) {
+  if (config.policy != "pipeline" || config.sim.encounter.mode != "av_hdv") {
+    return nullptr;
+  }
+  const std::string& name = config.pipeline.predictor;
+  const auto interactive = config.predictors.find(name);
+  if (interactive == config.predictors.end()) {
+    throw InputError(config.source + ": pipeline.predictor '" + name + "' is not an entry of predictors:");
+  }
+  auto learned = pipeline::load_predictor(name, interactive->second, config.training.threads);
+  auto fallback = pipeline::load_predictor("cv", config.predictors.at("cv"));
+  try {
+    return std::make_unique<pipeline::PipelinePolicy>(config.pipeline, config.planner, config.mpc, config.sim.vehicle,
+                                                      learned, fallback);
+  } catch (const InputError& e) {
+    throw InputError(config.source + ": " + e.what());
+  }
 }
 
 }  // namespace iaplan::app

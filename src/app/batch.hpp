@@ -3,7 +3,11 @@
 // thread-safe), with progress on stderr and a manifest at the end.
 
 #include "app/app_config.hpp"
+#include "iaplan/sim/episode.hpp"
 
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -29,7 +33,19 @@ struct BatchSummary {
 /// Parses "i/N" (1 <= i <= N). Throws InputError naming the value otherwise.
 void parse_shard(const std::string& text, int& index, int& count);
 
-/// Runs the episodes of this shard (index % N == i − 1) and writes OUT/ (see data/run_output.hpp).
+/// The episode indices of shard i/N (index % N == i − 1) of `episodes`; all of them when count is 0.
+std::vector<int> shard_indices(int episodes, int shard_index, int shard_count);
+
+/// The manifest's summary of one episode.
+nlohmann::json summarize(const sim::EpisodeResult& result);
+
+/// Runs one episode with `policy` (null: the config's default for the mode) and writes its CSV, its
+/// prediction log (when the policy logged predictions) and its manifest part file under `out`. Never throws
+/// for an episode failure.
+sim::EpisodeResult run_and_write(const AppConfig& config, sim::AvPolicy* policy, int index,
+                                 const std::filesystem::path& out);
+
+/// Runs the episodes of this shard with the config's policy and writes OUT/ (see data/run_output.hpp).
 BatchSummary run_batch(const AppConfig& config, const BatchOptions& options);
 
 }  // namespace iaplan::app

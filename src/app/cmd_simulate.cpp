@@ -17,6 +17,7 @@ struct RunArgs {
   int episodes = 1;
   int jobs = 1;
   std::string shard;
+  std::string policy;
   bool overwrite = false;
   bool quiet = false;
 };
@@ -28,6 +29,9 @@ AppConfig config_from(const RunArgs& a) {
   }
   if (a.seed_given) {
     config.sim.seed = a.seed;
+  }
+  if (!a.policy.empty()) {
+    set_policy(config, a.policy, "--policy");
   }
   return config;
 }
@@ -44,6 +48,9 @@ void add_common(CLI::App* cmd, RunArgs& a) {
         a.seed_given = true;
       },
       "run seed (overrides the config's seed)");
+  cmd->add_option("--policy", a.policy,
+                  "who drives the AV: scripted, pipeline (predictor + TOPSIS + MPC) or sumo_driver "
+                  "(overrides the config's policy)");
   cmd->add_flag("--overwrite", a.overwrite, "replace an existing run in --out");
   cmd->add_flag("--quiet", a.quiet, "no progress output");
 }

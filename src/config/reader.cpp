@@ -5,6 +5,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -195,6 +196,47 @@ void Section::read(const std::string& key, std::string& value, const std::vector
     }
   }
   value = v;
+}
+
+void Section::read(const std::string& key, std::vector<std::string>& value, const std::vector<std::string>& allowed) {
+  if (!has(key)) {
+    return;
+  }
+  state_->used.insert(key);
+  const YAML::Node n = state_->node[key];
+  std::string expected = "a list of strings";
+  if (!allowed.empty()) {
+    expected += " from {";
+    for (std::size_t i = 0; i < allowed.size(); ++i) {
+      expected += (i > 0 ? ", " : "") + allowed[i];
+    }
+    expected += "}";
+  }
+  if (!n.IsSequence()) {
+    error(key, expected);
+    return;
+  }
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    if (!n[i].IsScalar() ||
+        (!allowed.empty() && std::find(allowed.begin(), allowed.end(), n[i].Scalar()) == allowed.end())) {
+      state_->errors->push_back(state_->file + line_of(n[i]) + ": key '" + path(key) + "[" + std::to_string(i) +
+                                "]': value '" + scalar_text(n[i]) + "': expected " + expected);
+      return;
+    }
+    out.push_back(n[i].Scalar());
+  }
+  value = std::move(out);
+}
+
+std::vector<std::string> Section::keys() const {
+  std::vector<std::string> out;
+  if (state_->node.IsMap()) {
+    for (const auto& kv : state_->node) {
+      out.push_back(kv.first.Scalar());
+    }
+  }
+  return out;
 }
 
 void Section::read(const std::string& key, std::vector<double>& value, Range range) {

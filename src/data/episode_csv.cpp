@@ -4,6 +4,8 @@
 #include "iaplan/common/files.hpp"
 
 #include <cerrno>
+#include <cmath>
+#include <limits>
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
@@ -13,19 +15,38 @@ namespace iaplan::data {
 const std::string& episode_csv_header() {
   static const std::string header =
       "time_s,vehicle_id,role,x_m,y_m,vx_mps,vy_mps,ax_mps2,heading_rad,yaw_rate_radps,lane_index,length_m,"
-      "width_m,selected_candidate,feasible_candidates,mpc_status,solve_time_s";
+      "width_m,selected_candidate,feasible_candidates,mpc_status,solve_time_s,candidates,closeness,rejected_side_slip,"
+      "rejected_safety_distance,rejected_no_prediction,planner_status,tracking_error_m,prediction_fallbacks";
   return header;
 }
 
+namespace {
+
+// A number with fixed precision, or an empty cell for NaN (not applicable).
+std::string optional_number(double v, const char* format) {
+  if (std::isnan(v)) {
+    return "";
+  }
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, v);
+  return buf;
+}
+
+}  // namespace
+
 std::string episode_csv(const std::vector<VehicleRecord>& rows) {
   std::string out = episode_csv_header() + "\n";
-  out.reserve(out.size() + rows.size() * 120);
-  char line[512];
+  out.reserve(out.size() + rows.size() * 140);
+  char line[768];
   for (const auto& r : rows) {
-    std::snprintf(line, sizeof line, "%.2f,%s,%s,%.4f,%.4f,%.4f,%.4f,%.4f,%.6f,%.6f,%d,%.2f,%.2f,%d,%d,%s,%.6f\n",
+    std::snprintf(line, sizeof line,
+                  "%.2f,%s,%s,%.4f,%.4f,%.4f,%.4f,%.4f,%.6f,%.6f,%d,%.2f,%.2f,%d,%d,%s,%.6f,%d,%s,%d,%d,%d,%s,%s,%d\n",
                   r.time_s, r.vehicle_id.c_str(), to_string(r.role), r.x_m, r.y_m, r.vx_mps, r.vy_mps, r.ax_mps2,
                   r.heading_rad, r.yaw_rate_radps, r.lane_index, r.length_m, r.width_m, r.selected_candidate,
-                  r.feasible_candidates, r.mpc_status.c_str(), r.solve_time_s);
+                  r.feasible_candidates, r.mpc_status.c_str(), r.solve_time_s, r.candidates,
+                  optional_number(r.closeness, "%.6f").c_str(), r.rejected_side_slip, r.rejected_safety_distance,
+                  r.rejected_no_prediction, r.planner_status.c_str(),
+                  optional_number(r.tracking_error_m, "%.4f").c_str(), r.prediction_fallbacks);
     out += line;
   }
   return out;
@@ -113,11 +134,25 @@ std::vector<VehicleRecord> read_episode_csv(const std::filesystem::path& path) {
     r.lane_index = static_cast<int>(number(10));
     r.length_m = number(11);
     r.width_m = number(12);
+    // Empty optional cells stand for "not applicable" (NaN).
+    auto optional = [&](std::size_t col) {
+      return cells[col].empty() ? std::numeric_limits<double>::quiet_NaN() : number(col);
+    };
     if (cells.size() >= 17) {
       r.selected_candidate = static_cast<int>(number(13));
       r.feasible_candidates = static_cast<int>(number(14));
       r.mpc_status = cells[15];
       r.solve_time_s = number(16);
+    }
+    if (cells.size() >= 25) {
+      r.candidates = static_cast<int>(number(17));
+      r.closeness = optional(18);
+      r.rejected_side_slip = static_cast<int>(number(19));
+      r.rejected_safety_distance = static_cast<int>(number(20));
+      r.rejected_no_prediction = static_cast<int>(number(21));
+      r.planner_status = cells[22];
+      r.tracking_error_m = optional(23);
+      r.prediction_fallbacks = static_cast<int>(number(24));
     }
     rows.push_back(std::move(r));
   }

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <sstream>
 
 namespace iaplan::plan {
@@ -141,6 +142,7 @@ bool predict_all(const PlannerInput& in, const std::vector<PlanPath>& plans, con
                  bool need_uncertainty, PlannerResult& result, std::string& why) {
   const std::size_t count = in.hdvs.size();
   result.predictions.assign(count, PredictionResult{});
+  result.prediction_source.assign(count, std::string());
   for (const bool interactive : {true, false}) {
     std::vector<std::size_t> members;
     std::vector<PredictionScene> scenes;
@@ -164,7 +166,10 @@ bool predict_all(const PlannerInput& in, const std::vector<PlanPath>& plans, con
                           predictor.name() + " failed (" + problem + "), " + predictors.fallback.name() + " used";
         ++result.prediction_fallbacks;
         answers[i] = predictors.fallback.predict(scenes[i], plans);
+        result.prediction_source[h] = predictors.fallback.name();
         problem.clear();
+      } else {
+        result.prediction_source[h] = predictor.name();
       }
       if (!problem.empty() || !prediction_usable(answers[i], plans.size(), need_uncertainty, problem)) {
         why = "HDV " + in.hdvs[h].id + ": " + problem;
@@ -437,18 +442,29 @@ PlannerResult plan_cycle(const PlannerInput& input, const PlannerPredictors& pre
     ++result.rejection_counts[static_cast<int>(c.rejection)];
   }
 
-  // 5. TOPSIS among the feasible regular candidates.
+  // 5. TOPSIS among the feasible regular candidates (with lane_change_priority: among the feasible lane
+  //    changes when there are any).
   std::vector<int> feasible;
-  std::vector<std::vector<double>> matrix;
   for (int i = 0; i < braking; ++i) {
-    const Candidate& c = result.candidates[i];
-    if (c.feasible()) {
+    if (result.candidates[i].feasible()) {
       feasible.push_back(i);
-      const double safety = c.indicators.safety < config.safety_negligible ? 0.0 : c.indicators.safety;
-      matrix.push_back({safety, c.indicators.stability, c.indicators.comfort, c.indicators.efficiency});
     }
   }
   result.feasible_count = static_cast<int>(feasible.size());
+  if (config.lane_change_priority) {
+    std::vector<int> changes;
+    std::copy_if(feasible.begin(), feasible.end(), std::back_inserter(changes),
+                 [&](int i) { return result.candidates[i].kind == CandidateKind::kLaneChange; });
+    if (!changes.empty()) {
+      feasible = changes;
+    }
+  }
+  std::vector<std::vector<double>> matrix;
+  for (int i : feasible) {
+    const Candidate& c = result.candidates[i];
+    const double safety = c.indicators.safety < config.safety_negligible ? 0.0 : c.indicators.safety;
+    matrix.push_back({safety, c.indicators.stability, c.indicators.comfort, c.indicators.efficiency});
+  }
   if (feasible.empty()) {
     result.status = PlannerStatus::kFallbackBraking;
     result.message += (result.message.empty() ? "" : "; ") + std::string("no feasible candidate; braking");
@@ -488,6 +504,7 @@ void load(config::Section section, PlannerConfig& c) {
   section.read("weight_comfort", c.weight_comfort, Range::non_negative());
   section.read("weight_efficiency", c.weight_efficiency, Range::non_negative());
   section.read("safety_negligible", c.safety_negligible, Range::non_negative());
+  section.read("lane_change_priority", c.lane_change_priority);
   if (c.lane_change_times_s.empty()) {
     section.error("lane_change_times_s", "a non-empty list of durations");
   }

@@ -31,16 +31,24 @@ AvObservation make_observation(const Snapshot& snap, const SumoWorld& world, con
   obs.lane_change_requested = snap.time_s >= spec.ego_trigger_s;
   obs.road = &road;
   obs.step_s = step_s;
+  const double origin = ego.frenet.s_m;
+  PredictionScene av_only;
+  fill_history(world.vehicle(kEgoId).history, origin, av_only.av_history, av_only.av_history_valid);
+  // The scene of one AV–HDV pair: both histories and the road along the HDV's lane (as in the data sets).
+  auto scene_with = [&](const OtherVehicle& other) {
+    PredictionScene scene = av_only;
+    fill_history(world.vehicle(other.id).history, origin, scene.hdv_history, scene.hdv_history_valid);
+    scene.road = road.samples(std::min(ego.frenet.s_m, other.frenet.s_m) - kRoadBehind_m, origin,
+                              road.lane_at(other.frenet.d_m));
+    return scene;
+  };
   for (const auto& [id, o] : snap.vehicles) {
     if (id != kEgoId) {
       obs.others.push_back(o);
+      obs.other_scenes.push_back(scene_with(o));
     }
   }
-  const double origin = ego.frenet.s_m;
-  fill_history(world.vehicle(kEgoId).history, origin, obs.scene.av_history, obs.scene.av_history_valid);
-  fill_history(world.vehicle(kTargetId).history, origin, obs.scene.hdv_history, obs.scene.hdv_history_valid);
-  obs.scene.road = road.samples(std::min(ego.frenet.s_m, target.frenet.s_m) - kRoadBehind_m, origin,
-                                road.lane_at(target.frenet.d_m));
+  obs.scene = scene_with(target);
   return obs;
 }
 

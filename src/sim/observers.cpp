@@ -22,18 +22,28 @@ void EpisodeLog::record(const Snapshot& snap, const std::map<std::string, Tracke
     r.width_m = o.width_m;
     r.ax_mps2 = o.accel_mps2;
     const auto last = last_heading_rad_.find(id);
-    if (av_mode_ && id == kEgoId) {
+    if (plant_av_ && id == kEgoId) {
       r.vx_mps = av.vx_mps;
       r.vy_mps = av.vy_mps;
       r.yaw_rate_radps = av.yaw_rate_radps;
-      r.selected_candidate = diagnostics.selected_candidate;
-      r.feasible_candidates = diagnostics.feasible_candidates;
-      r.mpc_status = diagnostics.mpc_status;
-      r.solve_time_s = diagnostics.solve_time_s;
     } else {
       r.vx_mps = o.speed_mps;
       r.yaw_rate_radps =
           last != last_heading_rad_.end() ? std::remainder(o.heading_rad - last->second, 2.0 * M_PI) / step_s_ : 0.0;
+    }
+    if (r.role == Role::kAv) {
+      r.selected_candidate = diagnostics.selected_candidate;
+      r.feasible_candidates = diagnostics.feasible_candidates;
+      r.mpc_status = diagnostics.mpc_status;
+      r.solve_time_s = diagnostics.solve_time_s;
+      r.candidates = diagnostics.candidates;
+      r.closeness = diagnostics.closeness;
+      r.rejected_side_slip = diagnostics.rejections[0];
+      r.rejected_safety_distance = diagnostics.rejections[1];
+      r.rejected_no_prediction = diagnostics.rejections[2];
+      r.planner_status = diagnostics.planner_status;
+      r.tracking_error_m = diagnostics.tracking_error_m;
+      r.prediction_fallbacks = diagnostics.replanned ? diagnostics.prediction_fallbacks : -1;
     }
     last_heading_rad_[id] = o.heading_rad;
     rows.push_back(r);
@@ -93,6 +103,7 @@ void update_lane_change_progress(const Snapshot& snap, const EpisodeSpec& spec, 
   if (!result.ego_lane_change_done && ego.lane_index == spec.ego_target_lane &&
       std::abs(ego.frenet.d_m - road.lanes[static_cast<std::size_t>(spec.ego_target_lane)].centre_d_m) < 0.5) {
     result.ego_lane_change_done = true;
+    result.ego_lane_change_time_s = snap.time_s;
   }
 }
 

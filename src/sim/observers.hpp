@@ -17,13 +17,14 @@ namespace iaplan::sim {
 /// change over the step; the AV's rows carry the plant's velocities and the policy's diagnostics.
 class EpisodeLog {
  public:
-  EpisodeLog(double step_s, bool av_mode) : step_s_(step_s), av_mode_(av_mode) {}
+  /// `plant_av`: the ego's rows carry the plant state (else SUMO's, like any vehicle).
+  EpisodeLog(double step_s, bool plant_av) : step_s_(step_s), plant_av_(plant_av) {}
   void record(const Snapshot& snap, const std::map<std::string, TrackedVehicle>& tracked, const vehicle::State& av,
               const AvDiagnostics& diagnostics, std::vector<VehicleRecord>& rows);
 
  private:
   double step_s_;
-  bool av_mode_;
+  bool plant_av_;
   std::map<std::string, double> last_heading_rad_;
 };
 

@@ -13,7 +13,7 @@ void EncounterTriggers::fire(const Snapshot& snap, const EpisodeResult& progress
     target_requested_ = true;
     target_request_until_s_ = t + config_.lane_change_request_s;
   }
-  if (!av_mode_ && t >= spec_.ego_trigger_s && !progress.ego_lane_change_done &&
+  if (ego_driven_by_sumo_ && t >= spec_.ego_trigger_s && !progress.ego_lane_change_done &&
       (!ego_requested_ || t >= ego_request_until_s_)) {
     world.request_lane_change(kEgoId, spec_.ego_target_lane, config_.lane_change_request_s);
     ego_requested_ = true;

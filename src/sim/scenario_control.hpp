@@ -8,11 +8,12 @@
 namespace iaplan::sim {
 
 /// Lane-change requests at the trigger times, renewed until the change is done: the target HDV always,
-/// the ego only when it is an HDV (hdv_hdv mode). SUMO executes a request when it judges it safe.
+/// the ego when SUMO drives it (an HDV, or the sumo_driver AV). SUMO executes a request when it judges it
+/// safe.
 class EncounterTriggers {
  public:
-  EncounterTriggers(const EncounterConfig& config, const EpisodeSpec& spec, bool av_mode)
-      : config_(config), spec_(spec), av_mode_(av_mode) {}
+  EncounterTriggers(const EncounterConfig& config, const EpisodeSpec& spec, bool ego_driven_by_sumo)
+      : config_(config), spec_(spec), ego_driven_by_sumo_(ego_driven_by_sumo) {}
   void fire(const Snapshot& snap, const EpisodeResult& progress, SumoWorld& world);
   /// True once the target has been asked to change lanes.
   bool target_requested() const { return target_requested_; }
@@ -20,7 +21,7 @@ class EncounterTriggers {
  private:
   const EncounterConfig& config_;
   const EpisodeSpec& spec_;
-  bool av_mode_;
+  bool ego_driven_by_sumo_;
   bool target_requested_ = false;
   double target_request_until_s_ = 0.0;
   bool ego_requested_ = false;

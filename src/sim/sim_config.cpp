@@ -34,8 +34,13 @@ void load(config::Section root, SimConfig& c, const std::string& config_dir) {
     c.scenario.sumocfg = (std::filesystem::path(config_dir) / c.scenario.sumocfg).lexically_normal().string();
   }
 
+  auto me = root.section("metrics");
+  me.read("in_lane_lateral_speed_mps", c.metrics.in_lane_lateral_speed_mps, Range::non_negative());
+  me.read("ttc_cap_s", c.metrics.ttc_cap_s, Range::positive());
+
   auto en = root.section("encounter");
   en.read("mode", c.encounter.mode, {"av_hdv", "hdv_hdv"});
+  en.read("av_driver", c.encounter.av_driver, {"plant", "sumo"});
   en.read("kind", c.encounter.kind, {"swap", "merge", "random"});
   en.read("merge_probability", c.encounter.merge_probability, Range::unit());
   read(en, "start_s_m", c.encounter.start_s_m, Range::non_negative());

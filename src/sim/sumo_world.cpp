@@ -55,12 +55,19 @@ PoseWorld sumo_pose(const std::string& id, double length_m) {
 
 }  // namespace
 
-SumoWorld::SumoWorld(const SimConfig& config, const EpisodeSpec& spec, const RoadGeometry& road, bool av_mode,
+EgoDriver ego_driver(const SimConfig& config) {
+  if (config.encounter.mode != "av_hdv") {
+    return EgoDriver::kSumoHdv;
+  }
+  return config.encounter.av_driver == "sumo" ? EgoDriver::kSumoAv : EgoDriver::kPlantAv;
+}
+
+SumoWorld::SumoWorld(const SimConfig& config, const EpisodeSpec& spec, const RoadGeometry& road, EgoDriver ego,
                      const std::string& fcd_path)
     : config_(config),
       spec_(spec),
       road_(road),
-      av_mode_(av_mode),
+      ego_(ego),
       session_(sumo_arguments(config.scenario.sumocfg, config.scenario.step_length_s, spec.sumo_seed,
                               spec.lane_change_duration_s, config.scenario.duration_s + 1.0, fcd_path)),
       route_(resolve_route(config.scenario.route_id)) {
@@ -91,16 +98,16 @@ void SumoWorld::insert_vehicles() {
     t.driver = driver;
     tracked_.emplace(id, t);
   };
-  add_vehicle(kEgoId, route_, av_mode_ ? kTypeAv : kTypeHdv, spec_.ego_lane, spec_.ego_start_s_m, vp.length_m,
-              spec_.ego_speed_mps);
-  if (av_mode_) {
+  add_vehicle(kEgoId, route_, ego_ == EgoDriver::kSumoHdv ? kTypeHdv : kTypeAv, spec_.ego_lane, spec_.ego_start_s_m,
+              vp.length_m, spec_.ego_speed_mps);
+  if (ego_ == EgoDriver::kPlantAv) {
     libsumo::Vehicle::setSpeedMode(kEgoId, 0);
     libsumo::Vehicle::setLaneChangeMode(kEgoId, 0);
     track(kEgoId, Role::kAv, {});
   } else {
     apply_driver(kEgoId, spec_.ego_driver);
     libsumo::Vehicle::setLaneChangeMode(kEgoId, 512 + 4);
-    track(kEgoId, Role::kHdv, spec_.ego_driver);
+    track(kEgoId, ego_ == EgoDriver::kSumoAv ? Role::kAv : Role::kHdv, spec_.ego_driver);
   }
   add_vehicle(kTargetId, route_, kTypeHdv, spec_.target_lane, spec_.target_start_s_m, vp.length_m,
               spec_.target_speed_mps);
@@ -163,7 +170,7 @@ Snapshot SumoWorld::observe(const vehicle::State& av, double av_accel_mps2) {
       continue;
     }
     TrackedVehicle& tv = it->second;
-    const bool is_av = av_mode_ && id == kEgoId;
+    const bool is_av = ego_ == EgoDriver::kPlantAv && id == kEgoId;
     OtherVehicle o;
     o.id = id;
     o.length_m = tv.length_m;

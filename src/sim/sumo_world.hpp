@@ -18,6 +18,16 @@
 
 namespace iaplan::sim {
 
+/// Who drives the ego vehicle.
+enum class EgoDriver {
+  kSumoHdv,  ///< hdv_hdv: an HDV driven by SUMO
+  kPlantAv,  ///< the AV, moved by our plant (the policy's commands)
+  kSumoAv,   ///< the AV, driven by SUMO's own models (the sumo_driver reference)
+};
+
+/// The ego driver a config asks for.
+EgoDriver ego_driver(const SimConfig& config);
+
 /// How the AV stands to an HDV for the response profile (DESIGN.md §4).
 enum class AvRelation { kNone, kLeader, kFollower, kNeighbour };
 
@@ -44,9 +54,8 @@ struct Snapshot {
 class SumoWorld {
  public:
   /// Loads SUMO for the episode and inserts its vehicles (one simulation step, so that SUMO has placed
-  /// them); `av_mode`: the ego is the AV (moved by us) rather than a SUMO-driven HDV. Throws
-  /// std::runtime_error if SUMO cannot load or cannot insert the ego or the target.
-  SumoWorld(const SimConfig& config, const EpisodeSpec& spec, const RoadGeometry& road, bool av_mode,
+  /// them). Throws std::runtime_error if SUMO cannot load or cannot insert the ego or the target.
+  SumoWorld(const SimConfig& config, const EpisodeSpec& spec, const RoadGeometry& road, EgoDriver ego,
             const std::string& fcd_path);
 
   /// True while both encounter vehicles are in the simulation (neither has reached the route's end).
@@ -56,8 +65,8 @@ class SumoWorld {
   /// The AV's plant state where SUMO inserted it (av_hdv mode).
   vehicle::State inserted_av_state() const;
 
-  /// Reads every tracked vehicle and appends its road-frame state to its history. In av_hdv mode the AV
-  /// is taken from `av` (the plant state) and `av_accel_mps2` instead of SUMO.
+  /// Reads every tracked vehicle and appends its road-frame state to its history. A plant-driven AV is
+  /// taken from `av` (the plant state) and `av_accel_mps2` instead of SUMO.
   Snapshot observe(const vehicle::State& av, double av_accel_mps2);
 
   /// SUMO's collision records of the last step as (collider, victim) pairs.
@@ -82,7 +91,7 @@ class SumoWorld {
   const SimConfig& config_;
   const EpisodeSpec& spec_;
   const RoadGeometry& road_;
-  bool av_mode_;
+  EgoDriver ego_;
   SumoSession session_;
   std::string route_;
   std::map<std::string, TrackedVehicle> tracked_;

@@ -81,14 +81,18 @@ TEST(Planner, GeneratesTheCandidateGrid) {
 
 TEST(Planner, NoHdvPrefersLaneKeepingAtConstantSpeed) {
   // Without traffic the safety indicator is zero for all; keeping the lane at the current speed has zero
-  // side slip and heading change, so it is the ideal point.
-  const PlannerConfig cfg = no_uncertainty();
+  // side slip and heading change, so in one ranking over all candidates (the paper's) it is the ideal point.
+  PlannerConfig cfg = no_uncertainty();
+  cfg.lane_change_priority = false;
   const ConstantVelocityPredictor cv;
   const PlannerResult r = plan_cycle(base_input(), cv, straight(), cfg, vehicle::VehicleParams{});
   const Candidate& c = r.candidates[r.chosen];
   EXPECT_EQ(c.kind, CandidateKind::kLaneKeep);
   EXPECT_NEAR(c.target_speed_mps, 20.0, 1e-12);
   EXPECT_NEAR(c.closeness, 1.0, 1e-12);
+  // With lane-change priority (the default) the feasible lane changes are ranked among themselves.
+  const PlannerResult goal = plan_cycle(base_input(), cv, straight(), no_uncertainty(), vehicle::VehicleParams{});
+  EXPECT_EQ(goal.candidates[goal.chosen].kind, CandidateKind::kLaneChange);
   // With our optional efficiency criterion the AV speeds up towards the desired speed.
   PlannerConfig eff = cfg;
   eff.weight_efficiency = 0.5;

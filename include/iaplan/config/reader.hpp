@@ -39,12 +39,16 @@ class Section {
   /// `allowed` empty: any string.
   void read(const std::string& key, std::string& value, const std::vector<std::string>& allowed = {});
   void read(const std::string& key, std::vector<double>& value, Range range = {});
+  /// A list of strings, each from `allowed` unless it is empty.
+  void read(const std::string& key, std::vector<std::string>& value, const std::vector<std::string>& allowed = {});
   /// A [min, max] pair of numbers inside `range` with min <= max.
   void read_interval(const std::string& key, double& min_value, double& max_value, Range range = {});
 
   /// A nested mapping; a missing key gives an empty section (all defaults).
   Section section(const std::string& key);
   bool has(const std::string& key) const;
+  /// The keys of this mapping in file order (for sections whose keys are names, e.g. `predictors:`).
+  std::vector<std::string> keys() const;
 
   /// Records a validation error for `key` (for checks that involve several fields).
   void error(const std::string& key, const std::string& expected);

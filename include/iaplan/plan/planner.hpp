@@ -50,6 +50,10 @@ struct PlannerConfig {
   /// give full weight to differences between negligible risks (e.g. 1e-30 vs 1e-20 for a far HDV).
   /// 0 reproduces the paper.
   double safety_negligible = 1e-4;
+  /// With target lanes given: rank the feasible lane changes by TOPSIS and choose lane keeping only when no
+  /// lane change is feasible (lane keeping always has lower O_sta and O_com, so one ranking over both never
+  /// changes lanes). false: one ranking over all regular candidates (the paper's formulation).
+  bool lane_change_priority = true;
 };
 
 /// Reads the `planner:` section. Errors (unknown keys, ranges, reference_step_s not dividing 0.2 s, all TOPSIS
@@ -156,6 +160,7 @@ struct PlannerResult {
   /// HDVs whose interactive prediction failed and were predicted by the fallback instead (each counted
   /// once per cycle; the reasons are in `message`).
   int prediction_fallbacks = 0;
+  std::vector<std::string> prediction_source;  ///< per HDV: the name of the predictor whose answer was used
   std::vector<ReferencePoint> reference;  ///< chosen candidate, t = 0 … 5 s at reference_step_s
 };
 

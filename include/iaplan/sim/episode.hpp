@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -57,6 +58,27 @@ struct CollisionEvent {
   bool seen_by_boxes = false;  ///< our oriented-box test found the overlap
 };
 
+/// What an experiment measures of the AV in one episode (docs/experiments.md defines each).
+struct EpisodeMetrics {
+  bool collision = false;           ///< the AV's box overlapped another vehicle's
+  bool at_fault_collision = false;  ///< ... and the AV was not rear-ended in its own lane (nuPlan's rule)
+  bool safety_violation = false;    ///< box clearance to some vehicle below safe_distance_m at some step
+  double min_distance_m = 1e9;      ///< smallest AV box clearance to any vehicle
+  double min_ttc_s = 1e9;           ///< smallest time to collision with a laterally overlapping vehicle
+  double max_abs_beta_rad = 0.0;    ///< side slip atan2(vy, vx)
+  double max_abs_yaw_rate_radps = 0.0;
+  double comfort_heading_rate_sq = 0.0;  ///< mean squared course-angle rate [rad²/s²]
+  double max_abs_lat_accel_mps2 = 0.0;   ///< body-frame lateral acceleration v̇y + vx γ
+  double max_abs_lat_jerk_mps3 = 0.0;
+  double rms_tracking_error_m = std::numeric_limits<double>::quiet_NaN();  ///< NaN without a reference
+  bool lane_change_completed = false;
+  double lane_change_time_s = std::numeric_limits<double>::quiet_NaN();  ///< from the request to the lane centre
+  int mpc_fallbacks = 0;         ///< steps whose command came from the MPC's fallback
+  int planner_fallbacks = 0;     ///< planning cycles that ended in the braking fallback
+  int prediction_fallbacks = 0;  ///< HDV predictions replaced by constant velocity (summed over cycles)
+  double mean_solve_time_s = std::numeric_limits<double>::quiet_NaN();  ///< MPC, NaN without MPC
+};
+
 enum class EpisodeStatus { kOk, kFailed };
 
 struct EpisodeResult {
@@ -69,10 +91,14 @@ struct EpisodeResult {
   double min_distance_m = 1e9;     ///< smallest ego–target box distance
   double max_av_pose_error_m = 0;  ///< SUMO's reported AV centre vs the plant's, after the step (av_hdv)
   bool ego_lane_change_done = false;
+  double ego_lane_change_time_s = -1.0;  ///< when the ego first reached its target lane's centre
   bool target_lane_change_done = false;
   double target_lane_change_time_s = -1.0;  ///< when the target first reached its target lane
   int fallbacks = 0;                        ///< policy steps that used a fallback
   double simulated_s = 0.0;
+  EpisodeMetrics metrics;  ///< av_hdv mode
+  /// What the policy predicted for the nearest HDV at each replanning instant (time, record).
+  std::vector<std::pair<double, PredictionRecord>> predictions;
 };
 
 using PolicyFactory = std::function<std::unique_ptr<AvPolicy>()>;

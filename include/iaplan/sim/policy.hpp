@@ -3,12 +3,16 @@
 // the driver (a quintic lane change at a configured speed, tracked by a feedback law through the plant).
 // The predictor–TOPSIS–MPC policy implements the same interface.
 
+#include "iaplan/common/episode_log.hpp"
 #include "iaplan/common/prediction.hpp"
 #include "iaplan/common/road.hpp"
 #include "iaplan/sim/sim_config.hpp"
 #include "iaplan/vehicle/bicycle.hpp"
 
+#include <array>
+#include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -41,16 +45,29 @@ struct AvObservation {
   std::vector<OtherVehicle> others;
   /// AV and target-HDV histories at 5 Hz and the road ahead, in the predictor frame at this instant.
   PredictionScene scene;
+  /// The same for every other vehicle: other_scenes[i] pairs the AV with others[i] (its history and the
+  /// road samples along its lane).
+  std::vector<PredictionScene> other_scenes;
   double step_s = 0.1;
 };
 
-/// Planner/controller state for the log (DESIGN.md §10).
+/// Planner/controller state for the log (DESIGN.md §10); -1, NaN or empty where not applicable.
 struct AvDiagnostics {
   int selected_candidate = -1;
   int feasible_candidates = -1;
+  int candidates = -1;  ///< candidates of the last planning cycle (including the braking fallback)
+  double closeness = std::numeric_limits<double>::quiet_NaN();  ///< TOPSIS closeness of the chosen candidate
+  std::array<int, 3> rejections{-1, -1, -1};                    ///< side slip, safety distance, no prediction
+  std::string planner_status;
   std::string mpc_status;
   double solve_time_s = 0.0;
-  bool fallback = false;
+  double tracking_error_m = std::numeric_limits<double>::quiet_NaN();  ///< AV CoG to the reference now
+  int prediction_fallbacks = 0;                ///< HDVs predicted by the fallback in this step's planning cycle
+  bool replanned = false;                      ///< a planning cycle ran at this step
+  bool planner_fallback = false;               ///< the reference is the planner's braking fallback
+  bool mpc_fallback = false;                   ///< the command came from the MPC's fallback
+  bool fallback = false;                       ///< any fallback (planner or controller)
+  std::optional<PredictionRecord> prediction;  ///< set at replanning instants
 };
 
 struct AvCommand {

@@ -37,7 +37,11 @@ struct DriverConfig {
 
 /// The lane-exchange encounter (DESIGN.md §4).
 struct EncounterConfig {
-  std::string mode = "av_hdv";          ///< av_hdv (AV + target HDV) or hdv_hdv (two HDVs, one labelled ego)
+  std::string mode = "av_hdv";  ///< av_hdv (AV + target HDV) or hdv_hdv (two HDVs, one labelled ego)
+  /// av_hdv: who drives the AV. plant: the policy through our bicycle plant; sumo: SUMO's own car-following
+  /// and lane-change models with the ego's sampled driver, asked to change lanes like an HDV (the
+  /// `sumo_driver` reference of the experiments).
+  std::string av_driver = "plant";
   std::string kind = "random";          ///< swap, merge or random
   double merge_probability = 0.5;       ///< with kind random: chance of a merge (needs >= 3 lanes)
   Interval start_s_m{80.0, 120.0};      ///< ego's initial arc length along the route
@@ -81,6 +85,15 @@ struct ScriptedPolicyConfig {
   double lateral_gain_1ps = 0.6;     ///< lateral-offset feedback gain [1/s]
 };
 
+/// Thresholds of the episode metrics.
+struct MetricsConfig {
+  double safe_distance_m = 1.0;  ///< S_saf: box clearance below which a step is a safety violation
+  /// In-lane rule of the at-fault test: the AV is rear-ended "in its lane" when its lateral speed is below
+  /// this [m/s].
+  double in_lane_lateral_speed_mps = 0.5;
+  double ttc_cap_s = 100.0;  ///< TTC reported when nothing ever closes in [s]
+};
+
 struct SimConfig {
   ScenarioConfig scenario;
   EncounterConfig encounter;
@@ -89,6 +102,7 @@ struct SimConfig {
   AvResponseProfile av_response;
   ScriptedPolicyConfig scripted_policy;
   vehicle::VehicleParams vehicle;
+  MetricsConfig metrics;        ///< safe_distance_m is the planner's S_saf (set by the application)
   unsigned long long seed = 1;  ///< run seed; episode seeds derive from (seed, episode index)
 };
 

@@ -1,0 +1,76 @@
+#pragma once
+// The paper's AV pipeline as an AvPolicy (DESIGN.md §2, §8, §9): every replan_period_s the candidate
+// planner asks the predictors how each HDV responds to every candidate (one batch), applies the side-slip
+// and distance constraints and ranks by TOPSIS; every step the MPC tracks the selected reference and its
+// input drives the plant. Pure function of its observations and configuration (no SUMO, no clocks except
+// the MPC's own deadline).
+
+#include "iaplan/common/prediction.hpp"
+#include "iaplan/control/mpc.hpp"
+#include "iaplan/plan/planner.hpp"
+#include "iaplan/sim/policy.hpp"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace iaplan::config {
+class Section;
+}
+
+namespace iaplan::pipeline {
+
+struct PipelineConfig {
+  std::string predictor = "teacher";  ///< entry of `predictors:` that predicts HDVs within the interaction range
+  double replan_period_s = 0.2;       ///< planning cycle; a multiple of the simulation step
+  double interaction_range_m = 60.0;  ///< HDVs within this arc-length distance get the interactive predictor
+  double perception_range_m = 150.0;  ///< HDVs farther away are not considered at all
+  double desired_speed_factor = 1.0;  ///< desired speed = this × the AV's speed at the first step (≤ the limit)
+};
+
+/// Reads the `pipeline:` section; errors are collected in the document.
+void load(config::Section section, PipelineConfig& config);
+
+/// Counters since reset().
+struct PipelineStatistics {
+  int steps = 0;
+  int replans = 0;
+  int planner_fallbacks = 0;     ///< cycles whose reference is the braking fallback
+  int prediction_fallbacks = 0;  ///< HDV predictions replaced by the fallback predictor
+  int mpc_fallbacks = 0;         ///< steps whose command came from the MPC's fallback
+};
+
+class PipelinePolicy final : public sim::AvPolicy {
+ public:
+  /// `interactive` answers for HDVs within the interaction range, `fallback` (constant velocity) for the
+  /// others and when `interactive` fails. Throws InputError when planner.use_uncertainty is on and either
+  /// predictor gives no error regions (no calibration attached), naming the predictor.
+  PipelinePolicy(const PipelineConfig& config, const plan::PlannerConfig& planner, const control::MpcConfig& mpc,
+                 const vehicle::VehicleParams& vehicle, std::shared_ptr<const HdvPredictor> interactive,
+                 std::shared_ptr<const HdvPredictor> fallback);
+
+  void reset() override;
+  sim::AvCommand step(const sim::AvObservation& observation) override;
+
+  const PipelineStatistics& statistics() const { return stats_; }
+  /// The last planning cycle's full result (tests, figures).
+  const plan::PlannerResult& last_plan() const { return plan_; }
+
+ private:
+  plan::PlannerInput planner_input(const sim::AvObservation& obs) const;
+  void replan(const sim::AvObservation& obs, sim::AvDiagnostics& diagnostics);
+
+  PipelineConfig config_;
+  plan::PlannerConfig planner_config_;
+  vehicle::VehicleParams vehicle_;
+  std::shared_ptr<const HdvPredictor> interactive_;
+  std::shared_ptr<const HdvPredictor> fallback_;
+  control::MpcController mpc_;
+  PipelineStatistics stats_;
+  plan::PlannerResult plan_;
+  bool have_plan_ = false;
+  double plan_time_s_ = 0.0;
+  double desired_speed_mps_ = -1.0;
+};
+
+}  // namespace iaplan::pipeline

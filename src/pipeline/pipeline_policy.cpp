@@ -1,0 +1,195 @@
+#include "iaplan/pipeline/pipeline_policy.hpp"
+
+#include "iaplan/common/error.hpp"
+#include "iaplan/config/reader.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace iaplan::pipeline {
+namespace {
+
+constexpr double kTimeEps_s = 1e-6;
+
+// Position on the world-frame reference at time t [s] after the plan (linear between samples).
+Point2 reference_at(const std::vector<plan::ReferencePoint>& ref, double t) {
+  if (ref.empty()) {
+    return {};
+  }
+  if (t <= ref.front().t_s) {
+    return {ref.front().x_m, ref.front().y_m};
+  }
+  for (std::size_t i = 1; i < ref.size(); ++i) {
+    if (ref[i].t_s >= t) {
+      const double w = (t - ref[i - 1].t_s) / (ref[i].t_s - ref[i - 1].t_s);
+      return {ref[i - 1].x_m + w * (ref[i].x_m - ref[i - 1].x_m), ref[i - 1].y_m + w * (ref[i].y_m - ref[i - 1].y_m)};
+    }
+  }
+  return {ref.back().x_m, ref.back().y_m};
+}
+
+int clamp_lane(const RoadGeometry& road, int lane) {
+  return std::clamp(lane, 0, static_cast<int>(road.lanes.size()) - 1);
+}
+
+}  // namespace
+
+void load(config::Section section, PipelineConfig& c) {
+  using config::Range;
+  section.read("predictor", c.predictor);
+  section.read("replan_period_s", c.replan_period_s, Range::closed(0.01, 5.0));
+  section.read("interaction_range_m", c.interaction_range_m, Range::non_negative());
+  section.read("perception_range_m", c.perception_range_m, Range::non_negative());
+  section.read("desired_speed_factor", c.desired_speed_factor, Range::closed(0.1, 2.0));
+  if (c.perception_range_m < c.interaction_range_m) {
+    section.error("perception_range_m", "at least interaction_range_m");
+  }
+}
+
+PipelinePolicy::PipelinePolicy(const PipelineConfig& config, const plan::PlannerConfig& planner,
+                               const control::MpcConfig& mpc, const vehicle::VehicleParams& vehicle,
+                               std::shared_ptr<const HdvPredictor> interactive,
+                               std::shared_ptr<const HdvPredictor> fallback)
+    : config_(config),
+      planner_config_(planner),
+      vehicle_(vehicle),
+      interactive_(std::move(interactive)),
+      fallback_(std::move(fallback)),
+      mpc_(mpc, vehicle) {
+  if (planner_config_.use_uncertainty) {
+    for (const auto* p : {interactive_.get(), fallback_.get()}) {
+      if (!p->has_uncertainty()) {
+        throw InputError("planner.use_uncertainty is true but predictor '" + p->name() +
+                         "' has no error regions: give its calibration file in predictors: (iaplan calibrate "
+                         "writes one), or set planner.use_uncertainty: false");
+      }
+    }
+  }
+}
+
+void PipelinePolicy::reset() {
+  mpc_.reset();
+  stats_ = PipelineStatistics{};
+  plan_ = plan::PlannerResult{};
+  have_plan_ = false;
+  plan_time_s_ = 0.0;
+  desired_speed_mps_ = -1.0;
+}
+
+plan::PlannerInput PipelinePolicy::planner_input(const sim::AvObservation& obs) const {
+  const RoadGeometry& road = *obs.road;
+  plan::PlannerInput in;
+  const RoadState& now = obs.scene.av_history[kHistoryPoints - 1];
+  in.av = {0.0, now.d_m, now.vs_mps, now.vd_mps};
+  // Accelerations from the plan being tracked (continuity of the reference); measured states otherwise.
+  if (have_plan_) {
+    const plan::CandidateState planned = plan::sample(plan_.candidates[plan_.chosen], obs.time_s - plan_time_s_);
+    in.av_accel_s_mps2 = planned.as_mps2;
+    in.av_accel_d_mps2 = planned.ad_mps2;
+  }
+  const int lane = clamp_lane(road, obs.av_lane >= 0 ? obs.av_lane : road.lane_at(now.d_m));
+  in.current_lane_centre_d_m = road.lanes[static_cast<std::size_t>(lane)].centre_d_m;
+  if (obs.lane_change_requested && obs.target_lane >= 0 && obs.target_lane < static_cast<int>(road.lanes.size()) &&
+      obs.target_lane != lane) {
+    const int next = lane + (obs.target_lane > lane ? 1 : -1);
+    in.target_lane_centres_d_m = {road.lanes[static_cast<std::size_t>(next)].centre_d_m};
+  }
+  in.speed_limit_mps = road.lanes[static_cast<std::size_t>(lane)].speed_limit_mps;
+  in.desired_speed_mps = std::min(desired_speed_mps_, in.speed_limit_mps);
+  in.origin_arc_length_m = obs.av_frenet.s_m;
+  for (std::size_t i = 0; i < obs.others.size(); ++i) {
+    const sim::OtherVehicle& other = obs.others[i];
+    const double ds = std::abs(other.frenet.s_m - obs.av_frenet.s_m);
+    if (ds > config_.perception_range_m) {
+      continue;
+    }
+    plan::HdvInput h;
+    h.scene = obs.other_scenes[i];
+    h.length_m = other.length_m;
+    h.width_m = other.width_m;
+    h.interactive = ds <= config_.interaction_range_m;
+    h.id = other.id;
+    in.hdvs.push_back(std::move(h));
+  }
+  return in;
+}
+
+void PipelinePolicy::replan(const sim::AvObservation& obs, sim::AvDiagnostics& d) {
+  const plan::PlannerInput in = planner_input(obs);
+  plan_ = plan::plan_cycle(in, plan::PlannerPredictors{*interactive_, *fallback_}, obs.road->reference, planner_config_,
+                           vehicle_);
+  have_plan_ = true;
+  plan_time_s_ = obs.time_s;
+  ++stats_.replans;
+  const bool fallback = plan_.status != plan::PlannerStatus::kOk;
+  stats_.planner_fallbacks += fallback ? 1 : 0;
+  stats_.prediction_fallbacks += plan_.prediction_fallbacks;
+  d.replanned = true;
+  d.prediction_fallbacks = plan_.prediction_fallbacks;
+
+  // The prediction for the HDV nearest to the AV now, for the chosen plan (logged for figures and the
+  // closed-loop coverage).
+  int nearest = -1;
+  double best = 1e18;
+  for (std::size_t h = 0; h < in.hdvs.size(); ++h) {
+    const RoadState& hdv = in.hdvs[h].scene.hdv_history[kHistoryPoints - 1];
+    const double dist = std::hypot(hdv.s_m, hdv.d_m - in.av.d_m);
+    if (dist < best) {
+      best = dist;
+      nearest = static_cast<int>(h);
+    }
+  }
+  if (nearest >= 0 && plan_.predictions.size() == in.hdvs.size() &&
+      plan_.predictions[nearest].hdv.size() == plan_.candidates.size()) {
+    PredictionRecord record;
+    record.hdv_id = in.hdvs[nearest].id;
+    record.origin_s_m = in.origin_arc_length_m;
+    record.predictor = plan_.prediction_source[nearest];
+    record.predicted = plan_.predictions[nearest].hdv[plan_.chosen];
+    record.regions = plan_.predictions[nearest].step_uncertainty;
+    d.prediction = std::move(record);
+  }
+}
+
+sim::AvCommand PipelinePolicy::step(const sim::AvObservation& obs) {
+  ++stats_.steps;
+  sim::AvCommand cmd;
+  sim::AvDiagnostics& d = cmd.diagnostics;
+  if (desired_speed_mps_ < 0.0) {
+    desired_speed_mps_ = config_.desired_speed_factor * std::max(obs.av.vx_mps, 0.0);
+  }
+  // 1. Plan every replan_period_s.
+  if (!have_plan_ || obs.time_s - plan_time_s_ >= config_.replan_period_s - kTimeEps_s) {
+    replan(obs, d);
+  }
+  // 2. Track the plan with the MPC.
+  const double elapsed = obs.time_s - plan_time_s_;
+  std::vector<control::ReferenceSample> reference;
+  reference.reserve(plan_.reference.size());
+  for (const plan::ReferencePoint& r : plan_.reference) {
+    reference.push_back({r.t_s - elapsed, r.x_m, r.y_m, r.speed_mps});
+  }
+  const control::MpcResult mpc = mpc_.solve(obs.av, reference);
+  cmd.input = mpc.command;
+  stats_.mpc_fallbacks += mpc.ok() ? 0 : 1;
+
+  // 3. What the log records.
+  const Point2 target = reference_at(plan_.reference, elapsed);
+  d.tracking_error_m = std::hypot(obs.av.x_m - target.x_m, obs.av.y_m - target.y_m);
+  d.selected_candidate = plan_.chosen;
+  d.feasible_candidates = plan_.feasible_count;
+  d.candidates = static_cast<int>(plan_.candidates.size());
+  d.closeness = plan_.candidates[plan_.chosen].closeness;
+  d.rejections = {plan_.rejection_counts[static_cast<int>(plan::RejectionReason::kSideSlip)],
+                  plan_.rejection_counts[static_cast<int>(plan::RejectionReason::kSafetyDistance)],
+                  plan_.rejection_counts[static_cast<int>(plan::RejectionReason::kNoPrediction)]};
+  d.planner_status = plan::to_string(plan_.status);
+  d.mpc_status = control::to_string(mpc.status);
+  d.solve_time_s = mpc.solve_time_s;
+  d.planner_fallback = plan_.status != plan::PlannerStatus::kOk;
+  d.mpc_fallback = !mpc.ok();
+  d.fallback = d.planner_fallback || d.mpc_fallback;
+  return cmd;
+}
+
+}  // namespace iaplan::pipeline

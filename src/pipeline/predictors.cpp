@@ -1,0 +1,75 @@
+#include "iaplan/pipeline/predictors.hpp"
+
+#include "iaplan/common/error.hpp"
+#include "iaplan/common/files.hpp"
+#include "iaplan/config/reader.hpp"
+#include "iaplan/plan/constant_velocity_predictor.hpp"
+#include "iaplan/predict/transformer_predictor.hpp"
+#include "iaplan/uq/calibration.hpp"
+
+#include <filesystem>
+
+namespace iaplan::pipeline {
+namespace {
+
+constexpr const char* kConstantVelocity = "constant_velocity";
+
+bool is_constant_velocity(const PredictorFiles& files) {
+  return files.model.empty() || files.model == kConstantVelocity;
+}
+
+std::string resolve(const std::string& path, const std::string& dir) {
+  if (path.empty() || path == kConstantVelocity || std::filesystem::path(path).is_absolute() || dir.empty()) {
+    return path;
+  }
+  return (std::filesystem::path(dir) / path).lexically_normal().string();
+}
+
+}  // namespace
+
+std::map<std::string, PredictorFiles> load_predictor_files(config::Section section, const std::string& config_dir) {
+  std::map<std::string, PredictorFiles> out;
+  out["cv"] = PredictorFiles{};
+  for (const std::string& name : section.keys()) {
+    auto entry = section.section(name);
+    PredictorFiles files = out[name];
+    entry.read("model", files.model);
+    entry.read("calibration", files.calibration);
+    files.model = resolve(files.model, config_dir);
+    files.calibration = resolve(files.calibration, config_dir);
+    out[name] = files;
+  }
+  return out;
+}
+
+std::string predictor_identity(const PredictorFiles& files) {
+  if (is_constant_velocity(files)) {
+    return kConstantVelocity;
+  }
+  return fnv1a_hex(read_file(files.model));
+}
+
+std::shared_ptr<const HdvPredictor> load_predictor(const std::string& name, const PredictorFiles& files, int threads) {
+  std::vector<StepUncertainty> regions;
+  if (!files.calibration.empty()) {
+    const uq::Calibration calibration = uq::read_calibration(files.calibration);
+    const std::string identity = predictor_identity(files);
+    const std::string recorded =
+        calibration.model_checksum.empty() ? calibration.predictor : calibration.model_checksum;
+    if (recorded != identity) {
+      throw InputError("predictor '" + name + "': calibration '" + files.calibration + "' was made for '" +
+                       calibration.predictor + "' (" + recorded + "), not for '" +
+                       (is_constant_velocity(files) ? std::string(kConstantVelocity) : files.model) + "' (" + identity +
+                       "); run iaplan calibrate for this model");
+    }
+    regions = calibration.steps;
+  }
+  if (is_constant_velocity(files)) {
+    return std::make_shared<plan::ConstantVelocityPredictor>(regions);
+  }
+  auto model = predict::TransformerPredictor::load(files.model, nullptr, threads);
+  model->set_step_uncertainty(regions);
+  return std::shared_ptr<const HdvPredictor>(std::move(model));
+}
+
+}  // namespace iaplan::pipeline

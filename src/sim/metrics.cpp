@@ -1,0 +1,115 @@
+#include "sim/metrics.hpp"
+
+#include "iaplan/common/box.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace iaplan::sim {
+namespace {
+
+// Velocity component along the road at the vehicle's arc length.
+double along_road_mps(const RoadGeometry& road, const OtherVehicle& v) {
+  return v.speed_mps * std::cos(v.heading_rad - road.reference.heading_rad(v.frenet.s_m));
+}
+
+double across_road_mps(const RoadGeometry& road, const OtherVehicle& v, double course_rad) {
+  return v.speed_mps * std::sin(course_rad - road.reference.heading_rad(v.frenet.s_m));
+}
+
+bool controller_status(const std::string& status) {
+  return !status.empty() && status != "scripted" && status != "sumo_driver";
+}
+
+}  // namespace
+
+void MetricsObserver::observe(const Snapshot& snap, const VehicleRecord& av_row, const AvDiagnostics& diagnostics) {
+  const OtherVehicle& av = snap.ego();
+  const OrientedBox av_box{av.x_m, av.y_m, av.heading_rad, av.length_m, av.width_m};
+  const double course = av_row.heading_rad + std::atan2(av_row.vy_mps, std::max(av_row.vx_mps, 0.1));
+  const double av_vs = along_road_mps(road_, av);
+  const double av_vd = across_road_mps(road_, av, course);
+  for (const auto& [id, other] : snap.vehicles) {
+    if (id == kEgoId) {
+      continue;
+    }
+    const OrientedBox box{other.x_m, other.y_m, other.heading_rad, other.length_m, other.width_m};
+    const double clearance = box_distance_m(av_box, box);
+    m_.min_distance_m = std::min(m_.min_distance_m, clearance);
+    m_.safety_violation = m_.safety_violation || clearance < config_.safe_distance_m;
+    // Time to collision with a vehicle that overlaps the AV laterally (road frame), when closing in.
+    const double ds = other.frenet.s_m - av.frenet.s_m;
+    const double dd = other.frenet.d_m - av.frenet.d_m;
+    if (std::abs(dd) < 0.5 * (av.width_m + other.width_m)) {
+      const double gap = std::abs(ds) - 0.5 * (av.length_m + other.length_m);
+      const double closing = ds > 0.0 ? av_vs - along_road_mps(road_, other) : along_road_mps(road_, other) - av_vs;
+      if (gap <= 0.0) {
+        m_.min_ttc_s = 0.0;
+      } else if (closing > 1e-3) {
+        m_.min_ttc_s = std::min(m_.min_ttc_s, gap / closing);
+      }
+    }
+    // First contact with this vehicle: at fault unless rear-ended while in its own lane (nuPlan's rule).
+    if (boxes_overlap(av_box, box) && colliding_.insert(id).second) {
+      m_.collision = true;
+      const bool rear_ended =
+          ds < 0.0 && other.lane_index == av.lane_index && std::abs(av_vd) < config_.in_lane_lateral_speed_mps;
+      m_.at_fault_collision = m_.at_fault_collision || !rear_ended;
+    }
+  }
+
+  // Stability and comfort of the AV's own motion.
+  m_.max_abs_beta_rad =
+      std::max(m_.max_abs_beta_rad, std::abs(std::atan2(av_row.vy_mps, std::max(av_row.vx_mps, 0.1))));
+  m_.max_abs_yaw_rate_radps = std::max(m_.max_abs_yaw_rate_radps, std::abs(av_row.yaw_rate_radps));
+  if (have_last_) {
+    const double heading_rate = std::remainder(course - last_course_rad_, 2.0 * M_PI) / step_s_;
+    heading_rate_sq_sum_ += heading_rate * heading_rate;
+    ++steps_;
+    const double lat_accel = (av_row.vy_mps - last_vy_mps_) / step_s_ + av_row.vx_mps * av_row.yaw_rate_radps;
+    m_.max_abs_lat_accel_mps2 = std::max(m_.max_abs_lat_accel_mps2, std::abs(lat_accel));
+    if (have_accel_) {
+      m_.max_abs_lat_jerk_mps3 =
+          std::max(m_.max_abs_lat_jerk_mps3, std::abs(lat_accel - last_lat_accel_mps2_) / step_s_);
+    }
+    last_lat_accel_mps2_ = lat_accel;
+    have_accel_ = true;
+  }
+  have_last_ = true;
+  last_course_rad_ = course;
+  last_vy_mps_ = av_row.vy_mps;
+
+  // The policy's own account.
+  if (std::isfinite(diagnostics.tracking_error_m)) {
+    tracking_sq_sum_ += diagnostics.tracking_error_m * diagnostics.tracking_error_m;
+    ++tracking_samples_;
+  }
+  if (controller_status(diagnostics.mpc_status)) {
+    solve_time_sum_s_ += diagnostics.solve_time_s;
+    ++solves_;
+  }
+  m_.mpc_fallbacks += diagnostics.mpc_fallback ? 1 : 0;
+  if (diagnostics.replanned) {
+    m_.planner_fallbacks += diagnostics.planner_fallback ? 1 : 0;
+    m_.prediction_fallbacks += diagnostics.prediction_fallbacks;
+  }
+}
+
+void MetricsObserver::finish(const EpisodeSpec& spec, EpisodeResult& result) const {
+  EpisodeMetrics m = m_;
+  m.min_ttc_s = std::min(m.min_ttc_s, config_.ttc_cap_s);
+  m.comfort_heading_rate_sq = steps_ > 0 ? heading_rate_sq_sum_ / steps_ : 0.0;
+  if (tracking_samples_ > 0) {
+    m.rms_tracking_error_m = std::sqrt(tracking_sq_sum_ / tracking_samples_);
+  }
+  if (solves_ > 0) {
+    m.mean_solve_time_s = solve_time_sum_s_ / solves_;
+  }
+  m.lane_change_completed = result.ego_lane_change_done;
+  if (result.ego_lane_change_done && result.ego_lane_change_time_s >= 0.0) {
+    m.lane_change_time_s = std::max(0.0, result.ego_lane_change_time_s - spec.ego_trigger_s);
+  }
+  result.metrics = m;
+}
+
+}  // namespace iaplan::sim
