@@ -20,6 +20,7 @@ AppConfig load_app_config(const std::string& path) {
   control::load(root.section("tune_mpc"), out.tune_mpc);
   predict::read_predictor_config(root.section("predictor"), out.predictor);
   predict::read_training_config(root.section("training"), out.training);
+  load_experiment(root, out.experiment, dir.empty() ? "." : dir);
   if (out.policy == "pipeline" && out.predictors.count(out.pipeline.predictor) == 0) {
     root.section("pipeline").error("predictor", "the name of an entry of predictors: (or cv)");
   }

@@ -3,6 +3,7 @@
 // reported together (STYLE.md). Every command reads the same file, so configs/default.yaml works with all
 // of them; each command uses the sections it needs.
 
+#include "app/experiment_config.hpp"
 #include "iaplan/control/mpc.hpp"
 #include "iaplan/control/weight_search.hpp"
 #include "iaplan/pipeline/pipeline_policy.hpp"
@@ -30,6 +31,7 @@ struct AppConfig {
   control::WeightSearchConfig tune_mpc;
   predict::PredictorConfig predictor;
   predict::TrainingConfig training;
+  ExperimentConfig experiment;
   std::string source;       ///< the config file path ("<defaults>" without one)
   std::string config_hash;  ///< hash of the file's text
 };

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <filesystem>
 #include <regex>
@@ -21,15 +22,64 @@ namespace fs = std::filesystem;
 
 fs::path part_path(const fs::path& out, const std::string& name) { return out / ".parts" / (name + ".json"); }
 
+// NaN as JSON null (nlohmann writes NaN as null anyway; this makes the intent explicit).
+nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+double number_or_nan(const nlohmann::json& j, const char* key) {
+  return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace
+
 std::string episode_name(int index) {
   char name[32];
   std::snprintf(name, sizeof name, "ep%06d", index);
   return name;
 }
 
-}  // namespace
+nlohmann::json metrics_json(const sim::EpisodeMetrics& m) {
+  return {{"collision", m.collision},
+          {"at_fault_collision", m.at_fault_collision},
+          {"safety_violation", m.safety_violation},
+          {"min_distance_m", m.min_distance_m},
+          {"min_ttc_s", m.min_ttc_s},
+          {"max_abs_beta_rad", m.max_abs_beta_rad},
+          {"max_abs_yaw_rate_radps", m.max_abs_yaw_rate_radps},
+          {"comfort_heading_rate_sq", m.comfort_heading_rate_sq},
+          {"max_abs_lat_accel_mps2", m.max_abs_lat_accel_mps2},
+          {"max_abs_lat_jerk_mps3", m.max_abs_lat_jerk_mps3},
+          {"rms_tracking_error_m", number_or_null(m.rms_tracking_error_m)},
+          {"lane_change_completed", m.lane_change_completed},
+          {"lane_change_time_s", number_or_null(m.lane_change_time_s)},
+          {"mpc_fallbacks", m.mpc_fallbacks},
+          {"planner_fallbacks", m.planner_fallbacks},
+          {"prediction_fallbacks", m.prediction_fallbacks},
+          {"mean_solve_time_s", number_or_null(m.mean_solve_time_s)}};
+}
 
-nlohmann::json summarize(const sim::EpisodeResult& r) {
+sim::EpisodeMetrics metrics_from_json(const nlohmann::json& j) {
+  sim::EpisodeMetrics m;
+  m.collision = j.value("collision", false);
+  m.at_fault_collision = j.value("at_fault_collision", false);
+  m.safety_violation = j.value("safety_violation", false);
+  m.min_distance_m = number_or_nan(j, "min_distance_m");
+  m.min_ttc_s = number_or_nan(j, "min_ttc_s");
+  m.max_abs_beta_rad = number_or_nan(j, "max_abs_beta_rad");
+  m.max_abs_yaw_rate_radps = number_or_nan(j, "max_abs_yaw_rate_radps");
+  m.comfort_heading_rate_sq = number_or_nan(j, "comfort_heading_rate_sq");
+  m.max_abs_lat_accel_mps2 = number_or_nan(j, "max_abs_lat_accel_mps2");
+  m.max_abs_lat_jerk_mps3 = number_or_nan(j, "max_abs_lat_jerk_mps3");
+  m.rms_tracking_error_m = number_or_nan(j, "rms_tracking_error_m");
+  m.lane_change_completed = j.value("lane_change_completed", false);
+  m.lane_change_time_s = number_or_nan(j, "lane_change_time_s");
+  m.mpc_fallbacks = j.value("mpc_fallbacks", 0);
+  m.planner_fallbacks = j.value("planner_fallbacks", 0);
+  m.prediction_fallbacks = j.value("prediction_fallbacks", 0);
+  m.mean_solve_time_s = number_or_nan(j, "mean_solve_time_s");
+  return m;
+}
+
+nlohmann::json summarize(const sim::EpisodeResult& r, bool av_metrics) {
   nlohmann::json s;
   s["kind"] = r.spec.kind;
   s["ego_lane"] = r.spec.ego_lane;
@@ -54,6 +104,10 @@ nlohmann::json summarize(const sim::EpisodeResult& r) {
   s["target_lane_change_time_s"] = r.target_lane_change_time_s;
   s["max_av_pose_error_m"] = std::round(r.max_av_pose_error_m * 1e6) / 1e6;
   s["fallbacks"] = r.fallbacks;
+  if (av_metrics) {
+    s["ego_lane_change_time_s"] = r.ego_lane_change_time_s;
+    s["metrics"] = metrics_json(r.metrics);
+  }
   return s;
 }
 
@@ -79,7 +133,7 @@ sim::EpisodeResult run_and_write(const AppConfig& config, sim::AvPolicy* policy,
   entry.reason = r.reason;
   const std::string csv = data::episode_csv(r.rows);
   entry.checksum = fnv1a_hex(csv);
-  entry.summary = summarize(r);
+  entry.summary = summarize(r, config.sim.encounter.mode == "av_hdv");
   write_file_atomic(data::episode_csv_path(out, name), csv);
   if (!r.predictions.empty()) {
     write_file_atomic(data::prediction_log_path(out, name), data::prediction_log_csv(r.predictions, r.road));
@@ -142,18 +196,27 @@ BatchSummary run_batch(const AppConfig& config, const BatchOptions& options) {
       },
       progress);
 
-  // Assemble the manifest from the part files, in episode order.
-  data::Manifest manifest;
-  manifest.info.command = options.command;
-  manifest.info.config_hash = config.config_hash;
-  manifest.info.scenario = fs::path(config.sim.scenario.sumocfg).filename().string();
-  manifest.info.mode = config.sim.encounter.mode;
-  manifest.info.sumo_version = sim::sumo_version();
-  manifest.info.seed = config.sim.seed;
-  manifest.info.episodes_requested = options.episodes;
-  manifest.info.shard_index = options.shard_index;
-  manifest.info.shard_count = options.shard_count;
+  data::RunInfo info;
+  info.command = options.command;
+  info.config_hash = config.config_hash;
+  info.scenario = fs::path(config.sim.scenario.sumocfg).filename().string();
+  info.mode = config.sim.encounter.mode;
+  info.sumo_version = sim::sumo_version();
+  info.seed = config.sim.seed;
+  info.episodes_requested = options.episodes;
+  info.shard_index = options.shard_index;
+  info.shard_count = options.shard_count;
   BatchSummary summary;
+  const data::Manifest manifest = assemble_manifest(info, indices, out, lost, summary);
+  write_file_atomic(out / "manifest.json", manifest.to_json());
+  summary.wall_s = progress.elapsed_s();
+  return summary;
+}
+
+data::Manifest assemble_manifest(const data::RunInfo& info, const std::vector<int>& indices, const fs::path& out,
+                                 const std::map<int, std::string>& lost, BatchSummary& summary) {
+  data::Manifest manifest;
+  manifest.info = info;
   for (std::size_t k = 0; k < indices.size(); ++k) {
     data::EpisodeEntry e;
     e.index = indices[k];
@@ -173,10 +236,8 @@ BatchSummary run_batch(const AppConfig& config, const BatchOptions& options) {
     (e.status == "ok" ? summary.ok : summary.failed)++;
     manifest.episodes.push_back(std::move(e));
   }
-  write_file_atomic(out / "manifest.json", manifest.to_json());
   fs::remove_all(out / ".parts");
-  summary.wall_s = progress.elapsed_s();
-  return summary;
+  return manifest;
 }
 
 }  // namespace iaplan::app

@@ -3,11 +3,13 @@
 // thread-safe), with progress on stderr and a manifest at the end.
 
 #include "app/app_config.hpp"
+#include "iaplan/data/run_output.hpp"
 #include "iaplan/sim/episode.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -36,8 +38,21 @@ void parse_shard(const std::string& text, int& index, int& count);
 /// The episode indices of shard i/N (index % N == i − 1) of `episodes`; all of them when count is 0.
 std::vector<int> shard_indices(int episodes, int shard_index, int shard_count);
 
-/// The manifest's summary of one episode.
-nlohmann::json summarize(const sim::EpisodeResult& result);
+/// The manifest's summary of one episode (with the AV's metrics when `av_metrics`).
+nlohmann::json summarize(const sim::EpisodeResult& result, bool av_metrics);
+
+/// The metrics as the manifest stores them, and back (missing or null entries stay at their defaults).
+nlohmann::json metrics_json(const sim::EpisodeMetrics& metrics);
+sim::EpisodeMetrics metrics_from_json(const nlohmann::json& j);
+
+/// The run manifest of `indices` from the part files that run_and_write left in `out` (and removes them);
+/// `lost[k]` is why task k (indices[k]) has no part file.
+data::Manifest assemble_manifest(const data::RunInfo& info, const std::vector<int>& indices,
+                                 const std::filesystem::path& out, const std::map<int, std::string>& lost,
+                                 BatchSummary& summary);
+
+/// The episode's file name stem, "ep000042".
+std::string episode_name(int index);
 
 /// Runs one episode with `policy` (null: the config's default for the mode) and writes its CSV, its
 /// prediction log (when the policy logged predictions) and its manifest part file under `out`. Never throws

@@ -1,5 +1,6 @@
 // iaplan merge / dataset: shard outputs into one run; episode logs into a predictor dataset.
 #include "app/command_registry.hpp"
+#include "app/experiment.hpp"
 #include "iaplan/data/dataset.hpp"
 #include "iaplan/data/run_output.hpp"
 
@@ -17,12 +18,17 @@ struct MergeArgs {
 const CommandRegistration merge_command{
     "merge", [](CLI::App& app) {
       auto args = std::make_shared<MergeArgs>();
-      auto* cmd = app.add_subcommand("merge", "Merge shard outputs of 'iaplan generate --shard' into one run");
+      auto* cmd = app.add_subcommand(
+          "merge", "Merge shard outputs of 'iaplan generate --shard' or 'iaplan experiment --shard' into one run");
       cmd->add_option("--out", args->out, "output directory")->required();
       cmd->add_option("inputs", args->inputs, "shard output directories")->required()->check(CLI::ExistingDirectory);
       cmd->callback([args] {
         std::vector<std::filesystem::path> inputs(args->inputs.begin(), args->inputs.end());
-        data::merge_runs(inputs, args->out);
+        if (is_experiment_dir(inputs.front())) {
+          merge_experiments(inputs, args->out);
+        } else {
+          data::merge_runs(inputs, args->out);
+        }
         std::fprintf(stderr, "[iaplan] merged %zu shard(s) -> %s/manifest.json\n", inputs.size(), args->out.c_str());
       });
     }};

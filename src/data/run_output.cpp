@@ -147,6 +147,10 @@ void merge_runs(const std::vector<fs::path>& inputs, const fs::path& out) {
     if (fs::exists(src)) {
       write_file_atomic(episode_csv_path(out, e.name), read_file(src));
     }
+    const fs::path predictions = dir / "predictions" / (e.name + ".csv");
+    if (fs::exists(predictions)) {
+      write_file_atomic(out / "predictions" / (e.name + ".csv"), read_file(predictions));
+    }
     const fs::path fcd = dir / "fcd" / (e.name + ".xml");
     if (fs::exists(fcd)) {
       write_file_atomic(out / "fcd" / (e.name + ".xml"), read_file(fcd));

@@ -41,6 +41,7 @@ void load(config::Section section, PipelineConfig& c) {
   section.read("interaction_range_m", c.interaction_range_m, Range::non_negative());
   section.read("perception_range_m", c.perception_range_m, Range::non_negative());
   section.read("desired_speed_factor", c.desired_speed_factor, Range::closed(0.1, 2.0));
+  section.read("min_manoeuvre_time_s", c.min_manoeuvre_time_s, Range::closed(0.2, 10.0));
   if (c.perception_range_m < c.interaction_range_m) {
     section.error("perception_range_m", "at least interaction_range_m");
   }
@@ -73,6 +74,7 @@ void PipelinePolicy::reset() {
   plan_ = plan::PlannerResult{};
   have_plan_ = false;
   plan_time_s_ = 0.0;
+  manoeuvre_ = false;
   desired_speed_mps_ = -1.0;
 }
 
@@ -97,6 +99,10 @@ plan::PlannerInput PipelinePolicy::planner_input(const sim::AvObservation& obs) 
   in.speed_limit_mps = road.lanes[static_cast<std::size_t>(lane)].speed_limit_mps;
   in.desired_speed_mps = std::min(desired_speed_mps_, in.speed_limit_mps);
   in.origin_arc_length_m = obs.av_frenet.s_m;
+  if (manoeuvre_) {
+    in.manoeuvre_target_d_m = manoeuvre_target_d_m_;
+    in.manoeuvre_time_s = std::max(config_.min_manoeuvre_time_s, manoeuvre_end_s_ - obs.time_s);
+  }
   for (std::size_t i = 0; i < obs.others.size(); ++i) {
     const sim::OtherVehicle& other = obs.others[i];
     const double ds = std::abs(other.frenet.s_m - obs.av_frenet.s_m);
@@ -121,6 +127,17 @@ void PipelinePolicy::replan(const sim::AvObservation& obs, sim::AvDiagnostics& d
   have_plan_ = true;
   plan_time_s_ = obs.time_s;
   ++stats_.replans;
+  // Track the lateral manoeuvre the chosen candidate starts or continues (none while it holds the lane at
+  // rest, or after a delay that has not begun yet).
+  const plan::Candidate& chosen = plan_.candidates[plan_.chosen];
+  const bool moving = std::abs(chosen.target_d_m - in.av.d_m) > 0.05 || std::abs(in.av.vd_mps) > 0.05;
+  if (!moving || chosen.start_delay_s > 0.0 || chosen.kind == plan::CandidateKind::kBraking) {
+    manoeuvre_ = manoeuvre_ && moving && std::abs(chosen.target_d_m - manoeuvre_target_d_m_) < 1e-6;
+  } else if (!manoeuvre_ || std::abs(chosen.target_d_m - manoeuvre_target_d_m_) > 1e-6) {
+    manoeuvre_ = true;
+    manoeuvre_target_d_m_ = chosen.target_d_m;
+    manoeuvre_end_s_ = obs.time_s + chosen.lateral_time_s;
+  }
   const bool fallback = plan_.status != plan::PlannerStatus::kOk;
   stats_.planner_fallbacks += fallback ? 1 : 0;
   stats_.prediction_fallbacks += plan_.prediction_fallbacks;

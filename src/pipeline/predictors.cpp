@@ -1,5 +1,7 @@
 #include "iaplan/pipeline/predictors.hpp"
 
+#include "iaplan/pipeline/calibration_data.hpp"
+
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
 #include "iaplan/config/reader.hpp"
@@ -49,20 +51,23 @@ std::string predictor_identity(const PredictorFiles& files) {
   return fnv1a_hex(read_file(files.model));
 }
 
+uq::Calibration read_matching_calibration(const std::string& name, const PredictorFiles& files) {
+  const uq::Calibration calibration = uq::read_calibration(files.calibration);
+  const std::string identity = predictor_identity(files);
+  const std::string recorded = calibration.model_checksum.empty() ? calibration.predictor : calibration.model_checksum;
+  if (recorded != identity) {
+    throw InputError("predictor '" + name + "': calibration '" + files.calibration + "' was made for '" +
+                     calibration.predictor + "' (" + recorded + "), not for '" +
+                     (is_constant_velocity(files) ? std::string(kConstantVelocity) : files.model) + "' (" + identity +
+                     "); run iaplan calibrate for this model");
+  }
+  return calibration;
+}
+
 std::shared_ptr<const HdvPredictor> load_predictor(const std::string& name, const PredictorFiles& files, int threads) {
   std::vector<StepUncertainty> regions;
   if (!files.calibration.empty()) {
-    const uq::Calibration calibration = uq::read_calibration(files.calibration);
-    const std::string identity = predictor_identity(files);
-    const std::string recorded =
-        calibration.model_checksum.empty() ? calibration.predictor : calibration.model_checksum;
-    if (recorded != identity) {
-      throw InputError("predictor '" + name + "': calibration '" + files.calibration + "' was made for '" +
-                       calibration.predictor + "' (" + recorded + "), not for '" +
-                       (is_constant_velocity(files) ? std::string(kConstantVelocity) : files.model) + "' (" + identity +
-                       "); run iaplan calibrate for this model");
-    }
-    regions = calibration.steps;
+    regions = read_matching_calibration(name, files).steps;
   }
   if (is_constant_velocity(files)) {
     return std::make_shared<plan::ConstantVelocityPredictor>(regions);

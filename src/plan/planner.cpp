@@ -76,14 +76,21 @@ std::vector<Candidate> generate(const PlannerInput& in, const PlannerConfig& cfg
   out.reserve(speeds.size() *
                   (1 + in.target_lane_centres_d_m.size() * cfg.lane_change_times_s.size() * cfg.start_delays_s.size()) +
               1);
-  const double keep_time = cfg.lane_change_times_s.front();
+  // A manoeuvre in progress keeps its end time for the candidates that continue it.
+  auto lateral_times = [&](double target) {
+    if (in.manoeuvre_time_s > 0.0 && std::abs(target - in.manoeuvre_target_d_m) < 1e-6) {
+      return std::vector<double>{in.manoeuvre_time_s};
+    }
+    return cfg.lane_change_times_s;
+  };
+  const double keep_time = lateral_times(in.current_lane_centre_d_m).front();
   for (double v : speeds) {
     out.push_back(make_candidate(CandidateKind::kLaneKeep, in, in.current_lane_centre_d_m, v, 0.0, keep_time,
                                  cfg.max_accel_mps2, cfg.max_jerk_mps3));
   }
   for (double target : in.target_lane_centres_d_m) {
     for (double v : speeds) {
-      for (double time : cfg.lane_change_times_s) {
+      for (double time : lateral_times(target)) {
         for (double delay : cfg.start_delays_s) {
           if (delay > 0.0 && !at_rest_laterally) {
             continue;
@@ -190,9 +197,15 @@ void evaluate_kinematics(Candidate& c, const PlannerInput& in, const ReferenceLi
   bool slip_ok = true;
   Indicators ind;
   double max_beta = 0.0;
-  for (int k = 0; k < kHorizonPoints; ++k) {
+  // Over the predictor horizon, and on to the end of the lateral manoeuvre when it ends later: a delayed
+  // manoeuvre must not look cheaper for having part of itself beyond the horizon.
+  const int samples =
+      std::max(kHorizonPoints, static_cast<int>(std::ceil(c.lateral.end_time_s() / kPredictorStep_s - 1e-9)));
+  for (int k = 0; k < samples; ++k) {
     const CandidateState st = sample(c, (k + 1) * kPredictorStep_s);
-    c.path[k] = {st.s_m, st.d_m};
+    if (k < kHorizonPoints) {
+      c.path[k] = {st.s_m, st.d_m};
+    }
     const ReferenceLinePoint road = line.evaluate(in.origin_arc_length_m + st.s_m);
     const double kappa = path_curvature_1pm(st, road.curvature_1pm);
     const double speed2 = st.vs_mps * st.vs_mps + st.vd_mps * st.vd_mps;

@@ -26,6 +26,8 @@ struct PipelineConfig {
   double interaction_range_m = 60.0;  ///< HDVs within this arc-length distance get the interactive predictor
   double perception_range_m = 150.0;  ///< HDVs farther away are not considered at all
   double desired_speed_factor = 1.0;  ///< desired speed = this × the AV's speed at the first step (≤ the limit)
+  /// A lateral manoeuvre in progress keeps its end time when replanned, but never less than this [s].
+  double min_manoeuvre_time_s = 1.5;
 };
 
 /// Reads the `pipeline:` section; errors are collected in the document.
@@ -70,6 +72,10 @@ class PipelinePolicy final : public sim::AvPolicy {
   plan::PlannerResult plan_;
   bool have_plan_ = false;
   double plan_time_s_ = 0.0;
+  // The lateral manoeuvre in progress (its target lane centre and when it ends), kept across replans.
+  bool manoeuvre_ = false;
+  double manoeuvre_target_d_m_ = 0.0;
+  double manoeuvre_end_s_ = 0.0;
   double desired_speed_mps_ = -1.0;
 };
 

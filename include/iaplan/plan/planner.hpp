@@ -89,6 +89,11 @@ struct PlannerInput {
   double desired_speed_mps = 30.0;              ///< speed O_eff measures against
   double origin_arc_length_m = 0.0;             ///< reference-line arc length of the predictor frame's origin
   std::vector<HdvInput> hdvs;
+  /// A lateral manoeuvre in progress (replanning must not restart it): candidates that end at
+  /// `manoeuvre_target_d_m` take `manoeuvre_time_s` for their lateral motion instead of the config's grid.
+  /// manoeuvre_time_s ≤ 0: none in progress.
+  double manoeuvre_target_d_m = 0.0;
+  double manoeuvre_time_s = 0.0;
 };
 
 enum class CandidateKind { kLaneKeep, kLaneChange, kBraking };
@@ -104,7 +109,10 @@ inline constexpr int kRejectionReasonCount = 4;
 const char* to_string(RejectionReason reason);
 const char* to_string(CandidateKind kind);
 
-/// The three TOPSIS criteria of Section IV-B, all costs (lower is better).
+/// The three TOPSIS criteria of Section IV-B, all costs (lower is better). O_saf sums over the 5 s prediction
+/// horizon; O_sta, O_com and O_eff over the horizon or to the end of the candidate's lateral manoeuvre,
+/// whichever is later (so that a delayed manoeuvre does not look cheaper for leaving part of itself beyond the
+/// horizon).
 struct Indicators {
   double safety = 0.0;      ///< O_saf = Σ_m Σ_HDV exp(−(ζ1 Δs² + ζ2 Δd²)) to the nearest ellipse point
   double stability = 0.0;   ///< O_sta = Σ_m β_m² [rad²]
@@ -161,7 +169,7 @@ struct PlannerResult {
   /// once per cycle; the reasons are in `message`).
   int prediction_fallbacks = 0;
   std::vector<std::string> prediction_source;  ///< per HDV: the name of the predictor whose answer was used
-  std::vector<ReferencePoint> reference;  ///< chosen candidate, t = 0 … 5 s at reference_step_s
+  std::vector<ReferencePoint> reference;       ///< chosen candidate, t = 0 … 5 s at reference_step_s
 };
 
 /// One planning cycle (see the file comment). Deterministic in its inputs; never throws for run-time

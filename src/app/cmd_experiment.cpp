@@ -1,0 +1,102 @@
+// iaplan experiment: paired closed-loop experiments over variants (app/experiment.hpp).
+#include "app/batch.hpp"
+#include "app/command_registry.hpp"
+#include "app/experiment.hpp"
+#include "iaplan/common/error.hpp"
+
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+namespace iaplan::app {
+namespace {
+
+struct ExperimentArgs {
+  std::string config;
+  std::string out;
+  std::string scenario;
+  std::string shard;
+  std::string variants;
+  unsigned long long seed = 0;
+  bool seed_given = false;
+  int episodes = 0;
+  int jobs = 1;
+  bool overwrite = false;
+  bool quiet = false;
+};
+
+std::vector<std::string> split_list(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (!item.empty()) {
+      out.push_back(item);
+    }
+  }
+  return out;
+}
+
+const CommandRegistration experiment_command{
+    "experiment", [](CLI::App& app) {
+      auto args = std::make_shared<ExperimentArgs>();
+      auto* cmd = app.add_subcommand(
+          "experiment",
+          "Paired closed-loop experiment: every encounter under every variant with the same seed; writes "
+          "runs/, metrics.csv and summary.md");
+      cmd->add_option("--config", args->config, "YAML config (configs/default.yaml)")->required();
+      cmd->add_option("--episodes", args->episodes, "number of encounters")->required();
+      cmd->add_option("--out", args->out, "output directory")->required();
+      cmd->add_option_function<unsigned long long>(
+          "--seed",
+          [args](const unsigned long long& s) {
+            args->seed = s;
+            args->seed_given = true;
+          },
+          "run seed (overrides the config's seed)");
+      cmd->add_option("--jobs", args->jobs, "worker processes");
+      cmd->add_option("--shard", args->shard, "run only shard i of N (1-based); merge with 'iaplan merge'");
+      cmd->add_option("--scenario", args->scenario, "run every encounter on this SUMO scenario (.sumocfg)");
+      cmd->add_option("--variants", args->variants,
+                      "comma-separated variants (default: experiment.variants), e.g. "
+                      "with_uncertainty,without_uncertainty,cv_predictor,no_plan_input,sumo_driver");
+      cmd->add_flag("--overwrite", args->overwrite, "replace an existing experiment in --out");
+      cmd->add_flag("--quiet", args->quiet, "no progress output");
+      cmd->callback([args] {
+        if (args->episodes < 1) {
+          throw InputError("--episodes: " + std::to_string(args->episodes) + " is not a positive number of encounters");
+        }
+        if (args->jobs < 1 || args->jobs > 256) {
+          throw InputError("--jobs: " + std::to_string(args->jobs) + " is not in 1..256");
+        }
+        AppConfig config = load_app_config(args->config);
+        if (args->seed_given) {
+          config.sim.seed = args->seed;
+        }
+        if (!args->scenario.empty() && !std::filesystem::exists(args->scenario)) {
+          throw InputError("--scenario: file '" + args->scenario + "' does not exist");
+        }
+        ExperimentOptions options;
+        options.out_dir = args->out;
+        options.episodes = args->episodes;
+        options.jobs = args->jobs;
+        options.overwrite = args->overwrite;
+        options.progress = !args->quiet;
+        options.scenario = args->scenario;
+        options.variants = split_list(args->variants);
+        if (!args->shard.empty()) {
+          parse_shard(args->shard, options.shard_index, options.shard_count);
+        }
+        const ExperimentSummary s = run_experiment(config, options);
+        std::cout << s.summary_markdown;
+        std::fprintf(stderr, "[iaplan] experiment: %d runs ok, %d failed in %.1f s -> %s/summary.md\n", s.ok, s.failed,
+                     s.wall_s, args->out.c_str());
+        if (s.ok == 0) {
+          throw std::runtime_error("every run failed; see " + args->out + "/runs/*/*/manifest.json for the reasons");
+        }
+      });
+    }};
+
+}  // namespace
+}  // namespace iaplan::app

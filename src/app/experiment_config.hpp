@@ -1,0 +1,40 @@
+#pragma once
+// The `experiment:` and `variants:` sections of the application config (see app/experiment.hpp).
+
+#include <map>
+#include <string>
+#include <vector>
+
+namespace iaplan::config {
+class Section;
+}
+
+namespace iaplan::app {
+
+struct VariantSpec {
+  std::string policy = "pipeline";  ///< pipeline, scripted or sumo_driver
+  std::string predictor;            ///< entry of predictors: (pipeline); empty: pipeline.predictor
+  bool use_uncertainty = true;      ///< planner.use_uncertainty (pipeline)
+};
+
+struct ScenarioSpec {
+  std::string speed_class;  ///< the name in experiment.scenarios (e.g. low, high)
+  std::string sumocfg;
+};
+
+struct ExperimentConfig {
+  std::vector<std::string> variants{"with_uncertainty", "without_uncertainty"};
+  /// Episode i runs on scenarios[i mod n]. Empty: the config's scenario (speed class from its limit).
+  std::vector<ScenarioSpec> scenarios;
+  std::string reference_variant = "with_uncertainty";  ///< paired differences are taken against it
+  int bootstrap_resamples = 2000;
+  unsigned long long bootstrap_seed = 1;
+  /// Built-in variants (with_uncertainty, without_uncertainty, cv_predictor, no_plan_input, teacher, student,
+  /// sumo_driver, scripted), plus or overridden by the config's `variants:` section.
+  std::map<std::string, VariantSpec> definitions;
+};
+
+/// Reads `experiment:` and `variants:` of the root section; relative scenario paths against `config_dir`.
+void load_experiment(config::Section root, ExperimentConfig& config, const std::string& config_dir);
+
+}  // namespace iaplan::app
