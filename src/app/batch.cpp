@@ -181,7 +181,9 @@ BatchSummary run_batch(const AppConfig& config, const BatchOptions& options) {
   const RoadGeometry road = sim::load_road(config.sim);
   const std::unique_ptr<sim::AvPolicy> policy = make_policy(config);
 
-  const std::vector<int> indices = shard_indices(options.episodes, options.shard_index, options.shard_count);
+  const std::vector<int> indices = options.only_episode >= 0
+                                       ? std::vector<int>{options.only_episode}
+                                       : shard_indices(options.episodes, options.shard_index, options.shard_count);
   fs::create_directories(out / "episodes");
   fs::remove_all(out / ".parts");
   fs::create_directories(out / ".parts");

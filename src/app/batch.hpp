@@ -24,6 +24,7 @@ struct BatchOptions {
   bool overwrite = false;
   bool progress = true;
   std::string command = "generate";
+  int only_episode = -1;  ///< ≥ 0: run just this episode index (simulate --episode)
 };
 
 struct BatchSummary {

@@ -1,6 +1,7 @@
 // iaplan simulate / generate: one encounter, or a batch of them by worker processes.
 #include "app/batch.hpp"
 #include "app/command_registry.hpp"
+#include "iaplan/common/error.hpp"
 
 #include <cstdio>
 #include <memory>
@@ -18,6 +19,7 @@ struct RunArgs {
   int jobs = 1;
   std::string shard;
   std::string policy;
+  int episode = 0;
   bool overwrite = false;
   bool quiet = false;
 };
@@ -66,11 +68,18 @@ const CommandRegistration simulate_command{
       auto args = std::make_shared<RunArgs>();
       auto* cmd = app.add_subcommand("simulate", "Run one lane-exchange encounter and log it");
       add_common(cmd, *args);
+      cmd->add_option("--episode", args->episode,
+                      "episode index to run (default 0): the same encounter as episode N of a generate or "
+                      "experiment run with this config and seed");
       cmd->callback([args] {
+        if (args->episode < 0) {
+          throw InputError("--episode: " + std::to_string(args->episode) + " is not an episode index (0, 1, ...)");
+        }
         const AppConfig config = config_from(*args);
         BatchOptions options;
         options.out_dir = args->out;
-        options.episodes = 1;
+        options.episodes = args->episode + 1;
+        options.only_episode = args->episode;
         options.jobs = 1;
         options.overwrite = args->overwrite;
         options.progress = false;

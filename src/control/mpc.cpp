@@ -92,6 +92,8 @@ const char* to_string(FallbackKind kind) {
   switch (kind) {
     case FallbackKind::kNone:
       return "none";
+    case FallbackKind::kLastIterate:
+      return "last_iterate";
     case FallbackKind::kShiftedPrevious:
       return "shifted_previous";
     case FallbackKind::kBraking:
@@ -354,7 +356,24 @@ MpcResult MpcController::solve(const vehicle::State& state, const std::vector<Re
     r.message = "solver returned a non-finite solution";
   }
 
-  if (usable) {
+  // A solve stopped by the deadline or the iteration limit after some progress: its iterate (within the input
+  // bounds, the soft constraints carried by slacks) is the freshest plan there is.
+  const bool stopped_early = r.status == MpcStatus::kDeadline || r.status == MpcStatus::kMaxIterations;
+  const bool last_iterate =
+      !usable && stopped_early && r.iterations > 0 && sol.iterate.z.size() == qp.n_z() && sol.iterate.z.allFinite();
+  if (last_iterate) {
+    ++m.stats.failures;
+    ++m.stats.fallback_last_iterate;
+    r.fallback = FallbackKind::kLastIterate;
+    const Eigen::VectorXd u = sol.iterate.z.head(qp.n_u);
+    r.inputs.resize(qp.horizon);
+    for (int k = 0; k < qp.horizon; ++k) {
+      r.inputs[k] = clamp_input({u(kInputSize * k), u(kInputSize * k + 1)}, m.vehicle);
+    }
+    r.command = r.inputs.front();
+    m.fill_prediction(qp, u, r);
+    ++m.cycles_since_previous;
+  } else if (usable) {
     const Eigen::VectorXd u = sol.iterate.z.head(qp.n_u);
     r.inputs.resize(qp.horizon);
     for (int k = 0; k < qp.horizon; ++k) {

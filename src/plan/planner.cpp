@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <limits>
 #include <sstream>
 
 namespace iaplan::plan {
@@ -19,17 +20,14 @@ bool finite(const RoadState& s) {
   return std::isfinite(s.s_m) && std::isfinite(s.d_m) && std::isfinite(s.vs_mps) && std::isfinite(s.vd_mps);
 }
 
-// Half-extent of a road-aligned box (half length hl, half width hw) along the unit direction (c, s).
-double box_support_m(double hl, double hw, double c, double s) {
-  const double ac = std::abs(c);
-  const double as = std::abs(s);
-  if (ac < 1e-12) {
-    return hw;
-  }
-  if (as < 1e-12) {
-    return hl;
-  }
-  return std::min(hl / ac, hw / as);
+// Clearance between two road-aligned boxes whose centres are (ds, dd) apart, with half lengths summing to
+// hl and half widths to hw: the distance between the rectangles (0 when they overlap). Exact for boxes
+// aligned with the road; the distance along the line between the centres overestimates it for diagonal
+// positions (a car ahead in the next lane) by up to the box size.
+double box_gap_m(double ds, double dd, double hl, double hw) {
+  const double gs = std::max(0.0, std::abs(ds) - hl);
+  const double gd = std::max(0.0, std::abs(dd) - hw);
+  return std::hypot(gs, gd);
 }
 
 // Path curvature from the road-frame kinematics: road curvature plus the curvature of the (s, d) curve.
@@ -253,7 +251,7 @@ void evaluate_safety(Candidate& c, int index, const PlannerInput& in, const std:
       const double dist = std::sqrt(ds * ds + dd * dd);
       const double ux = dist > 0.0 ? ds / dist : 1.0;
       const double uy = dist > 0.0 ? dd / dist : 0.0;
-      const double gap = dist - box_support_m(av_hl, av_hw, ux, uy) - box_support_m(hl, hw, ux, uy);
+      const double gap = box_gap_m(ds, dd, av_hl + hl, av_hw + hw);
       double l_ell = 0.0;
       double es = ds;
       double ed = dd;
@@ -465,11 +463,20 @@ PlannerResult plan_cycle(const PlannerInput& input, const PlannerPredictors& pre
   }
   result.feasible_count = static_cast<int>(feasible.size());
   if (config.lane_change_priority) {
+    // The feasible lane changes that start earliest: a delayed start is the fallback for when starting now
+    // is not feasible. (Its safety cost, summed over the prediction horizon only, is otherwise lower just for
+    // entering the target lane later, and a receding-horizon planner would postpone forever.)
     std::vector<int> changes;
     std::copy_if(feasible.begin(), feasible.end(), std::back_inserter(changes),
                  [&](int i) { return result.candidates[i].kind == CandidateKind::kLaneChange; });
     if (!changes.empty()) {
-      feasible = changes;
+      double earliest = std::numeric_limits<double>::infinity();
+      for (int i : changes) {
+        earliest = std::min(earliest, result.candidates[i].start_delay_s);
+      }
+      feasible.clear();
+      std::copy_if(changes.begin(), changes.end(), std::back_inserter(feasible),
+                   [&](int i) { return result.candidates[i].start_delay_s <= earliest + 1e-9; });
     }
   }
   std::vector<std::vector<double>> matrix;

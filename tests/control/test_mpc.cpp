@@ -337,6 +337,27 @@ TEST(Mpc, FallbackEngagesWithZeroDeadline) {
   EXPECT_NEAR(d.command.steer_rad, good.inputs.back().steer_rad, 1e-12);
 }
 
+TEST(Mpc, StoppedSolveUsesItsLastIterate) {
+  // One Ipopt iteration is not enough for the lane change from a cold start: the solve stops at the limit and
+  // its iterate, newer than any previous solution, gives the command (steering towards the new lane).
+  const VehicleParams p;
+  MpcConfig cfg;
+  cfg.deadline_s = 5.0;
+  cfg.max_iterations = 1;
+  MpcController mpc(cfg, p);
+  State s;
+  s.vx_mps = 20.0;
+  const MpcResult r = mpc.solve(s, lane_change_reference(0.0, 20.0, 0.0, 3.5, 2.0));
+  EXPECT_EQ(r.status, MpcStatus::kMaxIterations);
+  EXPECT_EQ(r.fallback, FallbackKind::kLastIterate);
+  EXPECT_FALSE(r.ok());
+  EXPECT_EQ(mpc.statistics().fallback_last_iterate, 1);
+  EXPECT_GE(r.command.steer_rad, -p.max_steer_rad);
+  EXPECT_LE(r.command.steer_rad, p.max_steer_rad);
+  EXPECT_GT(r.command.ax_mps2, -cfg.fallback_decel_mps2);  // not the braking fallback
+  ASSERT_EQ(r.predicted.size(), static_cast<std::size_t>(cfg.horizon_steps));
+}
+
 TEST(Mpc, InvalidInputFallsBack) {
   MpcController mpc(MpcConfig{}, VehicleParams{});
   State s;

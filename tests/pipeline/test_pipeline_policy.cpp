@@ -142,7 +142,7 @@ TEST(PipelinePolicy, ChangesLaneOnAnEmptyRoadWithinTheManoeuvreTime) {
   EXPECT_NEAR(loop.av.y_m, 1.5 * kLane, 0.2);
   loop.run(policy, 3.0, 1, {});
   EXPECT_NEAR(loop.av.y_m, 1.5 * kLane, 0.05);
-  EXPECT_EQ(loop.max_lane, 1);  // never beyond the target lane
+  EXPECT_EQ(loop.max_lane, 1);                 // never beyond the target lane
   EXPECT_EQ(policy.statistics().replans, 40);  // every 0.2 s
   EXPECT_EQ(policy.statistics().mpc_fallbacks, 0);
   EXPECT_EQ(policy.statistics().planner_fallbacks, 0);
@@ -151,7 +151,8 @@ TEST(PipelinePolicy, ChangesLaneOnAnEmptyRoadWithinTheManoeuvreTime) {
 TEST(PipelinePolicy, UncertaintyWithoutCalibrationIsAConfigurationError) {
   auto bare = std::make_shared<plan::ConstantVelocityPredictor>();
   try {
-    PipelinePolicy policy(PipelineConfig{}, plan::PlannerConfig{}, generous_mpc(), vehicle::VehicleParams{}, bare, bare);
+    PipelinePolicy policy(PipelineConfig{}, plan::PlannerConfig{}, generous_mpc(), vehicle::VehicleParams{}, bare,
+                          bare);
     FAIL() << "expected an InputError";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("planner.use_uncertainty"), std::string::npos) << e.what();

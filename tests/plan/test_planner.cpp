@@ -409,6 +409,22 @@ TEST(Planner, CalibratedBiasShiftsTheRegion) {
   EXPECT_EQ(b.candidates[1].rejection, RejectionReason::kSafetyDistance);
 }
 
+TEST(Planner, DistanceConstraintUsesTheClearanceBetweenTheBoxes) {
+  // An HDV diagonally ahead (4.9 m along the road, 2.6 m across, same speed): the boxes are 0.4 m apart
+  // along the road and 0.8 m across, 0.894 m corner to corner, so keeping the lane violates S_saf = 1 m by
+  // 0.106 m at every sample. (Measured along the line between the centres it would look like 1.7 m.)
+  PlannerInput in = base_input();
+  in.target_lane_centres_d_m.clear();
+  in.hdvs.push_back({scene_with_hdv(4.9, 0.5 * kLane + 2.6, 20.0)});
+  PlannerConfig cfg = no_uncertainty();
+  cfg.target_speed_offsets_mps = {0.0};
+  const ConstantVelocityPredictor cv;
+  const PlannerResult r = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+  ASSERT_EQ(r.candidates[0].kind, CandidateKind::kLaneKeep);
+  EXPECT_EQ(r.candidates[0].rejection, RejectionReason::kSafetyDistance);
+  EXPECT_NEAR(r.candidates[0].min_distance_margin_m, std::hypot(0.4, 0.8) - 1.0, 1e-9);
+}
+
 TEST(Planner, ConfigLoadNamesBadKeys) {
   auto doc = config::Document::from_string(
       "planner:\n  reference_step_s: 0.07\n  weight_safety: -1\n  lane_change_time_s: 4\n", "p.yaml");

@@ -62,6 +62,8 @@ const char* to_string(MpcStatus status);
 
 enum class FallbackKind {
   kNone,             ///< the command comes from this solve
+  kLastIterate,      ///< the deadline or the iteration limit stopped the solve after at least one iteration: its
+                     ///< last iterate (within the input bounds) is used, being newer than any previous solution
   kShiftedPrevious,  ///< the previous successful input sequence, advanced by the cycles since it was computed
   kBraking,          ///< no usable previous sequence: brake at fallback_decel, hold the last steering angle
 };
@@ -86,6 +88,7 @@ struct MpcResult {
 struct MpcStatistics {
   int solves = 0;
   int failures = 0;  ///< solves whose command came from a fallback
+  int fallback_last_iterate = 0;
   int fallback_shifted = 0;
   int fallback_braking = 0;
   int acceptable = 0;  ///< kSolvedAcceptable results (used, counted)

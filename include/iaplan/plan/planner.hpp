@@ -50,9 +50,11 @@ struct PlannerConfig {
   /// give full weight to differences between negligible risks (e.g. 1e-30 vs 1e-20 for a far HDV).
   /// 0 reproduces the paper.
   double safety_negligible = 1e-4;
-  /// With target lanes given: rank the feasible lane changes by TOPSIS and choose lane keeping only when no
-  /// lane change is feasible (lane keeping always has lower O_sta and O_com, so one ranking over both never
-  /// changes lanes). false: one ranking over all regular candidates (the paper's formulation).
+  /// With target lanes given: rank the feasible lane changes that start earliest by TOPSIS and choose lane
+  /// keeping only when no lane change is feasible (lane keeping always has lower O_sta and O_com, so one
+  /// ranking over both never changes lanes; and a delayed start always has a lower O_saf over the horizon, so
+  /// a receding-horizon ranking over all delays postpones forever). false: one ranking over all regular
+  /// candidates (the paper's formulation).
   bool lane_change_priority = true;
 };
 
