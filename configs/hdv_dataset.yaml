@@ -5,7 +5,7 @@ seed: 7                                   # [-] run seed
 
 scenario:
   sumocfg: ../sumo_scenarios/highway3/highway_high.sumocfg  # [path] relative to this file
-  duration_s: 20.0                        # [s] simulated time per episode
+  duration_s: 25.0                        # [s] simulated time per episode
 
 encounter:
   mode: hdv_hdv                           # [-] two SUMO-driven HDVs; the one with id "ego" plays the AV's part
@@ -14,8 +14,25 @@ encounter:
   start_s_m: [80.0, 120.0]                # [m]
   gap_m: [-20.0, 20.0]                    # [m]
   speed_factor: [0.7, 0.95]               # [-] fraction of the speed limit
-  ego_trigger_s: [3.0, 6.0]               # [s]
-  target_trigger_s: [3.0, 6.0]            # [s]
+  ego_trigger_s: [3.0, 12.0]              # [s] the ego's first decision, spread over the episode
+  target_trigger_s: [3.0, 12.0]           # [s]
+  ego_lane_change_probability: 0.8        # [-] the first decision is a lane change (else the ego keeps its lane)
+  ego_actions:                            # later decisions of the ego, at random times (exponential gaps)
+    rate_per_s: 0.15                      # [1/s] expected decisions per second
+    lane_change_probability: 0.4          # [-] a decision is a lane change (else a speed change)
+    accel_mps2: [0.8, 2.5]                # [m/s^2] speed change: acceleration magnitude (either sign)
+    duration_s: [1.0, 3.0]                # [s] speed change: how long it is held
+    min_gap_s: 1.5                        # [s] at least this long between decisions
+  target_response:                        # the target's answer to a cut-in by the ego HDV
+    yield_probability: 0.35               # [-] opens a gap (SUMO openGap)
+    contest_probability: 0.25             # [-] accelerates to close the gap, lcCooperative 0
+    range_m: 30.0                         # [m] the ego counts when at most this far ahead
+    lateral_speed_mps: 0.25               # [m/s] the ego's lateral speed towards the lane that counts
+    reaction_s: [0.3, 1.0]                # [s]
+    duration_s: [2.0, 4.0]                # [s]
+    yield_headway_s: [2.0, 3.0]           # [s] time headway the yielding HDV opens
+    contest_accel_mps2: [1.0, 2.5]        # [m/s^2]
+    contest_tau_factor: 0.7               # [-] headway factor while contesting
 
 driver:
   speed_factor: [0.9, 1.15]               # [-]

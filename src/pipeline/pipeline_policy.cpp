@@ -97,7 +97,7 @@ plan::PlannerInput PipelinePolicy::planner_input(const sim::AvObservation& obs) 
     in.target_lane_centres_d_m = {road.lanes[static_cast<std::size_t>(next)].centre_d_m};
   }
   in.speed_limit_mps = road.lanes[static_cast<std::size_t>(lane)].speed_limit_mps;
-  in.desired_speed_mps = std::min(desired_speed_mps_, in.speed_limit_mps);
+  in.desired_speed_mps = std::clamp(desired_speed_mps_ + obs.speed_change_mps, 0.0, in.speed_limit_mps);
   in.origin_arc_length_m = obs.av_frenet.s_m;
   if (manoeuvre_) {
     in.manoeuvre_target_d_m = manoeuvre_target_d_m_;

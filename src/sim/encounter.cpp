@@ -101,6 +101,39 @@ EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, in
       break;
     }
   }
+
+  // The ego's decisions and the target's disposition, each from a stream of its own: switching one of these
+  // options off leaves the rest of the episode as it was (the counterfactual "what if the ego had not").
+  spec.ego_changes_lane = rng.unit() < en.ego_lane_change_probability;
+  const EgoActionConfig& ea = en.ego_actions;
+  EpisodeRng action_rng(config.seed ^ 0x5DEECE66DULL, static_cast<std::uint64_t>(index));
+  if (ea.rate_per_s > 0.0) {
+    double t = spec.ego_trigger_s;
+    for (;;) {
+      t += ea.min_gap_s - std::log(1.0 - action_rng.unit()) / ea.rate_per_s;  // exponential waiting times
+      if (t > config.scenario.duration_s - 1.0) {
+        break;
+      }
+      EpisodeSpec::EgoAction a;
+      a.time_s = t;
+      a.lane_change = action_rng.unit() < ea.lane_change_probability;
+      a.direction = action_rng.unit() < 0.5 ? -1 : 1;
+      a.accel_mps2 = a.direction * draw(action_rng, ea.accel_mps2);
+      a.duration_s = draw(action_rng, ea.duration_s);
+      spec.ego_actions.push_back(a);
+    }
+  }
+  const TargetResponseConfig& tr = en.mode == "av_hdv" ? config.av_response.target_response : en.target_response;
+  EpisodeRng response_rng(config.seed ^ 0x2545F4914F6CDD1DULL, static_cast<std::uint64_t>(index));
+  const double u = response_rng.unit();
+  using Kind = EpisodeSpec::TargetResponse::Kind;
+  spec.target_response.kind = u < tr.yield_probability                            ? Kind::kYield
+                              : u < tr.yield_probability + tr.contest_probability ? Kind::kContest
+                                                                                  : Kind::kNone;
+  spec.target_response.reaction_s = draw(response_rng, tr.reaction_s);
+  spec.target_response.duration_s = draw(response_rng, tr.duration_s);
+  spec.target_response.yield_headway_s = draw(response_rng, tr.yield_headway_s);
+  spec.target_response.contest_accel_mps2 = draw(response_rng, tr.contest_accel_mps2);
   return spec;
 }
 

@@ -41,6 +41,8 @@ EpisodeResult run_episode(const SimConfig& config, int index, AvPolicy* policy, 
     CollisionMonitor collisions;
     MetricsObserver metrics(config.metrics, road, dt);
     EncounterTriggers triggers(config.encounter, spec, !plant_av);
+    EgoDecisions decisions(config.encounter, spec, road, !plant_av);
+    TargetResponder responder(av_mode ? config.av_response.target_response : config.encounter.target_response, spec);
     vehicle::State av = plant_av ? world.inserted_av_state() : vehicle::State{};
     double av_accel_mps2 = 0.0;
     AvDiagnostics diagnostics;
@@ -61,13 +63,15 @@ EpisodeResult run_episode(const SimConfig& config, int index, AvPolicy* policy, 
       if (snap.time_s >= config.scenario.duration_s - 1e-9) {
         break;
       }
-      triggers.fire(snap, result, world);  // 4. triggers
+      triggers.fire(snap, result, world);  // 4. triggers, decisions and responses
+      decisions.fire(snap, world);
+      responder.update(snap, world);
       if (av_mode) {
         const bool target_wants_lane = triggers.target_requested() && !result.target_lane_change_done;
         apply_response_profile(config.av_response, snap, spec, target_wants_lane, world);
       }
       if (plant_av) {
-        AvCommand cmd = policy->step(make_observation(snap, world, road, spec, av, dt));  // 5. policy
+        AvCommand cmd = policy->step(make_observation(snap, world, road, decisions, av, dt));  // 5. policy
         if (cmd.diagnostics.prediction) {
           result.predictions.emplace_back(snap.time_s, std::move(*cmd.diagnostics.prediction));
           cmd.diagnostics.prediction.reset();

@@ -19,7 +19,7 @@ void fill_history(const std::deque<RoadState>& history, double origin_s_m, std::
 }
 
 AvObservation make_observation(const Snapshot& snap, const SumoWorld& world, const RoadGeometry& road,
-                               const EpisodeSpec& spec, const vehicle::State& av, double step_s) {
+                               const EgoDecisions& decisions, const vehicle::State& av, double step_s) {
   const OtherVehicle& ego = snap.ego();
   const OtherVehicle& target = snap.target();
   AvObservation obs;
@@ -27,8 +27,9 @@ AvObservation make_observation(const Snapshot& snap, const SumoWorld& world, con
   obs.av = av;
   obs.av_frenet = ego.frenet;
   obs.av_lane = road.lane_at(ego.frenet.d_m);
-  obs.target_lane = spec.ego_target_lane;
-  obs.lane_change_requested = snap.time_s >= spec.ego_trigger_s;
+  obs.target_lane = decisions.target_lane();
+  obs.lane_change_requested = decisions.lane_change_requested();
+  obs.speed_change_mps = decisions.speed_change_mps();
   obs.road = &road;
   obs.step_s = step_s;
   const double origin = ego.frenet.s_m;

@@ -3,6 +3,7 @@
 // predictor's scene (histories at 5 Hz and the road ahead) for the target HDV.
 
 #include "iaplan/sim/policy.hpp"
+#include "sim/scenario_control.hpp"
 #include "sim/sumo_world.hpp"
 
 #include <array>
@@ -17,6 +18,6 @@ void fill_history(const std::deque<RoadState>& history, double origin_s_m, std::
 
 /// The policy's observation at the snapshot's time.
 AvObservation make_observation(const Snapshot& snap, const SumoWorld& world, const RoadGeometry& road,
-                               const EpisodeSpec& spec, const vehicle::State& av, double step_s);
+                               const EgoDecisions& decisions, const vehicle::State& av, double step_s);
 
 }  // namespace iaplan::sim

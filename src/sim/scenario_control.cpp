@@ -1,5 +1,6 @@
 #include "sim/scenario_control.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
@@ -13,7 +14,7 @@ void EncounterTriggers::fire(const Snapshot& snap, const EpisodeResult& progress
     target_requested_ = true;
     target_request_until_s_ = t + config_.lane_change_request_s;
   }
-  if (ego_driven_by_sumo_ && t >= spec_.ego_trigger_s && !progress.ego_lane_change_done &&
+  if (ego_driven_by_sumo_ && spec_.ego_changes_lane && t >= spec_.ego_trigger_s && !progress.ego_lane_change_done &&
       (!ego_requested_ || t >= ego_request_until_s_)) {
     world.request_lane_change(kEgoId, spec_.ego_target_lane, config_.lane_change_request_s);
     ego_requested_ = true;
@@ -43,7 +44,87 @@ void apply_response_profile(const AvResponseProfile& profile, const Snapshot& sn
         relation = AvRelation::kNeighbour;
       }
     }
-    world.set_relation(id, relation, profile);
+    world.set_relation(id, relation);
+  }
+}
+
+EgoDecisions::EgoDecisions(const EncounterConfig& config, const EpisodeSpec& spec, const RoadGeometry& road,
+                           bool ego_driven_by_sumo)
+    : config_(config), spec_(spec), road_(road), sumo_(ego_driven_by_sumo) {}
+
+void EgoDecisions::fire(const Snapshot& snap, SumoWorld& world) {
+  // The first decision: the encounter's lane change (requested by EncounterTriggers for a SUMO ego).
+  if (!requested_ && spec_.ego_changes_lane && snap.time_s >= spec_.ego_trigger_s) {
+    requested_ = true;
+    target_lane_ = spec_.ego_target_lane;
+  }
+  const int lanes = static_cast<int>(road_.lanes.size());
+  while (next_ < spec_.ego_actions.size() && snap.time_s >= spec_.ego_actions[next_].time_s) {
+    const EpisodeSpec::EgoAction& a = spec_.ego_actions[next_++];
+    if (a.lane_change) {
+      const int lane = std::max(0, road_.lane_at(snap.ego().frenet.d_m));
+      int target = lane + a.direction;
+      if (target < 0 || target >= lanes) {
+        target = lane - a.direction;
+      }
+      if (target < 0 || target >= lanes) {
+        continue;
+      }
+      target_lane_ = target;
+      requested_ = true;
+      if (sumo_) {
+        world.request_lane_change(kEgoId, target, config_.lane_change_request_s);
+      }
+    } else {
+      speed_change_mps_ += a.accel_mps2 * a.duration_s;
+      if (sumo_) {
+        world.hold_acceleration(kEgoId, a.accel_mps2, a.duration_s);
+      }
+    }
+  }
+}
+
+void TargetResponder::update(const Snapshot& snap, SumoWorld& world) {
+  using Kind = EpisodeSpec::TargetResponse::Kind;
+  const EpisodeSpec::TargetResponse& r = spec_.target_response;
+  if (r.kind == Kind::kNone) {
+    return;
+  }
+  const double t = snap.time_s;
+  if (ends_at_s_ >= 0.0 && t >= ends_at_s_) {
+    ends_at_s_ = -1.0;
+    if (r.kind == Kind::kContest) {
+      world.set_contesting(kTargetId, false, config_.contest_tau_factor);
+    }
+  }
+  if (respond_at_s_ >= 0.0 && t >= respond_at_s_) {
+    respond_at_s_ = -1.0;
+    ends_at_s_ = t + r.duration_s;
+    if (r.kind == Kind::kYield) {
+      world.open_gap(kTargetId, kEgoId, r.yield_headway_s, r.duration_s);
+    } else {
+      world.set_contesting(kTargetId, true, config_.contest_tau_factor);
+      world.hold_acceleration(kTargetId, r.contest_accel_mps2, r.duration_s);
+    }
+  }
+  // A cut-in: the ego, ahead within range or alongside and in another lane, moving towards the target's lane.
+  const OtherVehicle& ego = snap.ego();
+  const OtherVehicle& target = snap.target();
+  const auto& history = world.vehicle(kEgoId).history;
+  constexpr std::size_t kLag = 3;  // lateral speed over 0.3 s
+  if (history.size() <= kLag) {
+    return;
+  }
+  const double lateral_speed = (history.back().d_m - history[history.size() - 1 - kLag].d_m) / (0.1 * kLag);
+  const double towards = target.frenet.d_m > ego.frenet.d_m ? lateral_speed : -lateral_speed;
+  const double ahead = ego.frenet.s_m - target.frenet.s_m;
+  const bool cutting_in = ego.lane_index != target.lane_index && towards > config_.lateral_speed_mps &&
+                          ahead > -ego.length_m && ahead < config_.range_m;
+  if (cutting_in && !cut_in_seen_ && respond_at_s_ < 0.0 && ends_at_s_ < 0.0) {
+    cut_in_seen_ = true;
+    respond_at_s_ = t + r.reaction_s;
+  } else if (!cutting_in && ends_at_s_ < 0.0 && respond_at_s_ < 0.0) {
+    cut_in_seen_ = false;  // the next cut-in gets its own answer
   }
 }
 

@@ -28,6 +28,47 @@ class EncounterTriggers {
   double ego_request_until_s_ = 0.0;
 };
 
+/// The ego's decisions after the first (EgoActionConfig) and, for the AV, what it is currently asked to do.
+/// A SUMO-driven ego gets its lane changes as TraCI requests and its speed changes as held accelerations; the
+/// plant-driven AV gets them through its observation (target lane, desired-speed change).
+class EgoDecisions {
+ public:
+  EgoDecisions(const EncounterConfig& config, const EpisodeSpec& spec, const RoadGeometry& road,
+               bool ego_driven_by_sumo);
+  void fire(const Snapshot& snap, SumoWorld& world);
+  /// For the AV's observation: the lane it is asked to reach (−1: none yet), whether a lane change is
+  /// requested, and the change of its desired speed so far [m/s].
+  int target_lane() const { return target_lane_; }
+  bool lane_change_requested() const { return requested_; }
+  double speed_change_mps() const { return speed_change_mps_; }
+
+ private:
+  const EncounterConfig& config_;
+  const EpisodeSpec& spec_;
+  const RoadGeometry& road_;
+  bool sumo_;
+  std::size_t next_ = 0;
+  int target_lane_ = -1;
+  bool requested_ = false;
+  double speed_change_mps_ = 0.0;
+};
+
+/// The target's answer to a cut-in by the ego (TargetResponseConfig): when the ego, ahead within range or
+/// alongside, moves towards the target's lane, the target yields or contests after its reaction time, for
+/// the response's duration. Once per cut-in.
+class TargetResponder {
+ public:
+  TargetResponder(const TargetResponseConfig& config, const EpisodeSpec& spec) : config_(config), spec_(spec) {}
+  void update(const Snapshot& snap, SumoWorld& world);
+
+ private:
+  const TargetResponseConfig& config_;
+  const EpisodeSpec& spec_;
+  double respond_at_s_ = -1.0;  // scheduled response (−1: none)
+  double ends_at_s_ = -1.0;     // response in progress until then
+  bool cut_in_seen_ = false;    // this cut-in has been answered or scheduled
+};
+
 /// The AV response profile: each HDV's relation to the AV (leader, follower, target-lane neighbour) within
 /// the profile's range, applied as parameter changes through the world.
 void apply_response_profile(const AvResponseProfile& profile, const Snapshot& snap, const EpisodeSpec& spec,

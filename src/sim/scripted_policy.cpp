@@ -10,6 +10,7 @@ ScriptedLaneChangePolicy::ScriptedLaneChangePolicy(ScriptedPolicyConfig config, 
 
 void ScriptedLaneChangePolicy::reset() {
   started_ = false;
+  target_lane_ = -1;
   start_time_s_ = 0.0;
   start_d_m_ = 0.0;
   end_d_m_ = 0.0;
@@ -29,9 +30,11 @@ AvCommand ScriptedLaneChangePolicy::step(const AvObservation& obs) {
         lanes[static_cast<std::size_t>(std::clamp(current_lane, 0, static_cast<int>(lanes.size()) - 1))].centre_d_m;
     start_d_m_ = end_d_m_;
   }
-  if (obs.lane_change_requested && !started_ && obs.target_lane >= 0 &&
+  // A (new) lane to reach: start the quintic from where the AV is.
+  if (obs.lane_change_requested && (!started_ || obs.target_lane != target_lane_) && obs.target_lane >= 0 &&
       obs.target_lane < static_cast<int>(lanes.size())) {
     started_ = true;
+    target_lane_ = obs.target_lane;
     start_time_s_ = obs.time_s;
     start_d_m_ = obs.av_frenet.d_m;
     end_d_m_ = lanes[static_cast<std::size_t>(obs.target_lane)].centre_d_m;
@@ -67,7 +70,7 @@ AvCommand ScriptedLaneChangePolicy::step(const AvObservation& obs) {
   double steer = yaw_rate_cmd / v * wheelbase * (1.0 + vehicle::understeer_gradient_s2pm2(vehicle_) * v * v);
   steer = std::clamp(steer, -vehicle_.max_steer_rad, vehicle_.max_steer_rad);
 
-  double accel = config_.speed_gain_1ps * (cruise_speed_mps_ - speed);
+  double accel = config_.speed_gain_1ps * (std::max(0.0, cruise_speed_mps_ + obs.speed_change_mps) - speed);
   accel = std::clamp(accel, vehicle_.min_accel_mps2, vehicle_.max_accel_mps2);
 
   AvCommand cmd;

@@ -12,6 +12,21 @@ void read(Section& s, const std::string& key, Interval& v, Range range = {}) {
   s.read_interval(key, v.min, v.max, range);
 }
 
+void load(Section s, TargetResponseConfig& c) {
+  s.read("yield_probability", c.yield_probability, Range::unit());
+  s.read("contest_probability", c.contest_probability, Range::unit());
+  s.read("range_m", c.range_m, Range::positive());
+  s.read("lateral_speed_mps", c.lateral_speed_mps, Range::positive());
+  read(s, "reaction_s", c.reaction_s, Range::non_negative());
+  read(s, "duration_s", c.duration_s, Range::positive());
+  read(s, "yield_headway_s", c.yield_headway_s, Range::positive());
+  read(s, "contest_accel_mps2", c.contest_accel_mps2, Range::closed(0.0, 10.0));
+  s.read("contest_tau_factor", c.contest_tau_factor, Range::closed(0.1, 1.0));
+  if (c.yield_probability + c.contest_probability > 1.0) {
+    s.error("contest_probability", "yield_probability + contest_probability <= 1");
+  }
+}
+
 void load(Section s, ResponseChange& c) {
   s.read("tau_factor", c.tau_factor, Range::positive());
   s.read("min_gap_extra_m", c.min_gap_extra_m, Range::closed(-2.0, 20.0));
@@ -49,6 +64,14 @@ void load(config::Section root, SimConfig& c, const std::string& config_dir) {
   read(en, "ego_trigger_s", c.encounter.ego_trigger_s, Range::non_negative());
   read(en, "target_trigger_s", c.encounter.target_trigger_s, Range::non_negative());
   en.read("lane_change_request_s", c.encounter.lane_change_request_s, Range::positive());
+  en.read("ego_lane_change_probability", c.encounter.ego_lane_change_probability, Range::unit());
+  auto ea = en.section("ego_actions");
+  ea.read("rate_per_s", c.encounter.ego_actions.rate_per_s, Range::closed(0.0, 10.0));
+  ea.read("lane_change_probability", c.encounter.ego_actions.lane_change_probability, Range::unit());
+  read(ea, "accel_mps2", c.encounter.ego_actions.accel_mps2, Range::closed(0.0, 10.0));
+  read(ea, "duration_s", c.encounter.ego_actions.duration_s, Range::positive());
+  ea.read("min_gap_s", c.encounter.ego_actions.min_gap_s, Range::non_negative());
+  load(en.section("target_response"), c.encounter.target_response);
 
   auto dr = root.section("driver");
   read(dr, "speed_factor", c.driver.speed_factor, Range::closed(0.1, 2.0));
@@ -72,6 +95,7 @@ void load(config::Section root, SimConfig& c, const std::string& config_dir) {
   load(rp.section("leader"), c.av_response.leader);
   load(rp.section("follower"), c.av_response.follower);
   load(rp.section("neighbour"), c.av_response.neighbour);
+  load(rp.section("target_response"), c.av_response.target_response);
 
   auto sp = root.section("scripted_policy");
   sp.read("lane_change_time_s", c.scripted_policy.lane_change_time_s, Range::closed(0.5, 20.0));

@@ -215,26 +215,53 @@ void SumoWorld::request_lane_change(const std::string& id, int lane, double dura
   libsumo::Vehicle::changeLane(id, lane, duration_s);
 }
 
-void SumoWorld::set_relation(const std::string& id, AvRelation relation, const AvResponseProfile& profile) {
+void SumoWorld::set_relation(const std::string& id, AvRelation relation) {
   TrackedVehicle& v = tracked_.at(id);
   if (relation == v.relation) {
     return;
   }
   v.relation = relation;
+  apply_parameters(v);
+}
+
+void SumoWorld::set_contesting(const std::string& id, bool contesting, double tau_factor) {
+  TrackedVehicle& v = tracked_.at(id);
+  if (contesting == v.contesting) {
+    return;
+  }
+  v.contesting = contesting;
+  contest_tau_factor_ = tau_factor;
+  apply_parameters(v);
+}
+
+void SumoWorld::apply_parameters(TrackedVehicle& v) {
+  const AvResponseProfile& profile = config_.av_response;
   ResponseChange change;  // identity
-  if (relation == AvRelation::kLeader) {
+  if (v.relation == AvRelation::kLeader) {
     change = profile.leader;
-  } else if (relation == AvRelation::kFollower) {
+  } else if (v.relation == AvRelation::kFollower) {
     change = profile.follower;
-  } else if (relation == AvRelation::kNeighbour) {
+  } else if (v.relation == AvRelation::kNeighbour) {
     change = profile.neighbour;
   }
-  libsumo::Vehicle::setTau(id, v.driver.tau_s * change.tau_factor);
-  libsumo::Vehicle::setMinGap(id, std::max(0.0, v.base_min_gap_m + change.min_gap_extra_m));
-  libsumo::Vehicle::setParameter(id, "laneChangeModel.lcAssertive",
+  const double contest_tau = v.contesting ? contest_tau_factor_ : 1.0;
+  const double contest_cooperative = v.contesting ? 0.0 : 1.0;
+  libsumo::Vehicle::setTau(v.id, v.driver.tau_s * change.tau_factor * contest_tau);
+  libsumo::Vehicle::setMinGap(v.id, std::max(0.0, v.base_min_gap_m + change.min_gap_extra_m));
+  libsumo::Vehicle::setParameter(v.id, "laneChangeModel.lcAssertive",
                                  format("%.6f", v.driver.lc_assertive * change.lc_assertive_factor));
-  libsumo::Vehicle::setParameter(id, "laneChangeModel.lcCooperative",
-                                 format("%.6f", std::min(1.0, v.driver.lc_cooperative * change.lc_cooperative_factor)));
+  libsumo::Vehicle::setParameter(
+      v.id, "laneChangeModel.lcCooperative",
+      format("%.6f", std::min(1.0, v.driver.lc_cooperative * change.lc_cooperative_factor) * contest_cooperative));
+}
+
+void SumoWorld::hold_acceleration(const std::string& id, double accel_mps2, double duration_s) {
+  libsumo::Vehicle::setAcceleration(id, accel_mps2, duration_s);
+}
+
+void SumoWorld::open_gap(const std::string& id, const std::string& reference, double headway_s, double duration_s) {
+  // Space headway 2 m, gap opened at the driver's own rate (change rate 1), its own deceleration.
+  libsumo::Vehicle::openGap(id, headway_s, 2.0, duration_s, 1.0, -1.0, reference);
 }
 
 void SumoWorld::push_av(const vehicle::State& av) {

@@ -40,6 +40,7 @@ struct TrackedVehicle {
   EpisodeSpec::Driver driver;
   double base_min_gap_m = 2.5;
   AvRelation relation = AvRelation::kNone;
+  bool contesting = false;        ///< answering a cut-in by contesting the gap (TargetResponseConfig)
   std::deque<RoadState> history;  ///< road-frame states at every step, newest last (3 s)
 };
 
@@ -74,7 +75,14 @@ class SumoWorld {
   /// A TraCI lane-change request (SUMO executes it when it judges it safe).
   void request_lane_change(const std::string& id, int lane, double duration_s);
   /// Applies the response profile's parameter change for `relation` (no-op when it did not change).
-  void set_relation(const std::string& id, AvRelation relation, const AvResponseProfile& profile);
+  void set_relation(const std::string& id, AvRelation relation);
+  /// Starts or ends contesting a gap: lcCooperative 0 and the headway multiplied by `tau_factor`, on top of
+  /// the response profile's change.
+  void set_contesting(const std::string& id, bool contesting, double tau_factor);
+  /// SUMO holds the acceleration for the duration (within its safe speed).
+  void hold_acceleration(const std::string& id, double accel_mps2, double duration_s);
+  /// SUMO's openGap: `id` opens a time headway to `reference` over the duration.
+  void open_gap(const std::string& id, const std::string& reference, double headway_s, double duration_s);
   /// Pushes the AV pose for the next step (SUMO applies a move one step later, DESIGN.md §4).
   void push_av(const vehicle::State& av);
   void step();
@@ -87,11 +95,13 @@ class SumoWorld {
 
  private:
   void insert_vehicles();
+  void apply_parameters(TrackedVehicle& v);
 
   const SimConfig& config_;
   const EpisodeSpec& spec_;
   const RoadGeometry& road_;
   EgoDriver ego_;
+  double contest_tau_factor_ = 1.0;
   SumoSession session_;
   std::string route_;
   std::map<std::string, TrackedVehicle> tracked_;

@@ -47,6 +47,25 @@ struct EpisodeSpec {
     Driver driver;
   };
   std::vector<Background> background;
+  bool ego_changes_lane = true;  ///< the ego's first decision (at ego_trigger_s) is the lane change
+  /// The ego's later decisions (EgoActionConfig), in time order.
+  struct EgoAction {
+    double time_s = 0.0;
+    bool lane_change = false;  ///< else a speed change
+    int direction = 1;         ///< lane change: +1 to the left, −1 to the right (the other way at a road edge)
+    double accel_mps2 = 0.0;   ///< speed change: held for duration_s
+    double duration_s = 0.0;
+  };
+  std::vector<EgoAction> ego_actions;
+  /// The target's answer to a cut-in by the ego (TargetResponseConfig).
+  struct TargetResponse {
+    enum class Kind { kNone, kYield, kContest } kind = Kind::kNone;
+    double reaction_s = 0.0;
+    double duration_s = 0.0;
+    double yield_headway_s = 0.0;
+    double contest_accel_mps2 = 0.0;
+  };
+  TargetResponse target_response;
 };
 
 /// A pair of vehicles whose boxes overlapped, first seen at `time_s`.

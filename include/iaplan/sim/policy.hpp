@@ -41,6 +41,7 @@ struct AvObservation {
   int av_lane = -1;
   int target_lane = -1;                ///< the lane the AV is asked to reach
   bool lane_change_requested = false;  ///< true from the ego trigger time on
+  double speed_change_mps = 0.0;       ///< asked change of the AV's desired speed so far (ego decisions)
   const RoadGeometry* road = nullptr;
   std::vector<OtherVehicle> others;
   /// AV and target-HDV histories at 5 Hz and the road ahead, in the predictor frame at this instant.
@@ -85,8 +86,9 @@ class AvPolicy {
 };
 
 /// Quintic lane change from the current lateral offset to the target lane's centre over
-/// `lane_change_time_s`, starting when the lane change is first requested; cruise speed
-/// `target_speed_factor` × the speed at the first step; feedback on heading and lateral offset.
+/// `lane_change_time_s`, starting when the lane change is requested (again from where the AV is when a new
+/// target lane is asked for); cruise speed `target_speed_factor` × the speed at the first step plus the asked
+/// speed change; feedback on heading and lateral offset.
 class ScriptedLaneChangePolicy : public AvPolicy {
  public:
   ScriptedLaneChangePolicy(ScriptedPolicyConfig config, vehicle::VehicleParams vehicle);
@@ -97,6 +99,7 @@ class ScriptedLaneChangePolicy : public AvPolicy {
   ScriptedPolicyConfig config_;
   vehicle::VehicleParams vehicle_;
   bool started_ = false;
+  int target_lane_ = -1;
   double start_time_s_ = 0.0;
   double start_d_m_ = 0.0;
   double end_d_m_ = 0.0;

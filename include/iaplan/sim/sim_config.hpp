@@ -35,6 +35,34 @@ struct DriverConfig {
   Interval lane_change_duration_s{2.5, 4.0};  ///< SUMO's --lanechange.duration (per episode, all HDVs)
 };
 
+/// Further decisions of the ego after its first lane-change decision, at random times inside the episode, so
+/// that windows of the data sets see the ego decide inside their future (DESIGN.md §4, "interaction the
+/// predictor can learn"). A decision is a lane change to an adjacent lane or a speed change (an acceleration
+/// held for a while). Applies to a SUMO-driven ego (hdv_hdv, sumo_driver) and to the AV's policy (as a new
+/// target lane or a change of its desired speed).
+struct EgoActionConfig {
+  double rate_per_s = 0.0;               ///< expected decisions per second after the first (0: none)
+  double lane_change_probability = 0.4;  ///< a decision is a lane change; otherwise a speed change
+  Interval accel_mps2{0.5, 2.0};         ///< magnitude of a speed change's acceleration (either sign)
+  Interval duration_s{1.0, 3.0};         ///< how long it is held
+  double min_gap_s = 1.5;                ///< at least this long between two decisions
+};
+
+/// How the target HDV answers the ego moving towards its lane ahead of it or alongside (a cut-in): it yields
+/// (opens a gap, SUMO's openGap), contests (accelerates to close the gap, less cooperative), or leaves it to
+/// SUMO's own models. Drawn once per episode.
+struct TargetResponseConfig {
+  double yield_probability = 0.0;
+  double contest_probability = 0.0;
+  double range_m = 30.0;                  ///< the ego counts when it is at most this far ahead (arc length)
+  double lateral_speed_mps = 0.25;        ///< the ego's lateral speed towards the lane that counts as a cut-in
+  Interval reaction_s{0.3, 1.0};          ///< delay between the cut-in's start and the response
+  Interval duration_s{2.0, 4.0};          ///< how long the response lasts
+  Interval yield_headway_s{2.0, 3.0};     ///< time headway the yielding HDV opens to the ego
+  Interval contest_accel_mps2{1.0, 2.5};  ///< acceleration of the contesting HDV
+  double contest_tau_factor = 0.7;        ///< the contesting HDV's headway is multiplied by this (lcCooperative 0)
+};
+
 /// The lane-exchange encounter (DESIGN.md §4).
 struct EncounterConfig {
   std::string mode = "av_hdv";  ///< av_hdv (AV + target HDV) or hdv_hdv (two HDVs, one labelled ego)
@@ -42,14 +70,17 @@ struct EncounterConfig {
   /// and lane-change models with the ego's sampled driver, asked to change lanes like an HDV (the
   /// `sumo_driver` reference of the experiments).
   std::string av_driver = "plant";
-  std::string kind = "random";          ///< swap, merge or random
-  double merge_probability = 0.5;       ///< with kind random: chance of a merge (needs >= 3 lanes)
-  Interval start_s_m{80.0, 120.0};      ///< ego's initial arc length along the route
-  Interval gap_m{-20.0, 20.0};          ///< target's initial arc length minus the ego's
-  Interval speed_factor{0.75, 0.95};    ///< initial speeds as a fraction of the lane speed limit
-  Interval ego_trigger_s{3.0, 5.0};     ///< when the ego (AV) wants to change lanes
-  Interval target_trigger_s{3.0, 5.0};  ///< when the target HDV is told to change lanes
-  double lane_change_request_s = 10.0;  ///< how long SUMO holds the target's lane-change request
+  std::string kind = "random";               ///< swap, merge or random
+  double merge_probability = 0.5;            ///< with kind random: chance of a merge (needs >= 3 lanes)
+  Interval start_s_m{80.0, 120.0};           ///< ego's initial arc length along the route
+  Interval gap_m{-20.0, 20.0};               ///< target's initial arc length minus the ego's
+  Interval speed_factor{0.75, 0.95};         ///< initial speeds as a fraction of the lane speed limit
+  Interval ego_trigger_s{3.0, 5.0};          ///< when the ego (AV) wants to change lanes
+  Interval target_trigger_s{3.0, 5.0};       ///< when the target HDV is told to change lanes
+  double lane_change_request_s = 10.0;       ///< how long SUMO holds the target's lane-change request
+  double ego_lane_change_probability = 1.0;  ///< the ego's first decision is a lane change (else it keeps its lane)
+  EgoActionConfig ego_actions;
+  TargetResponseConfig target_response;  ///< the target's answer to a cut-in by an HDV ego (hdv_hdv)
 };
 
 struct BackgroundConfig {
@@ -74,6 +105,7 @@ struct AvResponseProfile {
   ResponseChange leader{1.4, 1.5, 1.0, 1.0};     ///< AV ahead in the HDV's lane: more headway
   ResponseChange follower{1.0, 0.0, 1.2, 1.0};   ///< AV behind in the HDV's lane
   ResponseChange neighbour{1.0, 0.0, 0.7, 0.6};  ///< AV in the lane the HDV wants: less assertive, less cooperative
+  TargetResponseConfig target_response;          ///< the target's answer to a cut-in by the AV (av_hdv)
 };
 
 /// The scripted AV policy: a quintic lane change at a configured speed, tracked through the plant.
