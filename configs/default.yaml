@@ -1,6 +1,33 @@
-# iaplan default configuration: one AV–HDV lane-exchange encounter on the high-speed 3-lane highway.
+# iaplan default configuration: the default experiment. AV–HDV lane-exchange encounters on the 3-lane highway
+# at 60 and 110 km/h, the AV driven by the predictor–TOPSIS–MPC pipeline with the shipped teacher, paired with
+# and without the uncertainty constraint (iaplan experiment). `simulate`/`generate` run the same encounters.
 # Units in the trailing comment of every key. Intervals [min, max] are sampled uniformly per episode.
 seed: 1                                   # [-] run seed; episode seeds derive from (seed, episode index)
+policy: pipeline                          # [-] who drives the AV: pipeline, scripted or sumo_driver
+
+experiment:                               # iaplan experiment
+  variants: [with_uncertainty, without_uncertainty]  # [-] built-in: cv_predictor, no_plan_input, sumo_driver, ...
+  reference_variant: with_uncertainty     # [-] paired differences are taken against it
+  scenarios:                              # [path] speed class: scenario; episode i runs on the (i mod n)-th
+    low: ../sumo_scenarios/highway3/highway_low.sumocfg
+    high: ../sumo_scenarios/highway3/highway_high.sumocfg
+  bootstrap_resamples: 2000               # [-] resamples of the bootstrap intervals
+  bootstrap_seed: 1                       # [-]
+
+pipeline:                                 # the AV policy (predictor, planner, MPC)
+  predictor: teacher                      # [-] entry of predictors: for the HDVs within the interaction range
+  replan_period_s: 0.2                    # [s] planning cycle (the MPC runs every 0.1 s step)
+  interaction_range_m: 60.0               # [m] HDVs within this arc-length distance get the learned predictor
+  perception_range_m: 150.0               # [m] HDVs farther away are ignored; between the two: constant velocity
+  desired_speed_factor: 1.0               # [-] desired speed / the AV's initial speed (capped by the limit)
+  min_manoeuvre_time_s: 1.5               # [s] a replanned lane change keeps its end time, at least this long
+
+predictors:                               # model files and their calibrations (iaplan calibrate); cv is built in
+  teacher:
+    model: ../models/teacher.pt           # [path] relative to this file
+    calibration: ../models/teacher.calibration.json  # [path]
+  cv:
+    calibration: ../models/cv.calibration.json       # [path] constant velocity's own calibration
 
 scenario:
   sumocfg: ../sumo_scenarios/highway3/highway_high.sumocfg  # [path] relative to this file
@@ -19,6 +46,13 @@ encounter:
   ego_trigger_s: [3.0, 5.0]               # [s] when the ego wants to change lanes
   target_trigger_s: [3.0, 5.0]            # [s] when the target HDV is told to change lanes
   lane_change_request_s: 10.0             # [s] how long SUMO holds the target's lane-change request
+  ego_lane_change_probability: 1.0        # [-] the ego's first decision is a lane change
+  follow_probability: 0.0                 # [-] share of "follow" encounters (teacher data only)
+  ego_actions:                            # later decisions of the ego (none in the experiment: one lane change)
+    rate_per_s: 0.0                       # [1/s]
+  target_response:                        # the target's answer to a cut-in by an HDV ego (hdv_hdv mode)
+    yield_probability: 0.35               # [-]
+    contest_probability: 0.25             # [-]
 
 driver:                                   # per-episode randomisation of the HDVs (Krauss + LC2013)
   speed_factor: [0.95, 1.10]              # [-] desired speed / speed limit
@@ -54,6 +88,20 @@ av_response:                              # how HDVs respond to the AV (an assum
     min_gap_extra_m: 0.0                  # [m]
     lc_assertive_factor: 0.7              # [-]
     lc_cooperative_factor: 0.6            # [-]
+  target_response:                        # the target's answer to the AV cutting in ahead of it (docs/scenario.md)
+    yield_probability: 0.25               # [-] opens a gap (SUMO openGap)
+    contest_probability: 0.4              # [-] contests the gap: accelerates, lcCooperative 0, shorter headway
+    range_m: 30.0                         # [m] the AV counts when at most this far ahead
+    lateral_speed_mps: 0.25               # [m/s] the AV's lateral speed towards the lane that counts
+    reaction_s: [0.3, 1.0]                # [s]
+    duration_s: [2.0, 4.0]                # [s]
+    yield_headway_s: [2.0, 3.0]           # [s]
+    contest_accel_mps2: [1.0, 2.5]        # [m/s^2]
+    contest_tau_factor: 0.7               # [-]
+
+metrics:                                  # episode metrics of the experiments (docs/experiments.md)
+  in_lane_lateral_speed_mps: 0.5          # [m/s] at-fault rule: rear-ended in its lane below this lateral speed
+  ttc_cap_s: 100.0                        # [s] TTC reported when nothing closes in
 
 scripted_policy:                          # the AV policy shipped with the driver
   lane_change_time_s: 4.5                 # [s] quintic lane-change duration
@@ -109,11 +157,12 @@ planner:                                  # candidate planner (paper Section IV-
   use_uncertainty: true                   # [-] false: L_ell = 0, O_saf against the predicted centre
   zeta_longitudinal_1pm2: 0.01            # [1/m^2] zeta_1 of O_saf
   zeta_lateral_1pm2: 0.5                  # [1/m^2] zeta_2 of O_saf
-  weight_safety: 0.5                      # [-] TOPSIS weight of O_saf
-  weight_stability: 0.25                  # [-] TOPSIS weight of O_sta
-  weight_comfort: 0.25                    # [-] TOPSIS weight of O_com
-  weight_efficiency: 0.0                  # [-] TOPSIS weight of O_eff (ours; 0 = paper)
+  weight_safety: 0.4                      # [-] TOPSIS weight of O_saf
+  weight_stability: 0.2                   # [-] TOPSIS weight of O_sta
+  weight_comfort: 0.2                     # [-] TOPSIS weight of O_com
+  weight_efficiency: 0.2                  # [-] TOPSIS weight of O_eff (ours; 0 = paper; closed loop needs it, docs/experiments.md)
   safety_negligible: 1.0e-4               # [-] O_saf below this ranks as 0 (0 = paper)
+  lane_change_priority: true              # [-] rank feasible lane changes first (false: one ranking, the paper's)
 
 tune_mpc:                                 # `iaplan tune-mpc`: NLopt search of Q, R
   speeds_mps: [20.0, 30.0]                # [m/s] one reference lane change per speed

@@ -11,6 +11,9 @@ encounter:
   mode: hdv_hdv                           # [-] two SUMO-driven HDVs; the one with id "ego" plays the AV's part
   kind: random                            # [-] swap, merge or random
   merge_probability: 0.5                  # [-]
+  follow_probability: 0.3                 # [-] share of "follow" encounters (target behind the ego, same lane)
+  follow_gap_m: [8.0, 30.0]               # [m] follow: ego arc length minus target's
+  follow_speed_ratio: [0.95, 1.1]         # [-] follow: target's initial speed over the ego's
   start_s_m: [80.0, 120.0]                # [m]
   gap_m: [-20.0, 20.0]                    # [m]
   speed_factor: [0.7, 0.95]               # [-] fraction of the speed limit

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 namespace iaplan::sim {
 namespace {
@@ -68,6 +69,22 @@ EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, in
   spec.lane_change_duration_s = draw(rng, config.driver.lane_change_duration_s);
   spec.ego_driver = draw_driver(rng, config.driver);
   spec.target_driver = draw_driver(rng, config.driver);
+  // A "follow" encounter instead (its own stream, so the other draws stay as they are): the target behind
+  // the ego in the ego's lane, answering the ego's decisions by car following; the ego's first decision is a
+  // lane change to a neighbour lane (a cut-out), the target keeps its lane.
+  EpisodeRng follow_rng(config.seed ^ 0x9E3779B97F4A7C15ULL, static_cast<std::uint64_t>(index));
+  if (en.follow_probability > 0.0 && follow_rng.unit() < en.follow_probability) {
+    spec.kind = "follow";
+    spec.target_lane = spec.ego_lane;
+    spec.target_target_lane = spec.ego_lane;
+    spec.ego_target_lane = spec.ego_lane + (follow_rng.unit() < 0.5 ? -1 : 1);
+    if (spec.ego_target_lane < 0 || spec.ego_target_lane >= lanes) {
+      spec.ego_target_lane = 2 * spec.ego_lane - spec.ego_target_lane;
+    }
+    spec.target_start_s_m = std::max(5.0, spec.ego_start_s_m - draw(follow_rng, en.follow_gap_m));
+    spec.target_speed_mps = spec.ego_speed_mps * draw(follow_rng, en.follow_speed_ratio);
+    spec.target_trigger_s = std::numeric_limits<double>::infinity();  // the target is never asked to change
+  }
 
   const double road_length = road.reference.length_m();
   std::vector<std::pair<int, double>> placed = {{spec.ego_lane, spec.ego_start_s_m},

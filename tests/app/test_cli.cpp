@@ -8,6 +8,9 @@ using namespace iaplan::test;
 namespace {
 
 const std::string kConfig = std::string(IAPLAN_CONFIG_DIR) + "/default.yaml";
+// The batch machinery's tests drive the AV with the scripted policy (fast, and free of the MPC's wall-clock
+// deadline); the pipeline has its own tests.
+const std::string kScripted = " --policy scripted";
 const std::string kHdvConfig = std::string(IAPLAN_CONFIG_DIR) + "/hdv_dataset.yaml";
 
 std::string generate(const std::string& config, int episodes, const std::string& out, const std::string& extra = "") {
@@ -50,11 +53,11 @@ TEST(Cli, SameSeedGivesByteIdenticalRunsAndJobsDoNotMatter) {
 
 TEST(Cli, ShardsAreDisjointAndMergeIntoTheUnshardedRun) {
   ScratchDir dir;
-  ASSERT_EQ(run_iaplan(generate(kConfig, 10, dir / "full", "--jobs 2")).exit_code, 0);
+  ASSERT_EQ(run_iaplan(generate(kConfig, 10, dir / "full", "--jobs 2" + kScripted)).exit_code, 0);
   std::string shards;
   for (int i = 1; i <= 3; ++i) {
     const std::string out = dir / ("shard" + std::to_string(i));
-    ASSERT_EQ(run_iaplan(generate(kConfig, 10, out, "--shard " + std::to_string(i) + "/3")).exit_code, 0);
+    ASSERT_EQ(run_iaplan(generate(kConfig, 10, out, "--shard " + std::to_string(i) + "/3" + kScripted)).exit_code, 0);
     shards += " " + out;
   }
   EXPECT_EQ(manifest(dir / "shard1")["episodes"].size(), 4u);  // 0, 3, 6, 9
@@ -140,13 +143,14 @@ TEST(Cli, SumoErrorInOneEpisodeIsRecordedAndTheBatchContinues) {
 
 TEST(Cli, ExistingRunIsNotOverwrittenWithoutAsking) {
   ScratchDir dir;
-  ASSERT_EQ(run_iaplan("simulate --config " + kConfig + " --out " + dir / "o").exit_code, 0);
+  ASSERT_EQ(run_iaplan("simulate --config " + kConfig + kScripted + " --out " + dir / "o").exit_code, 0);
   const std::string before = slurp(dir / "o/manifest.json");
-  const auto again = run_iaplan("simulate --config " + kConfig + " --seed 5 --out " + dir / "o");
+  const auto again = run_iaplan("simulate --config " + kConfig + kScripted + " --seed 5 --out " + dir / "o");
   EXPECT_EQ(again.exit_code, 2);
   EXPECT_NE(again.output.find("already holds a run"), std::string::npos) << again.output;
   EXPECT_EQ(before, slurp(dir / "o/manifest.json"));
-  EXPECT_EQ(run_iaplan("simulate --config " + kConfig + " --seed 5 --overwrite --out " + dir / "o").exit_code, 0);
+  EXPECT_EQ(
+      run_iaplan("simulate --config " + kConfig + kScripted + " --seed 5 --overwrite --out " + dir / "o").exit_code, 0);
 }
 
 TEST(Cli, DatasetFromHdvHdvLogsHasDocumentedLayout) {

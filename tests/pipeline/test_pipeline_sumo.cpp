@@ -1,0 +1,171 @@
+// The closed loop in real SUMO with the shipped teacher and its calibration: the pipeline completes the lane
+// change of a swap and of a merge, without collisions, within the MPC's bounds, and fills the log's planner
+// columns and the prediction log. Also the target's answers to a cut-in (yield, contest) and the sumo_driver
+// reference.
+#include "iaplan/pipeline/pipeline_policy.hpp"
+#include "iaplan/pipeline/predictors.hpp"
+#include "iaplan/sim/episode.hpp"
+#include "iaplan/vehicle/bicycle.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+namespace iaplan {
+namespace {
+
+std::string source(const std::string& relative) { return std::string(IAPLAN_SOURCE_DIR) + "/" + relative; }
+
+sim::SimConfig highway(const std::string& kind) {
+  sim::SimConfig c;
+  c.scenario.sumocfg = source("sumo_scenarios/highway3/highway_high.sumocfg");
+  c.scenario.duration_s = 16.0;
+  c.encounter.kind = kind;
+  c.encounter.gap_m = {-15.0, -15.0};  // the target behind the AV: room to cut in ahead of it
+  c.encounter.speed_factor = {0.8, 0.8};
+  c.encounter.ego_trigger_s = {2.0, 2.0};
+  c.encounter.target_trigger_s = {6.0, 6.0};
+  c.driver.sigma = {0.0, 0.0};
+  return c;
+}
+
+/// Records every command and state the wrapped policy sees, to check the MPC's bounds afterwards.
+class Recorder final : public sim::AvPolicy {
+ public:
+  explicit Recorder(sim::AvPolicy& inner) : inner_(inner) {}
+  void reset() override {
+    inner_.reset();
+    steps.clear();
+  }
+  sim::AvCommand step(const sim::AvObservation& obs) override {
+    sim::AvCommand cmd = inner_.step(obs);
+    steps.push_back({obs.av, cmd.input});
+    return cmd;
+  }
+  struct Step {
+    vehicle::State state;
+    vehicle::Input input;
+  };
+  std::vector<Step> steps;
+
+ private:
+  sim::AvPolicy& inner_;
+};
+
+std::unique_ptr<pipeline::PipelinePolicy> shipped_pipeline(const plan::PlannerConfig& planner = {}) {
+  const pipeline::PredictorFiles teacher{source("models/teacher.pt"), source("models/teacher.calibration.json")};
+  const pipeline::PredictorFiles cv{"", source("models/cv.calibration.json")};
+  control::MpcConfig mpc;
+  mpc.deadline_s = 1.0;  // behaviour, not speed, is under test (the CI machine may be loaded)
+  return std::make_unique<pipeline::PipelinePolicy>(pipeline::PipelineConfig{}, planner, mpc, vehicle::VehicleParams{},
+                                                    pipeline::load_predictor("teacher", teacher),
+                                                    pipeline::load_predictor("cv", cv));
+}
+
+void expect_closed_loop_lane_change(const std::string& kind) {
+  const sim::SimConfig c = highway(kind);
+  auto pipeline = shipped_pipeline();
+  Recorder recorder(*pipeline);
+  const sim::EpisodeResult r = sim::run_episode(c, 0, &recorder);
+  ASSERT_EQ(r.status, sim::EpisodeStatus::kOk) << r.reason;
+  EXPECT_EQ(r.spec.kind, kind);
+  EXPECT_TRUE(r.ego_lane_change_done);
+  EXPECT_TRUE(r.collisions.empty());
+  EXPECT_FALSE(r.metrics.collision);
+  EXPECT_GT(r.metrics.min_distance_m, 0.5);
+  EXPECT_LT(r.max_av_pose_error_m, 1e-3);
+  // Every MPC bound (Eq. 19b–e) on the commands and the states they were computed from.
+  const vehicle::VehicleParams p;
+  ASSERT_GT(recorder.steps.size(), 100u);
+  for (const auto& s : recorder.steps) {
+    EXPECT_LE(s.input.ax_mps2, p.max_accel_mps2 + 1e-9);
+    EXPECT_GE(s.input.ax_mps2, p.min_accel_mps2 - 1e-9);
+    EXPECT_LE(std::abs(s.input.steer_rad), p.max_steer_rad + 1e-9);
+    EXPECT_LE(std::abs(s.state.yaw_rate_radps), vehicle::yaw_rate_limit_radps(s.state.vx_mps, p) + 1e-6);
+    EXPECT_LE(std::abs(vehicle::front_slip_rad(s.state, s.input, p)), vehicle::front_slip_limit_rad(p) + 1e-3);
+    EXPECT_LE(std::abs(vehicle::rear_slip_rad(s.state, p)), vehicle::rear_slip_limit_rad(p) + 1e-3);
+  }
+  EXPECT_EQ(pipeline->statistics().replans, static_cast<int>(recorder.steps.size() + 1) / 2);
+  // The log's planner columns on the AV's rows (after its first decision) and the prediction log.
+  int av_rows = 0;
+  for (const VehicleRecord& row : r.rows) {
+    if (row.role != Role::kAv || row.time_s < 0.15) {
+      continue;
+    }
+    ++av_rows;
+    EXPECT_GT(row.candidates, 1);
+    EXPECT_GE(row.selected_candidate, 0);
+    EXPECT_GE(row.feasible_candidates, 0);
+    EXPECT_TRUE(std::isfinite(row.tracking_error_m));
+    EXPECT_FALSE(row.mpc_status.empty());
+    EXPECT_FALSE(row.planner_status.empty());
+    EXPECT_GE(row.rejected_safety_distance, 0);
+  }
+  EXPECT_GT(av_rows, 100);
+  ASSERT_FALSE(r.predictions.empty());
+  EXPECT_EQ(r.predictions.front().second.regions.size(), static_cast<std::size_t>(kHorizonPoints));
+  EXPECT_EQ(r.predictions.front().second.hdv_id, kTargetId);
+  EXPECT_NEAR(r.predictions[1].first - r.predictions[0].first, 0.2, 1e-9);
+}
+
+TEST(PipelineSumo, CompletesTheLaneChangeOfASwap) { expect_closed_loop_lane_change("swap"); }
+
+TEST(PipelineSumo, CompletesTheLaneChangeOfAMerge) { expect_closed_loop_lane_change("merge"); }
+
+// The target's answer to the scripted AV cutting in 12 m ahead of it.
+sim::EpisodeResult cut_in(double yield, double contest) {
+  sim::SimConfig c = highway("swap");
+  c.encounter.gap_m = {-12.0, -12.0};
+  c.encounter.target_trigger_s = {1000.0, 1000.0};
+  c.driver.speed_factor = {0.8, 0.8};
+  c.av_response.target_response.yield_probability = yield;
+  c.av_response.target_response.contest_probability = contest;
+  c.av_response.target_response.reaction_s = {0.5, 0.5};
+  c.av_response.target_response.duration_s = {3.0, 3.0};
+  return sim::run_episode(c, 0, nullptr);
+}
+
+double target_speed_at(const sim::EpisodeResult& r, double t) {
+  for (const VehicleRecord& row : r.rows) {
+    if (row.vehicle_id == kTargetId && std::abs(row.time_s - t) < 1e-6) {
+      return row.vx_mps;
+    }
+  }
+  return std::nan("");
+}
+
+TEST(PipelineSumo, TargetYieldsOrContestsWhenTheAvCutsIn) {
+  const sim::EpisodeResult none = cut_in(0.0, 0.0);
+  const sim::EpisodeResult yields = cut_in(1.0, 0.0);
+  const sim::EpisodeResult contests = cut_in(0.0, 1.0);
+  for (const auto* r : {&none, &yields, &contests}) {
+    ASSERT_EQ(r->status, sim::EpisodeStatus::kOk) << r->reason;
+  }
+  // Before the cut-in (trigger at 2 s) the three are the same episode.
+  EXPECT_DOUBLE_EQ(target_speed_at(none, 1.5), target_speed_at(contests, 1.5));
+  // 2.5 s into the answer: the contesting target is faster, the yielding one slower than the indifferent one.
+  const double t = 5.0;
+  EXPECT_GT(target_speed_at(contests, t), target_speed_at(none, t) + 1.0);
+  EXPECT_LT(target_speed_at(yields, t), target_speed_at(none, t) - 0.3);
+}
+
+TEST(PipelineSumo, SumoDriverReferenceChangesLanesWithSumosModels) {
+  sim::SimConfig c = highway("swap");
+  c.encounter.av_driver = "sumo";
+  c.encounter.gap_m = {-40.0, -40.0};
+  const sim::EpisodeResult r = sim::run_episode(c, 0, nullptr);
+  ASSERT_EQ(r.status, sim::EpisodeStatus::kOk) << r.reason;
+  EXPECT_TRUE(r.ego_lane_change_done);
+  EXPECT_TRUE(r.metrics.lane_change_completed);
+  EXPECT_TRUE(std::isnan(r.metrics.rms_tracking_error_m));  // no reference to track
+  for (const VehicleRecord& row : r.rows) {
+    if (row.vehicle_id == kEgoId) {
+      ASSERT_EQ(row.role, Role::kAv);
+      EXPECT_EQ(row.mpc_status, "sumo_driver");
+    }
+  }
+}
+
+}  // namespace
+}  // namespace iaplan
