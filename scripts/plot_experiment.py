@@ -251,7 +251,10 @@ def key_instant(ve, requested):
     the approach during the lane changes falls mid-horizon; vehicles side by side at the start are not of
     interest); closest: the instant whose ellipses the AV came closest to; a number: the nearest instant."""
     if ve.predictions is None:
-        return None, "no prediction log"
+        t_min = ve.closest_approach_lateral[0]
+        t0 = max(float(ve.av["time_s"].iloc[0]), t_min - AUTO_LEAD_S) if requested in ("auto", "closest") \
+            else float(requested)
+        return round(t0, 2), "no prediction log (the labels T_i / t_i start at t0)"
     instants = instant_instants(ve.predictions)
     if requested == "closest":
         found = closest_to_ellipses(ve)
@@ -406,9 +409,6 @@ def view_window(ve, t0):
 
 def draw_trajectory_panel(ax, ve, t0):
     road = ve.road
-    if t0 is None:
-        t0 = ve.closest_approach[0] - AUTO_LEAD_S
-        t0 = max(float(ve.av["time_s"].iloc[0]), t0)
     s_low, s_high = view_window(ve, t0)
     edges = road.lane_edges_d()
     d_low, d_high = edges[0] - 0.4, edges[-1] + 0.4
@@ -432,7 +432,7 @@ def draw_trajectory_panel(ax, ve, t0):
     bbox = ax.get_window_extent()
     stretch = (bbox.height / (d_high - d_low)) / (bbox.width / (s_high - s_low))
     ax.set_ylabel(f"d, left of the\nreference line [m]\n(×{stretch:.1f} stretched)", fontsize=8)
-    what = f"prediction at t0 = {t0:.1f} s" if ve.predictions is not None else "no prediction log"
+    what = f"prediction at t0 = {t0:.1f} s" if ve.predictions is not None else f"no prediction log, t0 = {t0:.1f} s"
     t_min, clearance = ve.closest_approach
     t_lat, clearance_lat = ve.closest_approach_lateral
     near = f"closest approach {clearance:.2f} m at {t_min:.1f} s"
@@ -556,8 +556,7 @@ def episode_figures(experiment, episode, variants, requested_instant, out_dir, i
 
     instants = [key_instant(ve, requested_instant) for ve in runs]
     fig, stretches = plot_trajectories(runs, instants, title)
-    rows = "; ".join(f"{ve.variant}: " + (f"t0 = {t0:.1f} s, {why}" if t0 is not None else why)
-                     for ve, (t0, why) in zip(runs, instants))
+    rows = "; ".join(f"{ve.variant}: t0 = {t0:.1f} s, {why}" for ve, (t0, why) in zip(runs, instants))
     save(fig, out_dir, stem + "_trajectories",
          f"(b) Trajectories, {where}. One row per variant ({columns}) in the road frame: s along the road's "
          f"reference line, d to its left, lane boundaries dashed, the lateral axis stretched "
