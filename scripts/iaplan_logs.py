@@ -29,6 +29,8 @@ PREDICTION_REQUIRED = ["time_s", "hdv_id", "predictor", "origin_s_m", "step", "h
                        "pred_x_m", "pred_y_m"]
 REGION_COLUMNS = ["centre_s_m", "centre_d_m", "semi_major_m", "semi_minor_m", "angle_rad"]
 
+LATERAL_MOTION_M = 0.1  # [m] sideways motion that starts a lane change
+
 METRICS_REQUIRED = ["episode", "variant", "speed_class", "status", "min_distance_m"]
 
 
@@ -132,6 +134,86 @@ def episode_entry(manifest, run_dir, index):
             return entry
     indices = sorted(e.get("index") for e in manifest["episodes"])
     raise InputError(f"{os.path.join(run_dir, 'manifest.json')}: no episode with index {index} (has {indices})")
+
+
+def with_road_frame(track, road):
+    """A copy of a vehicle track with its road-frame position s_m, d_m (road: a Road)."""
+    sd = [road.reference.to_frenet(x, y) for x, y in zip(track["x_m"], track["y_m"])]
+    track = track.copy()
+    track["s_m"] = [p[0] for p in sd]
+    track["d_m"] = [p[1] for p in sd]
+    return track
+
+
+def box_corners(x, y, heading, length, width):
+    c, k = math.cos(heading), math.sin(heading)
+    return [(x + c * u - k * v, y + k * u + c * v)
+            for u, v in ((0.5 * length, 0.5 * width), (-0.5 * length, 0.5 * width), (-0.5 * length, -0.5 * width),
+                         (0.5 * length, -0.5 * width))]
+
+
+def polygons_overlap(a, b):
+    """Separating-axis test of two convex polygons (lists of corners)."""
+    for poly in (a, b):
+        for i in range(len(poly)):
+            (x0, y0), (x1, y1) = poly[i], poly[(i + 1) % len(poly)]
+            nx, ny = y0 - y1, x1 - x0
+            pa = [nx * x + ny * y for x, y in a]
+            pb = [nx * x + ny * y for x, y in b]
+            if max(pa) < min(pb) or max(pb) < min(pa):
+                return False
+    return True
+
+
+def point_segment_distance(p, a, b):
+    abx, aby = b[0] - a[0], b[1] - a[1]
+    f = ((p[0] - a[0]) * abx + (p[1] - a[1]) * aby) / max(abx * abx + aby * aby, 1e-12)
+    f = min(max(f, 0.0), 1.0)
+    return math.hypot(p[0] - a[0] - f * abx, p[1] - a[1] - f * aby)
+
+
+def box_clearance(a, b):
+    """Distance [m] between two boxes (0 when they overlap)."""
+    if polygons_overlap(a, b):
+        return 0.0
+    return min(point_segment_distance(corner, q[i], q[(i + 1) % len(q)])
+               for p, q in ((a, b), (b, a)) for i in range(len(q)) for corner in p)
+
+
+def lateral_motion_start(av, hdv, threshold_m=LATERAL_MOTION_M):
+    """First time [s] at which the AV or the target (tracks with d_m, see with_road_frame) has moved
+    threshold_m sideways from where it started (None: neither does)."""
+    starts = []
+    for track in (av, hdv):
+        d = track["d_m"].to_numpy()
+        moved = np.flatnonzero(np.abs(d - d[0]) > threshold_m)
+        if moved.size:
+            starts.append(float(track["time_s"].iloc[moved[0]]))
+    return min(starts) if starts else None
+
+
+def closest_approach(av, hdv, path, from_s=None):
+    """(time, clearance) of the smallest box clearance between two tracks of the episode log `path`
+    (world-frame boxes), at or after from_s when given."""
+    joined = av.merge(hdv, on="time_s", suffixes=("_av", "_hdv"))
+    if from_s is not None:
+        joined = joined[joined["time_s"] >= from_s - 1e-9]
+    if joined.empty:
+        raise InputError(f"{path}: the AV and the target share no time_s")
+    # Centre distance bounds the clearance from above; minus both half-diagonals, from below.
+    centre = np.hypot(joined["x_m_av"] - joined["x_m_hdv"], joined["y_m_av"] - joined["y_m_hdv"]).to_numpy()
+    reach = 0.5 * (np.hypot(joined["length_m_av"], joined["width_m_av"])
+                   + np.hypot(joined["length_m_hdv"], joined["width_m_hdv"])).to_numpy()
+    candidates = np.flatnonzero(centre - reach <= centre.min())
+    best = (math.inf, float(joined["time_s"].iloc[0]))
+    for k in candidates:
+        r = joined.iloc[k]
+        a = box_corners(r.x_m_av, r.y_m_av, r.heading_rad_av, r.length_m_av, r.width_m_av)
+        b = box_corners(r.x_m_hdv, r.y_m_hdv, r.heading_rad_hdv, r.length_m_hdv, r.width_m_hdv)
+        clearance = box_clearance(a, b)
+        if clearance < best[0] - 1e-9:
+            best = (clearance, float(r.time_s))
+    return best[1], best[0]
 
 
 class ReferenceLine:

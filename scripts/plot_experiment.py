@@ -29,14 +29,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from iaplan_logs import (InputError, Road, episode_entry, read_episode, read_json, read_metrics,  # noqa: E402
-                         read_predictions, read_run_manifest, vehicle_track)
+from iaplan_logs import (LATERAL_MOTION_M, InputError, Road, closest_approach, episode_entry,  # noqa: E402
+                         lateral_motion_start, read_episode, read_json, read_metrics, read_predictions,
+                         read_run_manifest, vehicle_track, with_road_frame)
 
 PREDICTOR_STEP_S = 0.2  # [s] spacing of the predicted points (kPredictorStep_s)
 HORIZON_POINTS = 25  # predicted points per instant (kHorizonPoints)
 LABEL_EVERY = 3  # sampling instants between the labels T_i / t_i, as in the paper
 AUTO_LEAD_S = 2.4  # [s] --instant auto: prediction made this long before the closest approach (mid-horizon)
-LATERAL_MOTION_M = 0.1  # [m] sideways motion that starts a lane change (for --instant auto)
 AV_COLOUR = "tab:red"
 HDV_COLOUR = "tab:blue"
 VARIANT_COLOURS = ["tab:green", "tab:orange", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan"]
@@ -104,17 +104,13 @@ class VariantEpisode:
             self.predictions = self.predictions[self.predictions["hdv_id"] == "target"]
             if self.predictions.empty:
                 self.predictions = None
-        self.closest_approach = closest_approach(self)
-        self.lateral_start = lateral_motion_start(self)
-        self.closest_approach_lateral = (closest_approach(self, self.lateral_start) if self.lateral_start is not None
-                                         else self.closest_approach)
+        self.closest_approach = closest_approach(self.av, self.hdv, self.episode_path)
+        self.lateral_start = lateral_motion_start(self.av, self.hdv)
+        self.closest_approach_lateral = (closest_approach(self.av, self.hdv, self.episode_path, self.lateral_start)
+                                         if self.lateral_start is not None else self.closest_approach)
 
     def _with_road_frame(self, track):
-        sd = [self.road.reference.to_frenet(x, y) for x, y in zip(track["x_m"], track["y_m"])]
-        track = track.copy()
-        track["s_m"] = [p[0] for p in sd]
-        track["d_m"] = [p[1] for p in sd]
-        return track
+        return with_road_frame(track, self.road)
 
 
 def position_at(track, time_s):
@@ -149,77 +145,6 @@ def default_episodes(experiment):
 
 def instant_instants(predictions):
     return sorted(set(predictions["time_s"]))
-
-
-def box_corners(x, y, heading, length, width):
-    c, k = math.cos(heading), math.sin(heading)
-    return [(x + c * u - k * v, y + k * u + c * v)
-            for u, v in ((0.5 * length, 0.5 * width), (-0.5 * length, 0.5 * width), (-0.5 * length, -0.5 * width),
-                         (0.5 * length, -0.5 * width))]
-
-
-def polygons_overlap(a, b):
-    """Separating-axis test of two convex polygons (lists of corners)."""
-    for poly in (a, b):
-        for i in range(len(poly)):
-            (x0, y0), (x1, y1) = poly[i], poly[(i + 1) % len(poly)]
-            nx, ny = y0 - y1, x1 - x0
-            pa = [nx * x + ny * y for x, y in a]
-            pb = [nx * x + ny * y for x, y in b]
-            if max(pa) < min(pb) or max(pb) < min(pa):
-                return False
-    return True
-
-
-def point_segment_distance(p, a, b):
-    abx, aby = b[0] - a[0], b[1] - a[1]
-    f = ((p[0] - a[0]) * abx + (p[1] - a[1]) * aby) / max(abx * abx + aby * aby, 1e-12)
-    f = min(max(f, 0.0), 1.0)
-    return math.hypot(p[0] - a[0] - f * abx, p[1] - a[1] - f * aby)
-
-
-def box_clearance(a, b):
-    """Distance [m] between two boxes (0 when they overlap)."""
-    if polygons_overlap(a, b):
-        return 0.0
-    return min(point_segment_distance(corner, q[i], q[(i + 1) % len(q)])
-               for p, q in ((a, b), (b, a)) for i in range(len(q)) for corner in p)
-
-
-def lateral_motion_start(ve):
-    """First time [s] at which the AV or the target has moved LATERAL_MOTION_M sideways from where it
-    started (None: neither does)."""
-    starts = []
-    for track in (ve.av, ve.hdv):
-        d = track["d_m"].to_numpy()
-        moved = np.flatnonzero(np.abs(d - d[0]) > LATERAL_MOTION_M)
-        if moved.size:
-            starts.append(float(track["time_s"].iloc[moved[0]]))
-    return min(starts) if starts else None
-
-
-def closest_approach(ve, from_s=None):
-    """(time, clearance) of the smallest AV–target box clearance in the log (world-frame boxes), at or after
-    from_s when given."""
-    joined = ve.av.merge(ve.hdv, on="time_s", suffixes=("_av", "_hdv"))
-    if from_s is not None:
-        joined = joined[joined["time_s"] >= from_s - 1e-9]
-    if joined.empty:
-        raise InputError(f"{ve.episode_path}: the AV and the target share no time_s")
-    # Centre distance bounds the clearance from above; minus both half-diagonals, from below.
-    centre = np.hypot(joined["x_m_av"] - joined["x_m_hdv"], joined["y_m_av"] - joined["y_m_hdv"]).to_numpy()
-    reach = 0.5 * (np.hypot(joined["length_m_av"], joined["width_m_av"])
-                   + np.hypot(joined["length_m_hdv"], joined["width_m_hdv"])).to_numpy()
-    candidates = np.flatnonzero(centre - reach <= centre.min())
-    best = (math.inf, float(joined["time_s"].iloc[0]))
-    for k in candidates:
-        r = joined.iloc[k]
-        a = box_corners(r.x_m_av, r.y_m_av, r.heading_rad_av, r.length_m_av, r.width_m_av)
-        b = box_corners(r.x_m_hdv, r.y_m_hdv, r.heading_rad_hdv, r.length_m_hdv, r.width_m_hdv)
-        clearance = box_clearance(a, b)
-        if clearance < best[0] - 1e-9:
-            best = (clearance, float(r.time_s))
-    return best[1], best[0]
 
 
 def closest_to_ellipses(ve):

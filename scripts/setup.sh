@@ -16,6 +16,7 @@ packages=(
   libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev nlohmann-json3-dev
   libtorch-dev libopenblas0-pthread
   python3-matplotlib python3-numpy python3-pandas
+  xvfb
 )
 
 missing=()
