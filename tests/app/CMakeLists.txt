@@ -2,3 +2,9 @@ iaplan_test(test_cli SOURCES test_cli.cpp DEPS iaplan::common nlohmann_json::nlo
 iaplan_test(test_config_files SOURCES test_config_files.cpp ${PROJECT_SOURCE_DIR}/src/app/app_config.cpp
   ${PROJECT_SOURCE_DIR}/src/app/experiment_config.cpp
   DEPS iaplan::sim iaplan::plan iaplan::control iaplan::predict iaplan::pipeline)
+
+# The Python figure and replay scripts on a tiny experiment (real SUMO, headless; Debian's /usr/bin/python3).
+add_test(NAME figure_scripts
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_figure_scripts.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/figure_scripts)
+set_tests_properties(figure_scripts PROPERTIES TIMEOUT 180 LABELS sumo)
