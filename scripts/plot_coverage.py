@@ -3,7 +3,7 @@
 
 Usage:
   /usr/bin/python3 scripts/plot_coverage.py REPORT.json [REPORT2.json ...] [--labels A,B,...] --out FILE.png
-                                            [--target 0.95] [--band 0.93,0.97]
+                                            [--target 0.95] [--band 0.93,0.97] [--dpi N]
 
 `iaplan coverage --out FILE` writes FILE (Markdown) and FILE.json: {predictor name: {inside_fraction: [25],
 whole_trajectory, area_m2: [25], mean_area_m2, samples}}. One line per (report, predictor name): the
@@ -70,6 +70,7 @@ def main(argv=None):
     parser.add_argument("--out", required=True, help="PNG to write (a caption FILE.txt is written next to it)")
     parser.add_argument("--target", type=float, default=0.95, help="coverage the regions aim at (default 0.95)")
     parser.add_argument("--band", default="0.93,0.97", help="tolerance band low,high (default 0.93,0.97)")
+    parser.add_argument("--dpi", type=int, default=110, help="PNG resolution (default 110)")
     args = parser.parse_args(argv)
     try:
         labels = [x.strip() for x in args.labels.split(",")] if args.labels else \
@@ -87,14 +88,14 @@ def main(argv=None):
             entries = read_report(path)
             for name, entry in entries:
                 series.append((label if len(entries) == 1 else f"{label}: {name}", name, path, entry))
-        draw(series, args.target, band, args.out)
+        draw(series, args.target, band, args.out, args.dpi)
     except InputError as e:
         print(f"plot_coverage: error: {e}", file=sys.stderr)
         return 2
     return 0
 
 
-def draw(series, target, band, out):
+def draw(series, target, band, out, dpi):
     steps = np.arange(1, HORIZON_POINTS + 1)
     horizon = steps * PREDICTOR_STEP_S
     fig, (ax, ax_area) = plt.subplots(1, 2, figsize=(11.0, 4.2), layout="constrained",
@@ -135,7 +136,7 @@ def draw(series, target, band, out):
     ax_area.legend(loc="lower right", fontsize=7)
     out_dir = os.path.dirname(os.path.abspath(out))
     os.makedirs(out_dir, exist_ok=True)
-    fig.savefig(out, dpi=110, metadata={"Software": None})
+    fig.savefig(out, dpi=dpi, metadata={"Software": None})
     plt.close(fig)
     caption = (f"Per-step coverage of the calibrated error regions (left) and their area (right) over the 25 "
                f"horizon steps, from `iaplan coverage` reports. Dashed: target {target:g}; grey: the band "

@@ -4,7 +4,7 @@ minimum distance).
 
 Usage:
   /usr/bin/python3 scripts/plot_experiment.py EXPERIMENT_DIR [--episodes N,M,...] [--variants a,b]
-                                              [--instant auto|closest|T] [--safe-distance M] [--out DIR]
+                                              [--instant auto|closest|T] [--safe-distance M] [--dpi N] [--out DIR]
 
 For every chosen episode, four figures with one panel per variant side by side: (a) speed profiles of the
 AV and the target HDV, (b) their paths in the road frame with the HDV's prediction at one replanning
@@ -200,9 +200,12 @@ def key_instant(ve, requested):
 
 # ---- drawing ----------------------------------------------------------------------------------------------
 
+DPI = [110]  # --dpi
+
+
 def save(fig, out_dir, stem, caption, index):
     png = os.path.join(out_dir, stem + ".png")
-    fig.savefig(png, dpi=110, metadata=PNG_METADATA)
+    fig.savefig(png, dpi=DPI[0], metadata=PNG_METADATA)
     plt.close(fig)
     with open(os.path.join(out_dir, stem + ".txt"), "w", encoding="utf-8") as f:
         f.write(caption.strip() + "\n")
@@ -524,7 +527,9 @@ def main(argv=None):
                         help="S_saf [m] marked in the distribution figure (planner.safe_distance_m; the "
                         "experiment output does not record it; default 1.0)")
     parser.add_argument("--out", help="output directory (default: EXPERIMENT_DIR/figures)")
+    parser.add_argument("--dpi", type=int, default=110, help="PNG resolution (default 110)")
     args = parser.parse_args(argv)
+    DPI[0] = args.dpi
     try:
         experiment = Experiment(args.experiment_dir)
         if args.variants:

@@ -27,6 +27,7 @@ import io
 import math
 import os
 import sys
+import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from iaplan_logs import (InputError, Road, closest_approach, episode_entry, lateral_motion_start,  # noqa: E402
@@ -233,9 +234,9 @@ def main(argv=None):
         step_s = round(times[1] - times[0], 6) if len(times) > 1 else 0.1
         if args.window_size.count(",") != 1 or not all(p.isdigit() for p in args.window_size.split(",")):
             raise InputError(f"--window-size: '{args.window_size}' is not W,H")
-        args.work_dir = os.path.dirname(os.path.abspath(args.screenshot)) if args.screenshot else \
-            os.environ.get("TMPDIR", "/tmp")
-        checked, worst = replay(args, table, scenario, step_s, path)
+        with tempfile.TemporaryDirectory(prefix="iaplan_replay_") as work_dir:
+            args.work_dir = work_dir  # the sumo-gui view settings
+            checked, worst = replay(args, table, scenario, step_s, path)
     except InputError as e:
         print(f"replay_in_sumo: error: {e}", file=sys.stderr)
         return 2
