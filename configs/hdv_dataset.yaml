@@ -12,8 +12,8 @@ encounter:
   kind: random                            # [-] swap, merge or random
   merge_probability: 0.5                  # [-]
   follow_probability: 0.3                 # [-] share of "follow" encounters (target behind the ego, same lane)
-  follow_gap_m: [8.0, 30.0]               # [m] follow: ego arc length minus target's
-  follow_speed_ratio: [0.95, 1.1]         # [-] follow: target's initial speed over the ego's
+  follow_headway_s: [0.3, 1.2]            # [s] follow: the target's headway behind the ego beyond its own tau
+  follow_speed_ratio: [0.95, 1.05]        # [-] follow: target's initial speed over the ego's
   start_s_m: [80.0, 120.0]                # [m]
   gap_m: [-20.0, 20.0]                    # [m]
   speed_factor: [0.7, 0.95]               # [-] fraction of the speed limit

@@ -81,8 +81,10 @@ EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, in
     if (spec.ego_target_lane < 0 || spec.ego_target_lane >= lanes) {
       spec.ego_target_lane = 2 * spec.ego_lane - spec.ego_target_lane;
     }
-    spec.target_start_s_m = std::max(5.0, spec.ego_start_s_m - draw(follow_rng, en.follow_gap_m));
     spec.target_speed_mps = spec.ego_speed_mps * draw(follow_rng, en.follow_speed_ratio);
+    const double headway_s = spec.target_driver.tau_s + draw(follow_rng, en.follow_headway_s);
+    const double gap_m = config.vehicle.length_m + 2.5 + headway_s * spec.target_speed_mps;
+    spec.target_start_s_m = std::max(5.0, spec.ego_start_s_m - gap_m);
     spec.target_trigger_s = std::numeric_limits<double>::infinity();  // the target is never asked to change
   }
 

@@ -59,7 +59,7 @@ void load(config::Section root, SimConfig& c, const std::string& config_dir) {
   en.read("kind", c.encounter.kind, {"swap", "merge", "random"});
   en.read("merge_probability", c.encounter.merge_probability, Range::unit());
   en.read("follow_probability", c.encounter.follow_probability, Range::unit());
-  read(en, "follow_gap_m", c.encounter.follow_gap_m, Range::closed(0.0, 200.0));
+  read(en, "follow_headway_s", c.encounter.follow_headway_s, Range::closed(0.0, 10.0));
   read(en, "follow_speed_ratio", c.encounter.follow_speed_ratio, Range::closed(0.1, 2.0));
   read(en, "start_s_m", c.encounter.start_s_m, Range::non_negative());
   read(en, "gap_m", c.encounter.gap_m, Range::closed(-200.0, 200.0));

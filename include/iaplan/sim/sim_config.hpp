@@ -74,8 +74,10 @@ struct EncounterConfig {
   /// Share of "follow" encounters (the target behind the ego in its lane; for the teacher's data): drawn on
   /// top of kind.
   double follow_probability = 0.0;
-  Interval follow_gap_m{8.0, 30.0};        ///< follow: the ego's arc length minus the target's
-  Interval follow_speed_ratio{0.95, 1.1};  ///< follow: the target's initial speed over the ego's
+  /// follow: the target's time headway behind the ego beyond its own desired headway tau (SUMO inserts a
+  /// vehicle only at a safe gap)
+  Interval follow_headway_s{0.3, 1.2};
+  Interval follow_speed_ratio{0.95, 1.05};  ///< follow: the target's initial speed over the ego's
   double merge_probability = 0.5;            ///< with kind random: chance of a merge (needs >= 3 lanes)
   Interval start_s_m{80.0, 120.0};           ///< ego's initial arc length along the route
   Interval gap_m{-20.0, 20.0};               ///< target's initial arc length minus the ego's
