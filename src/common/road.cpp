@@ -11,15 +11,29 @@
 
 namespace iaplan {
 
-double RoadGeometry::left_edge_d_m() const {
-  if (lanes.empty()) {
-    return 0.0;
+const std::vector<LaneInfo>& RoadGeometry::lanes_at(double s_m) const {
+  const std::vector<LaneInfo>* current = &lanes;
+  for (const RoadSection& section : sections) {
+    if (s_m < section.s_begin_m) {
+      break;
+    }
+    current = &section.lanes;
   }
-  return lanes.back().centre_d_m + 0.5 * lanes.back().width_m;
+  return *current;
 }
 
-int RoadGeometry::lane_at(double d_m) const {
-  for (const auto& lane : lanes) {
+double RoadGeometry::left_edge_d_m(double s_m) const {
+  const auto& here = lanes_at(s_m);
+  return here.empty() ? 0.0 : here.back().centre_d_m + 0.5 * here.back().width_m;
+}
+
+double RoadGeometry::right_edge_d_m(double s_m) const {
+  const auto& here = lanes_at(s_m);
+  return here.empty() ? 0.0 : here.front().centre_d_m - 0.5 * here.front().width_m;
+}
+
+int RoadGeometry::lane_at(double s_m, double d_m) const {
+  for (const auto& lane : lanes_at(s_m)) {
     if (d_m >= lane.centre_d_m - 0.5 * lane.width_m && d_m < lane.centre_d_m + 0.5 * lane.width_m) {
       return lane.index;
     }
@@ -27,16 +41,22 @@ int RoadGeometry::lane_at(double d_m) const {
   return -1;
 }
 
+const LaneInfo& RoadGeometry::lane(double s_m, int index) const {
+  const auto& here = lanes_at(s_m);
+  assert(!here.empty());
+  return here[static_cast<std::size_t>(std::clamp(index, 0, static_cast<int>(here.size()) - 1))];
+}
+
 RoadSample RoadGeometry::sample(double s_m, int lane) const {
   RoadSample out;
   out.s_m = s_m;
-  if (lanes.empty()) {
+  if (lanes_at(s_m).empty()) {
     return out;
   }
-  const auto& info = lanes[static_cast<std::size_t>(std::clamp(lane, 0, static_cast<int>(lanes.size()) - 1))];
+  const LaneInfo& info = this->lane(s_m, lane);
   out.centre_d_m = info.centre_d_m;
-  out.left_d_m = left_edge_d_m();
-  out.right_d_m = right_edge_d_m();
+  out.left_d_m = left_edge_d_m(s_m);
+  out.right_d_m = right_edge_d_m(s_m);
   out.speed_limit_mps = info.speed_limit_mps;
   out.curvature_1pm = reference.curvature_1pm(s_m);
   out.valid = s_m >= 0.0 && s_m <= reference.length_m();
@@ -62,14 +82,24 @@ std::string RoadGeometry::to_json() const {
     pts.push_back({p.x_m, p.y_m});
   }
   j["reference_line"] = pts;
-  nlohmann::json ls = nlohmann::json::array();
-  for (const auto& l : lanes) {
-    ls.push_back({{"index", l.index},
-                  {"width_m", l.width_m},
-                  {"centre_d_m", l.centre_d_m},
-                  {"speed_limit_mps", l.speed_limit_mps}});
+  auto lanes_json = [](const std::vector<LaneInfo>& lanes_here) {
+    nlohmann::json ls = nlohmann::json::array();
+    for (const auto& l : lanes_here) {
+      ls.push_back({{"index", l.index},
+                    {"width_m", l.width_m},
+                    {"centre_d_m", l.centre_d_m},
+                    {"speed_limit_mps", l.speed_limit_mps}});
+    }
+    return ls;
+  };
+  j["lanes"] = lanes_json(lanes);
+  if (!sections.empty()) {
+    nlohmann::json ss = nlohmann::json::array();
+    for (const auto& s : sections) {
+      ss.push_back({{"s_begin_m", s.s_begin_m}, {"lanes", lanes_json(s.lanes)}});
+    }
+    j["sections"] = ss;
   }
-  j["lanes"] = ls;
   return j.dump(1) + "\n";
 }
 
@@ -85,12 +115,30 @@ RoadGeometry RoadGeometry::from_json(const std::string& text, const std::string&
       throw InputError(source + ": 'reference_line' needs at least two points");
     }
     road.reference = ReferenceLine(pts);
-    for (const auto& l : j.at("lanes")) {
-      road.lanes.push_back({l.at("index").get<int>(), l.at("width_m").get<double>(), l.at("centre_d_m").get<double>(),
-                            l.at("speed_limit_mps").get<double>()});
-    }
-    if (road.lanes.empty()) {
-      throw InputError(source + ": 'lanes' is empty");
+    auto read_lanes = [&](const nlohmann::json& list, const std::string& key) {
+      std::vector<LaneInfo> out;
+      for (const auto& l : list) {
+        out.push_back({l.at("index").get<int>(), l.at("width_m").get<double>(), l.at("centre_d_m").get<double>(),
+                       l.at("speed_limit_mps").get<double>()});
+      }
+      if (out.empty()) {
+        throw InputError(source + ": '" + key + "' is empty");
+      }
+      return out;
+    };
+    road.lanes = read_lanes(j.at("lanes"), "lanes");
+    if (j.contains("sections")) {
+      double previous = 0.0;
+      for (const auto& s : j.at("sections")) {
+        RoadSection section;
+        section.s_begin_m = s.at("s_begin_m").get<double>();
+        if (!(section.s_begin_m > previous)) {
+          throw InputError(source + ": 'sections' must start at increasing s_begin_m > 0");
+        }
+        previous = section.s_begin_m;
+        section.lanes = read_lanes(s.at("lanes"), "sections[].lanes");
+        road.sections.push_back(std::move(section));
+      }
     }
   } catch (const nlohmann::json::exception& e) {
     throw InputError(source + ": not a valid road.json (" + std::string(e.what()) + ")");

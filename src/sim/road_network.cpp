@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 
 namespace iaplan::sim {
 namespace {
@@ -35,49 +36,122 @@ std::string resolve_route(const std::string& wanted) {
   return routes.front();
 }
 
+namespace {
+
+// The lane of `edge` that `from` (a lane of the previous edge) connects to: the lowest index among its
+// successors on that edge, or the lane whose shape starts nearest to where `from` ends.
+std::string next_chain_lane(const std::string& from, const std::string& edge) {
+  int best = -1;
+  for (const auto& link : libsumo::Lane::getLinks(from)) {
+    const std::string& lane = link.approachedLane;
+    if (lane.rfind(edge + "_", 0) == 0) {
+      const int index = std::stoi(lane.substr(edge.size() + 1));
+      best = best < 0 ? index : std::min(best, index);
+    }
+  }
+  if (best >= 0) {
+    return edge + "_" + std::to_string(best);
+  }
+  const auto end = libsumo::Lane::getShape(from).value.back();
+  double nearest = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < libsumo::Edge::getLaneNumber(edge); ++i) {
+    const auto start = libsumo::Lane::getShape(edge + "_" + std::to_string(i)).value.front();
+    const double d = std::hypot(start.x - end.x, start.y - end.y);
+    if (d < nearest) {
+      nearest = d;
+      best = i;
+    }
+  }
+  return edge + "_" + std::to_string(best);
+}
+
+// The lanes of `edge` as offsets from the reference line, which runs along the right edge of lane `chain`
+// (lanes are parallel within an edge: offsets accumulate the widths).
+std::vector<LaneInfo> edge_lanes(const std::string& edge, int chain) {
+  const int count = libsumo::Edge::getLaneNumber(edge);
+  std::vector<LaneInfo> lanes(static_cast<std::size_t>(count));
+  std::vector<double> right(static_cast<std::size_t>(count) + 1, 0.0);  // right edge offset of lane i
+  for (int i = 0; i < count; ++i) {
+    lanes[i].index = i;
+    lanes[i].width_m = libsumo::Lane::getWidth(edge + "_" + std::to_string(i));
+    lanes[i].speed_limit_mps = libsumo::Lane::getMaxSpeed(edge + "_" + std::to_string(i));
+  }
+  for (int i = 0; i < count; ++i) {
+    right[i + 1] = right[i] + lanes[i].width_m;
+  }
+  for (int i = 0; i < count; ++i) {
+    lanes[i].centre_d_m = right[i] - right[chain] + 0.5 * lanes[i].width_m;
+  }
+  return lanes;
+}
+
+bool same_layout(const std::vector<LaneInfo>& a, const std::vector<LaneInfo>& b) {
+  if (a.size() != b.size()) {
+    return false;
+  }
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (std::abs(a[i].centre_d_m - b[i].centre_d_m) > 1e-3 || std::abs(a[i].width_m - b[i].width_m) > 1e-3 ||
+        std::abs(a[i].speed_limit_mps - b[i].speed_limit_mps) > 1e-3) {
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
 RoadGeometry road_from_network(const std::string& route_id) {
   const auto edges = libsumo::Route::getEdges(route_id);
   if (edges.empty()) {
     throw InputError("route '" + route_id + "' has no edges");
   }
-  const int lanes = libsumo::Edge::getLaneNumber(edges.front());
+  // The chain of lanes the reference line follows: lane 0 of the first edge, then whatever it connects to.
+  // Its right edge is the reference line, continuous even where lanes are added or dropped on the right.
   RoadGeometry road;
-  double d = 0.0;
-  for (int i = 0; i < lanes; ++i) {
-    const std::string lane_id = edges.front() + "_" + std::to_string(i);
-    LaneInfo info;
-    info.index = i;
-    info.width_m = libsumo::Lane::getWidth(lane_id);
-    info.centre_d_m = d + 0.5 * info.width_m;
-    info.speed_limit_mps = libsumo::Lane::getMaxSpeed(lane_id);
-    d += info.width_m;
-    road.lanes.push_back(info);
-  }
-  // Lane 0's centre line along the route, shifted right by half its width: the right road edge.
-  std::vector<Point2> centre;
-  for (const auto& edge : edges) {
-    const auto shape = libsumo::Lane::getShape(edge + "_0").value;
-    for (const auto& p : shape) {
-      if (!centre.empty() && std::hypot(centre.back().x_m - p.x, centre.back().y_m - p.y) < 1e-3) {
+  std::vector<Point2> reference;
+  std::vector<std::pair<std::size_t, std::vector<LaneInfo>>> layouts;  // (first reference point, lanes)
+  std::string chain = edges.front() + "_0";
+  for (std::size_t e = 0; e < edges.size(); ++e) {
+    if (e > 0) {
+      chain = next_chain_lane(chain, edges[e]);
+    }
+    const int chain_index = std::stoi(chain.substr(edges[e].size() + 1));
+    const double half = 0.5 * libsumo::Lane::getWidth(chain);
+    const auto shape = libsumo::Lane::getShape(chain).value;
+    const std::size_t first_point = reference.size();
+    for (std::size_t i = 0; i < shape.size(); ++i) {
+      // Shift the lane's centre line right by half its width (normal from the neighbouring points).
+      const auto& a = shape[i == 0 ? 0 : i - 1];
+      const auto& b = shape[i + 1 < shape.size() ? i + 1 : i];
+      const double len = std::hypot(b.x - a.x, b.y - a.y);
+      if (len < 1e-9) {
         continue;
       }
-      centre.push_back({p.x, p.y});
+      const Point2 p{shape[i].x + half * (b.y - a.y) / len, shape[i].y - half * (b.x - a.x) / len};
+      if (!reference.empty() && std::hypot(reference.back().x_m - p.x_m, reference.back().y_m - p.y_m) < 1e-3) {
+        continue;
+      }
+      reference.push_back(p);
     }
+    layouts.emplace_back(first_point, edge_lanes(edges[e], chain_index));
   }
-  if (centre.size() < 2) {
+  if (reference.size() < 2) {
     throw InputError("route '" + route_id + "': lane shape has fewer than two points");
   }
-  const double half = 0.5 * road.lanes.front().width_m;
-  std::vector<Point2> edge_line(centre.size());
-  for (std::size_t i = 0; i < centre.size(); ++i) {
-    const Point2& a = centre[i == 0 ? 0 : i - 1];
-    const Point2& b = centre[i + 1 < centre.size() ? i + 1 : i];
-    const double len = std::hypot(b.x_m - a.x_m, b.y_m - a.y_m);
-    const double nx = -(b.y_m - a.y_m) / len;  // left normal
-    const double ny = (b.x_m - a.x_m) / len;
-    edge_line[i] = {centre[i].x_m - half * nx, centre[i].y_m - half * ny};
+  road.reference = ReferenceLine(reference);
+  road.lanes = layouts.front().second;
+  const std::vector<LaneInfo>* current = &road.lanes;
+  for (std::size_t e = 1; e < layouts.size(); ++e) {
+    if (same_layout(*current, layouts[e].second)) {
+      continue;
+    }
+    const std::size_t at = std::min(layouts[e].first, reference.size() - 1);
+    RoadSection section;
+    section.s_begin_m = road.reference.to_frenet(reference[at]).s_m;
+    section.lanes = layouts[e].second;
+    road.sections.push_back(std::move(section));
+    current = &road.sections.back().lanes;
   }
-  road.reference = ReferenceLine(edge_line);
   return road;
 }
 
