@@ -1,4 +1,5 @@
 // iaplan merge / dataset: shard outputs into one run; episode logs into a predictor dataset.
+#include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
 #include "iaplan/data/dataset.hpp"
 #include "iaplan/data/run_output.hpp"
@@ -18,8 +19,10 @@ const CommandRegistration merge_command{
     "merge", [](CLI::App& app) {
       auto args = std::make_shared<MergeArgs>();
       auto* cmd = app.add_subcommand("merge", "Merge shard outputs of 'iaplan generate --shard' into one run");
-      cmd->add_option("--out", args->out, "output directory")->required();
-      cmd->add_option("inputs", args->inputs, "shard output directories")->required()->check(CLI::ExistingDirectory);
+      cmd->add_option("--out", args->out, "output directory")->required()->check(checks::output_directory());
+      cmd->add_option("inputs", args->inputs, "shard output directories")
+          ->required()
+          ->check(checks::existing_directory());
       cmd->callback([args] {
         std::vector<std::filesystem::path> inputs(args->inputs.begin(), args->inputs.end());
         data::merge_runs(inputs, args->out);
@@ -39,9 +42,12 @@ const CommandRegistration dataset_command{
       auto* cmd = app.add_subcommand("dataset", "Build a sliding-window predictor dataset from episode logs");
       cmd->add_option("--logs", args->logs, "run directory of 'simulate'/'generate'/'import-ngsim'")
           ->required()
-          ->check(CLI::ExistingDirectory);
-      cmd->add_option("--out", args->out, "dataset directory (meta.json, samples.f32)")->required();
-      cmd->add_option("--stride-s", args->options.stride_s, "time between windows [s]")->check(CLI::Range(0.1, 60.0));
+          ->check(checks::existing_directory());
+      cmd->add_option("--out", args->out, "dataset directory (meta.json, samples.f32)")
+          ->required()
+          ->check(checks::output_directory());
+      cmd->add_option("--stride-s", args->options.stride_s, "time between windows [s]")
+          ->check(checks::number_in(0.1, 60.0, "a time in [0.1, 60] s"));
       cmd->add_flag("--include-failed", args->options.include_failed, "also use failed episodes");
       cmd->callback([args] {
         const auto stats = data::build_dataset(args->logs, args->out, args->options);

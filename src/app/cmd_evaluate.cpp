@@ -1,4 +1,5 @@
 // iaplan evaluate: ADE/FDE/RMSE of models and of the kinematic baselines on one dataset.
+#include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
 #include "iaplan/common/files.hpp"
 #include "iaplan/predict/dataset.hpp"
@@ -19,14 +20,30 @@ struct EvaluateArgs {
   int threads = 1;
 };
 
+/// NAME=FILE with an existing FILE (the name rules are parse_model_spec's, checked in the callback).
+CLI::Validator model_spec_check() {
+  return CLI::Validator(
+      [](std::string& value) -> std::string {
+        const auto eq = value.find('=');
+        if (eq == std::string::npos || eq == 0 || eq + 1 == value.size()) {
+          return "'" + value + "' is not NAME=FILE";
+        }
+        std::string file = value.substr(eq + 1);
+        return checks::existing_file()(file);
+      },
+      "NAME=FILE");
+}
+
 CommandRegistration reg{
     "evaluate", [](CLI::App& app) {
       auto args = std::make_shared<EvaluateArgs>();
       auto* cmd = app.add_subcommand("evaluate", "Evaluate predictors and baselines (ADE/FDE/RMSE)");
-      cmd->add_option("--model", args->models, "NAME=FILE, repeatable (baselines are always included)");
-      cmd->add_option("--data", args->data, "Dataset directory")->required();
-      cmd->add_option("--json", args->json, "JSON output file")->required();
-      cmd->add_option("--threads", args->threads, "Torch threads")->check(CLI::PositiveNumber);
+      cmd->add_option("--model", args->models, "NAME=FILE, repeatable (baselines are always included)")
+          ->check(model_spec_check());
+      cmd->add_option("--data", args->data, "Dataset directory")->required()->check(checks::existing_directory());
+      cmd->add_option("--json", args->json, "JSON output file")->required()->check(checks::output_file());
+      cmd->add_option("--threads", args->threads, "Torch threads")
+          ->check(checks::integer_in(1, 256, "a thread count in [1, 256]"));
       cmd->callback([args] {
         std::vector<predict::ModelSpec> specs;
         for (const auto& m : args->models) specs.push_back(predict::parse_model_spec(m));

@@ -1,4 +1,5 @@
 // iaplan import-ngsim: NGSIM trajectory file → episode logs (docs/ngsim_import.md).
+#include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
 #include "iaplan/data/ngsim.hpp"
 
@@ -19,10 +20,14 @@ CommandRegistration reg{
     "import-ngsim", [](CLI::App& app) {
       auto args = std::make_shared<ImportArgs>();
       auto* cmd = app.add_subcommand("import-ngsim", "Convert an NGSIM trajectory file into lane-change episode logs");
-      cmd->add_option("--in", args->in, "NGSIM file (whitespace-separated, or CSV with header)")->required();
-      cmd->add_option("--out", args->out, "Output directory (episodes/, road.json, manifest.json)")->required();
+      cmd->add_option("--in", args->in, "NGSIM file (whitespace-separated, or CSV with header)")
+          ->required()
+          ->check(checks::existing_file());
+      cmd->add_option("--out", args->out, "Output directory (episodes/, road.json, manifest.json)")
+          ->required()
+          ->check(checks::output_directory());
       cmd->add_option("--speed-limit", args->options.speed_limit_mps, "Speed limit for road.json [m/s]")
-          ->check(CLI::PositiveNumber);
+          ->check(checks::positive_number("a positive speed in m/s"));
       cmd->callback([args] {
         const auto s = data::import_ngsim(args->in, args->out, args->options);
         std::cerr << "import-ngsim: " << s.rows << " rows, " << s.vehicles << " tracks, " << s.lane_count

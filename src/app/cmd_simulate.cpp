@@ -1,5 +1,6 @@
 // iaplan simulate / generate: one encounter, or a batch of them by worker processes.
 #include "app/batch.hpp"
+#include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
 
 #include <cstdio>
@@ -33,17 +34,20 @@ AppConfig config_from(const RunArgs& a) {
 }
 
 void add_common(CLI::App* cmd, RunArgs& a) {
-  cmd->add_option("--config", a.config, "YAML config (configs/default.yaml)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--config", a.config, "YAML config (configs/default.yaml)")
+      ->required()
+      ->check(checks::existing_file());
   cmd->add_option("--scenario", a.scenario, "SUMO scenario (.sumocfg), overrides scenario.sumocfg")
-      ->check(CLI::ExistingFile);
-  cmd->add_option("--out", a.out, "output directory")->required();
+      ->check(checks::existing_file());
+  cmd->add_option("--out", a.out, "output directory")->required()->check(checks::output_directory());
   cmd->add_option_function<unsigned long long>(
-      "--seed",
-      [&a](const unsigned long long& s) {
-        a.seed = s;
-        a.seed_given = true;
-      },
-      "run seed (overrides the config's seed)");
+         "--seed",
+         [&a](const unsigned long long& s) {
+           a.seed = s;
+           a.seed_given = true;
+         },
+         "run seed (overrides the config's seed)")
+      ->check(checks::unsigned_integer());
   cmd->add_flag("--overwrite", a.overwrite, "replace an existing run in --out");
   cmd->add_flag("--quiet", a.quiet, "no progress output");
 }
@@ -80,20 +84,23 @@ const CommandRegistration generate_command{
       auto args = std::make_shared<RunArgs>();
       auto* cmd = app.add_subcommand("generate", "Run a batch of randomised encounters (worker processes, shards)");
       add_common(cmd, *args);
-      cmd->add_option("--episodes", args->episodes, "number of episodes")->required()->check(CLI::PositiveNumber);
-      cmd->add_option("--jobs", args->jobs, "worker processes")->check(CLI::Range(1, 256));
+      cmd->add_option("--episodes", args->episodes, "number of episodes")
+          ->required()
+          ->check(checks::positive_integer());
+      cmd->add_option("--jobs", args->jobs, "worker processes")
+          ->check(checks::integer_in(1, 256, "a number of worker processes in [1, 256]"));
       cmd->add_option("--shard", args->shard, "run only shard i of N (1-based), e.g. 2/8; merge with 'iaplan merge'");
       cmd->callback([args] {
-        const AppConfig config = config_from(*args);
         BatchOptions options;
+        if (!args->shard.empty()) {  // before the config: every command-line error first
+          parse_shard(args->shard, options.shard_index, options.shard_count);
+        }
+        const AppConfig config = config_from(*args);
         options.out_dir = args->out;
         options.episodes = args->episodes;
         options.jobs = args->jobs;
         options.overwrite = args->overwrite;
         options.progress = !args->quiet;
-        if (!args->shard.empty()) {
-          parse_shard(args->shard, options.shard_index, options.shard_count);
-        }
         if (report(run_batch(config, options), args->out) != 0) {
           throw std::runtime_error("every episode failed; see " + args->out + "/manifest.json for the reasons");
         }

@@ -1,4 +1,5 @@
 // iaplan synthetic-dataset: a two-vehicle interaction dataset with known dynamics (tests, benchmarks).
+#include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
 #include "iaplan/predict/dataset.hpp"
 
@@ -20,14 +21,15 @@ CommandRegistration reg{
       auto args = std::make_shared<SyntheticArgs>();
       auto* cmd = app.add_subcommand("synthetic-dataset",
                                      "Write a synthetic ego/target dataset in the predictor dataset format");
-      cmd->add_option("--out", args->out, "Dataset directory to write")->required();
-      cmd->add_option("--episodes", args->options.episodes, "Number of episodes")->check(CLI::PositiveNumber);
-      cmd->add_option("--duration", args->options.duration_s, "Episode length [s]")->check(CLI::Range(9.0, 600.0));
+      cmd->add_option("--out", args->out, "Dataset directory to write")->required()->check(checks::output_directory());
+      cmd->add_option("--episodes", args->options.episodes, "Number of episodes")->check(checks::positive_integer());
+      cmd->add_option("--duration", args->options.duration_s, "Episode length [s]")
+          ->check(checks::number_in(9.0, 600.0, "an episode length in [9, 600] s"));
       cmd->add_option("--stride", args->options.window_stride, "Window stride [0.2 s steps]")
-          ->check(CLI::PositiveNumber);
-      cmd->add_option("--seed", args->seed, "Seed");
+          ->check(checks::positive_integer());
+      cmd->add_option("--seed", args->seed, "Seed")->check(checks::unsigned_integer());
       cmd->add_option("--kind", args->options.kind, "Target response: hdv_hdv (teacher data) or av_hdv")
-          ->check(CLI::IsMember({"hdv_hdv", "av_hdv"}));
+          ->check(checks::one_of({"hdv_hdv", "av_hdv"}));
       cmd->callback([args] {
         predict::SyntheticOptions options = args->options;
         options.seed = args->seed;

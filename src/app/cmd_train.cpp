@@ -1,6 +1,7 @@
 // iaplan train: trains the interaction-aware predictor (teacher, hint, distill stages; DESIGN.md §6).
-#include "app/command_registry.hpp"
 #include "app/app_config.hpp"
+#include "app/cli_checks.hpp"
+#include "app/command_registry.hpp"
 #include "iaplan/predict/config.hpp"
 #include "iaplan/predict/dataset.hpp"
 #include "iaplan/predict/training.hpp"
@@ -77,18 +78,26 @@ CommandRegistration reg{
       cmd->add_option("--stage", args->stage,
                       "teacher (SmoothL1; with --init: fine-tuning), hint (student encoder vs the teacher's h0), "
                       "distill (bounded distillation from the teacher)")
-          ->check(CLI::IsMember({"teacher", "hint", "distill"}));
-      cmd->add_option("--teacher", args->teacher, "Frozen teacher model (hint, distill)");
+          ->check(checks::one_of({"teacher", "hint", "distill"}));
+      cmd->add_option("--teacher", args->teacher, "Frozen teacher model (hint, distill)")
+          ->check(checks::existing_file());
       cmd->add_option("--init", args->init,
                       "Start from this model's weights, architecture and normalisation (fine-tuning; distill "
-                      "after hint)");
-      cmd->add_option("--data", args->data, "Dataset directory (meta.json + samples.f32)")->required();
-      cmd->add_option("--out", args->out, "Model file to write")->required();
+                      "after hint)")
+          ->check(checks::existing_file());
+      cmd->add_option("--data", args->data, "Dataset directory (meta.json + samples.f32)")
+          ->required()
+          ->check(checks::existing_directory());
+      cmd->add_option("--out", args->out, "Model file to write")->required()->check(checks::output_file());
       cmd->add_option("--config", args->config,
-                      "YAML config (its predictor: and training: sections; e.g. configs/default.yaml)");
-      cmd->add_option("--seed", args->seed, "Seed: split, initialisation, shuffling, dropout");
-      cmd->add_option("--epochs", args->epochs, "Override training.epochs")->check(CLI::PositiveNumber);
-      cmd->add_option("--threads", args->threads, "Override training.threads")->check(CLI::PositiveNumber);
+                      "YAML config (its predictor: and training: sections; e.g. configs/default.yaml)")
+          ->check(checks::existing_file());
+      cmd->add_option("--seed", args->seed, "Seed: split, initialisation, shuffling, dropout")
+          ->check(checks::unsigned_integer());
+      cmd->add_option("--epochs", args->epochs, "Override training.epochs")
+          ->check(checks::integer_in(1, 100000, "an epoch count in [1, 100000]"));
+      cmd->add_option("--threads", args->threads, "Override training.threads")
+          ->check(checks::integer_in(1, 256, "a thread count in [1, 256]"));
       cmd->add_flag("--no-plan-input", args->no_plan_input,
                     "Non-interactive ablation: zero the AV plan input (stored in the model)");
       cmd->callback([args] { run(*args); });

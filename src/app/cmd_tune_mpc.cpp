@@ -2,6 +2,7 @@
 // lane change on the nonlinear plant. Reads the `vehicle:`, `mpc:` and `tune_mpc:` sections of --config (the
 // whole file is validated, so configs/default.yaml works).
 #include "app/app_config.hpp"
+#include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
 
 #include "iaplan/config/reader.hpp"
@@ -54,7 +55,7 @@ const CommandRegistration tune_mpc_command{
       auto* cmd = app.add_subcommand("tune-mpc", "Search the MPC weights Q, R on a reference lane change (NLopt)");
       cmd->add_option("--config", *path, "YAML config with vehicle:, mpc: and tune_mpc: sections")
           ->required()
-          ->check(CLI::ExistingFile);
+          ->check(checks::existing_file());
       cmd->callback([path] { run_tune_mpc(*path); });
     }};
 
