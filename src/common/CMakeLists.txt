@@ -1,1 +1,1 @@
-iaplan_library(common SOURCES prediction.cpp files.cpp road.cpp reference_line.cpp box.cpp DEPS nlohmann_json::nlohmann_json)
+iaplan_library(common SOURCES prediction.cpp files.cpp road.cpp reference_line.cpp box.cpp json_read.cpp DEPS nlohmann_json::nlohmann_json)

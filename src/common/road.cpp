@@ -1,6 +1,7 @@
 #include "iaplan/common/road.hpp"
 
 #include "iaplan/common/error.hpp"
+#include "iaplan/common/json_read.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -74,26 +75,46 @@ std::string RoadGeometry::to_json() const {
 }
 
 RoadGeometry RoadGeometry::from_json(const std::string& text, const std::string& source) {
-  RoadGeometry road;
+  namespace jr = json_read;
+  nlohmann::json j;
   try {
-    const auto j = nlohmann::json::parse(text);
-    std::vector<Point2> pts;
-    for (const auto& p : j.at("reference_line")) {
-      pts.push_back({p.at(0).get<double>(), p.at(1).get<double>()});
-    }
-    if (pts.size() < 2) {
-      throw InputError(source + ": 'reference_line' needs at least two points");
-    }
-    road.reference = ReferenceLine(pts);
-    for (const auto& l : j.at("lanes")) {
-      road.lanes.push_back({l.at("index").get<int>(), l.at("width_m").get<double>(), l.at("centre_d_m").get<double>(),
-                            l.at("speed_limit_mps").get<double>()});
-    }
-    if (road.lanes.empty()) {
-      throw InputError(source + ": 'lanes' is empty");
-    }
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     throw InputError(source + ": not a valid road.json (" + std::string(e.what()) + ")");
+  }
+  constexpr double kMaxCoordinate_m = 1e7;  // SUMO networks are local frames of at most a few hundred km
+  RoadGeometry road;
+  const nlohmann::json& line = jr::array(j, "reference_line", source);
+  std::vector<Point2> pts;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const std::string what = "reference_line[" + std::to_string(i) + "]";
+    if (!line[i].is_array() || line[i].size() != 2) {
+      throw InputError(source + ": " + what + ": expected an [x, y] pair, found " + jr::shown(line[i]));
+    }
+    Point2 p{jr::number_value(line[i][0], what + "[0]", source), jr::number_value(line[i][1], what + "[1]", source)};
+    if (std::abs(p.x_m) > kMaxCoordinate_m || std::abs(p.y_m) > kMaxCoordinate_m) {
+      throw InputError(source + ": " + what + ": coordinates must lie in [-1e7, 1e7] m, found " + jr::shown(line[i]));
+    }
+    pts.push_back(p);
+  }
+  try {
+    road.reference = ReferenceLine(pts);
+  } catch (const InputError& e) {
+    throw InputError(source + ": 'reference_line': " + e.what());
+  }
+  const nlohmann::json& lanes = jr::array(j, "lanes", source);
+  if (lanes.empty()) {
+    throw InputError(source + ": 'lanes' is empty");
+  }
+  for (std::size_t i = 0; i < lanes.size(); ++i) {
+    const std::string where = source + ": lanes[" + std::to_string(i) + "]";
+    LaneInfo lane;
+    lane.index = static_cast<int>(jr::integer(lanes[i], "index", where, static_cast<std::int64_t>(i),
+                                              static_cast<std::int64_t>(i)));  // lanes listed in index order
+    lane.width_m = jr::number(lanes[i], "width_m", where, 0.1, 100.0);
+    lane.centre_d_m = jr::number(lanes[i], "centre_d_m", where, -1e4, 1e4);
+    lane.speed_limit_mps = jr::number(lanes[i], "speed_limit_mps", where, 0.0, 1000.0);
+    road.lanes.push_back(lane);
   }
   return road;
 }

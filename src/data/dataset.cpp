@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <map>
 
@@ -39,19 +40,108 @@ RoadState to_road(const RoadGeometry& road, const VehicleRecord& r) {
 
 int dataset_record_floats() { return layout::kRecordFloats; }
 
+long long append_episode_windows(const std::vector<VehicleRecord>& rows, const RoadGeometry& road,
+                                 const DatasetOptions& options, int ordinal, const std::string& name,
+                                 std::vector<float>& records) {
+  const long stride = std::max(1L, step_of(options.stride_s));
+  const long hist_steps = 2L * (kHistoryPoints - 1);  // 3 s at 0.1 s
+  const long future_steps = 2L * kHorizonPoints;      // 5 s at 0.1 s
+  // 1. Tracks by step; the ego and the target.
+  std::map<std::string, Track> tracks;
+  std::string av_id;
+  std::string hdv_id;
+  int av_count = 0;
+  int hdv_count = 0;
+  for (const auto& r : rows) {
+    auto& t = tracks[r.vehicle_id];
+    if (t.by_step.empty()) {
+      if (r.role == Role::kAv) {
+        av_id = r.vehicle_id;
+        ++av_count;
+      } else if (r.role == Role::kHdv) {
+        hdv_id = r.vehicle_id;
+        ++hdv_count;
+      }
+    }
+    if (!t.by_step.emplace(step_of(r.time_s), r).second) {
+      char time[32];
+      std::snprintf(time, sizeof time, "%.2f", r.time_s);
+      throw InputError(name + ": vehicle '" + r.vehicle_id + "' has two rows at time_s " + time +
+                       " (one row per vehicle per 0.1 s step expected)");
+    }
+  }
+  const std::string ego_id = tracks.count(kEgoId) ? std::string(kEgoId) : (av_count == 1 ? av_id : "");
+  const std::string target_id = tracks.count(kTargetId) ? std::string(kTargetId) : (hdv_count == 1 ? hdv_id : "");
+  if (ego_id.empty() || target_id.empty()) {
+    throw InputError(name + ": cannot tell the ego and target vehicles apart (expected ids '" + std::string(kEgoId) +
+                     "' and '" + kTargetId + "', or exactly one AV and one HDV row per step)");
+  }
+  const Track& ego = tracks.at(ego_id);
+  const Track& target = tracks.at(target_id);
+  const long first = std::max(ego.by_step.begin()->first, target.by_step.begin()->first);
+  const long last = std::min(ego.by_step.rbegin()->first, target.by_step.rbegin()->first);
+  // 2. Windows every `stride` steps from the first complete history. A window needs a row of both vehicles
+  //    at its own step, so only the ego's steps are candidates: the work is bounded by the rows, not by the
+  //    time span (two rows 10^6 s apart are not 10^7 candidate windows).
+  const long first_window = first + hist_steps;
+  long long count = 0;
+  for (auto it = ego.by_step.lower_bound(first_window); it != ego.by_step.end() && it->first + future_steps <= last;
+       ++it) {
+    const long k0 = it->first;
+    if ((k0 - first_window) % stride != 0) {
+      continue;
+    }
+    // Both tracks must be complete over the window (imported logs may have gaps).
+    bool complete = true;
+    for (long k = k0 - hist_steps; k <= k0 + future_steps && complete; k += 2) {
+      complete = ego.by_step.count(k) != 0 && target.by_step.count(k) != 0;
+    }
+    if (!complete) {
+      continue;
+    }
+    const RoadState ego_now = to_road(road, ego.by_step.at(k0));
+    const RoadState target_now = to_road(road, target.by_step.at(k0));
+    const double origin = ego_now.s_m;
+    PredictionScene scene;
+    for (int i = 0; i < kHistoryPoints; ++i) {
+      const long k = k0 - 2L * (kHistoryPoints - 1 - i);
+      for (auto [track, out] : {std::pair{&ego, &scene.av_history}, std::pair{&target, &scene.hdv_history}}) {
+        RoadState st = to_road(road, track->by_step.at(k));
+        st.s_m -= origin;
+        (*out)[static_cast<std::size_t>(i)] = st;
+      }
+    }
+    scene.av_history_valid.fill(true);  // both histories fully observed
+    scene.hdv_history_valid.fill(true);
+    PlanPath ego_future{};
+    PredictedPath target_future{};
+    for (int i = 1; i <= kHorizonPoints; ++i) {
+      for (auto [track, out] : {std::pair{&ego, &ego_future}, std::pair{&target, &target_future}}) {
+        const RoadState st = to_road(road, track->by_step.at(k0 + 2L * i));
+        (*out)[static_cast<std::size_t>(i - 1)] = {st.s_m - origin, st.d_m};
+      }
+    }
+    const int target_lane = road.lane_at(target_now.d_m);
+    scene.road = road.samples(std::min(ego_now.s_m, target_now.s_m) - kRoadBehind_m, origin, target_lane);
+    const std::array<float, 4> meta = {static_cast<float>(ordinal), static_cast<float>(k0 * kLogStep_s),
+                                       static_cast<float>(target_lane), static_cast<float>(road.lane_at(ego_now.d_m))};
+    records.resize(records.size() + static_cast<std::size_t>(layout::kRecordFloats));
+    write_record(scene, ego_future, target_future, meta, records.data() + records.size() - layout::kRecordFloats);
+    ++count;
+  }
+  return count;
+}
+
 DatasetStats build_dataset(const fs::path& logs, const fs::path& out, const DatasetOptions& options) {
   const Manifest manifest = Manifest::read(logs);
   const fs::path road_path = logs / "road.json";
   const RoadGeometry road = RoadGeometry::from_json(read_file(road_path), road_path.string());
   const long stride = std::max(1L, step_of(options.stride_s));
-  const long hist_steps = 2L * (kHistoryPoints - 1);  // 3 s at 0.1 s
-  const long future_steps = 2L * kHorizonPoints;      // 5 s at 0.1 s
   const int record = dataset_record_floats();
 
   DatasetStats stats;
-  std::string blob;
+  std::vector<float> records;
   nlohmann::json episodes = nlohmann::json::array();
-  std::vector<float> rec(static_cast<std::size_t>(record));
   int ordinal = 0;
   for (const auto& e : manifest.episodes) {
     if (e.status != "ok" && !options.include_failed) {
@@ -59,77 +149,17 @@ DatasetStats build_dataset(const fs::path& logs, const fs::path& out, const Data
       continue;
     }
     const fs::path csv = episode_csv_path(logs, e.name);
-    const auto rows = read_episode_csv(csv);
-    std::map<std::string, Track> tracks;
-    std::string av_id;
-    std::string hdv_id;
-    int av_count = 0;
-    int hdv_count = 0;
-    for (const auto& r : rows) {
-      auto& t = tracks[r.vehicle_id];
-      if (t.by_step.empty()) {
-        if (r.role == Role::kAv) {
-          av_id = r.vehicle_id;
-          ++av_count;
-        } else if (r.role == Role::kHdv) {
-          hdv_id = r.vehicle_id;
-          ++hdv_count;
-        }
-      }
-      t.by_step[step_of(r.time_s)] = r;
+    const std::string text = read_file(csv);
+    // The manifest's checksum catches a log cut short at a line boundary, which parses cleanly.
+    if (fnv1a_hex(text) != e.checksum) {
+      throw InputError(csv.string() + ": checksum " + fnv1a_hex(text) + " does not match " + e.checksum + " in " +
+                       (logs / "manifest.json").string() +
+                       " (the log was truncated or modified after the run wrote it)");
     }
-    const std::string ego_id = tracks.count(kEgoId) ? std::string(kEgoId) : (av_count == 1 ? av_id : "");
-    const std::string target_id = tracks.count(kTargetId) ? std::string(kTargetId) : (hdv_count == 1 ? hdv_id : "");
-    if (ego_id.empty() || target_id.empty()) {
-      throw InputError(csv.string() + ": cannot tell the ego and target vehicles apart (expected ids '" +
-                       std::string(kEgoId) + "' and '" + kTargetId + "', or exactly one AV and one HDV row per step)");
-    }
-    const Track& ego = tracks.at(ego_id);
-    const Track& target = tracks.at(target_id);
-    const long first = std::max(ego.by_step.begin()->first, target.by_step.begin()->first);
-    const long last = std::min(ego.by_step.rbegin()->first, target.by_step.rbegin()->first);
-    const long first_sample = stats.samples;
-    for (long k0 = first + hist_steps; k0 + future_steps <= last; k0 += stride) {
-      // Both tracks must be complete over the window (imported logs may have gaps).
-      bool complete = true;
-      for (long k = k0 - hist_steps; k <= k0 + future_steps && complete; k += 2) {
-        complete = ego.by_step.count(k) != 0 && target.by_step.count(k) != 0;
-      }
-      if (!complete) {
-        continue;
-      }
-      const RoadState ego_now = to_road(road, ego.by_step.at(k0));
-      const RoadState target_now = to_road(road, target.by_step.at(k0));
-      const double origin = ego_now.s_m;
-      PredictionScene scene;
-      for (int i = 0; i < kHistoryPoints; ++i) {
-        const long k = k0 - 2L * (kHistoryPoints - 1 - i);
-        for (auto [track, out] : {std::pair{&ego, &scene.av_history}, std::pair{&target, &scene.hdv_history}}) {
-          RoadState st = to_road(road, track->by_step.at(k));
-          st.s_m -= origin;
-          (*out)[static_cast<std::size_t>(i)] = st;
-        }
-      }
-      scene.av_history_valid.fill(true);  // both histories fully observed
-      scene.hdv_history_valid.fill(true);
-      PlanPath ego_future{};
-      PredictedPath target_future{};
-      for (int i = 1; i <= kHorizonPoints; ++i) {
-        for (auto [track, out] : {std::pair{&ego, &ego_future}, std::pair{&target, &target_future}}) {
-          const RoadState st = to_road(road, track->by_step.at(k0 + 2L * i));
-          (*out)[static_cast<std::size_t>(i - 1)] = {st.s_m - origin, st.d_m};
-        }
-      }
-      const int target_lane = road.lane_at(target_now.d_m);
-      scene.road = road.samples(std::min(ego_now.s_m, target_now.s_m) - kRoadBehind_m, origin, target_lane);
-      const std::array<float, 4> meta = {static_cast<float>(ordinal), static_cast<float>(k0 * kLogStep_s),
-                                         static_cast<float>(target_lane),
-                                         static_cast<float>(road.lane_at(ego_now.d_m))};
-      write_record(scene, ego_future, target_future, meta, rec.data());
-      blob.append(reinterpret_cast<const char*>(rec.data()), rec.size() * sizeof(float));
-      ++stats.samples;
-    }
-    const long count = stats.samples - first_sample;
+    const long long count =
+        append_episode_windows(parse_episode_csv(text, csv.string()), road, options, ordinal, csv.string(), records);
+    const long long first_sample = stats.samples;
+    stats.samples += count;
     if (count == 0) {
       ++stats.episodes_skipped;
       continue;
@@ -141,6 +171,8 @@ DatasetStats build_dataset(const fs::path& logs, const fs::path& out, const Data
     ++stats.episodes_used;
     ++ordinal;
   }
+  std::string blob(records.size() * sizeof(float), '\0');
+  std::memcpy(blob.data(), records.data(), blob.size());
 
   nlohmann::json meta;
   meta["format"] = "iaplan-dataset";

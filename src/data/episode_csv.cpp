@@ -3,7 +3,9 @@
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
@@ -33,6 +35,11 @@ std::string episode_csv(const std::vector<VehicleRecord>& rows) {
 
 namespace {
 
+constexpr std::size_t kRequiredColumns = 13;  // the AV planner columns 14–17 are optional (older imports)
+constexpr double kMaxTime_s = 1e6;            // far beyond any episode; keeps step indices far from overflow
+constexpr long kMinInteger = -1;              // -1: "none" (off any lane, no candidate)
+constexpr long kMaxInteger = 1000000;
+
 std::vector<std::string> split(const std::string& line) {
   std::vector<std::string> out;
   std::string cell;
@@ -46,28 +53,80 @@ std::vector<std::string> split(const std::string& line) {
   return out;
 }
 
+/// The cells of one data line, with messages that name the file, the line and the column.
+class Row {
+ public:
+  Row(const std::string& name, std::size_t line_no, const std::vector<std::string>& columns,
+      std::vector<std::string> cells)
+      : name_(name), line_no_(line_no), columns_(columns), cells_(std::move(cells)) {}
+
+  std::string where(std::size_t col) const {
+    return name_ + ":" + std::to_string(line_no_) + ": column '" + columns_[col] + "'";
+  }
+  const std::string& text(std::size_t col) const { return cells_[col]; }
+
+  double number(std::size_t col) const {
+    const std::string& cell = cells_[col];
+    char* end = nullptr;
+    errno = 0;
+    const double v = std::strtod(cell.c_str(), &end);
+    if (cell.empty() || end != cell.c_str() + cell.size() || errno == ERANGE) {
+      throw InputError(where(col) + ": '" + cell + "' is not a number");
+    }
+    if (!std::isfinite(v)) {
+      throw InputError(where(col) + ": '" + cell + "' is not a finite number");
+    }
+    return v;
+  }
+
+  int integer(std::size_t col) const {
+    const std::string& cell = cells_[col];
+    char* end = nullptr;
+    errno = 0;
+    const long v = std::strtol(cell.c_str(), &end, 10);
+    if (cell.empty() || end != cell.c_str() + cell.size() || errno == ERANGE || v < kMinInteger || v > kMaxInteger) {
+      throw InputError(where(col) + ": '" + cell + "' is not an integer in [" + std::to_string(kMinInteger) + ", " +
+                       std::to_string(kMaxInteger) + "]");
+    }
+    return static_cast<int>(v);
+  }
+
+ private:
+  const std::string& name_;
+  std::size_t line_no_;
+  const std::vector<std::string>& columns_;
+  std::vector<std::string> cells_;
+};
+
 }  // namespace
 
 std::vector<VehicleRecord> read_episode_csv(const std::filesystem::path& path) {
-  const std::string text = read_file(path);
+  return parse_episode_csv(read_file(path), path.string());
+}
+
+std::vector<VehicleRecord> parse_episode_csv(const std::string& text, const std::string& name) {
   std::istringstream in(text);
   std::string line;
   if (!std::getline(in, line)) {
-    throw InputError(path.string() + ": empty file (expected an episode CSV with header '" + episode_csv_header() +
-                     "')");
+    throw InputError(name + ": empty file (expected an episode CSV with header '" + episode_csv_header() + "')");
   }
   if (!line.empty() && line.back() == '\r') {
     line.pop_back();
   }
   const auto header = split(line);
   const auto expected = split(episode_csv_header());
-  // The first 13 columns are required; the AV planner columns are optional (imported logs lack them).
-  for (std::size_t i = 0; i < 13; ++i) {
+  for (std::size_t i = 0; i < std::max(kRequiredColumns, std::min(header.size(), expected.size())); ++i) {
     if (i >= header.size() || header[i] != expected[i]) {
-      throw InputError(path.string() + ":1: column " + std::to_string(i + 1) + " should be '" + expected[i] +
-                       "', found '" + (i < header.size() ? header[i] : std::string("<missing>")) + "'");
+      throw InputError(name + ":1: column " + std::to_string(i + 1) + " should be '" + expected[i] + "', found '" +
+                       (i < header.size() ? header[i] : std::string("<missing>")) + "'");
     }
   }
+  if (header.size() != kRequiredColumns && header.size() != expected.size()) {
+    throw InputError(name + ":1: expected " + std::to_string(kRequiredColumns) + " or " +
+                     std::to_string(expected.size()) + " columns in the header, found " +
+                     std::to_string(header.size()));
+  }
+  const bool planner_columns = header.size() == expected.size();
   std::vector<VehicleRecord> rows;
   std::size_t line_no = 1;
   while (std::getline(in, line)) {
@@ -78,46 +137,40 @@ std::vector<VehicleRecord> read_episode_csv(const std::filesystem::path& path) {
     if (line.empty()) {
       continue;
     }
-    const auto cells = split(line);
-    auto where = [&](std::size_t col) {
-      return path.string() + ":" + std::to_string(line_no) + ": column '" +
-             (col < expected.size() ? expected[col] : std::string("?")) + "'";
-    };
-    if (cells.size() < 13) {
-      throw InputError(path.string() + ":" + std::to_string(line_no) + ": expected at least 13 columns, found " +
-                       std::to_string(cells.size()));
+    auto cells = split(line);
+    if (cells.size() != header.size()) {
+      throw InputError(name + ":" + std::to_string(line_no) + ": expected " + std::to_string(header.size()) +
+                       " columns as in the header, found " + std::to_string(cells.size()) +
+                       (cells.size() < header.size() ? " (truncated line?)" : ""));
     }
-    auto number = [&](std::size_t col) {
-      const char* begin = cells[col].c_str();
-      char* end = nullptr;
-      errno = 0;
-      const double v = std::strtod(begin, &end);
-      if (end == begin || *end != '\0' || errno == ERANGE) {
-        throw InputError(where(col) + ": '" + cells[col] + "' is not a number");
-      }
-      return v;
-    };
+    const Row row(name, line_no, expected, std::move(cells));
     VehicleRecord r;
-    r.time_s = number(0);
-    r.vehicle_id = cells[1];
-    if (!role_from_string(cells[2], r.role)) {
-      throw InputError(where(2) + ": '" + cells[2] + "' is not one of AV, HDV, BG");
+    r.time_s = row.number(0);
+    if (r.time_s < 0.0 || r.time_s > kMaxTime_s) {
+      throw InputError(row.where(0) + ": '" + row.text(0) + "' is not a time in [0, 1e6] s");
     }
-    r.x_m = number(3);
-    r.y_m = number(4);
-    r.vx_mps = number(5);
-    r.vy_mps = number(6);
-    r.ax_mps2 = number(7);
-    r.heading_rad = number(8);
-    r.yaw_rate_radps = number(9);
-    r.lane_index = static_cast<int>(number(10));
-    r.length_m = number(11);
-    r.width_m = number(12);
-    if (cells.size() >= 17) {
-      r.selected_candidate = static_cast<int>(number(13));
-      r.feasible_candidates = static_cast<int>(number(14));
-      r.mpc_status = cells[15];
-      r.solve_time_s = number(16);
+    r.vehicle_id = row.text(1);
+    if (r.vehicle_id.empty()) {
+      throw InputError(row.where(1) + ": empty vehicle id");
+    }
+    if (!role_from_string(row.text(2), r.role)) {
+      throw InputError(row.where(2) + ": '" + row.text(2) + "' is not one of AV, HDV, BG");
+    }
+    r.x_m = row.number(3);
+    r.y_m = row.number(4);
+    r.vx_mps = row.number(5);
+    r.vy_mps = row.number(6);
+    r.ax_mps2 = row.number(7);
+    r.heading_rad = row.number(8);
+    r.yaw_rate_radps = row.number(9);
+    r.lane_index = row.integer(10);
+    r.length_m = row.number(11);
+    r.width_m = row.number(12);
+    if (planner_columns) {
+      r.selected_candidate = row.integer(13);
+      r.feasible_candidates = row.integer(14);
+      r.mpc_status = row.text(15);
+      r.solve_time_s = row.number(16);
     }
     rows.push_back(std::move(r));
   }

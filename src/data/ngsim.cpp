@@ -27,6 +27,12 @@ namespace {
 
 constexpr double kFoot_m = 0.3048;
 constexpr std::int64_t kStep_ms = 100;  // NGSIM is 10 Hz
+// Bounds of the integer columns (checked as doubles before any conversion) and of positions. NGSIM's
+// Global_Time is Unix time in ms (about 1.1e12 in 2005); lane ids run 1-8.
+constexpr double kMaxVehicleId = 1e9;
+constexpr double kMaxGlobalTime_ms = 1e15;
+constexpr double kMaxLaneId = 100;
+constexpr double kMaxDistance_ft = 1e6;
 
 const std::vector<std::string>& standard_columns() {
   static const std::vector<std::string> names = {
@@ -105,9 +111,15 @@ double median(std::vector<double> v) {
 }  // namespace
 
 std::vector<NgsimRow> read_ngsim(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError("cannot read NGSIM file '" + path.string() + "'");
-  const std::string name = path.string();
+  std::ifstream file(path, std::ios::binary);
+  if (!file) throw InputError("cannot read NGSIM file '" + path.string() + "'");
+  std::ostringstream text;
+  text << file.rdbuf();
+  return parse_ngsim(text.str(), path.string());
+}
+
+std::vector<NgsimRow> parse_ngsim(const std::string& text, const std::string& name) {
+  std::istringstream in(text);
   std::vector<NgsimRow> rows;
   std::string line;
   int line_no = 0;
@@ -146,22 +158,36 @@ std::vector<NgsimRow> read_ngsim(const fs::path& path) {
                        " columns, found " + std::to_string(fields.size()));
     }
     const auto get = [&](const char* c) { return parse_number(fields[column.at(c)], where, c); };
+    // A whole number in [lo, hi], checked before any conversion to an integer type.
+    const auto whole = [&](const char* c, double lo, double hi, const char* expected) {
+      const double v = get(c);
+      if (v < lo || v > hi || v != std::floor(v)) {
+        throw InputError(where + ": column '" + c + "': value '" + fields[column.at(c)] + "' is not " + expected);
+      }
+      return v;
+    };
+    // Lengths and kinematics in feet (ft/s, ft/s^2): bounded so that no later sum or product overflows.
+    const auto bounded = [&](const char* c, double lo, double hi, const char* expected) {
+      const double v = get(c);
+      if (v < lo || v > hi) {
+        throw InputError(where + ": column '" + c + "': value '" + fields[column.at(c)] + "' is not " + expected);
+      }
+      return v;
+    };
     NgsimRow row;
     row.line = line_no;
-    row.vehicle_id = static_cast<std::int64_t>(get("Vehicle_ID"));
-    row.global_time_ms = static_cast<std::int64_t>(std::llround(get("Global_Time")));
-    row.local_x_m = get("Local_X") * kFoot_m;
-    row.local_y_m = get("Local_Y") * kFoot_m;
-    row.length_m = get("v_length") * kFoot_m;
-    row.width_m = get("v_Width") * kFoot_m;
-    row.speed_mps = get("v_Vel") * kFoot_m;
-    row.acceleration_mps2 = get("v_Acc") * kFoot_m;
-    const double lane = get("Lane_ID");
-    if (lane < 1 || lane != std::floor(lane)) {
-      throw InputError(where + ": column 'Lane_ID': value '" + fields[column.at("Lane_ID")] +
-                       "' is not a lane number >= 1");
-    }
-    row.lane_id = static_cast<int>(lane);
+    row.vehicle_id = static_cast<std::int64_t>(whole("Vehicle_ID", 0, kMaxVehicleId, "a vehicle id in [0, 1e9]"));
+    row.global_time_ms =
+        static_cast<std::int64_t>(std::llround(bounded("Global_Time", 0, kMaxGlobalTime_ms, "a time in [0, 1e15] ms")));
+    row.local_x_m =
+        bounded("Local_X", -kMaxDistance_ft, kMaxDistance_ft, "a lateral position in [-1e6, 1e6] ft") * kFoot_m;
+    row.local_y_m =
+        bounded("Local_Y", -kMaxDistance_ft, kMaxDistance_ft, "a longitudinal position in [-1e6, 1e6] ft") * kFoot_m;
+    row.length_m = bounded("v_length", 0.0, 1000.0, "a vehicle length in [0, 1000] ft") * kFoot_m;
+    row.width_m = bounded("v_Width", 0.0, 100.0, "a vehicle width in [0, 100] ft") * kFoot_m;
+    row.speed_mps = bounded("v_Vel", -1000.0, 1000.0, "a speed in [-1000, 1000] ft/s") * kFoot_m;
+    row.acceleration_mps2 = bounded("v_Acc", -1000.0, 1000.0, "an acceleration in [-1000, 1000] ft/s^2") * kFoot_m;
+    row.lane_id = static_cast<int>(whole("Lane_ID", 1, kMaxLaneId, "a lane number in [1, 100]"));
     if (column.count("Location")) row.location = fields[column.at("Location")];
     rows.push_back(row);
   }

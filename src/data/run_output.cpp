@@ -2,8 +2,10 @@
 
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
+#include "iaplan/common/json_read.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <map>
 #include <set>
 
@@ -51,35 +53,73 @@ Manifest Manifest::read(const fs::path& run_dir) {
   if (!fs::exists(path)) {
     throw InputError("'" + run_dir.string() + "' is not a run directory: no manifest.json");
   }
-  Manifest m;
+  return parse(read_file(path), path.string());
+}
+
+namespace {
+
+/// Episode names become file names (episodes/<name>.csv): letters, digits, '_', '-', '.', not starting with
+/// '.', so that a manifest cannot point outside its run directory.
+bool is_episode_name(const std::string& name) {
+  if (name.empty() || name.size() > 200 || name.front() == '.') {
+    return false;
+  }
+  return std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-' ||
+           c == '.';
+  });
+}
+
+}  // namespace
+
+Manifest Manifest::parse(const std::string& text, const std::string& name) {
+  namespace jr = json_read;
+  nlohmann::json j;
   try {
-    const auto j = nlohmann::json::parse(read_file(path));
-    if (j.value("format", "") != "iaplan-run") {
-      throw InputError(path.string() + ": not an iaplan run manifest (format '" + j.value("format", "") + "')");
-    }
-    m.info.command = j.value("command", "");
-    m.info.config_hash = j.at("config_hash").get<std::string>();
-    m.info.scenario = j.at("scenario").get<std::string>();
-    m.info.mode = j.at("mode").get<std::string>();
-    m.info.sumo_version = j.at("sumo_version").get<std::string>();
-    m.info.seed = j.at("seed").get<unsigned long long>();
-    m.info.episodes_requested = j.at("episodes_requested").get<int>();
-    if (j.contains("shard")) {
-      m.info.shard_index = j["shard"].at("index").get<int>();
-      m.info.shard_count = j["shard"].at("count").get<int>();
-    }
-    for (const auto& je : j.at("episodes")) {
-      EpisodeEntry e;
-      e.index = je.at("index").get<int>();
-      e.name = je.at("name").get<std::string>();
-      e.status = je.at("status").get<std::string>();
-      e.reason = je.value("reason", "");
-      e.checksum = je.at("checksum").get<std::string>();
-      e.summary = je.value("summary", nlohmann::json::object());
-      m.episodes.push_back(std::move(e));
-    }
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
-    throw InputError(path.string() + ": malformed manifest (" + std::string(e.what()) + ")");
+    throw InputError(name + ": not valid JSON (" + std::string(e.what()) + ")");
+  }
+  jr::object(j, name);
+  const std::string format = jr::string_or(j, "format", name, "");
+  if (format != "iaplan-run") {
+    throw InputError(name + ": not an iaplan run manifest (format '" + format + "', expected 'iaplan-run')");
+  }
+  constexpr std::int64_t kMaxInt = std::numeric_limits<int>::max();
+  Manifest m;
+  m.info.command = jr::string_or(j, "command", name, "");
+  m.info.config_hash = jr::string(j, "config_hash", name);
+  m.info.scenario = jr::string(j, "scenario", name);
+  m.info.mode = jr::string(j, "mode", name);
+  m.info.sumo_version = jr::string(j, "sumo_version", name);
+  m.info.seed = jr::unsigned_integer(j, "seed", name);
+  m.info.episodes_requested = static_cast<int>(jr::integer(j, "episodes_requested", name, 0, kMaxInt));
+  if (j.contains("shard")) {
+    const std::string where = name + ": shard";
+    m.info.shard_count = static_cast<int>(jr::integer(j["shard"], "count", where, 1, kMaxInt));
+    m.info.shard_index = static_cast<int>(jr::integer(j["shard"], "index", where, 1, m.info.shard_count));
+  }
+  const nlohmann::json& list = jr::array(j, "episodes", name);
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const std::string where = name + ": episodes[" + std::to_string(i) + "]";
+    const nlohmann::json& je = list[i];
+    EpisodeEntry e;
+    e.index = static_cast<int>(jr::integer(je, "index", where, 0, kMaxInt));
+    e.name = jr::string(je, "name", where);
+    if (!is_episode_name(e.name)) {
+      throw InputError(where + ": key 'name': '" + e.name +
+                       "' is not an episode name (letters, digits, '_', '-', '.'; not starting with '.')");
+    }
+    e.status = jr::string(je, "status", where);
+    if (e.status != "ok" && e.status != "failed") {
+      throw InputError(where + ": key 'status': expected \"ok\" or \"failed\", found \"" + e.status + "\"");
+    }
+    e.reason = jr::string_or(je, "reason", where, "");
+    e.checksum = jr::string(je, "checksum", where);
+    if (je.contains("summary")) {
+      e.summary = jr::object(je["summary"], where + ": summary");
+    }
+    m.episodes.push_back(std::move(e));
   }
   return m;
 }

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <vector>
 
 using namespace iaplan;
 
@@ -25,6 +26,15 @@ std::string error_for(const std::string& csv) {
     return e.what();
   }
   std::filesystem::remove(path);
+  return "";
+}
+
+std::string parse_error(const std::string& text) {
+  try {
+    data::parse_episode_csv(text, "run/episodes/ep000007.csv");
+  } catch (const InputError& e) {
+    return e.what();
+  }
   return "";
 }
 
@@ -70,14 +80,63 @@ TEST(EpisodeCsv, RoundTripKeepsEveryColumn) {
 
 TEST(EpisodeCsv, MalformedFilesNameLineAndColumn) {
   const std::string header = data::episode_csv_header() + "\n";
+  const std::string good = "0.1,ego,AV,1,2,3,4,5,6,7,1,4.5,1.8,-1,-1,,0\n";
   EXPECT_NE(error_for("").find("empty file"), std::string::npos);
   EXPECT_NE(error_for("time,id\n").find(":1: column 1 should be 'time_s'"), std::string::npos);
-  const std::string bad_number = header + "0.1,ego,AV,1,2,3,4,5,6,7,1,4.5,1.8\n0.2,ego,AV,1,abc,3,4,5,6,7,1,4.5,1.8\n";
+  const std::string bad_number = header + good + "0.2,ego,AV,1,abc,3,4,5,6,7,1,4.5,1.8,-1,-1,,0\n";
   const std::string msg = error_for(bad_number);
   EXPECT_NE(msg.find(":3: column 'y_m': 'abc' is not a number"), std::string::npos) << msg;
-  EXPECT_NE(error_for(header + "0.1,ego,CAR,1,2,3,4,5,6,7,1,4.5,1.8\n").find("'CAR' is not one of AV, HDV, BG"),
+  EXPECT_NE(
+      error_for(header + "0.1,ego,CAR,1,2,3,4,5,6,7,1,4.5,1.8,-1,-1,,0\n").find("'CAR' is not one of AV, HDV, BG"),
+      std::string::npos);
+  EXPECT_NE(error_for(header + "0.1,ego,AV,1\n").find(":2: expected 17 columns as in the header, found 4"),
             std::string::npos);
-  EXPECT_NE(error_for(header + "0.1,ego,AV,1\n").find(":2: expected at least 13 columns"), std::string::npos);
+}
+
+TEST(EpisodeCsv, NonFiniteAndOutOfRangeValuesAreNamed) {
+  const std::string header = data::episode_csv_header() + "\n";
+  const std::string good = "0.1,ego,AV,1,2,3,4,5,6,7,1,4.5,1.8,-1,-1,,0\n";
+  EXPECT_EQ(parse_error(header + good), "");
+  struct Case {
+    std::string row;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {"0.2,ego,AV,nan,2,3,4,5,6,7,1,4.5,1.8,-1,-1,,0", ":3: column 'x_m': 'nan' is not a finite number"},
+      {"0.2,ego,AV,1,2,inf,4,5,6,7,1,4.5,1.8,-1,-1,,0", ":3: column 'vx_mps': 'inf' is not a finite number"},
+      {"0.2,ego,AV,1,2,3,4,5,6,7,1,4.5,1.8,-1,-1,,-NaN", ":3: column 'solve_time_s': '-NaN' is not a finite number"},
+      {"0.2,ego,AV,1,2,3,4,5,6,7,1.5,4.5,1.8,-1,-1,,0",
+       ":3: column 'lane_index': '1.5' is not an integer in [-1, 1000000]"},
+      {"0.2,ego,AV,1,2,3,4,5,6,7,1e300,4.5,1.8,-1,-1,,0",
+       ":3: column 'lane_index': '1e300' is not an integer in [-1, 1000000]"},
+      {"0.2,ego,AV,1,2,3,4,5,6,7,1,4.5,1.8,99999999999,-1,,0",
+       ":3: column 'selected_candidate': '99999999999' is not an integer in [-1, 1000000]"},
+      {"-0.2,ego,AV,1,2,3,4,5,6,7,1,4.5,1.8,-1,-1,,0", ":3: column 'time_s': '-0.2' is not a time in [0, 1e6] s"},
+      {"1e300,ego,AV,1,2,3,4,5,6,7,1,4.5,1.8,-1,-1,,0", ":3: column 'time_s': '1e300' is not a time in [0, 1e6] s"},
+      {"0.2,,AV,1,2,3,4,5,6,7,1,4.5,1.8,-1,-1,,0", ":3: column 'vehicle_id': empty vehicle id"},
+      {"0.2,ego,AV,1,2,3,4,5,6,7,1,4.5,1.8,-1,-1,,0,7", ":3: expected 17 columns as in the header, found 18"},
+      {"0.2,ego,AV,1,2,3,4,5,6", ":3: expected 17 columns as in the header, found 9 (truncated line?)"},
+  };
+  for (const auto& c : cases) {
+    const std::string msg = parse_error(header + good + c.row + "\n");
+    EXPECT_NE(msg.find("run/episodes/ep000007.csv" + c.message), std::string::npos) << c.row << "\n" << msg;
+  }
+}
+
+TEST(EpisodeCsv, HeaderHasTheRequiredOrAllColumns) {
+  const std::string full = data::episode_csv_header();
+  const std::string required = full.substr(0, full.find(",selected_candidate"));
+  EXPECT_EQ(parse_error(required + "\n0.1,ego,AV,1,2,3,4,5,6,7,1,4.5,1.8\n"), "");
+  std::string msg = parse_error(required + ",selected_candidate\n");
+  EXPECT_NE(msg.find("ep000007.csv:1: expected 13 or 17 columns in the header, found 14"), std::string::npos) << msg;
+  msg = parse_error(full + ",extra\n");
+  EXPECT_NE(msg.find("ep000007.csv:1: expected 13 or 17 columns in the header, found 18"), std::string::npos) << msg;
+  msg = parse_error(required + ",feasible_candidates\n");
+  EXPECT_NE(msg.find(":1: column 14 should be 'selected_candidate', found 'feasible_candidates'"), std::string::npos)
+      << msg;
+  // A 17-cell row under a 13-column header is as wrong as a short one.
+  msg = parse_error(required + "\n0.1,ego,AV,1,2,3,4,5,6,7,1,4.5,1.8,-1,-1,,0\n");
+  EXPECT_NE(msg.find(":2: expected 13 columns as in the header, found 17"), std::string::npos) << msg;
 }
 
 TEST(RoadJson, RoundTripAndErrors) {

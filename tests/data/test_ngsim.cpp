@@ -189,3 +189,44 @@ TEST_F(Ngsim, MalformedRowsNameTheLine) {
   msg = import_error("\n\n");
   EXPECT_NE(msg.find("no data rows"), std::string::npos) << msg;
 }
+
+TEST(NgsimText, OutOfRangeAndNonFiniteValuesNameLineColumnAndValue) {
+  const std::string header =
+      "Vehicle_ID,Frame_ID,Total_Frames,Global_Time,Local_X,Local_Y,Global_X,Global_Y,v_length,v_Width,v_Class,"
+      "v_Vel,v_Acc,Lane_ID,Preceding,Following,Space_Headway,Time_Headway\n";
+  // Columns: id, frame, total, time, x, y, gx, gy, length, width, class, vel, acc, lane, ...
+  const auto line = [](const std::string& id, const std::string& time, const std::string& x, const std::string& vel,
+                       const std::string& lane) {
+    return id + ",1,120," + time + "," + x + ",100,0,0,15,6,2," + vel + ",0," + lane + ",0,0,0,0\n";
+  };
+  const std::string good = line("1", "1118846979700", "6", "50", "1");
+  EXPECT_EQ(parse_ngsim(header + good, "us101.csv").size(), 1u);
+  struct Case {
+    std::string row;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {line("1e300", "1118846979700", "6", "50", "1"),
+       "us101.csv:3: column 'Vehicle_ID': value '1e300' is not a vehicle id in [0, 1e9]"},
+      {line("2.5", "1118846979700", "6", "50", "1"),
+       "us101.csv:3: column 'Vehicle_ID': value '2.5' is not a vehicle id in [0, 1e9]"},
+      {line("1", "-5", "6", "50", "1"), "us101.csv:3: column 'Global_Time': value '-5' is not a time in [0, 1e15] ms"},
+      {line("1", "9e18", "6", "50", "1"),
+       "us101.csv:3: column 'Global_Time': value '9e18' is not a time in [0, 1e15] ms"},
+      {line("1", "1118846979700", "nan", "50", "1"), "us101.csv:3: column 'Local_X': value 'nan' is not a number"},
+      {line("1", "1118846979700", "1e9", "50", "1"),
+       "us101.csv:3: column 'Local_X': value '1e9' is not a lateral position in [-1e6, 1e6] ft"},
+      {line("1", "1118846979700", "6", "inf", "1"), "us101.csv:3: column 'v_Vel': value 'inf' is not a number"},
+      {line("1", "1118846979700", "6", "50", "0"), "us101.csv:3: column 'Lane_ID': value '0' is not a lane number"},
+      {line("1", "1118846979700", "6", "50", "1e10"),
+       "us101.csv:3: column 'Lane_ID': value '1e10' is not a lane number in [1, 100]"},
+  };
+  for (const auto& c : cases) {
+    try {
+      parse_ngsim(header + good + c.row, "us101.csv");
+      ADD_FAILURE() << "accepted: " << c.row;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(c.message), std::string::npos) << e.what();
+    }
+  }
+}

@@ -1,8 +1,12 @@
 #pragma once
 // Sliding-window predictor datasets built from episode logs (format: docs/dataset_format.md).
 
+#include "iaplan/common/episode_log.hpp"
+#include "iaplan/common/road.hpp"
+
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace iaplan::data {
 
@@ -26,5 +30,14 @@ DatasetStats build_dataset(const std::filesystem::path& logs, const std::filesys
 
 /// Floats per sample record.
 int dataset_record_floats();
+
+/// The part of build_dataset that reads no files: the sliding windows of one episode's log `rows` (as
+/// parse_episode_csv returns them) on `road`, appended to `records` (layout::kRecordFloats floats each, meta
+/// ordinal `ordinal`). Returns the number of windows. Throws InputError naming `name` when the ego and target
+/// cannot be told apart or a vehicle has two rows in one 0.1 s step. Work and memory are bounded by the
+/// number of rows, whatever the time stamps.
+long long append_episode_windows(const std::vector<VehicleRecord>& rows, const RoadGeometry& road,
+                                 const DatasetOptions& options, int ordinal, const std::string& name,
+                                 std::vector<float>& records);
 
 }  // namespace iaplan::data

@@ -41,6 +41,12 @@ struct NgsimRow {
 /// header column).
 std::vector<NgsimRow> read_ngsim(const std::filesystem::path& path);
 
+/// Parses NGSIM text (what read_ngsim reads from a file; `name` stands for the file in messages). Besides
+/// the checks above: Vehicle_ID, Global_Time and Lane_ID are whole numbers in [0, 1e9], [0, 1e15] ms and
+/// [1, 100], positions within ±1e6 ft, lengths, speeds and accelerations within physical bounds, so that no
+/// later conversion or sum overflows.
+std::vector<NgsimRow> parse_ngsim(const std::string& text, const std::string& name);
+
 struct NgsimImportSummary {
   std::int64_t rows = 0;
   std::int64_t vehicles = 0;        ///< continuous tracks after splitting at gaps

@@ -43,6 +43,10 @@ struct Manifest {
   std::string to_json() const;
   /// Reads OUT/manifest.json; InputError naming the file on anything malformed.
   static Manifest read(const std::filesystem::path& run_dir);
+  /// Parses manifest.json text (`name` stands for the file in messages). Throws InputError naming the key,
+  /// the episode and what was expected; episode names must be plain file names (no '/', not starting with
+  /// '.'), so a manifest cannot make a reader or `merge` reach outside its run directory.
+  static Manifest parse(const std::string& text, const std::string& name);
 };
 
 /// Path of an episode's CSV inside a run directory.
