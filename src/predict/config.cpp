@@ -1,6 +1,7 @@
 #include "iaplan/predict/config.hpp"
 
 #include "iaplan/common/error.hpp"
+#include "iaplan/common/json_read.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -59,25 +60,32 @@ nlohmann::json as_json(const PredictorConfig& c) {
 std::string to_json(const PredictorConfig& c) { return as_json(c).dump(); }
 
 PredictorConfig predictor_config_from_json(const std::string& text, const std::string& source) {
-  PredictorConfig c;
+  namespace jr = json_read;
+  nlohmann::json j;
   try {
-    const auto j = nlohmann::json::parse(text);
-    c.model_dim = j.at("model_dim").get<int>();
-    c.attention_heads = j.at("attention_heads").get<int>();
-    c.feedforward_dim = j.at("feedforward_dim").get<int>();
-    c.decoder_hidden = j.at("decoder_hidden").get<int>();
-    c.head_hidden = j.at("head_hidden").get<int>();
-    c.gate_hidden = j.at("gate_hidden").get<int>();
-    c.dropout = j.at("dropout").get<double>();
-    c.plan_input = j.at("plan_input").get<bool>();
-    c.decoder_input = j.value("decoder_input", std::string("sum"));  // files before the option: Eq. (2) sum
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     throw InputError(source + ": malformed predictor architecture entry: " + e.what());
   }
-  if (c.model_dim <= 0 || c.attention_heads <= 0 || c.model_dim % c.attention_heads != 0 || c.feedforward_dim <= 0 ||
-      c.decoder_hidden <= 0 || c.head_hidden <= 0 || c.gate_hidden <= 0 ||
-      (c.decoder_input != "sum" && c.decoder_input != "concat")) {
-    throw InputError(source + ": invalid predictor architecture " + text);
+  // The same ranges as the predictor: section of a config: a size field cannot ask for a huge network.
+  const std::string where = source + ": architecture";
+  PredictorConfig c;
+  c.model_dim = static_cast<int>(jr::integer(j, "model_dim", where, 4, 1024));
+  c.attention_heads = static_cast<int>(jr::integer(j, "attention_heads", where, 1, 64));
+  c.feedforward_dim = static_cast<int>(jr::integer(j, "feedforward_dim", where, 4, 4096));
+  c.decoder_hidden = static_cast<int>(jr::integer(j, "decoder_hidden", where, 4, 4096));
+  c.head_hidden = static_cast<int>(jr::integer(j, "head_hidden", where, 4, 4096));
+  c.gate_hidden = static_cast<int>(jr::integer(j, "gate_hidden", where, 1, 4096));
+  c.dropout = jr::number(j, "dropout", where, 0.0, 0.999999);
+  c.plan_input = jr::boolean(j, "plan_input", where);
+  c.decoder_input = jr::string_or(j, "decoder_input", where, "sum");  // files before the option: Eq. (2) sum
+  if (c.model_dim % c.attention_heads != 0) {
+    throw InputError(where + ": key 'attention_heads': " + std::to_string(c.attention_heads) +
+                     " does not divide model_dim " + std::to_string(c.model_dim));
+  }
+  if (c.decoder_input != "sum" && c.decoder_input != "concat") {
+    throw InputError(where + ": key 'decoder_input': expected \"concat\" or \"sum\", found \"" + c.decoder_input +
+                     "\"");
   }
   return c;
 }

@@ -2,6 +2,7 @@
 
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
+#include "iaplan/common/json_read.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -9,6 +10,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstring>
+#include <limits>
 #include <numeric>
 #include <random>
 
@@ -19,99 +21,159 @@ using nlohmann::json;
 
 static_assert(layout::kRecordFloats == 432, "record layout must match docs/dataset_format.md");
 
-Dataset read_dataset(const fs::path& dir) {
-  const fs::path meta_path = dir / "meta.json";
-  const fs::path samples_path = dir / "samples.f32";
-  const std::string meta_name = meta_path.string();
-  if (!fs::is_directory(dir)) {
-    throw InputError("dataset directory '" + dir.string() + "' does not exist");
+namespace {
+
+constexpr std::uint64_t kRecordBytes = static_cast<std::uint64_t>(layout::kRecordFloats) * sizeof(float);
+constexpr std::int64_t kMaxSamples = std::int64_t{1} << 40;  // 1.9 PB of records: no product overflows
+
+/// "target_future[12][1]" for float `offset` of a record.
+std::string field_at(int offset) {
+  for (const auto& f : layout::fields()) {
+    int size = 1;
+    for (int d : f.shape) size *= d;
+    if (offset >= f.offset && offset < f.offset + size) {
+      std::string name = f.name;
+      int rest = offset - f.offset;
+      for (std::size_t d = 0; d < f.shape.size(); ++d) {
+        int stride = 1;
+        for (std::size_t e = d + 1; e < f.shape.size(); ++e) stride *= f.shape[e];
+        name += "[" + std::to_string(rest / stride) + "]";
+        rest %= stride;
+      }
+      return name;
+    }
   }
+  return "float " + std::to_string(offset);
+}
+
+/// meta.json → episodes and the sample count, every key checked (json_read names key, value and expectation).
+Dataset parse_meta(const std::string& text, const std::string& meta_name, std::int64_t& samples) {
+  namespace jr = json_read;
   json meta;
   try {
-    meta = json::parse(read_file(meta_path));
+    meta = json::parse(text);
   } catch (const json::exception& e) {
     throw InputError(meta_name + ": not valid JSON: " + e.what());
   }
-  Dataset data;
-  data.source = dir.string();
-  std::int64_t samples = 0;
-  try {
-    if (meta.at("format").get<std::string>() != "iaplan-dataset") {
-      throw InputError(meta_name + ": 'format' is '" + meta.at("format").get<std::string>() +
-                       "', expected 'iaplan-dataset'");
-    }
-    const int version = meta.at("version").get<int>();
-    if (version != 1) {
-      throw InputError(meta_name + ": unsupported version " + std::to_string(version) + " (this build reads 1)");
-    }
-    const auto expect = [&](const char* key, double value) {
-      if (std::abs(meta.at(key).get<double>() - value) > 1e-9) {
-        throw InputError(meta_name + ": '" + key + "' is " + meta.at(key).dump() + ", this build expects " +
-                         json(value).dump());
-      }
-    };
-    expect("history_points", kHistoryPoints);
-    expect("horizon_points", kHorizonPoints);
-    expect("step_s", kPredictorStep_s);
-    expect("road_points", kRoadPoints);
-    expect("record_floats", layout::kRecordFloats);
-    if (meta.contains("fields")) {
-      for (const auto& spec : layout::fields()) {
-        const auto it = std::find_if(meta["fields"].begin(), meta["fields"].end(),
-                                     [&](const json& f) { return f.at("name") == spec.name; });
-        if (it == meta["fields"].end()) {
-          throw InputError(meta_name + ": field '" + spec.name + "' missing from 'fields'");
-        }
-        if (it->at("offset").get<int>() != spec.offset || it->at("shape").get<std::vector<int>>() != spec.shape) {
-          throw InputError(meta_name + ": field '" + spec.name + "' has offset/shape " + it->at("offset").dump() + "/" +
-                           it->at("shape").dump() + ", expected " + std::to_string(spec.offset) + "/" +
-                           json(spec.shape).dump());
-        }
-      }
-    }
-    samples = meta.at("samples").get<std::int64_t>();
-    std::int64_t next = 0;
-    for (const auto& e : meta.at("episodes")) {
-      DatasetEpisode ep;
-      ep.name = e.at("name").get<std::string>();
-      ep.first_sample = e.at("first_sample").get<std::int64_t>();
-      ep.samples = e.at("samples").get<std::int64_t>();
-      ep.kind = e.value("kind", std::string("unknown"));
-      if (ep.first_sample != next || ep.samples < 0) {
-        throw InputError(meta_name + ": episode '" + ep.name + "' starts at sample " + std::to_string(ep.first_sample) +
-                         ", expected " + std::to_string(next) + " (episodes must be contiguous and in order)");
-      }
-      next += ep.samples;
-      data.episodes.push_back(std::move(ep));
-    }
-    if (next != samples) {
-      throw InputError(meta_name + ": episodes cover " + std::to_string(next) + " samples but 'samples' is " +
-                       std::to_string(samples));
-    }
-  } catch (const json::exception& e) {
-    throw InputError(meta_name + ": missing or malformed key: " + e.what());
+  jr::object(meta, meta_name);
+  const std::string format = jr::string(meta, "format", meta_name);
+  if (format != "iaplan-dataset") {
+    throw InputError(meta_name + ": 'format' is '" + format + "', expected 'iaplan-dataset'");
   }
+  const std::int64_t version = jr::integer(meta, "version", meta_name, 0, std::numeric_limits<std::int64_t>::max());
+  if (version != 1) {
+    throw InputError(meta_name + ": unsupported version " + std::to_string(version) + " (this build reads 1)");
+  }
+  const auto expect = [&](const char* key, double value) {
+    const double found = jr::number(meta, key, meta_name, -std::numeric_limits<double>::infinity(),
+                                    std::numeric_limits<double>::infinity());
+    if (std::abs(found - value) > 1e-9) {
+      throw InputError(meta_name + ": '" + key + "' is " + meta.at(key).dump() + ", this build expects " +
+                       json(value).dump());
+    }
+  };
+  expect("history_points", kHistoryPoints);
+  expect("horizon_points", kHorizonPoints);
+  expect("step_s", kPredictorStep_s);
+  expect("road_points", kRoadPoints);
+  expect("record_floats", layout::kRecordFloats);
+  if (meta.contains("fields")) {
+    const json& fields = jr::array(meta, "fields", meta_name);
+    for (const auto& spec : layout::fields()) {
+      const auto it = std::find_if(fields.begin(), fields.end(), [&](const json& f) {
+        return f.is_object() && f.contains("name") && f.at("name") == spec.name;
+      });
+      if (it == fields.end()) {
+        throw InputError(meta_name + ": field '" + spec.name + "' missing from 'fields'");
+      }
+      const std::string where = meta_name + ": field '" + spec.name + "'";
+      const json shape = jr::array(*it, "shape", where);
+      if (jr::integer(*it, "offset", where, 0, layout::kRecordFloats) != spec.offset || shape != json(spec.shape)) {
+        throw InputError(where + " has offset/shape " + it->at("offset").dump() + "/" + shape.dump() + ", expected " +
+                         std::to_string(spec.offset) + "/" + json(spec.shape).dump());
+      }
+    }
+  }
+  samples = jr::integer(meta, "samples", meta_name, 0, kMaxSamples);
+  Dataset data;
+  std::int64_t next = 0;
+  const json& episodes = jr::array(meta, "episodes", meta_name);
+  for (std::size_t i = 0; i < episodes.size(); ++i) {
+    const std::string where = meta_name + ": episodes[" + std::to_string(i) + "]";
+    DatasetEpisode ep;
+    ep.name = jr::string(episodes[i], "name", where);
+    ep.first_sample = jr::integer(episodes[i], "first_sample", where, 0, kMaxSamples);
+    if (ep.first_sample != next) {
+      throw InputError(where + " ('" + ep.name + "') starts at sample " + std::to_string(ep.first_sample) +
+                       ", expected " + std::to_string(next) + " (episodes must be contiguous and in order)");
+    }
+    ep.samples = jr::integer(episodes[i], "samples", where, 0, samples - next);  // never past 'samples'
+    ep.kind = jr::string_or(episodes[i], "kind", where, "unknown");
+    next += ep.samples;
+    data.episodes.push_back(std::move(ep));
+  }
+  if (next != samples) {
+    throw InputError(meta_name + ": episodes cover " + std::to_string(next) + " samples but 'samples' is " +
+                     std::to_string(samples));
+  }
+  return data;
+}
+
+/// Checks that `bytes` bytes hold exactly `samples` records (no multiplication: no overflow).
+void check_size(std::uint64_t bytes, std::int64_t samples, const std::string& samples_name) {
+  if (bytes % kRecordBytes != 0 || bytes / kRecordBytes != static_cast<std::uint64_t>(samples)) {
+    throw InputError(samples_name + ": size " + std::to_string(bytes) + " bytes, expected " +
+                     std::to_string(static_cast<std::uint64_t>(samples) * kRecordBytes) + " (" +
+                     std::to_string(samples) + " records of " + std::to_string(layout::kRecordFloats) +
+                     " float32, as meta.json says)");
+  }
+}
+
+/// Copies the records and rejects NaN and infinity, naming the record, its episode and the field.
+void decode_records(Dataset& data, const std::string& raw, const std::string& samples_name) {
+  data.records.resize(raw.size() / sizeof(float));
+  std::memcpy(data.records.data(), raw.data(), data.records.size() * sizeof(float));
+  for (std::size_t i = 0; i < data.records.size(); ++i) {
+    if (!std::isfinite(data.records[i])) {
+      const auto record = static_cast<std::int64_t>(i / layout::kRecordFloats);
+      std::string episode;
+      for (const auto& e : data.episodes) {
+        if (record >= e.first_sample && record < e.first_sample + e.samples) episode = e.name;
+      }
+      throw InputError(samples_name + ": record " + std::to_string(record) + " (episode '" + episode + "'), field " +
+                       field_at(static_cast<int>(i % layout::kRecordFloats)) + ": non-finite value " +
+                       std::to_string(data.records[i]));
+    }
+  }
+}
+
+}  // namespace
+
+Dataset read_dataset(const fs::path& dir) {
+  const fs::path meta_path = dir / "meta.json";
+  const fs::path samples_path = dir / "samples.f32";
+  if (!fs::is_directory(dir)) {
+    throw InputError("dataset directory '" + dir.string() + "' does not exist");
+  }
+  std::int64_t samples = 0;
+  Dataset data = parse_meta(read_file(meta_path), meta_path.string(), samples);
+  data.source = dir.string();
   std::error_code ec;
   const auto bytes = fs::file_size(samples_path, ec);
   if (ec) {
     throw InputError("cannot read dataset file '" + samples_path.string() + "'");
   }
-  const std::uint64_t expected = static_cast<std::uint64_t>(samples) * layout::kRecordFloats * sizeof(float);
-  if (bytes != expected) {
-    throw InputError(samples_path.string() + ": size " + std::to_string(bytes) + " bytes, expected " +
-                     std::to_string(expected) + " (" + std::to_string(samples) + " records of " +
-                     std::to_string(layout::kRecordFloats) + " float32)");
-  }
-  const std::string raw = read_file(samples_path);
-  data.records.resize(static_cast<std::size_t>(samples) * layout::kRecordFloats);
-  std::memcpy(data.records.data(), raw.data(), raw.size());
-  for (std::size_t i = 0; i < data.records.size(); ++i) {
-    if (!std::isfinite(data.records[i])) {
-      throw InputError(samples_path.string() + ": non-finite value in record " +
-                       std::to_string(i / layout::kRecordFloats) + " at float " +
-                       std::to_string(i % layout::kRecordFloats));
-    }
-  }
+  check_size(bytes, samples, samples_path.string());  // before reading a file of the wrong size
+  decode_records(data, read_file(samples_path), samples_path.string());
+  return data;
+}
+
+Dataset parse_dataset(const std::string& meta_text, const std::string& samples_bytes, const std::string& meta_name,
+                      const std::string& samples_name) {
+  std::int64_t samples = 0;
+  Dataset data = parse_meta(meta_text, meta_name, samples);
+  check_size(samples_bytes.size(), samples, samples_name);
+  decode_records(data, samples_bytes, samples_name);
   return data;
 }
 

@@ -1,5 +1,7 @@
 #include "model.hpp"
 
+#include "model_archive.hpp"
+
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
 
@@ -294,8 +296,11 @@ std::string first_line(const std::string& s) { return s.substr(0, s.find('\n'));
 }  // namespace
 
 LoadedModel load_model_file(const fs::path& path, const PredictorConfig* expected) {
-  const std::string name = path.string();
-  const std::string bytes = read_file(path);  // InputError naming the file if unreadable
+  return load_model_bytes(read_file(path), path.string(), expected);  // InputError naming the file if unreadable
+}
+
+LoadedModel load_model_bytes(const std::string& bytes, const std::string& name, const PredictorConfig* expected) {
+  check_model_container(bytes, name);  // libtorch checks no CRC: a damaged file would load silently
   torch::serialize::InputArchive archive;
   try {
     archive.load_from(bytes.data(), bytes.size());

@@ -145,9 +145,13 @@ struct LoadedModel {
 };
 /// Reads a model file; rebuilds the network from the stored architecture. `expected` (optional): the
 /// architecture the caller requires. Throws InputError naming the file for: a missing/unreadable file, a
-/// file that is not a torch archive (truncated, other data), an archive that is not an iaplan predictor, an
-/// unsupported version, an architecture different from `expected` (listing the differing keys), and
-/// missing or mis-shaped parameters (naming them).
+/// file that is not a torch archive (truncated, other data), a damaged archive (an entry failing its CRC-32),
+/// an archive that is not an iaplan predictor, an unsupported version, an architecture entry out of range or
+/// different from `expected` (listing the differing keys), and missing or mis-shaped parameters (naming them).
 LoadedModel load_model_file(const std::filesystem::path& path, const PredictorConfig* expected = nullptr);
+/// The same from the file's bytes (`name` stands for the file in messages). Before libtorch sees them, the
+/// zip container is checked entry by entry (check_model_container: truncation, CRC-32 of the weights).
+LoadedModel load_model_bytes(const std::string& bytes, const std::string& name,
+                             const PredictorConfig* expected = nullptr);
 
 }  // namespace iaplan::predict

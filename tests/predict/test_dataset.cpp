@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cstring>
 #include <filesystem>
+#include <limits>
 #include <set>
 
 namespace fs = std::filesystem;
@@ -142,6 +144,73 @@ TEST(Dataset, ReaderNamesTheProblem) {
   msg = error_of(dir);
   EXPECT_NE(msg.find("not valid JSON"), std::string::npos) << msg;
   fs::remove_all(dir);
+}
+
+TEST(Dataset, FromMemoryEveryKeyAndSizeIsChecked) {
+  SyntheticOptions opt;
+  opt.episodes = 2;
+  opt.duration_s = 9.0;
+  const Dataset data = make_synthetic_dataset(opt);
+  const fs::path dir = temp_dir("memory");
+  write_dataset(dir, data, "test");
+  const std::string meta_text = read_file(dir / "meta.json");
+  const std::string samples = read_file(dir / "samples.f32");
+  fs::remove_all(dir);
+  const auto error = [&](const std::string& meta, const std::string& bytes) -> std::string {
+    try {
+      parse_dataset(meta, bytes, "ds/meta.json", "ds/samples.f32");
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(parse_dataset(meta_text, samples, "m", "s").records, data.records);
+
+  struct Case {
+    const char* pointer;
+    nlohmann::json value;
+    std::string message;
+  };
+  const std::int64_t n = data.samples();
+  const std::vector<Case> cases = {
+      {"/samples", "many", "ds/meta.json: key 'samples': expected an integer in [0, 1099511627776], found \"many\""},
+      {"/samples", 1e300, "ds/meta.json: key 'samples': expected an integer in [0, 1099511627776], found 1e+300"},
+      {"/version", 1.5, "ds/meta.json: key 'version': expected an integer >= 0, found 1.5"},
+      {"/step_s", "0.2", "ds/meta.json: key 'step_s': expected a finite number, found \"0.2\""},
+      {"/episodes/1/samples", -1, "ds/meta.json: episodes[1]: key 'samples': expected an integer in [0, "},
+      {"/episodes/0/name", 5, "ds/meta.json: episodes[0]: key 'name': expected a string, found 5"},
+      {"/episodes/1/first_sample", 3, "episodes[1] ('syn000001') starts at sample 3, expected "},
+      {"/fields/2/offset", "x", "field 'ego_history_valid': key 'offset': expected an integer in [0, 432]"},
+      {"/episodes", nlohmann::json::object(), "ds/meta.json: key 'episodes': expected an array, found {}"},
+  };
+  for (const auto& c : cases) {
+    auto meta = nlohmann::json::parse(meta_text);
+    meta[nlohmann::json::json_pointer(c.pointer)] = c.value;
+    const std::string msg = error(meta.dump(), samples);
+    EXPECT_NE(msg.find(c.message), std::string::npos) << c.pointer << "\n" << msg;
+  }
+  // 2^62 samples in one episode: 2^62 × 1728 bytes wraps to 0 in 64 bits, so an empty samples.f32 would
+  // have passed a multiplied size check and asked for 2^62 × 432 floats.
+  auto meta = nlohmann::json::parse(meta_text);
+  meta["samples"] = std::int64_t{1} << 62;
+  meta["episodes"] = nlohmann::json::array({{{"name", "e"}, {"first_sample", 0}, {"samples", std::int64_t{1} << 62}}});
+  EXPECT_NE(error(meta.dump(), "").find("key 'samples': expected an integer in [0, 1099511627776]"), std::string::npos);
+  meta["samples"] = n + 1;
+  meta["episodes"][0]["samples"] = n + 1;
+  EXPECT_NE(error(meta.dump(), samples).find("ds/samples.f32: size " + std::to_string(samples.size()) + " bytes"),
+            std::string::npos);
+
+  // A NaN is named by record, episode and field.
+  std::string bad = samples;
+  const std::size_t record = static_cast<std::size_t>(data.episodes[1].first_sample);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(bad.data() + (record * layout::kRecordFloats + layout::kTargetFuture + 2 * 12 + 1) * sizeof(float), &nan,
+              sizeof nan);
+  const std::string msg = error(meta_text, bad);
+  EXPECT_NE(msg.find("ds/samples.f32: record " + std::to_string(record) +
+                     " (episode 'syn000001'), field target_future[12][1]: non-finite value"),
+            std::string::npos)
+      << msg;
 }
 
 TEST(Dataset, SplitByEpisodeIsSeededDisjointAndComplete) {

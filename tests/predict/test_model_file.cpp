@@ -1,11 +1,13 @@
 // Model files: round trip, and a named InputError for every kind of bad file.
 #include "predict/model.hpp"
+#include "predict/model_archive.hpp"
 
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
 #include "iaplan/predict/transformer_predictor.hpp"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <limits>
@@ -146,6 +148,94 @@ TEST(ModelFile, BadFilesGiveNamedErrors) {
   EXPECT_NE(msg.find(mixed.string()), std::string::npos) << msg;
   EXPECT_NE(msg.find("parameter 'h0_projection.weight' has shape"), std::string::npos) << msg;
   for (const auto& p : {good, truncated, text, foreign, mixed}) fs::remove(p);
+}
+
+TEST(ModelFile, ContainerCheckCatchesDamageLibtorchWouldLoad) {
+  const unsigned char check[] = "123456789";
+  EXPECT_EQ(crc32(check, 9), 0xCBF43926U);  // the standard CRC-32 check value
+  auto predictor = TransformerPredictor::create_untrained(tiny_config(), 23);
+  const fs::path good = temp_file("container.pt");
+  predictor->save(good);
+  const std::string bytes = read_file(good);
+  fs::remove(good);
+  EXPECT_NO_THROW(check_model_container(bytes, "good.pt"));
+  const auto error = [](const std::string& b) -> std::string {
+    try {
+      load_model_bytes(b, "models/m.pt");
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  // One flipped bit in the first non-empty tensor: libtorch alone loads it (no CRC checks in its reader).
+  const auto le16 = [&](std::size_t at) {
+    return static_cast<std::size_t>(static_cast<unsigned char>(bytes[at])) |
+           static_cast<std::size_t>(static_cast<unsigned char>(bytes[at + 1])) << 8;
+  };
+  std::string entry;
+  std::size_t data = 0;
+  for (int k = 0; k < 10 && entry.empty(); ++k) {
+    const std::string candidate = "archive/data/" + std::to_string(k);
+    ASSERT_NE(bytes.find(candidate), std::string::npos);
+    const std::size_t local = bytes.find(candidate) - 30;  // the local header precedes the name
+    data = local + 30 + le16(local + 26) + le16(local + 28);
+    if (bytes.compare(data, 4, "PK\x03\x04") != 0) entry = candidate;  // an empty entry ends where the next begins
+  }
+  ASSERT_FALSE(entry.empty());
+  std::string flipped = bytes;
+  flipped[data] = static_cast<char>(flipped[data] ^ 0x01);
+  std::string msg = error(flipped);
+  EXPECT_NE(msg.find("model file 'models/m.pt' is damaged: entry '" + entry + "' fails its CRC-32 check"),
+            std::string::npos)
+      << msg;
+  // The metadata pickle edited in place (model_dim 8 -> 9): caught before the architecture is read.
+  std::string edited = bytes;
+  const std::size_t dim = edited.find("\"model_dim\":8");
+  ASSERT_NE(dim, std::string::npos);
+  edited[dim + 12] = '9';
+  msg = error(edited);
+  EXPECT_NE(msg.find("is damaged: entry 'archive/data.pkl' fails its CRC-32 check"), std::string::npos) << msg;
+  // Cut anywhere: no end record.
+  for (const std::size_t keep : {std::size_t{0}, std::size_t{21}, bytes.size() / 3, bytes.size() - 1}) {
+    msg = error(bytes.substr(0, keep));
+    EXPECT_NE(msg.find("model file 'models/m.pt' is not a readable model archive"), std::string::npos) << keep << msg;
+  }
+  // Garbage appended after the end record.
+  msg = error(bytes + "trailing");
+  EXPECT_NE(msg.find("no zip end-of-central-directory record"), std::string::npos) << msg;
+}
+
+TEST(ModelFile, ArchitectureEntryIsRangeCheckedBeforeBuildingTheNetwork) {
+  const auto error = [](const std::string& json) -> std::string {
+    try {
+      predictor_config_from_json(json, "model file 'm.pt'");
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  const std::string good = to_json(tiny_config());
+  EXPECT_EQ(predictor_config_from_json(good, "m"), tiny_config());
+  const auto with = [&](const std::string& key, const std::string& value) {
+    auto j = nlohmann::json::parse(good);
+    j[key] = nlohmann::json::parse(value);
+    return j.dump();
+  };
+  EXPECT_NE(error(with("model_dim", "100000000"))
+                .find("model file 'm.pt': architecture: key 'model_dim': expected an integer in [4, 1024], found "
+                      "100000000"),
+            std::string::npos);
+  EXPECT_NE(error(with("model_dim", "8.5")).find("key 'model_dim': expected an integer in [4, 1024], found 8.5"),
+            std::string::npos);
+  EXPECT_NE(error(with("attention_heads", "3")).find("key 'attention_heads': 3 does not divide model_dim 8"),
+            std::string::npos);
+  EXPECT_NE(error(with("dropout", "1")).find("key 'dropout': expected a number in [0, 0.999999], found 1"),
+            std::string::npos);
+  EXPECT_NE(error(with("plan_input", "1")).find("key 'plan_input': expected true or false, found 1"),
+            std::string::npos);
+  EXPECT_NE(error(with("decoder_input", "\"mul\"")).find("key 'decoder_input': expected \"concat\" or \"sum\""),
+            std::string::npos);
+  EXPECT_NE(error("[1, 2]").find("architecture: expected a JSON object, found [1,2]"), std::string::npos);
 }
 
 TEST(ModelFile, NonFiniteWeightsGiveNonFiniteStatus) {

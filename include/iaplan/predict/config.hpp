@@ -53,7 +53,9 @@ void read_training_config(config::Section section, TrainingConfig& config);
 
 /// The architecture as a JSON object string (stored in model files).
 std::string to_json(const PredictorConfig& config);
-/// Parses what to_json wrote. Throws InputError naming `source` on a malformed or incomplete object.
+/// Parses what to_json wrote. Throws InputError naming `source` and the key on a malformed or incomplete
+/// object or a value outside the ranges read_predictor_config accepts (so a model file cannot ask for a
+/// network of unbounded size).
 PredictorConfig predictor_config_from_json(const std::string& json, const std::string& source);
 /// Human-readable differences `key: a vs b`, empty when equal.
 std::vector<std::string> differences(const PredictorConfig& a, const PredictorConfig& b);

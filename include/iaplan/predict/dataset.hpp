@@ -39,6 +39,13 @@ struct Dataset {
 /// and the problem.
 Dataset read_dataset(const std::filesystem::path& dir);
 
+/// The same from memory: the text of meta.json and the bytes of samples.f32 (`meta_name`, `samples_name`
+/// stand for the files in messages). Every meta.json key is type- and range-checked with its name in the
+/// message, sizes are compared without overflow, and a NaN or infinity is reported with its record, episode
+/// and field (e.g. "record 3 (episode 'ep000001'), field target_future[12][1]: non-finite value nan").
+Dataset parse_dataset(const std::string& meta_text, const std::string& samples_bytes, const std::string& meta_name,
+                      const std::string& samples_name);
+
 /// Writes `data` as DIR/meta.json + DIR/samples.f32 (each atomically). `created_by` goes into meta.json.
 void write_dataset(const std::filesystem::path& dir, const Dataset& data, const std::string& created_by);
 

@@ -1,0 +1,214 @@
+#include "model_archive.hpp"
+
+#include "iaplan/common/error.hpp"
+
+#include <array>
+
+namespace iaplan::predict {
+namespace {
+
+constexpr std::uint32_t kEndOfCentralDirectory = 0x06054b50;
+constexpr std::uint32_t kZip64EndOfCentralDirectory = 0x06064b50;
+constexpr std::uint32_t kZip64Locator = 0x07064b50;
+constexpr std::uint32_t kCentralEntry = 0x02014b50;
+constexpr std::uint32_t kLocalHeader = 0x04034b50;
+constexpr std::uint64_t kEndRecordBytes = 22;
+constexpr std::uint64_t kCentralEntryBytes = 46;
+constexpr std::uint64_t kLocalHeaderBytes = 30;
+constexpr std::uint32_t kMax32 = 0xffffffffU;
+
+/// Little-endian reads at checked offsets of the file's bytes.
+class Bytes {
+ public:
+  explicit Bytes(const std::string& bytes)
+      : data_(reinterpret_cast<const unsigned char*>(bytes.data())), size_(bytes.size()) {}
+  std::uint64_t size() const { return size_; }
+  /// True if [offset, offset + length) lies inside the file (no overflow: both are compared to the size).
+  bool holds(std::uint64_t offset, std::uint64_t length) const { return offset <= size_ && length <= size_ - offset; }
+  std::uint64_t read(std::uint64_t offset, int width) const {
+    std::uint64_t v = 0;
+    for (int i = width - 1; i >= 0; --i) {
+      v = (v << 8) | data_[offset + static_cast<std::uint64_t>(i)];
+    }
+    return v;
+  }
+  const unsigned char* at(std::uint64_t offset) const { return data_ + offset; }
+  /// The entry name for a message: printable ASCII, at most 80 characters.
+  std::string name(std::uint64_t offset, std::uint64_t length) const {
+    std::string out;
+    for (std::uint64_t i = 0; i < length && out.size() < 80; ++i) {
+      const unsigned char c = data_[offset + i];
+      out += (c >= 0x20 && c < 0x7f) ? static_cast<char>(c) : '?';
+    }
+    return out;
+  }
+
+ private:
+  const unsigned char* data_;
+  std::uint64_t size_;
+};
+
+struct Directory {
+  std::uint64_t entries = 0;
+  std::uint64_t size = 0;
+  std::uint64_t offset = 0;
+  std::uint64_t end = 0;  ///< where the directory must end: the first end record
+};
+
+[[noreturn]] void unreadable(const std::string& name, const std::string& why) {
+  throw InputError("model file '" + name + "' is not a readable model archive (truncated or not a model file): " + why);
+}
+
+[[noreturn]] void damaged(const std::string& name, const std::string& why) {
+  throw InputError("model file '" + name + "' is damaged: " + why +
+                   " (the file was cut short, modified or corrupted after it was written)");
+}
+
+Directory find_directory(const Bytes& b, const std::string& name) {
+  if (b.size() < kEndRecordBytes) {
+    unreadable(name, "only " + std::to_string(b.size()) + " bytes");
+  }
+  // 1. The end record: the last 22 bytes, or earlier by a comment of at most 65535 bytes.
+  std::uint64_t eocd = b.size() - kEndRecordBytes;
+  const std::uint64_t lowest = eocd > 65535 ? eocd - 65535 : 0;
+  while (b.read(eocd, 4) != kEndOfCentralDirectory || eocd + kEndRecordBytes + b.read(eocd + 20, 2) != b.size()) {
+    if (eocd == lowest) {
+      unreadable(name, "no zip end-of-central-directory record at its end");
+    }
+    --eocd;
+  }
+  Directory d;
+  d.entries = b.read(eocd + 10, 2);
+  d.size = b.read(eocd + 12, 4);
+  d.offset = b.read(eocd + 16, 4);
+  d.end = eocd;
+  // 2. Zip64: the 32-bit fields are saturated and the real values sit in the zip64 end record.
+  if (d.entries == 0xffff || d.size == kMax32 || d.offset == kMax32) {
+    if (eocd < 20 || b.read(eocd - 20, 4) != kZip64Locator) {
+      damaged(name, "zip64 end record locator missing");
+    }
+    const std::uint64_t record = b.read(eocd - 12, 8);
+    if (!b.holds(record, 56) || record + 56 > eocd - 20 || b.read(record, 4) != kZip64EndOfCentralDirectory) {
+      damaged(name, "zip64 end record outside the file or malformed");
+    }
+    d.entries = b.read(record + 32, 8);
+    d.size = b.read(record + 40, 8);
+    d.offset = b.read(record + 48, 8);
+    d.end = record;
+  }
+  if (d.offset > d.end || d.size > d.end - d.offset) {
+    damaged(name, "the central directory lies outside the file");
+  }
+  if (d.entries == 0 || d.entries > d.size / kCentralEntryBytes) {
+    damaged(name, "the central directory lists " + std::to_string(d.entries) + " entries in " + std::to_string(d.size) +
+                      " bytes");
+  }
+  return d;
+}
+
+/// Replaces saturated 32-bit sizes and offset of a central entry by the zip64 extra field's values.
+void apply_zip64_extra(const Bytes& b, std::uint64_t extra, std::uint64_t extra_length, std::uint64_t& usize,
+                       std::uint64_t& csize, std::uint64_t& local, const std::string& name, const std::string& entry) {
+  std::uint64_t pos = extra;
+  const std::uint64_t end = extra + extra_length;
+  while (pos + 4 <= end) {
+    const std::uint64_t id = b.read(pos, 2);
+    const std::uint64_t length = b.read(pos + 2, 2);
+    if (length > end - pos - 4) {
+      break;
+    }
+    if (id == 0x0001) {
+      std::uint64_t field = pos + 4;
+      for (std::uint64_t* value : {&usize, &csize, &local}) {
+        if (*value == kMax32) {
+          if (field + 8 > pos + 4 + length) {
+            damaged(name, "entry '" + entry + "': zip64 extra field too short");
+          }
+          *value = b.read(field, 8);
+          field += 8;
+        }
+      }
+      return;
+    }
+    pos += 4 + length;
+  }
+  if (usize == kMax32 || csize == kMax32 || local == kMax32) {
+    damaged(name, "entry '" + entry + "': zip64 sizes without a zip64 extra field");
+  }
+}
+
+}  // namespace
+
+std::uint32_t crc32(const unsigned char* data, std::size_t size) {
+  static const std::array<std::uint32_t, 256> table = [] {
+    std::array<std::uint32_t, 256> t{};
+    for (std::uint32_t i = 0; i < 256; ++i) {
+      std::uint32_t c = i;
+      for (int k = 0; k < 8; ++k) {
+        c = (c & 1U) != 0 ? 0xedb88320U ^ (c >> 1) : c >> 1;
+      }
+      t[i] = c;
+    }
+    return t;
+  }();
+  std::uint32_t crc = 0xffffffffU;
+  for (std::size_t i = 0; i < size; ++i) {
+    crc = table[(crc ^ data[i]) & 0xffU] ^ (crc >> 8);
+  }
+  return crc ^ 0xffffffffU;
+}
+
+void check_model_container(const std::string& bytes, const std::string& name) {
+  const Bytes b(bytes);
+  const Directory d = find_directory(b, name);
+  std::uint64_t pos = d.offset;
+  const std::uint64_t directory_end = d.offset + d.size;
+  for (std::uint64_t i = 0; i < d.entries; ++i) {
+    // 1. The central entry and its name, inside the directory.
+    if (pos + kCentralEntryBytes > directory_end || b.read(pos, 4) != kCentralEntry) {
+      damaged(name, "central directory entry " + std::to_string(i) + " is malformed");
+    }
+    const std::uint64_t flags = b.read(pos + 8, 2);
+    const std::uint64_t method = b.read(pos + 10, 2);
+    const auto crc = static_cast<std::uint32_t>(b.read(pos + 16, 4));
+    std::uint64_t csize = b.read(pos + 20, 4);
+    std::uint64_t usize = b.read(pos + 24, 4);
+    const std::uint64_t name_length = b.read(pos + 28, 2);
+    const std::uint64_t extra_length = b.read(pos + 30, 2);
+    const std::uint64_t comment_length = b.read(pos + 32, 2);
+    std::uint64_t local = b.read(pos + 42, 4);
+    const std::uint64_t entry_bytes = kCentralEntryBytes + name_length + extra_length + comment_length;
+    if (entry_bytes > directory_end - pos) {
+      damaged(name, "central directory entry " + std::to_string(i) + " runs past the directory");
+    }
+    const std::string entry = b.name(pos + kCentralEntryBytes, name_length);
+    apply_zip64_extra(b, pos + kCentralEntryBytes + name_length, extra_length, usize, csize, local, name, entry);
+    if ((flags & 1U) != 0) {
+      damaged(name, "entry '" + entry + "' is encrypted");
+    }
+    // 2. The local header and the data, before the directory.
+    if (!b.holds(local, kLocalHeaderBytes) || local + kLocalHeaderBytes > d.offset ||
+        b.read(local, 4) != kLocalHeader) {
+      damaged(name, "entry '" + entry + "': local header missing or outside the file");
+    }
+    const std::uint64_t data = local + kLocalHeaderBytes + b.read(local + 26, 2) + b.read(local + 28, 2);
+    if (data > d.offset || csize > d.offset - data) {
+      damaged(name, "entry '" + entry + "': data runs past the end of the entries");
+    }
+    // 3. Stored entries: the CRC-32 (deflated ones are inflated and checked by libtorch).
+    if (method == 0) {
+      if (csize != usize) {
+        damaged(name, "entry '" + entry + "': stored with different compressed and uncompressed sizes");
+      }
+      if (crc32(b.at(data), static_cast<std::size_t>(csize)) != crc) {
+        damaged(name, "entry '" + entry + "' fails its CRC-32 check");
+      }
+    } else if (method != 8) {
+      damaged(name, "entry '" + entry + "' uses compression method " + std::to_string(method) +
+                        " (model files store or deflate their entries)");
+    }
+    pos += entry_bytes;
+  }
+}
+
+}  // namespace iaplan::predict
