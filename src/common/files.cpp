@@ -40,6 +40,10 @@ void write_file_atomic(const std::filesystem::path& path, const std::string& con
 }
 
 std::string read_file(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {  // an ifstream opens a directory and reads nothing
+    throw InputError("cannot read file '" + path.string() + "': it is a directory");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     throw InputError("cannot read file '" + path.string() + "'");

@@ -41,7 +41,7 @@ std::string describe_range(const Range& r) {
   const bool has_min = std::isfinite(r.min);
   const bool has_max = std::isfinite(r.max);
   if (has_min && has_max) {
-    return std::string(r.min_open ? "(" : "[") + format_number(r.min) + ", " + format_number(r.max) +
+    return std::string(r.min_open ? "in (" : "in [") + format_number(r.min) + ", " + format_number(r.max) +
            (r.max_open ? ")" : "]");
   }
   if (has_min) {
@@ -50,7 +50,7 @@ std::string describe_range(const Range& r) {
   if (has_max) {
     return std::string(r.max_open ? "< " : "<= ") + format_number(r.max);
   }
-  return "any value";
+  return "(finite)";
 }
 
 bool in_range(double v, const Range& r) {
@@ -114,11 +114,11 @@ void Section::read(const std::string& key, double& value, Range range) {
   const YAML::Node n = state_->node[key];
   double v = 0.0;
   if (!n.IsScalar() || !YAML::convert<double>::decode(n, v)) {
-    error(key, "a number in " + describe_range(range));
+    error(key, "a number " + describe_range(range));
     return;
   }
   if (!in_range(v, range)) {
-    error(key, "a number in " + describe_range(range));
+    error(key, "a number " + describe_range(range));
     return;
   }
   value = v;
@@ -132,12 +132,12 @@ void Section::read(const std::string& key, int& value, Range range) {
   const YAML::Node n = state_->node[key];
   long long v = 0;
   if (!n.IsScalar() || !YAML::convert<long long>::decode(n, v)) {
-    error(key, "an integer in " + describe_range(range));
+    error(key, "an integer " + describe_range(range));
     return;
   }
   if (!in_range(static_cast<double>(v), range) || v > std::numeric_limits<int>::max() ||
       v < std::numeric_limits<int>::min()) {
-    error(key, "an integer in " + describe_range(range));
+    error(key, "an integer " + describe_range(range));
     return;
   }
   value = static_cast<int>(v);
@@ -204,7 +204,7 @@ void Section::read(const std::string& key, std::vector<double>& value, Range ran
   state_->used.insert(key);
   const YAML::Node n = state_->node[key];
   if (!n.IsSequence()) {
-    error(key, "a list of numbers in " + describe_range(range));
+    error(key, "a list of numbers " + describe_range(range));
     return;
   }
   std::vector<double> out;
@@ -212,7 +212,7 @@ void Section::read(const std::string& key, std::vector<double>& value, Range ran
     double v = 0.0;
     if (!n[i].IsScalar() || !YAML::convert<double>::decode(n[i], v) || !in_range(v, range)) {
       state_->errors->push_back(state_->file + line_of(n[i]) + ": key '" + path(key) + "[" + std::to_string(i) +
-                                "]': value '" + scalar_text(n[i]) + "': expected a number in " + describe_range(range));
+                                "]': value '" + scalar_text(n[i]) + "': expected a number " + describe_range(range));
       return;
     }
     out.push_back(v);
@@ -231,7 +231,7 @@ void Section::read_interval(const std::string& key, double& min_value, double& m
     return;
   }
   if (pair.size() != 2 || pair[0] > pair[1]) {
-    error(key, "a [min, max] pair with min <= max, each in " + describe_range(range));
+    error(key, "a [min, max] pair with min <= max, each " + describe_range(range));
     return;
   }
   min_value = pair[0];
@@ -289,6 +289,9 @@ Document Document::from_file(const std::filesystem::path& path) {
   if (!std::filesystem::exists(path)) {
     throw InputError("config file '" + path.string() + "' does not exist");
   }
+  if (std::filesystem::is_directory(path)) {
+    throw InputError("config file '" + path.string() + "' is a directory");
+  }
   return from_string(read_file(path), path.string());
 }
 
@@ -304,7 +307,13 @@ void Document::finish() {
       continue;
     }
     for (const auto& kv : s->node) {
-      const std::string key = kv.first.as<std::string>();
+      if (!kv.first.IsScalar()) {  // "? [a, b]: 1" — YAML allows it, no config key is one
+        state_->errors.push_back(s->file + line_of(kv.first) + ": " +
+                                 (s->prefix.empty() ? std::string("top level") : "key '" + s->prefix + "'") +
+                                 ": a key that is " + scalar_text(kv.first) + " (keys are names)");
+        continue;
+      }
+      const std::string key = kv.first.Scalar();
       if (s->used.count(key) == 0) {
         state_->errors.push_back(s->file + line_of(kv.first) + ": key '" +
                                  (s->prefix.empty() ? key : s->prefix + "." + key) +

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 using iaplan::config::Document;
 using iaplan::config::Range;
 
@@ -97,4 +99,32 @@ TEST(ConfigReader, MissingFileIsNamed) {
   } catch (const iaplan::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/x.yaml"), std::string::npos);
   }
+}
+
+TEST(ConfigReader, DirectoryIsNotAConfigFile) {
+  try {
+    Document::from_file(std::filesystem::temp_directory_path());
+    FAIL();
+  } catch (const iaplan::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("' is a directory"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ConfigReader, NonScalarKeysAreReportedNotThrown) {
+  const std::string msg = error_of("? [a, b]\n: 1\ninner:\n  ? {x: 1}\n  : 2\n");
+  EXPECT_NE(msg.find("2 errors"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("cfg.yaml:1: top level: a key that is a list (keys are names)"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("cfg.yaml:4: key 'inner': a key that is a mapping (keys are names)"), std::string::npos) << msg;
+}
+
+TEST(ConfigReader, NonFiniteAndWrongTypesAreNamed) {
+  const std::string msg = error_of("gap_m: .nan\nenabled: [1]\ninner:\n  steps: .inf\n  mode: {a: 1}\n  range: 3\n");
+  EXPECT_NE(msg.find("5 errors"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("cfg.yaml:1: key 'gap_m': value '.nan': expected a number > 0"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("cfg.yaml:2: key 'enabled': value 'a list': expected true or false"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("cfg.yaml:4: key 'inner.steps': value '.inf': expected an integer in [1, 100]"), std::string::npos)
+      << msg;
+  EXPECT_NE(msg.find("cfg.yaml:5: key 'inner.mode': value 'a mapping': expected a string"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("cfg.yaml:6: key 'inner.range': value '3': expected a list of numbers >= 0"), std::string::npos)
+      << msg;
 }
