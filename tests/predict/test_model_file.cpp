@@ -1,5 +1,7 @@
 // Model files: round trip, and a named InputError for every kind of bad file.
 #include "predict/model.hpp"
+
+#include "app/cli_helpers.hpp"
 #include "predict/model_archive.hpp"
 
 #include "iaplan/common/error.hpp"
@@ -11,6 +13,7 @@
 
 #include <filesystem>
 #include <limits>
+#include <map>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -257,4 +260,90 @@ TEST(ModelFile, NonFiniteWeightsGiveNonFiniteStatus) {
   EXPECT_EQ(r.status, PredictionStatus::kNonFinite);
   EXPECT_TRUE(r.hdv.empty());
   fs::remove(path);
+}
+
+// The same files through the binary: `evaluate --model`, `train --init` and `train --teacher` exit 2 naming
+// the file and what is wrong with it, and leave the output they were asked to write untouched.
+TEST(ModelFileCli, EveryBadModelFileExitsTwoNamingIt) {
+  test::ScratchDir dir;
+  SyntheticOptions opt;
+  opt.episodes = 4;
+  opt.duration_s = 12.0;
+  opt.window_stride = 6;
+  write_dataset(dir.path() / "ds", make_synthetic_dataset(opt), "test");
+  const fs::path good = dir.path() / "good.pt";
+  TransformerPredictor::create_untrained(tiny_config(), 5)->save(good);
+  const std::string bytes = read_file(good);
+
+  std::map<std::string, std::string> files;  // file name → expected message after "model file 'PATH'"
+  const auto add = [&](const std::string& name, const std::string& contents, const std::string& message) {
+    write_file_atomic(dir.path() / name, contents);
+    files[name] = message;
+  };
+  std::string corrupt = bytes;
+  const std::size_t pickle = bytes.find("\"model_dim\":8");  // inside the stored metadata pickle
+  ASSERT_NE(pickle, std::string::npos);
+  corrupt[pickle + 1] = 'M';
+  add("corrupt.pt", corrupt, " is damaged: entry 'archive/data.pkl' fails its CRC-32 check");
+  add("truncated.pt", bytes.substr(0, bytes.size() * 2 / 3),
+      " is not a readable model archive (truncated or not a model file): no zip end-of-central-directory record");
+  add("config.pt", "predictor:\n  model_dim: 8\n", " is not a readable model archive (truncated or not a model file)");
+  add("samples.pt", read_file(dir.path() / "ds/samples.f32"), " is not a readable model archive");
+  {
+    torch::serialize::OutputArchive archive;
+    archive.write("weights", torch::ones({3}));
+    std::ostringstream out;
+    archive.save_to(out);
+    add("foreign.pt", out.str(), " is a torch archive but not an iaplan predictor model");
+  }
+  const auto archive_with = [](const std::string& config_json) {
+    torch::manual_seed(1);
+    InteractionPredictor model(tiny_config());
+    torch::serialize::OutputArchive archive, weights;
+    archive.write("iaplan_format", c10::IValue(std::string("iaplan-predictor")));
+    archive.write("format_version", c10::IValue(static_cast<std::int64_t>(1)));
+    archive.write("config_json", c10::IValue(config_json));
+    model->save(weights);
+    archive.write("model", weights);
+    std::ostringstream out;
+    archive.save_to(out);
+    return out.str();
+  };
+  PredictorConfig wider = tiny_config();
+  wider.decoder_hidden = 32;
+  add("other_architecture.pt", archive_with(to_json(wider)),
+      ": parameter 'h0_projection.weight' has shape [16, 48], the architecture needs [32, 48]");
+  PredictorConfig huge = tiny_config();
+  huge.model_dim = 1000000;
+  add("huge.pt", archive_with(to_json(huge)),
+      ": architecture: key 'model_dim': expected an integer in [4, 1024], found 1000000");
+
+  const std::string existing = (dir.path() / "existing.json").string();
+  write_file_atomic(existing, "keep me");
+  const auto expect_exit_2 = [&](const std::string& args, const std::string& message) {
+    const test::CommandResult r = test::run_iaplan(args);
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << "expected: " << message << "\n" << r.output;
+    EXPECT_EQ(read_file(existing), "keep me") << args;
+  };
+  const std::string data = " --data " + (dir.path() / "ds").string();
+  for (const auto& [name, message] : files) {
+    const std::string path = (dir.path() / name).string();
+    expect_exit_2("evaluate --model m=" + path + data + " --json " + existing, "model file '" + path + "'" + message);
+  }
+  const std::string corrupt_path = (dir.path() / "corrupt.pt").string();
+  expect_exit_2("train --init " + corrupt_path + data + " --out " + existing + " --epochs 1",
+                "model file '" + corrupt_path + "'" + files["corrupt.pt"]);
+  const std::string huge_path = (dir.path() / "huge.pt").string();
+  expect_exit_2("train --stage hint --teacher " + huge_path + data + " --out " + existing + " --epochs 1",
+                "model file '" + huge_path + "'" + files["huge.pt"]);
+  // A sound student of another width than its teacher.
+  PredictorConfig twelve = tiny_config();
+  twelve.model_dim = 12;
+  const fs::path student = dir.path() / "student12.pt";
+  TransformerPredictor::create_untrained(twelve, 6)->save(student);
+  expect_exit_2(
+      "train --stage hint --teacher " + good.string() + " --init " + student.string() + data + " --out " + existing +
+          " --epochs 1",
+      "hint stage: the student's h0 (model_dim 12) must match the teacher's (model_dim 8 in '" + good.string() + "')");
 }
