@@ -27,7 +27,7 @@ CommandRegistration reg{
           ->required()
           ->check(checks::output_directory());
       cmd->add_option("--speed-limit", args->options.speed_limit_mps, "Speed limit for road.json [m/s]")
-          ->check(checks::positive_number("a positive speed in m/s"));
+          ->check(checks::number_in(0.1, 100.0, "a speed limit in [0.1, 100] m/s"));
       cmd->callback([args] {
         const auto s = data::import_ngsim(args->in, args->out, args->options);
         std::cerr << "import-ngsim: " << s.rows << " rows, " << s.vehicles << " tracks, " << s.lane_count

@@ -112,7 +112,7 @@ RoadGeometry RoadGeometry::from_json(const std::string& text, const std::string&
     lane.index = static_cast<int>(jr::integer(lanes[i], "index", where, static_cast<std::int64_t>(i),
                                               static_cast<std::int64_t>(i)));  // lanes listed in index order
     lane.width_m = jr::number(lanes[i], "width_m", where, 0.1, 100.0);
-    lane.centre_d_m = jr::number(lanes[i], "centre_d_m", where, -1e4, 1e4);
+    lane.centre_d_m = jr::number(lanes[i], "centre_d_m", where, -kMaxCoordinate_m, kMaxCoordinate_m);
     lane.speed_limit_mps = jr::number(lanes[i], "speed_limit_mps", where, 0.0, 1000.0);
     road.lanes.push_back(lane);
   }

@@ -33,6 +33,8 @@ constexpr double kMaxVehicleId = 1e9;
 constexpr double kMaxGlobalTime_ms = 1e15;
 constexpr double kMaxLaneId = 100;
 constexpr double kMaxDistance_ft = 1e6;
+constexpr double kMinLaneWidth_m = 1.0;
+constexpr double kMaxLaneWidth_m = 20.0;
 
 const std::vector<std::string>& standard_columns() {
   static const std::vector<std::string> names = {
@@ -196,15 +198,33 @@ std::vector<NgsimRow> parse_ngsim(const std::string& text, const std::string& na
 }
 
 NgsimImportSummary import_ngsim(const fs::path& input, const fs::path& out, const NgsimImportOptions& o) {
-  const std::vector<NgsimRow> rows = read_ngsim(input);
-  NgsimImportSummary summary;
+  std::ifstream file(input, std::ios::binary);
+  if (!file) throw InputError("cannot read NGSIM file '" + input.string() + "'");
+  std::ostringstream text;
+  text << file.rdbuf();
+  const NgsimConversion c = convert_ngsim(parse_ngsim(text.str(), input.string()), input.string(),
+                                          input.filename().string(), fnv1a_hex(text.str()), o);
+  // Everything is computed before anything is written; the manifest goes last (a directory with a manifest
+  // is complete).
+  for (const auto& [name, csv] : c.episode_logs) write_file_atomic(episode_csv_path(out, name), csv);
+  write_file_atomic(out / "road.json", c.road_json);
+  fs::create_directories(out / "episodes");
+  write_file_atomic(out / "manifest.json", c.manifest.to_json());
+  return c.summary;
+}
+
+NgsimConversion convert_ngsim(const std::vector<NgsimRow>& rows, const std::string& source,
+                              const std::string& source_file_name, const std::string& source_hash,
+                              const NgsimImportOptions& o) {
+  NgsimConversion conversion;
+  NgsimImportSummary& summary = conversion.summary;
   summary.rows = static_cast<std::int64_t>(rows.size());
   std::set<std::string> locations;
   for (const auto& r : rows) locations.insert(r.location);
   if (locations.size() > 1) {
     std::string list;
     for (const auto& l : locations) list += (list.empty() ? "" : ", ") + l;
-    throw InputError(input.string() + ": several locations (" + list +
+    throw InputError(source + ": several locations (" + list +
                      "): import one location at a time (the road geometry is per location)");
   }
 
@@ -217,6 +237,14 @@ NgsimImportSummary import_ngsim(const fs::path& input, const fs::path& out, cons
   std::vector<double> spacing;
   for (std::size_t i = 1; i < centres.size(); ++i) spacing.push_back(centres[i - 1].first - centres[i].first);
   const double lane_width_m = spacing.empty() ? 12.0 * kFoot_m : median(spacing);
+  // road.json's readers accept lane widths of 0.1-100 m; a real road's lanes are 2.5-5 m wide.
+  if (lane_width_m < kMinLaneWidth_m || lane_width_m > kMaxLaneWidth_m) {
+    char width[32];
+    std::snprintf(width, sizeof width, "%.3g", lane_width_m);
+    throw InputError(source + ": the lane centres (median Local_X of each of " + std::to_string(centres.size()) +
+                     " Lane_IDs) give a lane width of " + width + " m, expected 1 to 20 m (are Local_X and Lane_ID " +
+                     "consistent?)");
+  }
   const double right_edge_local_x = centres.front().first + 0.5 * lane_width_m;
   std::map<int, int> lane_index_of;
   for (std::size_t i = 0; i < centres.size(); ++i) lane_index_of[centres[i].second] = static_cast<int>(i);
@@ -251,7 +279,7 @@ NgsimImportSummary import_ngsim(const fs::path& input, const fs::path& out, cons
       s_min = std::min(s_min, s.s_m);
       s_max = std::max(s_max, s.s_m);
       if (!track.samples.empty()) {
-        const Sample& prev = track.samples.back();
+        const Sample prev = track.samples.back();  // a copy: the interpolation below appends to samples
         const std::int64_t gap = s.t_ms - prev.t_ms;
         if (gap <= 0) continue;  // duplicate instant: keep the first row
         if (gap > max_gap_ms) {
@@ -312,7 +340,7 @@ NgsimImportSummary import_ngsim(const fs::path& input, const fs::path& out, cons
   // 5. Lane changes (lane held settle_s before and after) → episodes with the closest destination-lane
   //    neighbour as the ego.
   const int settle = std::max(1, static_cast<int>(std::lround(o.settle_s * 1000.0 / kStep_ms)));
-  Manifest manifest;
+  Manifest& manifest = conversion.manifest;
   for (int ti = 0; ti < static_cast<int>(tracks.size()); ++ti) {
     const auto& ss = tracks[ti].samples;
     const int n = static_cast<int>(ss.size());
@@ -379,7 +407,7 @@ NgsimImportSummary import_ngsim(const fs::path& input, const fs::path& out, cons
         }
       }
       const std::string text = episode_csv(rows);
-      write_file_atomic(episode_csv_path(out, name), text);
+      conversion.episode_logs.emplace_back(name, text);
       EpisodeEntry entry;
       entry.index = static_cast<int>(manifest.episodes.size());
       entry.name = name;
@@ -404,16 +432,14 @@ NgsimImportSummary import_ngsim(const fs::path& input, const fs::path& out, cons
   for (std::size_t i = 0; i < centres.size(); ++i) {
     road.lanes.push_back({static_cast<int>(i), lane_width_m, right_edge_local_x - centres[i].first, o.speed_limit_mps});
   }
-  write_file_atomic(out / "road.json", road.to_json());
+  conversion.road_json = road.to_json();
   manifest.info.command = "import-ngsim";
-  manifest.info.config_hash = fnv1a_hex(read_file(input));
-  manifest.info.scenario = input.filename().string();
+  manifest.info.config_hash = source_hash;
+  manifest.info.scenario = source_file_name;
   manifest.info.mode = "hdv_hdv";
   manifest.info.sumo_version = "none (NGSIM)";
   manifest.info.episodes_requested = static_cast<int>(manifest.episodes.size());
-  fs::create_directories(out / "episodes");
-  write_file_atomic(out / "manifest.json", manifest.to_json());
-  return summary;
+  return conversion;
 }
 
 }  // namespace iaplan::data

@@ -57,7 +57,7 @@ TEST(CliErrors, NegativeAndMalformedCountsNameOptionAndValue) {
       {"evaluate --data DIR --json EXISTING --threads 0", {"--threads: 0 is not a thread count in [1, 256]"}},
       {"dataset --logs DIR --out DIR/out --stride-s nan", {"--stride-s: nan is not a time in [0.1, 60] s"}},
       {"import-ngsim --in EXISTING --out DIR/out --speed-limit -3",
-       {"--speed-limit: -3 is not a positive speed in m/s"}},
+       {"--speed-limit: -3 is not a speed limit in [0.1, 100] m/s"}},
   });
 }
 

@@ -230,3 +230,23 @@ TEST(NgsimText, OutOfRangeAndNonFiniteValuesNameLineColumnAndValue) {
     }
   }
 }
+
+TEST(NgsimText, LaneCentresTooCloseForARoadAreRejected) {
+  // Two Lane_IDs whose vehicles drive 0.2 ft apart: no road with 0.06 m lanes (road.json would be rejected).
+  std::ostringstream text;
+  for (int f = 0; f < 20; ++f) {
+    text << "1 " << f + 1 << " 20 " << 1118846979700 + 100 * f << " 6.0 " << 100 + 5 * f
+         << " 0 0 15 6 2 50 0 1 0 0 0 0\n";
+    text << "2 " << f + 1 << " 20 " << 1118846979700 + 100 * f << " 6.2 " << 80 + 5 * f
+         << " 0 0 15 6 2 50 0 2 0 0 0 0\n";
+  }
+  try {
+    convert_ngsim(parse_ngsim(text.str(), "close.txt"), "close.txt", "close.txt", "0");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("close.txt: the lane centres (median Local_X of each of 2 Lane_IDs) give a "
+                                         "lane width of 0.061 m, expected 1 to 20 m"),
+              std::string::npos)
+        << e.what();
+  }
+}

@@ -4,9 +4,12 @@
 // target HDV, its closest neighbour in the destination lane the "ego" with role AV). docs/ngsim_import.md
 // lists what is approximated.
 
+#include "iaplan/data/run_output.hpp"
+
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace iaplan::data {
@@ -58,7 +61,24 @@ struct NgsimImportSummary {
   double lane_width_m = 0.0;
 };
 
-/// Reads `input` and writes OUT/episodes/<name>.csv, OUT/road.json and OUT/manifest.json (each atomically).
+/// What import_ngsim writes, built in memory.
+struct NgsimConversion {
+  NgsimImportSummary summary;
+  std::vector<std::pair<std::string, std::string>> episode_logs;  ///< episode name, CSV text
+  std::string road_json;
+  Manifest manifest;
+};
+
+/// The conversion of parsed rows (the part of import_ngsim that touches no file; the fuzzer runs it):
+/// tracks on the 100 ms grid, lane changes, one episode per lane change with its destination-lane
+/// neighbour. `source` names the input in messages; `source_file_name` and `source_hash` go into the
+/// manifest. Throws InputError for rows from several locations.
+NgsimConversion convert_ngsim(const std::vector<NgsimRow>& rows, const std::string& source,
+                              const std::string& source_file_name, const std::string& source_hash,
+                              const NgsimImportOptions& options = {});
+
+/// Reads `input` and writes OUT/episodes/<name>.csv, OUT/road.json and OUT/manifest.json (each atomically,
+/// after the whole conversion succeeded; the manifest last).
 NgsimImportSummary import_ngsim(const std::filesystem::path& input, const std::filesystem::path& out,
                                 const NgsimImportOptions& options = {});
 
