@@ -45,6 +45,9 @@ find_program(SUMO_BINARY sumo)
 iaplan_require(SUMO_BINARY "the 'sumo' executable" "sumo")
 find_program(NETCONVERT_BINARY netconvert)
 
+find_package(ZLIB QUIET)  # the model file's CRC check inflates TorchScript entries (predict/model_archive.cpp)
+iaplan_require(ZLIB_FOUND "zlib" "zlib1g-dev")
+
 find_package(Torch QUIET)
 iaplan_require(Torch_FOUND "libtorch (find_package(Torch))" "libtorch-dev")
 

@@ -14,7 +14,7 @@ packages=(
   sumo sumo-tools
   libeigen3-dev libnlopt-cxx-dev coinor-libipopt-dev
   libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev nlohmann-json3-dev
-  libtorch-dev libopenblas0-pthread
+  libtorch-dev libopenblas0-pthread zlib1g-dev
   python3-matplotlib python3-numpy python3-pandas
 )
 

@@ -2,4 +2,4 @@
 iaplan_library(predict
   SOURCES config.cpp dataset.cpp metrics.cpp model.cpp model_archive.cpp transformer_predictor.cpp training.cpp evaluation.cpp
   DEPS iaplan::common iaplan::config iaplan::data
-  PRIVATE_DEPS ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+  PRIVATE_DEPS ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json ZLIB::ZLIB ${CMAKE_DL_LIBS})

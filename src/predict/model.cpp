@@ -5,6 +5,7 @@
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <dlfcn.h>
 #include <map>
@@ -292,15 +293,20 @@ void save_model_file(const fs::path& path, InteractionPredictor& model, const Mo
 }
 
 namespace {
-std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
-}  // namespace
 
-LoadedModel load_model_file(const fs::path& path, const PredictorConfig* expected) {
-  return load_model_bytes(read_file(path), path.string(), expected);  // InputError naming the file if unreadable
+/// The first non-blank line of a libtorch message, at most 200 characters (some start with a newline).
+std::string first_line(const std::string& s) {
+  std::size_t begin = 0;
+  while (begin < s.size()) {
+    const std::size_t end = std::min(s.find('\n', begin), s.size());
+    const std::string line = s.substr(begin, end - begin);
+    if (line.find_first_not_of(" \t\r") != std::string::npos) return line.substr(0, 200);
+    begin = end + 1;
+  }
+  return "(no message)";
 }
 
-LoadedModel load_model_bytes(const std::string& bytes, const std::string& name, const PredictorConfig* expected) {
-  check_model_container(bytes, name);  // libtorch checks no CRC: a damaged file would load silently
+LoadedModel load_archive(const std::string& bytes, const std::string& name, const PredictorConfig* expected) {
   torch::serialize::InputArchive archive;
   try {
     archive.load_from(bytes.data(), bytes.size());
@@ -363,6 +369,25 @@ LoadedModel load_model_bytes(const std::string& bytes, const std::string& name, 
   for (const auto& p : loaded.model->named_parameters()) check(p.key(), p.value());
   for (const auto& p : loaded.model->named_buffers()) check(p.key(), p.value());
   return loaded;
+}
+
+}  // namespace
+
+LoadedModel load_model_file(const fs::path& path, const PredictorConfig* expected) {
+  return load_model_bytes(read_file(path), path.string(), expected);  // InputError naming the file if unreadable
+}
+
+LoadedModel load_model_bytes(const std::string& bytes, const std::string& name, const PredictorConfig* expected) {
+  check_model_container(bytes, name);  // libtorch checks no CRC: a damaged file would load silently
+  try {
+    return load_archive(bytes, name, expected);
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    // libtorch throws more than c10::Error: torch::jit::ErrorReport for a damaged TorchScript entry (found
+    // by tests/fuzz/fuzz_model_file), std::runtime_error from its unpickler.
+    throw InputError("model file '" + name + "' is damaged: libtorch cannot read it: " + first_line(e.what()));
+  }
 }
 
 }  // namespace iaplan::predict

@@ -2,7 +2,10 @@
 
 #include "iaplan/common/error.hpp"
 
+#include <zlib.h>
+
 #include <array>
+#include <vector>
 
 namespace iaplan::predict {
 namespace {
@@ -137,6 +140,182 @@ void apply_zip64_extra(const Bytes& b, std::uint64_t extra, std::uint64_t extra_
   }
 }
 
+/// Walks the opcodes of a pickle (the metadata entries libtorch unpickles: data.pkl, constants.pkl,
+/// *.debug_pkl) and checks that every length it declares fits in the entry. libtorch 1.13's unpickler
+/// resizes a string to a declared length (up to 2^32 − 1, or 2^64 − 1 for the 8-byte forms) before it
+/// reads the bytes, so a crafted file makes it touch gigabytes before it fails (tests/fuzz found it).
+/// Opcodes libtorch does not know are rejected here as they would be there.
+void check_pickle(const Bytes& b, std::uint64_t begin, std::uint64_t size, const std::string& name,
+                  const std::string& entry) {
+  const std::uint64_t end = begin + size;
+  std::uint64_t pos = begin;
+  const auto fail = [&](const std::string& why) {
+    damaged(name, "entry '" + entry + "': " + why + " at byte " + std::to_string(pos - begin));
+  };
+  const auto skip = [&](std::uint64_t n) {
+    if (n > end - pos)
+      fail("pickle data declares " + std::to_string(n) + " bytes, " + std::to_string(end - pos) + " remain");
+    pos += n;
+  };
+  const auto skip_line = [&] {
+    while (pos < end && b.read(pos, 1) != '\n') ++pos;
+    if (pos == end) fail("unterminated pickle line");
+    ++pos;
+  };
+  const auto length = [&](int width) {
+    skip(static_cast<std::uint64_t>(width));
+    return b.read(pos - static_cast<std::uint64_t>(width), width);
+  };
+  while (pos < end) {
+    const auto op = static_cast<unsigned char>(b.read(pos, 1));
+    ++pos;
+    switch (op) {
+      case '.':  // STOP
+        return;
+      case '(':
+      case '0':
+      case '1':
+      case '2':
+      case 'N':
+      case 'Q':
+      case 'R':
+      case 'a':
+      case 'b':
+      case 'd':
+      case '}':
+      case 'e':
+      case 'l':
+      case ']':
+      case 'o':
+      case 's':
+      case 't':
+      case ')':
+      case 'u':
+      case 0x81:
+      case 0x85:
+      case 0x86:
+      case 0x87:
+      case 0x88:
+      case 0x89:
+      case 0x8f:
+      case 0x90:
+      case 0x91:
+      case 0x92:
+      case 0x93:
+      case 0x94:
+        break;  // no argument
+      case 'K':
+      case 'h':
+      case 'q':
+      case 0x80:
+      case 0x82:
+        skip(1);
+        break;
+      case 'M':
+      case 0x83:
+        skip(2);
+        break;
+      case 'J':
+      case 'j':
+      case 'r':
+      case 0x84:
+        skip(4);
+        break;
+      case 'G':
+        skip(8);
+        break;
+      case 'F':
+      case 'I':
+      case 'L':
+      case 'P':
+      case 'S':
+      case 'V':
+      case 'g':
+      case 'p':
+        skip_line();
+        break;
+      case 'c':
+      case 'i':  // module and name lines
+        skip_line();
+        skip_line();
+        break;
+      case 'U':
+      case 'C':
+      case 0x8c:
+      case 0x8a:  // 1-byte length
+        skip(length(1));
+        break;
+      case 'T':
+      case 'X':
+      case 'B':
+      case 0x8b:  // 4-byte length
+        skip(length(4));
+        break;
+      case 0x8d:
+      case 0x8e:
+      case 0x96:
+      case 0x95:  // 8-byte length (FRAME: its length, then its opcodes)
+        if (op == 0x95) {
+          length(8);
+        } else {
+          skip(length(8));
+        }
+        break;
+      default:
+        --pos;
+        fail("unknown pickle opcode " + std::to_string(op));
+    }
+  }
+  fail("pickle without STOP");
+}
+
+/// Inflates a deflated entry (raw deflate) in 64 KB steps, without keeping the output, and checks its size
+/// and CRC-32. libtorch inflates its TorchScript code entries with CRC checks compiled out.
+void check_deflated(const Bytes& b, std::uint64_t data, std::uint64_t csize, std::uint64_t usize, std::uint32_t crc,
+                    const std::string& name, const std::string& entry) {
+  // libtorch deflates only its TorchScript code, a few kB per entry: a larger claim is a zip bomb or damage.
+  constexpr std::uint64_t kMaxInflated = 16U << 20;
+  if (usize > kMaxInflated || csize > kMaxInflated + 65536) {
+    damaged(name, "entry '" + entry + "' declares " + std::to_string(usize) +
+                      " bytes uncompressed (code entries of a model file are a few kB)");
+  }
+  z_stream z{};
+  if (inflateInit2(&z, -MAX_WBITS) != Z_OK) {
+    throw InputError("model file '" + name + "': zlib cannot start inflating");
+  }
+  std::vector<unsigned char> out(64 * 1024);
+  z.next_in = const_cast<Bytef*>(b.at(data));  // zlib's API is not const-correct; it does not write here
+  z.avail_in = static_cast<uInt>(csize);       // bounded above: fits
+  std::uint64_t total = 0;
+  uLong actual = ::crc32(0L, Z_NULL, 0);
+  int status = Z_OK;
+  while (status == Z_OK) {
+    z.next_out = out.data();
+    z.avail_out = static_cast<uInt>(out.size());
+    status = inflate(&z, Z_NO_FLUSH);
+    const std::uint64_t produced = out.size() - z.avail_out;
+    total += produced;
+    if (total > usize) {
+      break;
+    }
+    actual = ::crc32(actual, out.data(), static_cast<uInt>(produced));
+    if (status == Z_BUF_ERROR && z.avail_in == 0) {
+      break;  // input ended before the stream did
+    }
+  }
+  inflateEnd(&z);
+  if (status != Z_STREAM_END || total != usize) {
+    damaged(name, "entry '" + entry + "' does not inflate to its declared " + std::to_string(usize) + " bytes");
+  }
+  if (actual != crc) {
+    damaged(name, "entry '" + entry + "' fails its CRC-32 check");
+  }
+}
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
 }  // namespace
 
 std::uint32_t crc32(const unsigned char* data, std::size_t size) {
@@ -203,7 +382,12 @@ void check_model_container(const std::string& bytes, const std::string& name) {
       if (crc32(b.at(data), static_cast<std::size_t>(csize)) != crc) {
         damaged(name, "entry '" + entry + "' fails its CRC-32 check");
       }
-    } else if (method != 8) {
+      if (ends_with(entry, ".pkl") || ends_with(entry, ".debug_pkl")) {
+        check_pickle(b, data, csize, name, entry);
+      }
+    } else if (method == 8) {
+      check_deflated(b, data, csize, usize, crc, name, entry);
+    } else {
       damaged(name, "entry '" + entry + "' uses compression method " + std::to_string(method) +
                         " (model files store or deflate their entries)");
     }

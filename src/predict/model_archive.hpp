@@ -12,10 +12,13 @@ namespace iaplan::predict {
 std::uint32_t crc32(const unsigned char* data, std::size_t size);
 
 /// Checks the zip container of a model file: the end-of-central-directory record (and its zip64 form), every
-/// central-directory entry and local header lies inside the file, and every stored (uncompressed) entry —
-/// the weights, the metadata pickle — matches its CRC-32. libtorch 1.13 reads its archives with CRC checks
-/// compiled out, so without this a flipped byte in the weights loads silently. Deflated entries (TorchScript
-/// code) are range-checked only; libtorch inflates and parses them. Throws InputError naming `name`:
+/// central-directory entry and local header lies inside the file, and every entry matches its CRC-32 — the
+/// stored ones (weights, metadata pickles) as they are, the deflated ones (TorchScript code, at most 16 MB
+/// inflated) after inflating them with zlib. libtorch 1.13 reads its archives with CRC checks compiled out,
+/// so without this a flipped byte in the weights loads silently. The stored pickles (data.pkl,
+/// constants.pkl, *.debug_pkl) are walked opcode by opcode: every length they declare must fit in the entry,
+/// because libtorch 1.13 allocates a declared length before reading it (gigabytes for a crafted file).
+/// Throws InputError naming `name`:
 /// "model file 'NAME' is not a readable model archive (truncated or not a model file): ..." or
 /// "model file 'NAME' is damaged: entry 'archive/data/3' fails its CRC-32 check ...".
 void check_model_container(const std::string& bytes, const std::string& name);

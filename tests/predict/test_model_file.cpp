@@ -198,6 +198,27 @@ TEST(ModelFile, ContainerCheckCatchesDamageLibtorchWouldLoad) {
   edited[dim + 12] = '9';
   msg = error(edited);
   EXPECT_NE(msg.find("is damaged: entry 'archive/data.pkl' fails its CRC-32 check"), std::string::npos) << msg;
+  // A flipped byte inside a deflated TorchScript code entry: caught after inflating it.
+  {
+    const auto u16 = [&](std::size_t at) { return le16(at); };
+    const auto u32 = [&](std::size_t at) { return le16(at) | le16(at + 2) << 16; };
+    const std::size_t eocd = bytes.size() - 22;
+    std::size_t pos = u32(eocd + 16);
+    std::string code;
+    for (std::size_t i = 0; i < u16(eocd + 10) && code.empty(); ++i) {
+      if (u16(pos + 10) == 8 && u32(pos + 20) > 16) {  // deflated, some bytes of data
+        const std::size_t local = u32(pos + 42);
+        const std::size_t start = local + 30 + u16(local + 26) + u16(local + 28);
+        code = bytes.substr(pos + 46, u16(pos + 28));
+        std::string damaged = bytes;
+        damaged[start + u32(pos + 20) / 2] = static_cast<char>(damaged[start + u32(pos + 20) / 2] ^ 0x10);
+        msg = error(damaged);
+      }
+      pos += 46 + u16(pos + 28) + u16(pos + 30) + u16(pos + 32);
+    }
+    ASSERT_FALSE(code.empty()) << "no deflated entry in the model file";
+    EXPECT_NE(msg.find("model file 'models/m.pt' is damaged: entry '" + code + "'"), std::string::npos) << msg;
+  }
   // Cut anywhere: no end record.
   for (const std::size_t keep : {std::size_t{0}, std::size_t{21}, bytes.size() / 3, bytes.size() - 1}) {
     msg = error(bytes.substr(0, keep));
@@ -206,6 +227,47 @@ TEST(ModelFile, ContainerCheckCatchesDamageLibtorchWouldLoad) {
   // Garbage appended after the end record.
   msg = error(bytes + "trailing");
   EXPECT_NE(msg.find("no zip end-of-central-directory record"), std::string::npos) << msg;
+}
+
+// libtorch 1.13's unpickler resizes a string to the length a pickle opcode declares before reading it: a
+// file with valid CRCs and a 4 GB string length made it touch 4 GB (found by tests/fuzz/fuzz_model_file).
+TEST(ModelFile, PickleLengthsMustFitTheirEntry) {
+  auto predictor = TransformerPredictor::create_untrained(tiny_config(), 24);
+  const fs::path good = temp_file("pickle.pt");
+  predictor->save(good);
+  std::string bytes = read_file(good);
+  fs::remove(good);
+  const auto le = [&](std::size_t at, int width) {
+    std::uint64_t v = 0;
+    for (int i = width - 1; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(bytes[at + i]);
+    return static_cast<std::size_t>(v);
+  };
+  // BINUNICODE 'X', u32 length 16, "iaplan-predictor": declare 0xffffff00 bytes instead.
+  const std::size_t text = bytes.find(std::string("X\x10\0\0\0iaplan-predictor", 21));
+  ASSERT_NE(text, std::string::npos);
+  bytes.replace(text + 1, 4, std::string("\0\xff\xff\xff", 4));
+  // Restamp data.pkl's CRC-32 in the central directory, as a crafted file would.
+  const std::size_t eocd = bytes.size() - 22;
+  std::size_t pos = le(eocd + 16, 4);
+  for (std::size_t i = 0; i < le(eocd + 10, 2); ++i) {
+    const std::size_t name_length = le(pos + 28, 2);
+    if (bytes.compare(pos + 46, name_length, "archive/data.pkl") == 0) {
+      const std::size_t local = le(pos + 42, 4);
+      const std::size_t data = local + 30 + le(local + 26, 2) + le(local + 28, 2);
+      const std::uint32_t crc = crc32(reinterpret_cast<const unsigned char*>(bytes.data()) + data, le(pos + 20, 4));
+      for (int k = 0; k < 4; ++k) bytes[pos + 16 + k] = static_cast<char>(crc >> (8 * k));
+    }
+    pos += 46 + name_length + le(pos + 30, 2) + le(pos + 32, 2);
+  }
+  try {
+    check_model_container(bytes, "crafted.pt");
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("model file 'crafted.pt' is damaged: entry 'archive/data.pkl': pickle data "
+                                         "declares 4294967040 bytes"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(ModelFile, ArchitectureEntryIsRangeCheckedBeforeBuildingTheNetwork) {
