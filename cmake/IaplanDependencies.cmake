@@ -48,8 +48,10 @@ find_program(NETCONVERT_BINARY netconvert)
 find_package(ZLIB QUIET)  # the model file's CRC check inflates TorchScript entries (predict/model_archive.cpp)
 iaplan_require(ZLIB_FOUND "zlib" "zlib1g-dev")
 
-find_package(Torch QUIET)
-iaplan_require(Torch_FOUND "libtorch (find_package(Torch))" "libtorch-dev")
+if(IAPLAN_WITH_TORCH OR IAPLAN_BUILD_FUZZERS)  # the model-file fuzzer links libtorch
+  find_package(Torch QUIET)
+  iaplan_require(Torch_FOUND "libtorch (find_package(Torch))" "libtorch-dev")
+endif()
 
 if(IAPLAN_BUILD_TESTS)
   find_package(GTest QUIET)

@@ -21,12 +21,21 @@ function(iaplan_test name)
   target_compile_definitions(${name} PRIVATE
     IAPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     IAPLAN_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/sumo_scenarios"
-    IAPLAN_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs"
-    IAPLAN_BINARY="$<TARGET_FILE:iaplan>")
-  add_dependencies(${name} iaplan)
+    IAPLAN_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
+  if(TARGET iaplan)  # absent without torch (IAPLAN_WITH_TORCH=OFF): tests of the CLI are not built then
+    target_compile_definitions(${name} PRIVATE IAPLAN_BINARY="$<TARGET_FILE:iaplan>")
+    add_dependencies(${name} iaplan)
+  endif()
   include(GoogleTest)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}")
+  if(IAPLAN_TEST_PER_EXECUTABLE)
+    # One CTest entry per executable: one process start each, not one per test case (the sanitizer build,
+    # where a process start costs ASan's shadow memory set-up), and no discovery run at build time.
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}")
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}")
+  endif()
 endfunction()

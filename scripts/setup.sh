@@ -11,6 +11,7 @@ fi
 packages=(
   build-essential cmake ninja-build pkg-config git
   clang-format clang-tidy
+  clang-14 libclang-rt-14-dev llvm-14
   sumo sumo-tools
   libeigen3-dev libnlopt-cxx-dev coinor-libipopt-dev
   libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev nlohmann-json3-dev

@@ -5,11 +5,15 @@
 namespace iaplan::app {
 
 AppConfig load_app_config(const std::string& path) {
-  AppConfig out;
   auto doc = path.empty() ? config::Document::empty() : config::Document::from_file(path);
   const std::string dir = path.empty() ? std::string() : std::filesystem::path(path).parent_path().string();
+  return load_app_config(doc, dir.empty() ? "." : dir);
+}
+
+AppConfig load_app_config(config::Document& doc, const std::string& config_dir) {
+  AppConfig out;
   auto root = doc.root();
-  sim::load(root, out.sim, dir.empty() ? "." : dir);
+  sim::load(root, out.sim, config_dir);
   plan::load(root.section("planner"), out.planner);
   control::load(root.section("mpc"), out.mpc);
   control::load(root.section("tune_mpc"), out.tune_mpc);

@@ -1,0 +1,37 @@
+# libFuzzer harnesses (scripts/run_fuzzers.sh builds and runs them). Each parses one input class from memory
+# through the same entry point the file readers use; any exception other than iaplan::InputError, any
+# sanitizer report, a malloc above libFuzzer's -malloc_limit_mb and a time-out are crashes.
+# The harnesses are not part of `all`: build the target iaplan_fuzzers.
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "IAPLAN_BUILD_FUZZERS needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++-14")
+endif()
+
+add_custom_target(iaplan_fuzzers)
+
+# iaplan_fuzzer(<name> SOURCES ... DEPS ...): tests/fuzz/<name>.cpp linked with -fsanitize=fuzzer.
+function(iaplan_fuzzer name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} EXCLUDE_FROM_ALL ${name}.cpp ${ARG_SOURCES})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/include)
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS})
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  add_dependencies(iaplan_fuzzers ${name})
+endfunction()
+
+# The application's config loader: every section of every stage. Its sources outside the libraries linked
+# here are compiled in, so the harness needs neither libsumo (sim/) nor libtorch (predict/).
+iaplan_fuzzer(fuzz_config
+  SOURCES ${PROJECT_SOURCE_DIR}/src/app/app_config.cpp ${PROJECT_SOURCE_DIR}/src/sim/sim_config.cpp
+          ${PROJECT_SOURCE_DIR}/src/predict/config.cpp
+  DEPS iaplan::config iaplan::vehicle iaplan::plan iaplan::control)
+iaplan_fuzzer(fuzz_ngsim DEPS iaplan::data)
+iaplan_fuzzer(fuzz_episode_log DEPS iaplan::data)
+iaplan_fuzzer(fuzz_run_files DEPS iaplan::data)
+iaplan_fuzzer(fuzz_dataset SOURCES ${PROJECT_SOURCE_DIR}/src/predict/dataset.cpp DEPS iaplan::data)
+# The model file loader: our zip container check, then libtorch's archive reader, then the architecture
+# and weight checks. The predictor sources it needs are compiled in (the predict library is not built here).
+iaplan_fuzzer(fuzz_model_file
+  SOURCES ${PROJECT_SOURCE_DIR}/src/predict/model.cpp ${PROJECT_SOURCE_DIR}/src/predict/model_archive.cpp
+          ${PROJECT_SOURCE_DIR}/src/predict/config.cpp ${PROJECT_SOURCE_DIR}/src/predict/dataset.cpp
+  DEPS iaplan::config iaplan::data ${TORCH_LIBRARIES} ZLIB::ZLIB ${CMAKE_DL_LIBS})
