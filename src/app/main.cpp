@@ -53,7 +53,7 @@ std::string describe_parse_error(CLI::App& app, const CLI::ParseError& e) {
     return "no command given (commands: " + command_list(app) + ")";
   }
   // CLI11 words these two as "--x: 1 required INT missing" and "--x: At Most 1 required but received 2".
-  const std::string text = e.what();
+  std::string text = e.what();
   const auto colon = text.find(": ");
   if (dynamic_cast<const CLI::ArgumentMismatch*>(&e) != nullptr && colon != std::string::npos) {
     const std::string option = text.substr(0, colon);

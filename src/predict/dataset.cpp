@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <numeric>
@@ -68,8 +69,9 @@ Dataset parse_meta(const std::string& text, const std::string& meta_name, std::i
     const double found = jr::number(meta, key, meta_name, -std::numeric_limits<double>::infinity(),
                                     std::numeric_limits<double>::infinity());
     if (std::abs(found - value) > 1e-9) {
-      throw InputError(meta_name + ": '" + key + "' is " + meta.at(key).dump() + ", this build expects " +
-                       json(value).dump());
+      char expected[32];
+      std::snprintf(expected, sizeof expected, "%g", value);
+      throw InputError(meta_name + ": '" + key + "' is " + meta.at(key).dump() + ", this build expects " + expected);
     }
   };
   expect("history_points", kHistoryPoints);

@@ -283,7 +283,7 @@ void check_deflated(const Bytes& b, std::uint64_t data, std::uint64_t csize, std
   if (inflateInit2(&z, -MAX_WBITS) != Z_OK) {
     throw InputError("model file '" + name + "': zlib cannot start inflating");
   }
-  std::vector<unsigned char> out(64 * 1024);
+  std::vector<unsigned char> out(std::size_t{64} * 1024);
   z.next_in = const_cast<Bytef*>(b.at(data));  // zlib's API is not const-correct; it does not write here
   z.avail_in = static_cast<uInt>(csize);       // bounded above: fits
   std::uint64_t total = 0;
