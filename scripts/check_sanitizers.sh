@@ -8,5 +8,9 @@ set -euo pipefail
 source "$(dirname "$0")/sanitize_common.sh"
 configure_sanitize_build
 cmake --build "$iaplan_sanitize_build" -j "$iaplan_jobs"
+# The two longest control tests repeat what shorter ones cover — 100 MPC cycles on an arc (the lane-change
+# tests run the same solver), six closed-loop weight-search trials (ReferenceLaneChangeMetrics runs one) —
+# and under ASan they would double the run for no new code path.
+export GTEST_FILTER="${GTEST_FILTER:--Mpc.TracksCircularArcWithOneLinearisationPerSolve:WeightSearch.SearchKeepsScaleAndReturnsBestTrial}"
 ctest --test-dir "$iaplan_sanitize_build" --output-on-failure -j "$iaplan_jobs"
 echo "sanitizers: no ASan/UBSan/LSan report"

@@ -377,6 +377,8 @@ LoadedModel load_model_file(const fs::path& path, const PredictorConfig* expecte
   return load_model_bytes(read_file(path), path.string(), expected);  // InputError naming the file if unreadable
 }
 
+void check_model_bytes(const std::string& bytes, const std::string& name) { load_model_bytes(bytes, name); }
+
 LoadedModel load_model_bytes(const std::string& bytes, const std::string& name, const PredictorConfig* expected) {
   check_model_container(bytes, name);  // libtorch checks no CRC: a damaged file would load silently
   try {

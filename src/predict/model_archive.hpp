@@ -23,4 +23,8 @@ std::uint32_t crc32(const unsigned char* data, std::size_t size);
 /// "model file 'NAME' is damaged: entry 'archive/data/3' fails its CRC-32 check ...".
 void check_model_container(const std::string& bytes, const std::string& name);
 
+/// Runs every check of load_model_bytes (model.hpp) on a model file's bytes and discards the network: for
+/// code that must not include torch (tests/fuzz/fuzz_model_file.cpp). Defined in model.cpp.
+void check_model_bytes(const std::string& bytes, const std::string& name);
+
 }  // namespace iaplan::predict

@@ -19,19 +19,25 @@ function(iaplan_fuzzer name)
   add_dependencies(iaplan_fuzzers ${name})
 endfunction()
 
+# The predictor's torch-free sources the harnesses need, compiled once (the predict library is not built here).
+add_library(fuzz_predict_sources OBJECT EXCLUDE_FROM_ALL ${PROJECT_SOURCE_DIR}/src/predict/config.cpp
+                                                         ${PROJECT_SOURCE_DIR}/src/predict/dataset.cpp)
+target_include_directories(fuzz_predict_sources PRIVATE ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(fuzz_predict_sources PRIVATE nlohmann_json::nlohmann_json)
+
 # The application's config loader: every section of every stage. Its sources outside the libraries linked
 # here are compiled in, so the harness needs neither libsumo (sim/) nor libtorch (predict/).
 iaplan_fuzzer(fuzz_config
   SOURCES ${PROJECT_SOURCE_DIR}/src/app/app_config.cpp ${PROJECT_SOURCE_DIR}/src/sim/sim_config.cpp
-          ${PROJECT_SOURCE_DIR}/src/predict/config.cpp
-  DEPS iaplan::config iaplan::vehicle iaplan::plan iaplan::control)
+          $<TARGET_OBJECTS:fuzz_predict_sources>
+  DEPS iaplan::config iaplan::vehicle iaplan::plan iaplan::control iaplan::data)
 iaplan_fuzzer(fuzz_ngsim DEPS iaplan::data)
 iaplan_fuzzer(fuzz_episode_log DEPS iaplan::data)
 iaplan_fuzzer(fuzz_run_files DEPS iaplan::data)
-iaplan_fuzzer(fuzz_dataset SOURCES ${PROJECT_SOURCE_DIR}/src/predict/dataset.cpp DEPS iaplan::data)
+iaplan_fuzzer(fuzz_dataset SOURCES $<TARGET_OBJECTS:fuzz_predict_sources> DEPS iaplan::config iaplan::data)
 # The model file loader: our zip container check, then libtorch's archive reader, then the architecture
-# and weight checks. The predictor sources it needs are compiled in (the predict library is not built here).
+# and weight checks. model.cpp is the one source here that includes torch.
 iaplan_fuzzer(fuzz_model_file
   SOURCES ${PROJECT_SOURCE_DIR}/src/predict/model.cpp ${PROJECT_SOURCE_DIR}/src/predict/model_archive.cpp
-          ${PROJECT_SOURCE_DIR}/src/predict/config.cpp ${PROJECT_SOURCE_DIR}/src/predict/dataset.cpp
+          $<TARGET_OBJECTS:fuzz_predict_sources>
   DEPS iaplan::config iaplan::data ${TORCH_LIBRARIES} ZLIB::ZLIB ${CMAKE_DL_LIBS})

@@ -4,7 +4,6 @@
 // with IAPLAN_FUZZ_RESTAMP_CRC set (an environment variable), the harness first rewrites the CRC fields of
 // the central directory to match the mutated entries, so that mutations reach libtorch and our checks after
 // it.
-#include "predict/model.hpp"
 #include "predict/model_archive.hpp"
 
 #include "iaplan/common/error.hpp"
@@ -50,7 +49,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::string bytes(reinterpret_cast<const char*>(data), size);
   if (restamp) restamp_crc(bytes);
   try {
-    iaplan::predict::load_model_bytes(bytes, "fuzz.pt");
+    iaplan::predict::check_model_bytes(bytes, "fuzz.pt");
   } catch (const iaplan::InputError&) {
   }
   return 0;
