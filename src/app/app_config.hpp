@@ -4,6 +4,7 @@
 // of them; each command uses the sections it needs.
 
 #include "app/experiment_config.hpp"
+#include "iaplan/config/reader.hpp"
 #include "iaplan/control/mpc.hpp"
 #include "iaplan/control/weight_search.hpp"
 #include "iaplan/pipeline/pipeline_policy.hpp"
@@ -47,5 +48,9 @@ void set_policy(AppConfig& config, const std::string& policy, const std::string&
 /// The AV policy the config asks for, with its models loaded: null for the scripted policy (the episode
 /// runner's default) and for sumo_driver (SUMO drives the AV). Throws InputError naming unusable files.
 std::unique_ptr<sim::AvPolicy> make_policy(const AppConfig& config);
+
+/// The same from a parsed document (a file, or text for the fuzzer: tests/fuzz/fuzz_config.cpp); relative
+/// scenario paths resolve against `config_dir`. Calls doc.finish(), so it throws the same InputError.
+AppConfig load_app_config(config::Document& doc, const std::string& config_dir);
 
 }  // namespace iaplan::app

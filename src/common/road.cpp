@@ -1,6 +1,7 @@
 #include "iaplan/common/road.hpp"
 
 #include "iaplan/common/error.hpp"
+#include "iaplan/common/json_read.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -104,44 +105,69 @@ std::string RoadGeometry::to_json() const {
 }
 
 RoadGeometry RoadGeometry::from_json(const std::string& text, const std::string& source) {
-  RoadGeometry road;
+  namespace jr = json_read;
+  nlohmann::json j;
   try {
-    const auto j = nlohmann::json::parse(text);
-    std::vector<Point2> pts;
-    for (const auto& p : j.at("reference_line")) {
-      pts.push_back({p.at(0).get<double>(), p.at(1).get<double>()});
-    }
-    if (pts.size() < 2) {
-      throw InputError(source + ": 'reference_line' needs at least two points");
-    }
-    road.reference = ReferenceLine(pts);
-    auto read_lanes = [&](const nlohmann::json& list, const std::string& key) {
-      std::vector<LaneInfo> out;
-      for (const auto& l : list) {
-        out.push_back({l.at("index").get<int>(), l.at("width_m").get<double>(), l.at("centre_d_m").get<double>(),
-                       l.at("speed_limit_mps").get<double>()});
-      }
-      if (out.empty()) {
-        throw InputError(source + ": '" + key + "' is empty");
-      }
-      return out;
-    };
-    road.lanes = read_lanes(j.at("lanes"), "lanes");
-    if (j.contains("sections")) {
-      double previous = 0.0;
-      for (const auto& s : j.at("sections")) {
-        RoadSection section;
-        section.s_begin_m = s.at("s_begin_m").get<double>();
-        if (!(section.s_begin_m > previous)) {
-          throw InputError(source + ": 'sections' must start at increasing s_begin_m > 0");
-        }
-        previous = section.s_begin_m;
-        section.lanes = read_lanes(s.at("lanes"), "sections[].lanes");
-        road.sections.push_back(std::move(section));
-      }
-    }
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     throw InputError(source + ": not a valid road.json (" + std::string(e.what()) + ")");
+  }
+  constexpr double kMaxCoordinate_m = 1e7;  // SUMO networks are local frames of at most a few hundred km
+  RoadGeometry road;
+  const nlohmann::json& line = jr::array(j, "reference_line", source);
+  std::vector<Point2> pts;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const std::string what = "reference_line[" + std::to_string(i) + "]";
+    if (!line[i].is_array() || line[i].size() != 2) {
+      throw InputError(source + ": " + what + ": expected an [x, y] pair, found " + jr::shown(line[i]));
+    }
+    Point2 p{jr::number_value(line[i][0], what + "[0]", source), jr::number_value(line[i][1], what + "[1]", source)};
+    if (std::abs(p.x_m) > kMaxCoordinate_m || std::abs(p.y_m) > kMaxCoordinate_m) {
+      throw InputError(source + ": " + what + ": coordinates must lie in [-1e7, 1e7] m, found " + jr::shown(line[i]));
+    }
+    pts.push_back(p);
+  }
+  try {
+    road.reference = ReferenceLine(pts);
+  } catch (const InputError& e) {
+    throw InputError(source + ": 'reference_line': " + e.what());
+  }
+  auto read_lanes = [&](const nlohmann::json& list, const std::string& key) {
+    if (list.empty()) {
+      throw InputError(source + ": '" + key + "' is empty");
+    }
+    std::vector<LaneInfo> out;
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const std::string where = source + ": " + key + "[" + std::to_string(i) + "]";
+      LaneInfo lane;
+      lane.index = static_cast<int>(jr::integer(list[i], "index", where, static_cast<std::int64_t>(i),
+                                                static_cast<std::int64_t>(i)));  // lanes listed in index order
+      lane.width_m = jr::number(list[i], "width_m", where, 0.1, 100.0);
+      lane.centre_d_m = jr::number(list[i], "centre_d_m", where, -kMaxCoordinate_m, kMaxCoordinate_m);
+      lane.speed_limit_mps = jr::number(list[i], "speed_limit_mps", where, 0.0, 1000.0);
+      out.push_back(lane);
+    }
+    return out;
+  };
+  road.lanes = read_lanes(jr::array(j, "lanes", source), "lanes");
+  if (j.contains("sections")) {
+    const nlohmann::json& sections = jr::array(j, "sections", source);
+    double previous_m = 0.0;
+    for (std::size_t i = 0; i < sections.size(); ++i) {
+      const std::string key = "sections[" + std::to_string(i) + "]";
+      if (!sections[i].is_object()) {
+        throw InputError(source + ": " + key + ": expected an object, found " + jr::shown(sections[i]));
+      }
+      RoadSection section;
+      section.s_begin_m = jr::number(sections[i], "s_begin_m", source + ": " + key, 0.0, kMaxCoordinate_m);
+      if (!(section.s_begin_m > previous_m)) {
+        throw InputError(source + ": " + key + ".s_begin_m: expected sections at increasing arc lengths > 0, found " +
+                         jr::shown(sections[i]["s_begin_m"]));
+      }
+      previous_m = section.s_begin_m;
+      section.lanes = read_lanes(jr::array(sections[i], "lanes", source + ": " + key), key + ".lanes");
+      road.sections.push_back(std::move(section));
+    }
   }
   return road;
 }

@@ -10,3 +10,5 @@ add_test(NAME figure_scripts
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_figure_scripts.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/figure_scripts)
 set_tests_properties(figure_scripts PROPERTIES TIMEOUT 180 LABELS sumo)
+iaplan_test(test_cli_errors SOURCES test_cli_errors.cpp DEPS iaplan::common)
+iaplan_test(test_bad_input SOURCES test_bad_input.cpp DEPS iaplan::data nlohmann_json::nlohmann_json LABELS sumo)

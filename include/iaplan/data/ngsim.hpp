@@ -4,9 +4,12 @@
 // target HDV, its closest neighbour in the destination lane the "ego" with role AV). docs/ngsim_import.md
 // lists what is approximated.
 
+#include "iaplan/data/run_output.hpp"
+
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace iaplan::data {
@@ -41,6 +44,12 @@ struct NgsimRow {
 /// header column).
 std::vector<NgsimRow> read_ngsim(const std::filesystem::path& path);
 
+/// Parses NGSIM text (what read_ngsim reads from a file; `name` stands for the file in messages). Besides
+/// the checks above: Vehicle_ID, Global_Time and Lane_ID are whole numbers in [0, 1e9], [0, 1e15] ms and
+/// [1, 100], positions within ±1e6 ft, lengths, speeds and accelerations within physical bounds, so that no
+/// later conversion or sum overflows.
+std::vector<NgsimRow> parse_ngsim(const std::string& text, const std::string& name);
+
 struct NgsimImportSummary {
   std::int64_t rows = 0;
   std::int64_t vehicles = 0;        ///< continuous tracks after splitting at gaps
@@ -52,7 +61,24 @@ struct NgsimImportSummary {
   double lane_width_m = 0.0;
 };
 
-/// Reads `input` and writes OUT/episodes/<name>.csv, OUT/road.json and OUT/manifest.json (each atomically).
+/// What import_ngsim writes, built in memory.
+struct NgsimConversion {
+  NgsimImportSummary summary;
+  std::vector<std::pair<std::string, std::string>> episode_logs;  ///< episode name, CSV text
+  std::string road_json;
+  Manifest manifest;
+};
+
+/// The conversion of parsed rows (the part of import_ngsim that touches no file; the fuzzer runs it):
+/// tracks on the 100 ms grid, lane changes, one episode per lane change with its destination-lane
+/// neighbour. `source` names the input in messages; `source_file_name` and `source_hash` go into the
+/// manifest. Throws InputError for rows from several locations.
+NgsimConversion convert_ngsim(const std::vector<NgsimRow>& rows, const std::string& source,
+                              const std::string& source_file_name, const std::string& source_hash,
+                              const NgsimImportOptions& options = {});
+
+/// Reads `input` and writes OUT/episodes/<name>.csv, OUT/road.json and OUT/manifest.json (each atomically,
+/// after the whole conversion succeeded; the manifest last).
 NgsimImportSummary import_ngsim(const std::filesystem::path& input, const std::filesystem::path& out,
                                 const NgsimImportOptions& options = {});
 
