@@ -362,12 +362,12 @@ std::string write_tables(const fs::path& out, const ExperimentInfo& info) {
     scope += " (this is shard " + std::to_string(info.shard_index) + "/" + std::to_string(info.shard_count) +
              "; merge the shards with iaplan merge)";
   }
-  const std::string md =
-      "# Experiment summary\n\n" + scope + ", seed " + std::to_string(info.seed) + ", config hash " + info.config_hash +
-      ". Rates: Wilson 95 % intervals; means: percentile bootstrap 95 % intervals (" +
-      std::to_string(info.bootstrap_resamples) + " resamples). Metric definitions: docs/experiments.md.\n\n" +
-      summary_markdown(rows, info.variants, classes, info.reference_variant, info.bootstrap_resamples,
-                       info.bootstrap_seed);
+  std::string md = "# Experiment summary\n\n" + scope + ", seed " + std::to_string(info.seed) + ", config hash " +
+                   info.config_hash + ". Rates: Wilson 95 % intervals; means: percentile bootstrap 95 % intervals (" +
+                   std::to_string(info.bootstrap_resamples) +
+                   " resamples). Metric definitions: docs/experiments.md.\n\n" +
+                   summary_markdown(rows, info.variants, classes, info.reference_variant, info.bootstrap_resamples,
+                                    info.bootstrap_seed);
   write_file_atomic(out / "metrics.csv", metrics_csv(rows));
   write_file_atomic(out / "summary.md", md);
   write_file_atomic(out / "manifest.json", info_json(info, rows).dump(1) + "\n");

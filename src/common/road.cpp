@@ -42,6 +42,18 @@ int RoadGeometry::lane_at(double s_m, double d_m) const {
   return -1;
 }
 
+int RoadGeometry::nearest_lane(double s_m, double d_m) const {
+  int best = -1;
+  double nearest = std::numeric_limits<double>::infinity();
+  for (const auto& lane : lanes_at(s_m)) {
+    if (std::abs(d_m - lane.centre_d_m) < nearest) {
+      nearest = std::abs(d_m - lane.centre_d_m);
+      best = lane.index;
+    }
+  }
+  return best;
+}
+
 const LaneInfo& RoadGeometry::lane(double s_m, int index) const {
   const auto& here = lanes_at(s_m);
   assert(!here.empty());

@@ -121,10 +121,11 @@ long long append_episode_windows(const std::vector<VehicleRecord>& rows, const R
         (*out)[static_cast<std::size_t>(i - 1)] = {st.s_m - origin, st.d_m};
       }
     }
-    const int target_lane = road.lane_at(target_now.d_m);
+    const int target_lane = road.lane_at(target_now.s_m, target_now.d_m);
     scene.road = road.samples(std::min(ego_now.s_m, target_now.s_m) - kRoadBehind_m, origin, target_lane);
     const std::array<float, 4> meta = {static_cast<float>(ordinal), static_cast<float>(k0 * kLogStep_s),
-                                       static_cast<float>(target_lane), static_cast<float>(road.lane_at(ego_now.d_m))};
+                                       static_cast<float>(target_lane),
+                                       static_cast<float>(road.lane_at(ego_now.s_m, ego_now.d_m))};
     records.resize(records.size() + static_cast<std::size_t>(layout::kRecordFloats));
     write_record(scene, ego_future, target_future, meta, records.data() + records.size() - layout::kRecordFloats);
     ++count;

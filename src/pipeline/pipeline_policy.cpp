@@ -28,10 +28,6 @@ Point2 reference_at(const std::vector<plan::ReferencePoint>& ref, double t) {
   return {ref.back().x_m, ref.back().y_m};
 }
 
-int clamp_lane(const RoadGeometry& road, int lane) {
-  return std::clamp(lane, 0, static_cast<int>(road.lanes.size()) - 1);
-}
-
 }  // namespace
 
 void load(config::Section section, PipelineConfig& c) {
@@ -89,14 +85,18 @@ plan::PlannerInput PipelinePolicy::planner_input(const sim::AvObservation& obs) 
     in.av_accel_s_mps2 = planned.as_mps2;
     in.av_accel_d_mps2 = planned.ad_mps2;
   }
-  const int lane = clamp_lane(road, obs.av_lane >= 0 ? obs.av_lane : road.lane_at(now.d_m));
-  in.current_lane_centre_d_m = road.lanes[static_cast<std::size_t>(lane)].centre_d_m;
-  if (obs.lane_change_requested && obs.target_lane >= 0 && obs.target_lane < static_cast<int>(road.lanes.size()) &&
+  // The lanes where the AV is (the layout may change along the route; indices are SUMO's there).
+  const double s_m = obs.av_frenet.s_m;
+  const auto& lanes = road.lanes_at(s_m);
+  const int lane = std::clamp(obs.av_lane >= 0 ? obs.av_lane : road.nearest_lane(s_m, obs.av_frenet.d_m), 0,
+                              static_cast<int>(lanes.size()) - 1);
+  in.current_lane_centre_d_m = lanes[static_cast<std::size_t>(lane)].centre_d_m;
+  if (obs.lane_change_requested && obs.target_lane >= 0 && obs.target_lane < static_cast<int>(lanes.size()) &&
       obs.target_lane != lane) {
     const int next = lane + (obs.target_lane > lane ? 1 : -1);
-    in.target_lane_centres_d_m = {road.lanes[static_cast<std::size_t>(next)].centre_d_m};
+    in.target_lane_centres_d_m = {lanes[static_cast<std::size_t>(next)].centre_d_m};
   }
-  in.speed_limit_mps = road.lanes[static_cast<std::size_t>(lane)].speed_limit_mps;
+  in.speed_limit_mps = lanes[static_cast<std::size_t>(lane)].speed_limit_mps;
   in.desired_speed_mps = std::clamp(desired_speed_mps_ + obs.speed_change_mps, 0.0, in.speed_limit_mps);
   in.origin_arc_length_m = obs.av_frenet.s_m;
   if (manoeuvre_) {

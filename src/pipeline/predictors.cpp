@@ -52,7 +52,7 @@ std::string predictor_identity(const PredictorFiles& files) {
 }
 
 uq::Calibration read_matching_calibration(const std::string& name, const PredictorFiles& files) {
-  const uq::Calibration calibration = uq::read_calibration(files.calibration);
+  uq::Calibration calibration = uq::read_calibration(files.calibration);
   const std::string identity = predictor_identity(files);
   const std::string recorded = calibration.model_checksum.empty() ? calibration.predictor : calibration.model_checksum;
   if (recorded != identity) {

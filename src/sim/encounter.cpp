@@ -101,8 +101,10 @@ EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, in
         break;
       }
       const double s = rng.uniform(lo, hi);
-      bool ok =
-          std::abs(s - spec.ego_start_s_m) >= bg.clear_zone_m && std::abs(s - spec.target_start_s_m) >= bg.clear_zone_m;
+      // The lane must exist there (the layout may change along the route).
+      bool ok = lane < static_cast<int>(road.lanes_at(s).size()) &&
+                std::abs(s - spec.ego_start_s_m) >= bg.clear_zone_m &&
+                std::abs(s - spec.target_start_s_m) >= bg.clear_zone_m;
       for (const auto& [pl, ps] : placed) {
         ok = ok && !(pl == lane && std::abs(ps - s) < bg.min_spacing_m);
       }
@@ -114,7 +116,7 @@ EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, in
       b.lane = lane;
       b.start_s_m = s;
       b.driver = draw_driver(rng, config.driver);
-      b.speed_mps = draw(rng, en.speed_factor) * road.lanes[static_cast<std::size_t>(lane)].speed_limit_mps;
+      b.speed_mps = draw(rng, en.speed_factor) * road.lane(s, lane).speed_limit_mps;
       placed.emplace_back(lane, s);
       spec.background.push_back(b);
       break;

@@ -26,8 +26,9 @@ AvObservation make_observation(const Snapshot& snap, const SumoWorld& world, con
   obs.time_s = snap.time_s;
   obs.av = av;
   obs.av_frenet = ego.frenet;
-  obs.av_lane = road.lane_at(ego.frenet.d_m);
-  obs.target_lane = decisions.target_lane();
+  obs.av_lane = road.lane_at(ego.frenet.s_m, ego.frenet.d_m);
+  obs.target_lane = decisions.target_lane_at(ego.frenet.s_m);
+  obs.target_lane_centre_d_m = decisions.target_lane_centre_d_m();
   obs.lane_change_requested = decisions.lane_change_requested();
   obs.speed_change_mps = decisions.speed_change_mps();
   obs.road = &road;
@@ -40,7 +41,7 @@ AvObservation make_observation(const Snapshot& snap, const SumoWorld& world, con
     PredictionScene scene = av_only;
     fill_history(world.vehicle(other.id).history, origin, scene.hdv_history, scene.hdv_history_valid);
     scene.road = road.samples(std::min(ego.frenet.s_m, other.frenet.s_m) - kRoadBehind_m, origin,
-                              road.lane_at(other.frenet.d_m));
+                              road.lane_at(other.frenet.s_m, other.frenet.d_m));
     return scene;
   };
   for (const auto& [id, o] : snap.vehicles) {

@@ -100,8 +100,10 @@ void update_lane_change_progress(const Snapshot& snap, const EpisodeSpec& spec, 
     result.target_lane_change_done = true;
     result.target_lane_change_time_s = snap.time_s;
   }
-  if (!result.ego_lane_change_done && ego.lane_index == spec.ego_target_lane &&
-      std::abs(ego.frenet.d_m - road.lanes[static_cast<std::size_t>(spec.ego_target_lane)].centre_d_m) < 0.5) {
+  // The ego's target lane as given where the encounter starts, followed by its centre offset along the road.
+  const double target_centre_d_m = road.lane(spec.ego_start_s_m, spec.ego_target_lane).centre_d_m;
+  if (!result.ego_lane_change_done && ego.lane_index == road.lane_at(ego.frenet.s_m, target_centre_d_m) &&
+      std::abs(ego.frenet.d_m - target_centre_d_m) < 0.5) {
     result.ego_lane_change_done = true;
     result.ego_lane_change_time_s = snap.time_s;
   }

@@ -38,23 +38,26 @@ std::string resolve_route(const std::string& wanted) {
 
 namespace {
 
-// The lane of `edge` that `from` (a lane of the previous edge) connects to: the lowest index among its
-// successors on that edge, or the lane whose shape starts nearest to where `from` ends.
+// The lane of `edge` that continues `from` (a lane of the previous edge): among its successors on that edge
+// (all lanes of the edge if it has none there), the one whose shape starts nearest to where `from` ends, so
+// that the reference line runs on where a lane is added or dropped beside it.
 std::string next_chain_lane(const std::string& from, const std::string& edge) {
-  int best = -1;
+  std::vector<int> candidates;
   for (const auto& link : libsumo::Lane::getLinks(from)) {
     const std::string& lane = link.approachedLane;
     if (lane.rfind(edge + "_", 0) == 0) {
-      const int index = std::stoi(lane.substr(edge.size() + 1));
-      best = best < 0 ? index : std::min(best, index);
+      candidates.push_back(std::stoi(lane.substr(edge.size() + 1)));
     }
   }
-  if (best >= 0) {
-    return edge + "_" + std::to_string(best);
+  if (candidates.empty()) {
+    for (int i = 0; i < libsumo::Edge::getLaneNumber(edge); ++i) {
+      candidates.push_back(i);
+    }
   }
+  int best = candidates.front();
   const auto end = libsumo::Lane::getShape(from).value.back();
   double nearest = std::numeric_limits<double>::infinity();
-  for (int i = 0; i < libsumo::Edge::getLaneNumber(edge); ++i) {
+  for (const int i : candidates) {
     const auto start = libsumo::Lane::getShape(edge + "_" + std::to_string(i)).value.front();
     const double d = std::hypot(start.x - end.x, start.y - end.y);
     if (d < nearest) {
@@ -170,11 +173,35 @@ std::vector<std::string> route_edges(const SimConfig& config) {
   return libsumo::Route::getEdges(resolve_route(config.scenario.route_id));
 }
 
+namespace {
+
+// The encounter's lanes are drawn on the layout where the route begins, so both vehicles must start there.
+void check_encounter_layout(const SimConfig& config, const RoadGeometry& road) {
+  if (road.sections.empty()) {
+    return;
+  }
+  const EncounterConfig& en = config.encounter;
+  const double latest_start_m = en.start_s_m.max + std::max(0.0, en.gap_m.max);
+  if (road.sections.front().s_begin_m <= latest_start_m) {
+    char text[320];
+    std::snprintf(text, sizeof text,
+                  "scenario '%s': the lane layout changes at s = %.1f m, before the encounter's latest start "
+                  "(%.1f m: encounter.start_s_m up to %.1f m plus encounter.gap_m up to %.1f m); expected the "
+                  "vehicles to start on the route's first layout",
+                  config.scenario.sumocfg.c_str(), road.sections.front().s_begin_m, latest_start_m, en.start_s_m.max,
+                  en.gap_m.max);
+    throw InputError(text);
+  }
+}
+
+}  // namespace
+
 RoadGeometry load_road(const SimConfig& config) {
   check_scenario_file(config);
   auto& cache = geometry_cache();
   const std::string key = config.scenario.sumocfg + "#" + config.scenario.route_id;
   if (cache.key == key) {
+    check_encounter_layout(config, cache.road);
     return cache.road;
   }
   try {
@@ -191,6 +218,7 @@ RoadGeometry load_road(const SimConfig& config) {
                      " lane(s); the lane-exchange encounter needs at least 2");
   }
   cache.key = key;
+  check_encounter_layout(config, cache.road);
   return cache.road;
 }
 

@@ -56,13 +56,15 @@ void EgoDecisions::fire(const Snapshot& snap, SumoWorld& world) {
   // The first decision: the encounter's lane change (requested by EncounterTriggers for a SUMO ego).
   if (!requested_ && spec_.ego_changes_lane && snap.time_s >= spec_.ego_trigger_s) {
     requested_ = true;
-    target_lane_ = spec_.ego_target_lane;
+    target_lane_ = spec_.ego_target_lane;  // an index where the encounter starts
+    target_d_m_ = road_.lane(spec_.ego_start_s_m, target_lane_).centre_d_m;
   }
-  const int lanes = static_cast<int>(road_.lanes.size());
+  const double s_m = snap.ego().frenet.s_m;
+  const int lanes = static_cast<int>(road_.lanes_at(s_m).size());
   while (next_ < spec_.ego_actions.size() && snap.time_s >= spec_.ego_actions[next_].time_s) {
     const EpisodeSpec::EgoAction& a = spec_.ego_actions[next_++];
     if (a.lane_change) {
-      const int lane = std::max(0, road_.lane_at(snap.ego().frenet.d_m));
+      const int lane = std::max(0, road_.lane_at(s_m, snap.ego().frenet.d_m));
       int target = lane + a.direction;
       if (target < 0 || target >= lanes) {
         target = lane - a.direction;
@@ -71,6 +73,7 @@ void EgoDecisions::fire(const Snapshot& snap, SumoWorld& world) {
         continue;
       }
       target_lane_ = target;
+      target_d_m_ = road_.lane(s_m, target).centre_d_m;
       requested_ = true;
       if (sumo_) {
         world.request_lane_change(kEgoId, target, config_.lane_change_request_s);
@@ -82,6 +85,14 @@ void EgoDecisions::fire(const Snapshot& snap, SumoWorld& world) {
       }
     }
   }
+}
+
+int EgoDecisions::target_lane_at(double s_m) const {
+  if (target_lane_ < 0) {
+    return -1;
+  }
+  const int here = road_.lane_at(s_m, target_d_m_);
+  return here >= 0 ? here : road_.nearest_lane(s_m, target_d_m_);
 }
 
 void TargetResponder::update(const Snapshot& snap, SumoWorld& world) {

@@ -5,6 +5,8 @@
 #include "iaplan/sim/episode.hpp"
 #include "sim/sumo_world.hpp"
 
+#include <limits>
+
 namespace iaplan::sim {
 
 /// Lane-change requests at the trigger times, renewed until the change is done: the target HDV always,
@@ -39,6 +41,10 @@ class EgoDecisions {
   /// For the AV's observation: the lane it is asked to reach (−1: none yet), whether a lane change is
   /// requested, and the change of its desired speed so far [m/s].
   int target_lane() const { return target_lane_; }
+  /// The asked-for lane as an index at arc length s (the lane nearest its centre where it has ended), and
+  /// its centre offset (NaN: none).
+  int target_lane_at(double s_m) const;
+  double target_lane_centre_d_m() const { return target_d_m_; }
   bool lane_change_requested() const { return requested_; }
   double speed_change_mps() const { return speed_change_mps_; }
 
@@ -49,6 +55,7 @@ class EgoDecisions {
   bool sumo_;
   std::size_t next_ = 0;
   int target_lane_ = -1;
+  double target_d_m_ = std::numeric_limits<double>::quiet_NaN();
   bool requested_ = false;
   double speed_change_mps_ = 0.0;
 };

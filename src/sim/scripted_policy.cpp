@@ -10,7 +10,7 @@ ScriptedLaneChangePolicy::ScriptedLaneChangePolicy(ScriptedPolicyConfig config, 
 
 void ScriptedLaneChangePolicy::reset() {
   started_ = false;
-  target_lane_ = -1;
+  target_centre_d_m_ = std::numeric_limits<double>::quiet_NaN();
   start_time_s_ = 0.0;
   start_d_m_ = 0.0;
   end_d_m_ = 0.0;
@@ -24,20 +24,22 @@ AvCommand ScriptedLaneChangePolicy::step(const AvObservation& obs) {
     cruise_speed_mps_ = config_.target_speed_factor * speed;
   }
   const int current_lane = std::max(obs.av_lane, 0);
-  const auto& lanes = road.lanes;
+  const auto& lanes = road.lanes_at(obs.av_frenet.s_m);
   if (!started_) {
     end_d_m_ =
         lanes[static_cast<std::size_t>(std::clamp(current_lane, 0, static_cast<int>(lanes.size()) - 1))].centre_d_m;
     start_d_m_ = end_d_m_;
   }
   // A (new) lane to reach: start the quintic from where the AV is.
-  if (obs.lane_change_requested && (!started_ || obs.target_lane != target_lane_) && obs.target_lane >= 0 &&
-      obs.target_lane < static_cast<int>(lanes.size())) {
+  // A lane is told apart by its centre offset, which stays where lane indices shift along the route.
+  const double target_d_m = obs.target_lane_centre_d_m;
+  if (obs.lane_change_requested && std::isfinite(target_d_m) &&
+      (!started_ || !(std::abs(target_d_m - target_centre_d_m_) < 0.5))) {
     started_ = true;
-    target_lane_ = obs.target_lane;
+    target_centre_d_m_ = target_d_m;
     start_time_s_ = obs.time_s;
     start_d_m_ = obs.av_frenet.d_m;
-    end_d_m_ = lanes[static_cast<std::size_t>(obs.target_lane)].centre_d_m;
+    end_d_m_ = target_d_m;
   }
 
   // Reference lateral offset, its rate and second derivative (quintic, Eq. 7 in time).

@@ -98,8 +98,29 @@ void SumoWorld::insert_vehicles() {
     t.driver = driver;
     tracked_.emplace(id, t);
   };
-  add_vehicle(kEgoId, route_, ego_ == EgoDriver::kSumoHdv ? kTypeHdv : kTypeAv, spec_.ego_lane, spec_.ego_start_s_m,
-              vp.length_m, spec_.ego_speed_mps);
+  // A vehicle starting beyond the route's first edge departs from its own edge on a route from there on
+  // (SUMO's departPos is a position on the first edge of the vehicle's route).
+  const auto edges = libsumo::Route::getEdges(route_);
+  auto place = [&](const std::string& id, const std::string& route, const std::string& type, int lane,
+                   double centre_s_m, double length_m, double speed_mps) {
+    if (edges.size() > 1) {
+      const Point2 xy = road_.reference.to_world(centre_s_m, road_.lane(centre_s_m, lane).centre_d_m);
+      const libsumo::TraCIRoadPosition at = libsumo::Simulation::convertRoad(xy.x_m, xy.y_m);
+      const auto from = std::find(edges.begin(), edges.end(), at.edgeID);
+      if (from != edges.end() && from != edges.begin()) {
+        const std::string sub_route = route + "@" + at.edgeID;
+        const auto known = libsumo::Route::getIDList();
+        if (std::find(known.begin(), known.end(), sub_route) == known.end()) {
+          libsumo::Route::add(sub_route, std::vector<std::string>(from, edges.end()));
+        }
+        add_vehicle(id, sub_route, type, at.laneIndex, at.pos, length_m, speed_mps);
+        return;
+      }
+    }
+    add_vehicle(id, route, type, lane, centre_s_m, length_m, speed_mps);
+  };
+  place(kEgoId, route_, ego_ == EgoDriver::kSumoHdv ? kTypeHdv : kTypeAv, spec_.ego_lane, spec_.ego_start_s_m,
+        vp.length_m, spec_.ego_speed_mps);
   if (ego_ == EgoDriver::kPlantAv) {
     libsumo::Vehicle::setSpeedMode(kEgoId, 0);
     libsumo::Vehicle::setLaneChangeMode(kEgoId, 0);
@@ -109,14 +130,13 @@ void SumoWorld::insert_vehicles() {
     libsumo::Vehicle::setLaneChangeMode(kEgoId, 512 + 4);
     track(kEgoId, ego_ == EgoDriver::kSumoAv ? Role::kAv : Role::kHdv, spec_.ego_driver);
   }
-  add_vehicle(kTargetId, route_, kTypeHdv, spec_.target_lane, spec_.target_start_s_m, vp.length_m,
-              spec_.target_speed_mps);
+  place(kTargetId, route_, kTypeHdv, spec_.target_lane, spec_.target_start_s_m, vp.length_m, spec_.target_speed_mps);
   apply_driver(kTargetId, spec_.target_driver);
   // Cooperative changes only, TraCI requests executed when SUMO judges them safe, speed adapted to find a gap.
   libsumo::Vehicle::setLaneChangeMode(kTargetId, 512 + 4);
   track(kTargetId, Role::kHdv, spec_.target_driver);
   for (const auto& b : spec_.background) {
-    add_vehicle(b.id, route_, kTypeHdv, b.lane, b.start_s_m, vp.length_m, b.speed_mps);
+    place(b.id, route_, kTypeHdv, b.lane, b.start_s_m, vp.length_m, b.speed_mps);
     apply_driver(b.id, b.driver);
     libsumo::Vehicle::setColor(b.id, libsumo::TraCIColor(160, 160, 160, 255));
     track(b.id, Role::kBackground, b.driver);
@@ -275,7 +295,7 @@ void SumoWorld::step() { libsumo::Simulation::step(); }
 double SumoWorld::check_av_on_road(const vehicle::State& av) const {
   const std::string lane_id = libsumo::Vehicle::getLaneID(kEgoId);
   const Frenet f = road_.reference.to_frenet({av.x_m, av.y_m});
-  if (lane_id.empty() || libsumo::Vehicle::getLaneIndex(kEgoId) < 0 || road_.lane_at(f.d_m) < 0) {
+  if (lane_id.empty() || libsumo::Vehicle::getLaneIndex(kEgoId) < 0 || road_.lane_at(f.s_m, f.d_m) < 0) {
     char msg[160];
     std::snprintf(msg, sizeof msg, "AV maps to no lane at t=%.1f s (x=%.2f m, y=%.2f m, d=%.2f m)",
                   libsumo::Simulation::getTime(), av.x_m, av.y_m, f.d_m);

@@ -177,6 +177,47 @@ TEST(RoadJson, RoundTripAndErrors) {
   }
 }
 
+TEST(RoadJson, SectionsChangeTheLanesAlongTheRoad) {
+  // 2 lanes, then a lane added on the right from s = 100 m (indices shift, offsets stay), then 2 again.
+  RoadGeometry road;
+  road.reference = ReferenceLine({{0, 0}, {300, 0}});
+  road.lanes = {{0, 3.5, 1.75, 30.0}, {1, 3.5, 5.25, 30.0}};
+  road.sections = {{100.0, {{0, 3.5, -1.75, 25.0}, {1, 3.5, 1.75, 30.0}, {2, 3.5, 5.25, 30.0}}},
+                   {200.0, {{0, 3.5, 1.75, 30.0}, {1, 3.5, 5.25, 30.0}}}};
+  EXPECT_EQ(road.lanes_at(99.9).size(), 2u);
+  EXPECT_EQ(road.lanes_at(100.0).size(), 3u);
+  EXPECT_EQ(road.lanes_at(250.0).size(), 2u);
+  EXPECT_EQ(road.lane_at(50.0, 2.0), 0);
+  EXPECT_EQ(road.lane_at(150.0, 2.0), 1);   // the same lane, one index higher beside the added lane
+  EXPECT_EQ(road.lane_at(150.0, -1.0), 0);  // the added lane
+  EXPECT_EQ(road.lane_at(50.0, -1.0), -1);  // the added lane does not exist yet
+  EXPECT_EQ(road.nearest_lane(50.0, -1.0), 0);
+  EXPECT_DOUBLE_EQ(road.right_edge_d_m(150.0), -3.5);
+  EXPECT_DOUBLE_EQ(road.right_edge_d_m(50.0), 0.0);
+  EXPECT_DOUBLE_EQ(road.lane(150.0, 0).speed_limit_mps, 25.0);
+  EXPECT_DOUBLE_EQ(road.lane(150.0, 7).centre_d_m, 5.25);  // clamped to the lanes there
+  const RoadSample at = road.sample(150.0, 0);
+  EXPECT_DOUBLE_EQ(at.right_d_m, -3.5);
+  EXPECT_DOUBLE_EQ(at.centre_d_m, -1.75);
+
+  const RoadGeometry back = RoadGeometry::from_json(road.to_json(), "road.json");
+  ASSERT_EQ(back.sections.size(), 2u);
+  EXPECT_DOUBLE_EQ(back.sections[0].s_begin_m, 100.0);
+  EXPECT_EQ(back.lane_at(150.0, 2.0), 1);
+  EXPECT_EQ(back.to_json(), road.to_json());
+
+  std::string text = road.to_json();
+  text.replace(text.find("\"s_begin_m\": 200"), 18, "\"s_begin_m\": 50.0");
+  try {
+    RoadGeometry::from_json(text, "x/road.json");
+    FAIL() << "sections out of order were accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("x/road.json: sections[1].s_begin_m: expected sections at increasing"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(Files, AtomicWriteLeavesNoTemporary) {
   const auto dir = scratch("atomic");
   write_file_atomic(dir / "a.txt", "hello");

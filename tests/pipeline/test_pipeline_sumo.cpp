@@ -113,6 +113,34 @@ TEST(PipelineSumo, CompletesTheLaneChangeOfASwap) { expect_closed_loop_lane_chan
 
 TEST(PipelineSumo, CompletesTheLaneChangeOfAMerge) { expect_closed_loop_lane_change("merge"); }
 
+TEST(PipelineSumo, ReachesTheAskedLaneWhereLaneIndicesShiftAlongTheRoute) {
+  // lanedrop: a lane is added on the right from 304 m, so every through lane's SUMO index is one higher
+  // there. The AV is asked to change lanes inside that section; it must reach the lane it was asked for
+  // (same centre offset), not the lane that now carries that index.
+  sim::SimConfig c = highway("swap");
+  c.scenario.sumocfg = source("sumo_scenarios/lanedrop/lanedrop.sumocfg");
+  c.scenario.duration_s = 12.0;
+  c.encounter.start_s_m = {250.0, 250.0};
+  c.encounter.ego_trigger_s = {3.0, 3.0};
+  auto pipeline = shipped_pipeline();
+  const sim::EpisodeResult r = sim::run_episode(c, 1, pipeline.get());
+  ASSERT_EQ(r.status, sim::EpisodeStatus::kOk) << r.reason;
+  ASSERT_FALSE(r.road.sections.empty());
+  const double asked_d_m = r.road.lane(c.encounter.start_s_m.min, r.spec.ego_target_lane).centre_d_m;
+  const VehicleRecord* last = nullptr;
+  for (const VehicleRecord& row : r.rows) {
+    if (row.role == Role::kAv) {
+      last = &row;
+    }
+  }
+  ASSERT_NE(last, nullptr);
+  const Frenet end = r.road.reference.to_frenet({last->x_m, last->y_m});
+  ASSERT_GT(end.s_m, r.road.sections[0].s_begin_m);
+  EXPECT_NEAR(end.d_m, asked_d_m, 0.5);
+  EXPECT_TRUE(r.ego_lane_change_done);
+  EXPECT_FALSE(r.metrics.collision);
+}
+
 // The target's answer to the scripted AV cutting in 12 m ahead of it.
 sim::EpisodeResult cut_in(double yield, double contest) {
   sim::SimConfig c = highway("swap");

@@ -1,4 +1,5 @@
 // Integration tests: real SUMO, headless, seconds of simulated time each.
+#include "iaplan/common/error.hpp"
 #include "iaplan/data/episode_csv.hpp"
 #include "iaplan/sim/episode.hpp"
 
@@ -212,6 +213,64 @@ TEST(CoSim, RunsOnACurvedTwoLaneRoadWithAnotherRouteId) {
   EXPECT_NEAR(r.road.lanes[0].width_m, 3.25, 1e-6);
   EXPECT_TRUE(r.ego_lane_change_done);
   EXPECT_LT(r.max_av_pose_error_m, 1e-3);
+}
+
+TEST(CoSim, LaneCountChangingAlongTheRouteIsReadAndDriven) {
+  // lanedrop: 3 lanes, a 4th added on the right on the second edge (304-704 m), 3 again on the third.
+  SimConfig c = highway_config();
+  c.scenario.sumocfg = std::string(IAPLAN_SCENARIO_DIR) + "/lanedrop/lanedrop.sumocfg";
+  c.scenario.duration_s = 12.0;
+  c.encounter.start_s_m = {200.0, 200.0};
+  c.encounter.gap_m = {10.0, 10.0};
+  c.background.vehicles = 10;
+  c.background.span_m = 300.0;
+  const EpisodeResult r = run_episode(c, 3, nullptr);
+  ASSERT_EQ(r.status, EpisodeStatus::kOk) << r.reason;
+  ASSERT_EQ(r.road.lanes.size(), 3u);
+  ASSERT_EQ(r.road.sections.size(), 2u);
+  EXPECT_NEAR(r.road.sections[0].s_begin_m, 304.0, 1.0);
+  EXPECT_EQ(r.road.sections[0].lanes.size(), 4u);
+  EXPECT_NEAR(r.road.sections[0].lanes[0].centre_d_m, -1.75, 1e-6);  // the added lane, right of the reference
+  EXPECT_NEAR(r.road.sections[0].lanes[1].centre_d_m, r.road.lanes[0].centre_d_m, 1e-6);
+  EXPECT_EQ(r.road.sections[1].lanes.size(), 3u);
+  EXPECT_TRUE(r.ego_lane_change_done);
+  EXPECT_LT(r.max_av_pose_error_m, 1e-3);
+  // The AV crosses into the 4-lane section, where SUMO's index of its lane is one higher than our
+  // first-section index of the same lane: every logged AV lane agrees with the road's lane at (s, d).
+  bool crossed = false;
+  for (const auto& row : rows_of(r, "ego")) {
+    const Frenet f = r.road.reference.to_frenet({row.x_m, row.y_m});
+    crossed = crossed || f.s_m > r.road.sections[0].s_begin_m + 5.0;
+    const int lane = r.road.lane_at(f.s_m, f.d_m);
+    // Away from the junction and from lane borders (where SUMO maps the moved AV one step late).
+    if (lane >= 0 && std::abs(f.s_m - r.road.sections[0].s_begin_m) > 10.0 &&
+        std::abs(f.d_m - r.road.lane(f.s_m, lane).centre_d_m) < 1.0) {
+      EXPECT_EQ(row.lane_index, lane) << "t = " << row.time_s << " s = " << f.s_m;
+    }
+  }
+  EXPECT_TRUE(crossed);
+  // Background vehicles placed beyond the first edge are inserted there (on a route from their edge).
+  int beyond = 0;
+  for (const auto& row : r.rows) {
+    if (row.role == Role::kBackground && row.time_s < 0.15 &&
+        r.road.reference.to_frenet({row.x_m, row.y_m}).s_m > r.road.sections[0].s_begin_m) {
+      ++beyond;
+    }
+  }
+  EXPECT_GT(beyond, 0);
+}
+
+TEST(CoSim, EncounterStartingPastALayoutChangeIsRefusedNamingTheKeys) {
+  SimConfig c = highway_config();
+  c.scenario.sumocfg = std::string(IAPLAN_SCENARIO_DIR) + "/lanedrop/lanedrop.sumocfg";
+  c.encounter.start_s_m = {250.0, 320.0};
+  try {
+    run_episode(c, 0, nullptr);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("the lane layout changes at s = 304"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("encounter.start_s_m up to 320.0 m"), std::string::npos) << e.what();
+  }
 }
 
 TEST(CoSim, MissingScenarioIsAnInputErrorNamingIt) {

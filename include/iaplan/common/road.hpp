@@ -40,6 +40,8 @@ struct RoadGeometry {
   int lane_at(double s_m, double d_m) const;
   /// The lane at the route's start (a road with one layout).
   int lane_at(double d_m) const { return lane_at(0.0, d_m); }
+  /// SUMO index of the lane at s whose centre is nearest to d (on the road or off it).
+  int nearest_lane(double s_m, double d_m) const;
   /// The lane of index `lane` at s (clamped to the lanes there).
   const LaneInfo& lane(double s_m, int lane) const;
   /// The road sample for the predictor at arc length s, with the centre of `lane` (clamped to the lanes at s).

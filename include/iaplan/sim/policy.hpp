@@ -39,7 +39,10 @@ struct AvObservation {
   vehicle::State av;  ///< the plant state (world frame, centre of gravity)
   Frenet av_frenet;
   int av_lane = -1;
-  int target_lane = -1;                ///< the lane the AV is asked to reach
+  int target_lane = -1;  ///< the lane the AV is asked to reach (SUMO index where the AV is)
+  /// Centre offset of that lane (NaN: none). Indices shift where lanes are added on the right; the offset
+  /// of a continuing lane does not.
+  double target_lane_centre_d_m = std::numeric_limits<double>::quiet_NaN();
   bool lane_change_requested = false;  ///< true from the ego trigger time on
   double speed_change_mps = 0.0;       ///< asked change of the AV's desired speed so far (ego decisions)
   const RoadGeometry* road = nullptr;
@@ -99,7 +102,7 @@ class ScriptedLaneChangePolicy : public AvPolicy {
   ScriptedPolicyConfig config_;
   vehicle::VehicleParams vehicle_;
   bool started_ = false;
-  int target_lane_ = -1;
+  double target_centre_d_m_ = std::numeric_limits<double>::quiet_NaN();  ///< of the lane being reached
   double start_time_s_ = 0.0;
   double start_d_m_ = 0.0;
   double end_d_m_ = 0.0;
