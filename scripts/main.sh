@@ -1,12 +1,20 @@
 #!/usr/bin/env bash
-# The main job on the shipped default: install packages, build, run one AV–HDV encounter with
-# configs/default.yaml and print where its log is. Extra arguments go to 'iaplan simulate'.
+# The main job on the shipped default: install packages, build, then run the default experiment of
+# configs/default.yaml (20 paired encounters, alternating between the two speed classes, under
+# with_uncertainty and without_uncertainty, the shipped teacher and calibrations of models/) and print its
+# summary table. Extra arguments go to 'iaplan experiment' (e.g. --episodes 100, --jobs 4, --variants
+# with_uncertainty,cv_predictor).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bash "$root/scripts/setup.sh"
 bash "$root/scripts/build.sh"
 out="${IAPLAN_OUT:-$root/out/default}"
-"${IAPLAN_BUILD_DIR:-$root/build}/src/app/iaplan" simulate --config "$root/configs/default.yaml" --out "$out" \
-  --overwrite "$@"
-echo "episode log: $out/episodes/ep000000.csv"
-echo "manifest:    $out/manifest.json"
+jobs="${IAPLAN_JOBS:-$(nproc)}"
+"${IAPLAN_BUILD_DIR:-$root/build}/src/app/iaplan" experiment --config "$root/configs/default.yaml" \
+  --episodes 20 --jobs "$jobs" --out "$out" --overwrite "$@"
+cat "$out/summary.md"
+echo
+echo "summary:  $out/summary.md"
+echo "metrics:  $out/metrics.csv (one row per episode and variant)"
+echo "logs:     $out/runs/<speed class>/<variant>/episodes/"
+echo "figures:  /usr/bin/python3 $root/scripts/plot_experiment.py $out   (docs/figures.md)"
