@@ -37,7 +37,7 @@ const CommandRegistration merge_command{
     }};
 
 struct DatasetArgs {
-  std::string logs;
+  std::vector<std::string> logs;
   std::string out;
   data::DatasetOptions options;
 };
@@ -46,7 +46,9 @@ const CommandRegistration dataset_command{
     "dataset", [](CLI::App& app) {
       auto args = std::make_shared<DatasetArgs>();
       auto* cmd = app.add_subcommand("dataset", "Build a sliding-window predictor dataset from episode logs");
-      cmd->add_option("--logs", args->logs, "run directory of 'simulate'/'generate'/'import-ngsim'")
+      cmd->add_option("--logs", args->logs,
+                      "run directory of 'simulate'/'generate'/'import-ngsim'; repeat it to pool several runs "
+                      "(e.g. one per speed class)")
           ->required()
           ->check(checks::existing_directory());
       cmd->add_option("--out", args->out, "dataset directory (meta.json, samples.f32)")
@@ -56,7 +58,8 @@ const CommandRegistration dataset_command{
           ->check(checks::number_in(0.1, 60.0, "a time in [0.1, 60] s"));
       cmd->add_flag("--include-failed", args->options.include_failed, "also use failed episodes");
       cmd->callback([args] {
-        const auto stats = data::build_dataset(args->logs, args->out, args->options);
+        const std::vector<std::filesystem::path> runs(args->logs.begin(), args->logs.end());
+        const auto stats = data::build_dataset(runs, args->out, args->options);
         std::fprintf(stderr, "[iaplan] dataset: %lld samples from %d episodes (%d skipped) -> %s\n", stats.samples,
                      stats.episodes_used, stats.episodes_skipped, args->out.c_str());
       });

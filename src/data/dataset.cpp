@@ -134,9 +134,13 @@ long long append_episode_windows(const std::vector<VehicleRecord>& rows, const R
 }
 
 DatasetStats build_dataset(const fs::path& logs, const fs::path& out, const DatasetOptions& options) {
-  const Manifest manifest = Manifest::read(logs);
-  const fs::path road_path = logs / "road.json";
-  const RoadGeometry road = RoadGeometry::from_json(read_file(road_path), road_path.string());
+  return build_dataset(std::vector<fs::path>{logs}, out, options);
+}
+
+DatasetStats build_dataset(const std::vector<fs::path>& runs, const fs::path& out, const DatasetOptions& options) {
+  if (runs.empty()) {
+    throw InputError("dataset: no run directory given");
+  }
   const long stride = std::max(1L, step_of(options.stride_s));
   const int record = dataset_record_floats();
 
@@ -144,33 +148,42 @@ DatasetStats build_dataset(const fs::path& logs, const fs::path& out, const Data
   std::vector<float> records;
   nlohmann::json episodes = nlohmann::json::array();
   int ordinal = 0;
-  for (const auto& e : manifest.episodes) {
-    if (e.status != "ok" && !options.include_failed) {
-      ++stats.episodes_skipped;
-      continue;
+  std::vector<Manifest> manifests;
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    const fs::path& logs = runs[k];
+    manifests.push_back(Manifest::read(logs));
+    const Manifest& manifest = manifests.back();
+    const fs::path road_path = logs / "road.json";
+    const RoadGeometry road = RoadGeometry::from_json(read_file(road_path), road_path.string());
+    const std::string prefix = runs.size() > 1 ? std::to_string(k + 1) + "/" : std::string();
+    for (const auto& e : manifest.episodes) {
+      if (e.status != "ok" && !options.include_failed) {
+        ++stats.episodes_skipped;
+        continue;
+      }
+      const fs::path csv = episode_csv_path(logs, e.name);
+      const std::string text = read_file(csv);
+      // The manifest's checksum catches a log cut short at a line boundary, which parses cleanly.
+      if (fnv1a_hex(text) != e.checksum) {
+        throw InputError(csv.string() + ": checksum " + fnv1a_hex(text) + " does not match " + e.checksum + " in " +
+                         (logs / "manifest.json").string() +
+                         " (the log was truncated or modified after the run wrote it)");
+      }
+      const long long count =
+          append_episode_windows(parse_episode_csv(text, csv.string()), road, options, ordinal, csv.string(), records);
+      const long long first_sample = stats.samples;
+      stats.samples += count;
+      if (count == 0) {
+        ++stats.episodes_skipped;
+        continue;
+      }
+      episodes.push_back({{"name", prefix + e.name},
+                          {"first_sample", first_sample},
+                          {"samples", count},
+                          {"kind", manifest.info.mode == "hdv_hdv" ? "hdv_hdv" : "av_hdv"}});
+      ++stats.episodes_used;
+      ++ordinal;
     }
-    const fs::path csv = episode_csv_path(logs, e.name);
-    const std::string text = read_file(csv);
-    // The manifest's checksum catches a log cut short at a line boundary, which parses cleanly.
-    if (fnv1a_hex(text) != e.checksum) {
-      throw InputError(csv.string() + ": checksum " + fnv1a_hex(text) + " does not match " + e.checksum + " in " +
-                       (logs / "manifest.json").string() +
-                       " (the log was truncated or modified after the run wrote it)");
-    }
-    const long long count =
-        append_episode_windows(parse_episode_csv(text, csv.string()), road, options, ordinal, csv.string(), records);
-    const long long first_sample = stats.samples;
-    stats.samples += count;
-    if (count == 0) {
-      ++stats.episodes_skipped;
-      continue;
-    }
-    episodes.push_back({{"name", e.name},
-                        {"first_sample", first_sample},
-                        {"samples", count},
-                        {"kind", manifest.info.mode == "hdv_hdv" ? "hdv_hdv" : "av_hdv"}});
-    ++stats.episodes_used;
-    ++ordinal;
   }
   std::string blob(records.size() * sizeof(float), '\0');
   std::memcpy(blob.data(), records.data(), blob.size());
@@ -191,9 +204,19 @@ DatasetStats build_dataset(const fs::path& logs, const fs::path& out, const Data
   meta["samples"] = stats.samples;
   meta["episodes"] = episodes;
   meta["stride_s"] = static_cast<double>(stride) * kLogStep_s;
-  meta["source_logs"] = fs::absolute(logs).lexically_normal().string();
-  meta["source_config_hash"] = manifest.info.config_hash;
-  meta["source_seed"] = manifest.info.seed;
+  if (runs.size() == 1) {
+    meta["source_logs"] = fs::absolute(runs.front()).lexically_normal().string();
+    meta["source_config_hash"] = manifests.front().info.config_hash;
+    meta["source_seed"] = manifests.front().info.seed;
+  } else {
+    nlohmann::json sources = nlohmann::json::array();
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+      sources.push_back({{"logs", fs::absolute(runs[k]).lexically_normal().string()},
+                         {"config_hash", manifests[k].info.config_hash},
+                         {"seed", manifests[k].info.seed}});
+    }
+    meta["source_logs"] = sources;
+  }
   meta["created_by"] = "iaplan dataset";
   // Samples first, meta last: a directory with meta.json is complete.
   write_file_atomic(out / "samples.f32", blob);

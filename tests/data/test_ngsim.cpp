@@ -153,6 +153,31 @@ TEST_F(Ngsim, CsvFormWithHeaderGivesTheSameEpisodes) {
   EXPECT_EQ(read_file(dir_ / "a" / "road.json"), read_file(dir_ / "b" / "road.json"));
 }
 
+TEST_F(Ngsim, DatasetPoolsSeveralRunsInOrder) {
+  write_file_atomic(dir_ / "a.txt", whitespace_form(scenario()));
+  import_ngsim(dir_ / "a.txt", dir_ / "a");
+  import_ngsim(dir_ / "a.txt", dir_ / "b");
+  const DatasetStats one = build_dataset(dir_ / "a", dir_ / "ds1", DatasetOptions{});
+  const DatasetStats both =
+      build_dataset(std::vector<std::filesystem::path>{dir_ / "a", dir_ / "b"}, dir_ / "ds2", DatasetOptions{});
+  EXPECT_EQ(both.episodes_used, 2 * one.episodes_used);
+  EXPECT_EQ(both.samples, 2 * one.samples);
+  const std::string records = read_file(dir_ / "ds1" / "samples.f32");
+  std::string pooled = read_file(dir_ / "ds2" / "samples.f32");
+  ASSERT_EQ(pooled.size(), 2 * records.size());
+  // The first run's records come first, unchanged.
+  EXPECT_EQ(pooled.substr(0, records.size()), records);
+  const auto meta = nlohmann::json::parse(read_file(dir_ / "ds2" / "meta.json"));
+  ASSERT_EQ(meta["episodes"].size(), 2u);
+  EXPECT_EQ(meta["episodes"][0]["name"], "1/" + meta["episodes"][0]["name"].get<std::string>().substr(2));
+  EXPECT_EQ(meta["episodes"][1]["name"].get<std::string>().substr(0, 2), "2/");
+  EXPECT_EQ(meta["episodes"][1]["first_sample"], one.samples);
+  EXPECT_EQ(meta["source_logs"].size(), 2u);
+  // One run gives exactly the single-run dataset.
+  build_dataset(std::vector<std::filesystem::path>{dir_ / "a"}, dir_ / "ds3", DatasetOptions{});
+  EXPECT_EQ(read_file(dir_ / "ds3" / "meta.json"), read_file(dir_ / "ds1" / "meta.json"));
+}
+
 TEST_F(Ngsim, NoLaneChangeNoEpisode) {
   std::vector<Row> rows;
   for (const auto& r : scenario()) {

@@ -28,6 +28,13 @@ struct DatasetStats {
 DatasetStats build_dataset(const std::filesystem::path& logs, const std::filesystem::path& out,
                            const DatasetOptions& options);
 
+/// The same over several run directories (e.g. one per speed class or road), in the order given: every run
+/// has its own road.json; episode names become "<k>/<name>" (k = 1-based position of the run) so that
+/// episodes stay distinct for the split by episode, and `source_logs` lists the runs. One run gives exactly
+/// what build_dataset(logs, ...) gives.
+DatasetStats build_dataset(const std::vector<std::filesystem::path>& logs, const std::filesystem::path& out,
+                           const DatasetOptions& options);
+
 /// Floats per sample record.
 int dataset_record_floats();
 
