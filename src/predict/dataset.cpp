@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstring>
+#include <map>
 #include <numeric>
 #include <random>
 
@@ -77,6 +78,7 @@ Dataset read_dataset(const fs::path& dir) {
       ep.first_sample = e.at("first_sample").get<std::int64_t>();
       ep.samples = e.at("samples").get<std::int64_t>();
       ep.kind = e.value("kind", std::string("unknown"));
+      ep.group = e.value("group", ep.name);
       if (ep.first_sample != next || ep.samples < 0) {
         throw InputError(meta_name + ": episode '" + ep.name + "' starts at sample " + std::to_string(ep.first_sample) +
                          ", expected " + std::to_string(next) + " (episodes must be contiguous and in order)");
@@ -122,7 +124,9 @@ void write_dataset(const fs::path& dir, const Dataset& data, const std::string& 
   }
   json episodes = json::array();
   for (const auto& e : data.episodes) {
-    episodes.push_back({{"name", e.name}, {"first_sample", e.first_sample}, {"samples", e.samples}, {"kind", e.kind}});
+    json entry = {{"name", e.name}, {"first_sample", e.first_sample}, {"samples", e.samples}, {"kind", e.kind}};
+    if (!e.group.empty() && e.group != e.name) entry["group"] = e.group;
+    episodes.push_back(std::move(entry));
   }
   const json meta = {{"format", "iaplan-dataset"},
                      {"version", 1},
@@ -176,6 +180,36 @@ EpisodeSplit split_episodes(int episode_count, double validation_fraction, std::
   std::sort(split.validation.begin(), split.validation.end());
   std::sort(split.train.begin(), split.train.end());
   return split;
+}
+
+EpisodeSplit split_episode_groups(const Dataset& data, double validation_fraction, std::uint64_t seed) {
+  std::vector<std::string> groups;
+  std::map<std::string, int> group_index;
+  std::vector<int> group_of;
+  for (const auto& e : data.episodes) {
+    const std::string& g = e.group.empty() ? e.name : e.group;
+    const auto inserted = group_index.emplace(g, static_cast<int>(groups.size()));
+    if (inserted.second) groups.push_back(g);
+    group_of.push_back(inserted.first->second);
+  }
+  const EpisodeSplit by_group = split_episodes(static_cast<int>(groups.size()), validation_fraction, seed);
+  std::vector<bool> is_validation(groups.size(), false);
+  for (int g : by_group.validation) is_validation[static_cast<std::size_t>(g)] = true;
+  EpisodeSplit split;
+  for (std::size_t i = 0; i < group_of.size(); ++i) {
+    (is_validation[static_cast<std::size_t>(group_of[i])] ? split.validation : split.train)
+        .push_back(static_cast<int>(i));
+  }
+  return split;
+}
+
+std::string dataset_checksum(const Dataset& data) {
+  std::string bytes(data.records.size() * sizeof(float), '\0');
+  std::memcpy(bytes.data(), data.records.data(), bytes.size());
+  for (const auto& e : data.episodes) {
+    bytes += e.name + '\n' + std::to_string(e.samples) + '\n' + (e.group.empty() ? e.name : e.group) + '\n';
+  }
+  return fnv1a_hex(bytes);
 }
 
 PredictionScene scene_of(const Dataset& data, std::int64_t i) {

@@ -251,6 +251,24 @@ torch::Tensor bounded_teacher_loss(const torch::Tensor& student, const torch::Te
   return (active * e_student).mean();
 }
 
+torch::Tensor hint_loss(const torch::Tensor& student_h0, const torch::Tensor& teacher_h0) {
+  return 0.5 * (student_h0 - teacher_h0.detach()).pow(2).sum(1).mean();  // Eq. (6)
+}
+
+torch::Tensor distillation_loss(const torch::Tensor& student, const torch::Tensor& teacher, const torch::Tensor& truth,
+                                double weight, double margin_m2) {
+  return torch::smooth_l1_loss(student, truth) + weight * bounded_teacher_loss(student, teacher, truth, margin_m2);
+}
+
+std::string parameters_fingerprint(InteractionPredictor& model) {
+  std::string bytes;
+  for (const auto& p : model->parameters()) {
+    const auto t = p.detach().contiguous();
+    bytes.append(static_cast<const char*>(t.data_ptr()), static_cast<std::size_t>(t.numel() * t.element_size()));
+  }
+  return fnv1a_hex(bytes);
+}
+
 std::vector<torch::Tensor> encoder_parameters(InteractionPredictor& m) {
   std::vector<torch::Tensor> out;
   for (const std::shared_ptr<nn::Module>& module : std::initializer_list<std::shared_ptr<nn::Module>>{

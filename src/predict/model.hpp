@@ -123,6 +123,19 @@ TORCH_MODULE(InteractionPredictor);
 torch::Tensor bounded_teacher_loss(const torch::Tensor& student, const torch::Tensor& teacher,
                                    const torch::Tensor& truth, double margin_m2);
 
+/// The hint loss L_gui of Eq. (6): ½‖h0_T − h0_S‖², summed over the features and averaged over the batch.
+/// Gradients flow through the student only.
+torch::Tensor hint_loss(const torch::Tensor& student_h0, const torch::Tensor& teacher_h0);
+
+/// The student's regression loss of Eq. (4): SmoothL1(X̂_S, X_R) (β = 1 m, mean over the elements) +
+/// `weight` · L_T (bounded_teacher_loss with `margin_m2`).
+torch::Tensor distillation_loss(const torch::Tensor& student, const torch::Tensor& teacher, const torch::Tensor& truth,
+                                double weight, double margin_m2);
+
+/// FNV-1a (16 hex digits) of the bytes of every parameter, in registration order: equal fingerprints mean
+/// equal weights.
+std::string parameters_fingerprint(InteractionPredictor& model);
+
 /// Parameters of the modules that produce h0 (the hint stage's "guided layers").
 std::vector<torch::Tensor> encoder_parameters(InteractionPredictor& model);
 

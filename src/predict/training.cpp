@@ -3,34 +3,69 @@
 #include "model.hpp"
 
 #include "iaplan/common/error.hpp"
+#include "iaplan/common/files.hpp"
 
+#include <ATen/CPUGeneratorImpl.h>
 #include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <mutex>
+#include <optional>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 
 namespace iaplan::predict {
 
-TrainingStage parse_training_stage(const std::string& name) {
-  if (name == "teacher") return TrainingStage::kTeacher;
-  if (name == "hint") return TrainingStage::kHint;
-  if (name == "distill") return TrainingStage::kDistill;
-  throw InputError("unknown training stage '" + name + "' (known: teacher, hint, distill)");
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+struct RecipeName {
+  TrainingRecipe recipe;
+  const char* name;
+};
+constexpr RecipeName kRecipeNames[] = {
+    {TrainingRecipe::kTeacher, "teacher"},   {TrainingRecipe::kHint, "hint"}, {TrainingRecipe::kDistill, "distill"},
+    {TrainingRecipe::kStudent, "student"},   {TrainingRecipe::kHai, "hai"},   {TrainingRecipe::kCtf, "ctf"},
+    {TrainingRecipe::kFinetune, "finetune"},
+};
+
+}  // namespace
+
+TrainingRecipe parse_training_recipe(const std::string& name) {
+  for (const auto& r : kRecipeNames) {
+    if (name == r.name) return r.recipe;
+  }
+  std::string known;
+  for (const auto& r : kRecipeNames) known += (known.empty() ? "" : ", ") + std::string(r.name);
+  throw InputError("unknown training stage '" + name + "' (known: " + known + ")");
 }
 
-const char* to_string(TrainingStage stage) {
-  switch (stage) {
-    case TrainingStage::kTeacher:
-      return "teacher";
-    case TrainingStage::kHint:
-      return "hint";
-    case TrainingStage::kDistill:
-      return "distill";
+const char* to_string(TrainingRecipe recipe) {
+  for (const auto& r : kRecipeNames) {
+    if (recipe == r.recipe) return r.name;
   }
   return "unknown";
+}
+
+std::vector<std::string> training_recipe_names() {
+  std::vector<std::string> out;
+  for (const auto& r : kRecipeNames) out.emplace_back(r.name);
+  return out;
+}
+
+fs::path checkpoint_path(const fs::path& out) {
+  fs::path p = out;
+  return p.replace_extension(".ckpt");
+}
+
+fs::path hint_model_path(const fs::path& out) {
+  fs::path p = out;
+  return p.replace_extension(".hint.pt");
 }
 
 namespace {
@@ -38,6 +73,111 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+/// The loss one phase optimises.
+enum class PhaseLoss { kTeacher, kHint, kDistill };
+
+const char* phase_name(PhaseLoss loss) {
+  switch (loss) {
+    case PhaseLoss::kTeacher:
+      return "teacher";
+    case PhaseLoss::kHint:
+      return "hint";
+    case PhaseLoss::kDistill:
+      return "distill";
+  }
+  return "unknown";
+}
+
+struct Phase {
+  PhaseLoss loss = PhaseLoss::kTeacher;
+  fs::path out;
+  fs::path init;  ///< start weights (empty: fresh, seeded initialisation)
+};
+
+/// A recipe as a sequence of phases on one split.
+struct RecipePlan {
+  double validation_fraction = 0.2;
+  bool frozen_teacher = false;  ///< the phases need the teacher's outputs (hint, distill)
+  std::vector<Phase> phases;
+};
+
+RecipePlan plan_recipe(const TrainingRequest& req, const fs::path& out) {
+  const std::string name = to_string(req.recipe);
+  const bool has_teacher = !req.teacher_model.empty();
+  const auto no_init = [&] {
+    if (!req.init_model.empty()) {
+      throw InputError("training stage '" + name + "' does not take --init (its initialisation is part of the recipe)");
+    }
+  };
+  const auto need_teacher = [&] {
+    if (!has_teacher) throw InputError("training stage '" + name + "' needs a teacher model (--teacher)");
+  };
+  const auto no_teacher = [&] {
+    if (has_teacher) {
+      throw InputError("training stage '" + name + "' trains on the data alone; --teacher is not used by it");
+    }
+  };
+  const double student_fraction = req.training.student_validation_fraction;
+  RecipePlan plan;
+  plan.validation_fraction = student_fraction;
+  switch (req.recipe) {
+    case TrainingRecipe::kTeacher:
+      no_teacher();
+      plan.validation_fraction = req.training.validation_fraction;
+      plan.phases = {{PhaseLoss::kTeacher, out, req.init_model}};
+      break;
+    case TrainingRecipe::kHint:
+      need_teacher();
+      plan.frozen_teacher = true;
+      plan.phases = {{PhaseLoss::kHint, out, req.init_model}};
+      break;
+    case TrainingRecipe::kDistill:
+      need_teacher();
+      plan.frozen_teacher = true;
+      plan.phases = {{PhaseLoss::kDistill, out, req.init_model}};
+      break;
+    case TrainingRecipe::kStudent:
+      no_init();
+      need_teacher();
+      plan.frozen_teacher = true;
+      plan.phases = {{PhaseLoss::kHint, hint_model_path(out), {}}, {PhaseLoss::kDistill, out, hint_model_path(out)}};
+      break;
+    case TrainingRecipe::kHai:
+      no_init();
+      no_teacher();
+      plan.phases = {{PhaseLoss::kTeacher, out, {}}};
+      break;
+    case TrainingRecipe::kCtf:
+      no_init();
+      need_teacher();
+      plan.frozen_teacher = true;
+      plan.phases = {{PhaseLoss::kDistill, out, {}}};
+      break;
+    case TrainingRecipe::kFinetune:
+      no_init();
+      need_teacher();
+      plan.phases = {{PhaseLoss::kTeacher, out, req.teacher_model}};
+      break;
+  }
+  return plan;
+}
+
+json training_settings(const TrainingConfig& c) {
+  return json{{"epochs", c.epochs},
+              {"batch_size", c.batch_size},
+              {"learning_rate", c.learning_rate},
+              {"lr_decay_per_epoch", c.lr_decay_per_epoch},
+              {"weight_decay", c.weight_decay},
+              {"grad_clip_norm", c.grad_clip_norm},
+              {"early_stopping_patience", c.early_stopping_patience},
+              {"validation_fraction", c.validation_fraction},
+              {"student_validation_fraction", c.student_validation_fraction},
+              {"distill_weight", c.distill_weight},
+              {"distill_margin_m2", c.distill_margin_m2}};
+}
+
+std::string file_checksum(const fs::path& path) { return path.empty() ? std::string() : fnv1a_hex(read_file(path)); }
 
 /// Offset (mean) and scale (std, floored) of a set of values.
 std::pair<torch::Tensor, torch::Tensor> offset_scale(const torch::Tensor& s, const torch::Tensor& d, double min_s,
@@ -88,36 +228,34 @@ Evaluation evaluate(InteractionPredictor& model, const torch::Tensor& records, i
   return ev;
 }
 
-/// The stage's loss on one batch (teacher may be null for the teacher stage).
-torch::Tensor stage_loss(TrainingStage stage, InteractionPredictor& model, InteractionPredictor* teacher,
-                         const Batch& b, const TrainingConfig& tc) {
-  switch (stage) {
-    case TrainingStage::kTeacher:
+/// The phase's loss on one batch (teacher may be null for the teacher loss).
+torch::Tensor phase_loss(PhaseLoss loss, InteractionPredictor& model, InteractionPredictor* teacher, const Batch& b,
+                         const TrainingConfig& tc) {
+  switch (loss) {
+    case PhaseLoss::kTeacher:
       return torch::smooth_l1_loss(model->forward(b), b.target_future);
-    case TrainingStage::kHint: {
+    case PhaseLoss::kHint: {
       torch::Tensor h0_teacher;
       {
         torch::NoGradGuard no_grad;
         h0_teacher = (*teacher)->encode(b).h0;
       }
-      return 0.5 * (model->encode(b).h0 - h0_teacher).pow(2).sum(1).mean();  // Eq. (6)
+      return hint_loss(model->encode(b).h0, h0_teacher);  // Eq. (6)
     }
-    case TrainingStage::kDistill: {
+    case PhaseLoss::kDistill: {
       torch::Tensor teacher_prediction;
       {
         torch::NoGradGuard no_grad;
         teacher_prediction = (*teacher)->forward(b);
       }
-      auto prediction = model->forward(b);
-      return torch::smooth_l1_loss(prediction, b.target_future) +
-             tc.distill_weight *
-                 bounded_teacher_loss(prediction, teacher_prediction, b.target_future, tc.distill_margin_m2);
+      return distillation_loss(model->forward(b), teacher_prediction, b.target_future, tc.distill_weight,
+                               tc.distill_margin_m2);  // Eqs. (3)-(4)
     }
   }
-  throw std::logic_error("unhandled training stage");
+  throw std::logic_error("unhandled training phase");
 }
 
-double mean_stage_loss(TrainingStage stage, InteractionPredictor& model, InteractionPredictor* teacher,
+double mean_phase_loss(PhaseLoss loss, InteractionPredictor& model, InteractionPredictor* teacher,
                        const torch::Tensor& records, const TrainingConfig& tc) {
   torch::NoGradGuard no_grad;
   model->eval();
@@ -125,7 +263,7 @@ double mean_stage_loss(TrainingStage stage, InteractionPredictor& model, Interac
   const auto n = records.size(0);
   for (std::int64_t i = 0; i < n; i += 256) {
     const auto count = std::min<std::int64_t>(256, n - i);
-    sum += stage_loss(stage, model, teacher, batch_from_records(records.narrow(0, i, count)), tc).item<double>() *
+    sum += phase_loss(loss, model, teacher, batch_from_records(records.narrow(0, i, count)), tc).item<double>() *
            static_cast<double>(count);
   }
   return sum / static_cast<double>(std::max<std::int64_t>(n, 1));
@@ -143,18 +281,454 @@ void restore(InteractionPredictor& model, const std::vector<torch::Tensor>& stat
   for (std::size_t i = 0; i < params.size(); ++i) params[i].copy_(state[i]);
 }
 
+/// Everything a phase carries from one epoch to the next (what a checkpoint holds besides the weights and
+/// the optimiser).
+struct PhaseState {
+  int epoch = 0;  ///< completed epochs
+  bool stopped_early = false;
+  double learning_rate = 0.0;
+  std::optional<double> best_criterion;
+  int best_epoch = 0;
+  double best_ade_m = std::numeric_limits<double>::infinity();
+  double best_fde_m = std::numeric_limits<double>::infinity();
+  int epochs_without_improvement = 0;
+  double first_train_loss = 0.0;
+  double last_train_loss = 0.0;
+  std::mt19937_64 rng;
+  std::vector<std::int64_t> order;
+  std::vector<torch::Tensor> best_state;
+};
+
+constexpr const char* kCheckpointFormat = "iaplan-checkpoint";
+constexpr std::int64_t kCheckpointVersion = 1;
+
+torch::Tensor torch_rng_state() {
+  auto generator = at::detail::getDefaultCPUGenerator();
+  std::lock_guard<std::mutex> lock(generator.mutex());
+  return generator.get_state();
+}
+
+void set_torch_rng_state(const torch::Tensor& state) {
+  auto generator = at::detail::getDefaultCPUGenerator();
+  std::lock_guard<std::mutex> lock(generator.mutex());
+  generator.set_state(state);
+}
+
+json state_json(const PhaseState& s) {
+  std::ostringstream rng;
+  rng << s.rng;
+  json j{{"epoch", s.epoch},
+         {"stopped_early", s.stopped_early},
+         {"learning_rate", s.learning_rate},
+         {"best_epoch", s.best_epoch},
+         {"best_ade_m", std::isfinite(s.best_ade_m) ? json(s.best_ade_m) : json()},
+         {"best_fde_m", std::isfinite(s.best_fde_m) ? json(s.best_fde_m) : json()},
+         {"epochs_without_improvement", s.epochs_without_improvement},
+         {"first_train_loss", s.first_train_loss},
+         {"last_train_loss", s.last_train_loss},
+         {"rng", rng.str()}};
+  j["best_criterion"] = s.best_criterion ? json(*s.best_criterion) : json();
+  return j;
+}
+
+/// Writes the phase's checkpoint atomically.
+void save_checkpoint(const fs::path& path, const std::string& run_key, const std::string& phase_label,
+                     const std::string& init_checksum, InteractionPredictor& model, torch::optim::Optimizer& optimiser,
+                     const PhaseState& s) {
+  torch::serialize::OutputArchive archive;
+  archive.write("iaplan_format", c10::IValue(std::string(kCheckpointFormat)));
+  archive.write("format_version", c10::IValue(kCheckpointVersion));
+  archive.write("run_key", c10::IValue(run_key));
+  archive.write("phase", c10::IValue(phase_label));
+  archive.write("init_checksum", c10::IValue(init_checksum));
+  archive.write("state_json", c10::IValue(state_json(s).dump()));
+  archive.write("order", torch::tensor(s.order, torch::kInt64));
+  archive.write("torch_rng", torch_rng_state());
+  torch::serialize::OutputArchive weights;
+  model->save(weights);
+  archive.write("model", weights);
+  torch::serialize::OutputArchive best;
+  for (std::size_t i = 0; i < s.best_state.size(); ++i) best.write("p" + std::to_string(i), s.best_state[i]);
+  archive.write("best", best);
+  torch::serialize::OutputArchive optimiser_archive;
+  optimiser.save(optimiser_archive);
+  archive.write("optimiser", optimiser_archive);
+  std::ostringstream out;
+  archive.save_to(out);
+  write_file_atomic(path, out.str());
+}
+
+std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
+
+enum class CheckpointLoad { kRestored, kStaleInit };
+
+/// Restores a phase from its checkpoint. kStaleInit: the checkpoint started from other init weights (the
+/// student's hint phase was continued since), so the phase must start afresh. Throws InputError naming the
+/// file if it is not a checkpoint or belongs to a different run.
+CheckpointLoad load_checkpoint(const fs::path& path, const std::string& run_key, const std::string& phase_label,
+                               const std::string& init_checksum, InteractionPredictor& model,
+                               torch::optim::Optimizer& optimiser, PhaseState& s) {
+  const std::string name = path.string();
+  const std::string bytes = read_file(path);
+  torch::serialize::InputArchive archive;
+  try {
+    archive.load_from(bytes.data(), bytes.size());
+  } catch (const c10::Error& e) {
+    throw InputError("checkpoint '" + name +
+                     "' is not readable (truncated or not a checkpoint): " + first_line(e.what_without_backtrace()));
+  }
+  c10::IValue value;
+  if (!archive.try_read("iaplan_format", value) || !value.isString() || value.toStringRef() != kCheckpointFormat) {
+    throw InputError("'" + name + "' is not an iaplan training checkpoint");
+  }
+  if (!archive.try_read("format_version", value) || !value.isInt() || value.toInt() != kCheckpointVersion) {
+    throw InputError("checkpoint '" + name + "': unsupported format version (this build reads " +
+                     std::to_string(kCheckpointVersion) + ")");
+  }
+  try {
+    archive.read("run_key", value);
+    const auto diff = run_key_differences(value.toStringRef(), run_key, /*ignore_epochs=*/true);
+    if (!diff.empty()) {
+      std::string msg = "checkpoint '" + name + "' belongs to a different training run (checkpoint vs now):";
+      for (const auto& d : diff) msg += " " + d + ";";
+      throw InputError(msg + " remove it or train without --resume");
+    }
+    archive.read("phase", value);
+    if (value.toStringRef() != phase_label) {
+      throw InputError("checkpoint '" + name + "' is of phase '" + value.toStringRef() + "', expected '" + phase_label +
+                       "'");
+    }
+    archive.read("init_checksum", value);
+    if (value.toStringRef() != init_checksum) return CheckpointLoad::kStaleInit;
+    archive.read("state_json", value);
+    const json j = json::parse(value.toStringRef());
+    s.epoch = j.at("epoch").get<int>();
+    s.stopped_early = j.at("stopped_early").get<bool>();
+    s.learning_rate = j.at("learning_rate").get<double>();
+    s.best_epoch = j.at("best_epoch").get<int>();
+    s.best_ade_m =
+        j.at("best_ade_m").is_null() ? std::numeric_limits<double>::infinity() : j.at("best_ade_m").get<double>();
+    s.best_fde_m =
+        j.at("best_fde_m").is_null() ? std::numeric_limits<double>::infinity() : j.at("best_fde_m").get<double>();
+    s.epochs_without_improvement = j.at("epochs_without_improvement").get<int>();
+    s.first_train_loss = j.at("first_train_loss").get<double>();
+    s.last_train_loss = j.at("last_train_loss").get<double>();
+    s.best_criterion.reset();
+    if (!j.at("best_criterion").is_null()) s.best_criterion = j.at("best_criterion").get<double>();
+    std::istringstream rng(j.at("rng").get<std::string>());
+    rng >> s.rng;
+    torch::Tensor order;
+    archive.read("order", order);
+    order = order.to(torch::kInt64).contiguous();
+    if (order.numel() != static_cast<std::int64_t>(s.order.size())) {
+      throw InputError("checkpoint '" + name + "': shuffle order of " + std::to_string(order.numel()) +
+                       " samples, the training split has " + std::to_string(s.order.size()));
+    }
+    std::copy(order.data_ptr<std::int64_t>(), order.data_ptr<std::int64_t>() + order.numel(), s.order.begin());
+    torch::Tensor rng_state;
+    archive.read("torch_rng", rng_state);
+    torch::serialize::InputArchive weights;
+    archive.read("model", weights);
+    model->load(weights);
+    torch::serialize::InputArchive best;
+    archive.read("best", best);
+    for (std::size_t i = 0; i < s.best_state.size(); ++i) {
+      torch::Tensor t;
+      best.read("p" + std::to_string(i), t);
+      s.best_state[i] = t.clone();
+    }
+    torch::serialize::InputArchive optimiser_archive;
+    archive.read("optimiser", optimiser_archive);
+    optimiser.load(optimiser_archive);
+    set_torch_rng_state(rng_state);
+  } catch (const c10::Error& e) {
+    throw InputError("checkpoint '" + name + "' is damaged: " + first_line(e.what_without_backtrace()));
+  } catch (const json::exception& e) {
+    throw InputError("checkpoint '" + name + "' has a damaged state entry: " + e.what());
+  }
+  return CheckpointLoad::kRestored;
+}
+
+void set_learning_rate(torch::optim::Optimizer& optimiser, double learning_rate) {
+  for (auto& group : optimiser.param_groups()) {
+    static_cast<torch::optim::AdamOptions&>(group.options()).lr(learning_rate);
+  }
+}
+
+/// What every phase of one recipe shares.
+struct RecipeContext {
+  const TrainingRequest& req;
+  const Dataset& data;
+  const RecipePlan& plan;
+  const EpisodeSplit& split;
+  const torch::Tensor& train_records;
+  const torch::Tensor& validation_records;
+  std::int64_t train_samples = 0;
+  std::string run_key;
+};
+
+/// Per-step error covariance of the model on the validation split (uncertainty, DESIGN.md §7).
+std::vector<Covariance2> validation_covariance(InteractionPredictor& model, const torch::Tensor& validation_records) {
+  std::vector<Covariance2> out;
+  const Evaluation ev = evaluate(model, validation_records, 256);
+  auto e = ev.errors.to(torch::kFloat64);
+  auto centred = e - e.mean(0, true);
+  const double n = static_cast<double>(std::max<std::int64_t>(e.size(0) - 1, 1));
+  for (int t = 0; t < kHorizonPoints; ++t) {
+    auto c = centred.select(1, t);  // (N, 2)
+    auto cov = c.t().mm(c) / n;
+    out.push_back({cov[0][0].item<double>(), cov[0][1].item<double>(), cov[1][1].item<double>()});
+  }
+  return out;
+}
+
+/// One phase: set up (exactly as a standalone run of its loss would: seed, teacher, init or fresh network,
+/// normalisation, optimiser), restore the checkpoint if resuming, train epoch by epoch with a checkpoint
+/// after each, restore the best weights, write the model file.
+TrainingReport run_phase(const RecipeContext& ctx, std::size_t phase_index) {
+  const TrainingRequest& req = ctx.req;
+  const TrainingConfig& tc = req.training;
+  const Phase& phase = ctx.plan.phases[phase_index];
+  const auto t_start = Clock::now();
+  const std::string label = std::string(phase_name(phase.loss)) + " " + std::to_string(phase_index + 1) + "/" +
+                            std::to_string(ctx.plan.phases.size());
+
+  // 1. Teacher, network (fresh or from the init file), normalisation, optimiser.
+  torch::manual_seed(req.seed);
+  LoadedModel teacher;
+  if (ctx.plan.frozen_teacher) {
+    teacher = load_model_file(req.teacher_model);
+    teacher.model->eval();
+  }
+  InteractionPredictor model{nullptr};
+  PredictorConfig architecture = req.model;
+  if (!phase.init.empty()) {
+    LoadedModel init = load_model_file(phase.init);
+    model = init.model;
+    architecture = init.metadata.config;
+  } else {
+    torch::manual_seed(req.seed);  // loading the teacher drew from the generator: initialise from the seed alone
+    model = InteractionPredictor(req.model);
+    if (ctx.plan.frozen_teacher) {
+      copy_normalisation(teacher.model, model);
+    } else {
+      fit_normalisation(model, ctx.train_records);
+    }
+  }
+  if (phase.loss == PhaseLoss::kHint && architecture.model_dim != teacher.metadata.config.model_dim) {
+    throw InputError("hint stage: the student's h0 (model_dim " + std::to_string(architecture.model_dim) +
+                     ") must match the teacher's (model_dim " + std::to_string(teacher.metadata.config.model_dim) +
+                     " in '" + req.teacher_model.string() + "')");
+  }
+  InteractionPredictor* teacher_net = ctx.plan.frozen_teacher ? &teacher.model : nullptr;
+  torch::optim::Adam optimiser(phase.loss == PhaseLoss::kHint ? encoder_parameters(model) : model->parameters(),
+                               torch::optim::AdamOptions(tc.learning_rate).weight_decay(tc.weight_decay));
+
+  // 2. Fresh state, or the checkpoint's.
+  PhaseState s;
+  s.learning_rate = tc.learning_rate;
+  s.rng.seed(req.seed ^ 0x9e3779b97f4a7c15ULL);
+  s.order.resize(static_cast<std::size_t>(ctx.train_samples));
+  for (std::size_t i = 0; i < s.order.size(); ++i) s.order[i] = static_cast<std::int64_t>(i);
+  s.best_state = snapshot(model);
+  const fs::path checkpoint = checkpoint_path(phase.out);
+  const std::string init_checksum = file_checksum(phase.init);
+  int resumed_after = 0;
+  if (req.resume && fs::exists(checkpoint)) {
+    if (load_checkpoint(checkpoint, ctx.run_key, label, init_checksum, model, optimiser, s) ==
+        CheckpointLoad::kRestored) {
+      resumed_after = s.epoch;
+      set_learning_rate(optimiser, s.learning_rate);
+    }
+  }
+  if (req.on_phase_start) {
+    req.on_phase_start({phase_name(phase.loss), static_cast<int>(phase_index) + 1, resumed_after,
+                        parameters_fingerprint(model), phase.init});
+  }
+
+  TrainingReport report;
+  report.train_samples = ctx.train_samples;
+  report.validation_samples = ctx.validation_records.size(0);
+  report.checkpoint = checkpoint;
+  double step_time_s = 0.0;
+  std::int64_t stepped_samples = 0;
+  const auto fill_report = [&] {
+    report.epochs_run = s.epoch;
+    report.best_epoch = s.best_epoch;
+    report.best_validation_ade_m = s.best_ade_m;
+    report.best_validation_fde_m = s.best_fde_m;
+    report.first_train_loss = s.first_train_loss;
+    report.last_train_loss = s.last_train_loss;
+    report.samples_per_s = static_cast<double>(stepped_samples) / std::max(step_time_s, 1e-9);
+    report.wall_time_s = seconds_since(t_start);
+  };
+
+  // 3. Epochs.
+  const auto tensor_rows = [](std::vector<std::int64_t>& order, std::size_t first, std::size_t count) {
+    return torch::from_blob(order.data() + first, {static_cast<std::int64_t>(count)}, torch::kInt64);
+  };
+  while (!s.stopped_early && s.epoch < tc.epochs) {
+    const int epoch = s.epoch + 1;
+    const auto t_epoch = Clock::now();
+    for (std::size_t i = s.order.size(); i > 1; --i) {
+      std::swap(s.order[i - 1], s.order[s.rng() % i]);
+    }
+    model->train();
+    double loss_sum = 0.0;
+    std::int64_t batches = 0;
+    const auto t_steps = Clock::now();
+    for (std::size_t first = 0; first < s.order.size(); first += static_cast<std::size_t>(tc.batch_size)) {
+      if (req.stop_requested && req.stop_requested()) {
+        fill_report();
+        report.interrupted = true;
+        return report;  // the epoch is abandoned; the checkpoint holds the previous one
+      }
+      const auto count = std::min<std::size_t>(static_cast<std::size_t>(tc.batch_size), s.order.size() - first);
+      const Batch b = batch_from_records(ctx.train_records.index_select(0, tensor_rows(s.order, first, count)));
+      optimiser.zero_grad();
+      auto loss = phase_loss(phase.loss, model, teacher_net, b, tc);
+      loss.backward();
+      if (tc.grad_clip_norm > 0.0) torch::nn::utils::clip_grad_norm_(model->parameters(), tc.grad_clip_norm);
+      optimiser.step();
+      loss_sum += loss.item<double>();
+      ++batches;
+    }
+    step_time_s += seconds_since(t_steps);
+    stepped_samples += ctx.train_samples;
+    const double train_loss = loss_sum / static_cast<double>(std::max<std::int64_t>(batches, 1));
+
+    // Validation, early stopping (ADE; hint: the hint loss), learning-rate schedule, checkpoint.
+    const Evaluation ev = evaluate(model, ctx.validation_records, 256);
+    const double validation_loss = ctx.plan.frozen_teacher
+                                       ? mean_phase_loss(phase.loss, model, teacher_net, ctx.validation_records, tc)
+                                       : torch::smooth_l1_loss(ev.errors, torch::zeros_like(ev.errors)).item<double>();
+    const double criterion = phase.loss == PhaseLoss::kHint ? validation_loss : ev.ade_m;
+    EpochProgress progress;
+    progress.phase = phase_name(phase.loss);
+    progress.phase_index = static_cast<int>(phase_index) + 1;
+    progress.phase_count = static_cast<int>(ctx.plan.phases.size());
+    progress.epoch = epoch;
+    progress.max_epochs = tc.epochs;
+    progress.train_loss = train_loss;
+    progress.validation_loss = validation_loss;
+    progress.validation_ade_m = ev.ade_m;
+    progress.validation_fde_m = ev.fde_m;
+    progress.learning_rate = s.learning_rate;
+    progress.samples_per_s = static_cast<double>(stepped_samples) / std::max(step_time_s, 1e-9);
+    progress.eta_s = seconds_since(t_epoch) * (tc.epochs - epoch);
+    if (epoch == 1) s.first_train_loss = train_loss;
+    s.last_train_loss = train_loss;
+    s.epoch = epoch;
+    if (std::isfinite(criterion) && (!s.best_criterion || criterion < *s.best_criterion)) {
+      s.best_criterion = criterion;
+      s.best_ade_m = ev.ade_m;
+      s.best_fde_m = ev.fde_m;
+      s.best_epoch = epoch;
+      s.best_state = snapshot(model);
+      s.epochs_without_improvement = 0;
+      progress.improved = true;
+    } else {
+      ++s.epochs_without_improvement;
+    }
+    if (s.epochs_without_improvement >= tc.early_stopping_patience) {
+      s.stopped_early = true;
+    } else {
+      s.learning_rate *= tc.lr_decay_per_epoch;
+      set_learning_rate(optimiser, s.learning_rate);
+    }
+    save_checkpoint(checkpoint, ctx.run_key, label, init_checksum, model, optimiser, s);
+    if (req.on_epoch) req.on_epoch(progress);
+  }
+
+  // 4. Best weights, validation covariance, model file with its provenance.
+  restore(model, s.best_state);
+  ModelMetadata meta;
+  meta.config = architecture;
+  meta.step_covariance = validation_covariance(model, ctx.validation_records);
+  fill_report();
+  meta.training_json = json{{"recipe", to_string(req.recipe)},
+                            {"stage", phase_name(phase.loss)},
+                            {"seed", req.seed},
+                            {"data", ctx.data.source},
+                            {"teacher", req.teacher_model.string()},
+                            {"init", phase.init.string()},
+                            {"train_episodes", ctx.split.train.size()},
+                            {"validation_episodes", ctx.split.validation.size()},
+                            {"train_samples", report.train_samples},
+                            {"validation_samples", report.validation_samples},
+                            {"epochs_run", report.epochs_run},
+                            {"best_epoch", report.best_epoch},
+                            {"validation_ade_m", report.best_validation_ade_m},
+                            {"validation_fde_m", report.best_validation_fde_m},
+                            {"batch_size", tc.batch_size},
+                            {"learning_rate", tc.learning_rate},
+                            {"lr_decay_per_epoch", tc.lr_decay_per_epoch},
+                            {"run_key", json::parse(ctx.run_key)}}
+                           .dump();
+  save_model_file(phase.out, model, meta);
+  return report;
+}
+
+/// Flattens nested objects into dotted keys.
+void flatten(const json& j, const std::string& prefix, std::map<std::string, json>& out) {
+  if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      flatten(it.value(), prefix.empty() ? it.key() : prefix + "." + it.key(), out);
+    }
+  } else {
+    out[prefix] = j;
+  }
+}
+
 }  // namespace
 
-TrainingReport train_model(const Dataset& data, const TrainingRequest& req, const std::filesystem::path& out) {
-  const TrainingConfig& tc = req.training;
-  const bool student = req.stage != TrainingStage::kTeacher;
-  set_compute_threads(tc.threads);
-  torch::manual_seed(req.seed);
-  const auto t_start = Clock::now();
+std::string training_run_key(const Dataset& data, const TrainingRequest& req) {
+  const RecipePlan plan = plan_recipe(req, "model.pt");
+  json key{{"recipe", to_string(req.recipe)},
+           {"seed", req.seed},
+           {"data_checksum", dataset_checksum(data)},
+           {"data_samples", data.samples()},
+           {"data_episodes", data.episodes.size()},
+           {"teacher_checksum", file_checksum(req.teacher_model)},
+           {"init_checksum", file_checksum(req.init_model)},
+           {"training", training_settings(req.training)}};
+  // The architecture comes from the init file when there is one (its checksum covers it).
+  if (plan.phases.front().init.empty()) key["predictor"] = json::parse(to_json(req.model));
+  return key.dump();
+}
 
-  // 1. Split by episode (never by window) and build tensors.
-  const double validation_fraction = student ? tc.student_validation_fraction : tc.validation_fraction;
-  const EpisodeSplit split = split_episodes(static_cast<int>(data.episodes.size()), validation_fraction, req.seed);
+std::vector<std::string> run_key_differences(const std::string& stored, const std::string& current,
+                                             bool ignore_epochs) {
+  std::map<std::string, json> a, b;
+  try {
+    flatten(json::parse(stored), "", a);
+    flatten(json::parse(current), "", b);
+  } catch (const json::exception& e) {
+    return {std::string("run key is not valid JSON: ") + e.what()};
+  }
+  std::vector<std::string> out;
+  for (const auto& [key, value] : b) {
+    if (ignore_epochs && key == "training.epochs") continue;
+    const auto it = a.find(key);
+    if (it == a.end()) {
+      out.push_back(key + ": (missing) vs " + value.dump());
+    } else if (it->second != value) {
+      out.push_back(key + ": " + it->second.dump() + " vs " + value.dump());
+    }
+  }
+  for (const auto& [key, value] : a) {
+    if (!b.count(key)) out.push_back(key + ": " + value.dump() + " vs (missing)");
+  }
+  return out;
+}
+
+TrainingReport train_model(const Dataset& data, const TrainingRequest& req, const fs::path& out) {
+  const TrainingConfig& tc = req.training;
+  set_compute_threads(tc.threads);
+  const RecipePlan plan = plan_recipe(req, out);
+
+  // 1. Split by episode group (never by window) and build tensors.
+  const EpisodeSplit split = split_episode_groups(data, plan.validation_fraction, req.seed);
   const Dataset train = select_episodes(data, split.train);
   const Dataset validation = select_episodes(data, split.validation);
   if (train.samples() == 0 || validation.samples() == 0) {
@@ -164,153 +738,15 @@ TrainingReport train_model(const Dataset& data, const TrainingRequest& req, cons
   }
   const torch::Tensor train_records = records_tensor(train);
   const torch::Tensor validation_records = records_tensor(validation);
+  const RecipeContext ctx{
+      req, data, plan, split, train_records, validation_records, train.samples(), training_run_key(data, req)};
 
-  // 2. Teacher (student stages), network (fresh or from init_model), normalisation, optimiser.
-  LoadedModel teacher;
-  if (student) {
-    if (req.teacher_model.empty()) {
-      throw InputError(std::string("training stage '") + to_string(req.stage) + "' needs a teacher model (--teacher)");
-    }
-    teacher = load_model_file(req.teacher_model);
-    teacher.model->eval();
-  }
-  InteractionPredictor model{nullptr};
-  PredictorConfig architecture = req.model;
-  if (!req.init_model.empty()) {
-    LoadedModel init = load_model_file(req.init_model);
-    model = init.model;
-    architecture = init.metadata.config;
-  } else {
-    torch::manual_seed(req.seed);  // loading the teacher drew from the generator: initialise from the seed alone
-    model = InteractionPredictor(req.model);
-    if (student) {
-      copy_normalisation(teacher.model, model);
-    } else {
-      fit_normalisation(model, train_records);
-    }
-  }
-  if (req.stage == TrainingStage::kHint && architecture.model_dim != teacher.metadata.config.model_dim) {
-    throw InputError("hint stage: the student's h0 (model_dim " + std::to_string(architecture.model_dim) +
-                     ") must match the teacher's (model_dim " + std::to_string(teacher.metadata.config.model_dim) +
-                     " in '" + req.teacher_model.string() + "')");
-  }
-  InteractionPredictor* teacher_net = student ? &teacher.model : nullptr;
-  torch::optim::Adam optimiser(req.stage == TrainingStage::kHint ? encoder_parameters(model) : model->parameters(),
-                               torch::optim::AdamOptions(tc.learning_rate).weight_decay(tc.weight_decay));
-
+  // 2. The recipe's phases in order; a phase that is interrupted ends the run.
   TrainingReport report;
-  report.train_samples = train.samples();
-  report.validation_samples = validation.samples();
-  report.best_validation_ade_m = std::numeric_limits<double>::infinity();
-  double best_criterion = std::numeric_limits<double>::infinity();
-  std::vector<torch::Tensor> best_state = snapshot(model);
-  std::mt19937_64 rng(req.seed ^ 0x9e3779b97f4a7c15ULL);
-  std::vector<std::int64_t> order(static_cast<std::size_t>(train.samples()));
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<std::int64_t>(i);
-  double learning_rate = tc.learning_rate;
-  double step_time_s = 0.0;
-  std::int64_t stepped_samples = 0;
-  int epochs_without_improvement = 0;
-
-  for (int epoch = 1; epoch <= tc.epochs; ++epoch) {
-    const auto t_epoch = Clock::now();
-    // 3. One pass over the shuffled training samples.
-    for (std::size_t i = order.size(); i > 1; --i) {
-      std::swap(order[i - 1], order[rng() % i]);
-    }
-    model->train();
-    double loss_sum = 0.0;
-    std::int64_t batches = 0;
-    const auto t_steps = Clock::now();
-    for (std::size_t first = 0; first < order.size(); first += static_cast<std::size_t>(tc.batch_size)) {
-      const auto count = std::min<std::size_t>(static_cast<std::size_t>(tc.batch_size), order.size() - first);
-      auto index = torch::from_blob(order.data() + first, {static_cast<std::int64_t>(count)}, torch::kInt64);
-      const Batch b = batch_from_records(train_records.index_select(0, index));
-      optimiser.zero_grad();
-      auto loss = stage_loss(req.stage, model, teacher_net, b, tc);
-      loss.backward();
-      if (tc.grad_clip_norm > 0.0) torch::nn::utils::clip_grad_norm_(model->parameters(), tc.grad_clip_norm);
-      optimiser.step();
-      loss_sum += loss.item<double>();
-      ++batches;
-    }
-    step_time_s += seconds_since(t_steps);
-    stepped_samples += train.samples();
-    const double train_loss = loss_sum / static_cast<double>(std::max<std::int64_t>(batches, 1));
-
-    // 4. Validation, early stopping (ADE; hint stage: the hint loss), learning-rate schedule.
-    const Evaluation ev = evaluate(model, validation_records, 256);
-    const double validation_loss = student
-                                       ? mean_stage_loss(req.stage, model, teacher_net, validation_records, tc)
-                                       : torch::smooth_l1_loss(ev.errors, torch::zeros_like(ev.errors)).item<double>();
-    const double criterion = req.stage == TrainingStage::kHint ? validation_loss : ev.ade_m;
-    EpochProgress progress;
-    progress.epoch = epoch;
-    progress.max_epochs = tc.epochs;
-    progress.train_loss = train_loss;
-    progress.validation_loss = validation_loss;
-    progress.validation_ade_m = ev.ade_m;
-    progress.validation_fde_m = ev.fde_m;
-    progress.learning_rate = learning_rate;
-    progress.samples_per_s = stepped_samples / std::max(step_time_s, 1e-9);
-    progress.eta_s = seconds_since(t_epoch) * (tc.epochs - epoch);
-    if (epoch == 1) report.first_train_loss = train_loss;
-    report.last_train_loss = train_loss;
-    report.epochs_run = epoch;
-    if (std::isfinite(criterion) && criterion < best_criterion) {
-      best_criterion = criterion;
-      report.best_validation_ade_m = ev.ade_m;
-      report.best_validation_fde_m = ev.fde_m;
-      report.best_epoch = epoch;
-      best_state = snapshot(model);
-      epochs_without_improvement = 0;
-      progress.improved = true;
-    } else {
-      ++epochs_without_improvement;
-    }
-    if (req.on_epoch) req.on_epoch(progress);
-    if (epochs_without_improvement >= tc.early_stopping_patience) break;
-    learning_rate *= tc.lr_decay_per_epoch;
-    for (auto& group : optimiser.param_groups()) {
-      static_cast<torch::optim::AdamOptions&>(group.options()).lr(learning_rate);
-    }
+  for (std::size_t i = 0; i < plan.phases.size(); ++i) {
+    report = run_phase(ctx, i);
+    if (report.interrupted) break;
   }
-  restore(model, best_state);
-
-  // 5. Per-step error covariance of the best model on the validation split (uncertainty, DESIGN.md §7).
-  ModelMetadata meta;
-  meta.config = architecture;
-  {
-    const Evaluation ev = evaluate(model, validation_records, 256);
-    auto e = ev.errors.to(torch::kFloat64);
-    auto centred = e - e.mean(0, true);
-    const double n = static_cast<double>(std::max<std::int64_t>(e.size(0) - 1, 1));
-    for (int t = 0; t < kHorizonPoints; ++t) {
-      auto c = centred.select(1, t);  // (N, 2)
-      auto cov = c.t().mm(c) / n;
-      meta.step_covariance.push_back({cov[0][0].item<double>(), cov[0][1].item<double>(), cov[1][1].item<double>()});
-    }
-  }
-  report.samples_per_s = stepped_samples / std::max(step_time_s, 1e-9);
-  report.wall_time_s = seconds_since(t_start);
-  meta.training_json = nlohmann::json{{"stage", to_string(req.stage)},
-                                      {"seed", req.seed},
-                                      {"data", data.source},
-                                      {"teacher", req.teacher_model.string()},
-                                      {"init", req.init_model.string()},
-                                      {"train_episodes", split.train.size()},
-                                      {"validation_episodes", split.validation.size()},
-                                      {"train_samples", report.train_samples},
-                                      {"validation_samples", report.validation_samples},
-                                      {"epochs_run", report.epochs_run},
-                                      {"best_epoch", report.best_epoch},
-                                      {"validation_ade_m", report.best_validation_ade_m},
-                                      {"validation_fde_m", report.best_validation_fde_m},
-                                      {"batch_size", tc.batch_size},
-                                      {"learning_rate", tc.learning_rate},
-                                      {"lr_decay_per_epoch", tc.lr_decay_per_epoch}}
-                           .dump();
-  save_model_file(out, model, meta);
   return report;
 }
 

@@ -99,6 +99,24 @@ TEST_F(Cli, StudentStagesRunFromTheCommandLine) {
   r = run("train --stage distill --data " + path("av") + " --out " + path("x.pt") + small);
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("--teacher"), std::string::npos) << r.output;
+  // The named recipes.
+  r = run("train --stage student --teacher " + path("t.pt") + " --data " + path("av") + " --out " + path("st.pt") +
+          small);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("phase 2 (distill), from " + path("st.hint.pt")), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(path("st.pt")) && fs::exists(path("st.hint.pt")));
+  for (const char* stage : {"ctf", "finetune"}) {
+    r = run(std::string("train --stage ") + stage + " --teacher " + path("t.pt") + " --data " + path("av") + " --out " +
+            path(std::string(stage) + ".pt") + small);
+    ASSERT_EQ(r.exit_code, 0) << stage << r.output;
+  }
+  r = run("train --stage hai --data " + path("av") + " --out " + path("hai.pt") + small);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = run("train --stage finetune --data " + path("av") + " --out " + path("x.pt") + small);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("'finetune' needs a teacher model (--teacher)"), std::string::npos) << r.output;
+  r = run("train --help");
+  EXPECT_NE(r.output.find("student   hint, then distill"), std::string::npos) << r.output;
 }
 
 TEST_F(Cli, BadInputsExitTwoNamingTheCulprit) {
@@ -115,4 +133,38 @@ TEST_F(Cli, BadInputsExitTwoNamingTheCulprit) {
   r = run("train --data " + path("nodata") + " --out " + path("m.pt"));
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("nodata"), std::string::npos) << r.output;
+}
+
+TEST_F(Cli, SigtermLeavesACheckpointAndResumeReachesTheUninterruptedModel) {
+  ASSERT_EQ(run("synthetic-dataset --out " + path("data") + " --episodes 8 --stride 1 --duration 12").exit_code, 0);
+  write_file_atomic(path("cfg.yaml"),
+                    "predictor:\n  model_dim: 8  # [-]\n  feedforward_dim: 16\n  decoder_hidden: 16\n"
+                    "training:\n  batch_size: 8\n  early_stopping_patience: 100\n");
+  const std::string train = std::string(IAPLAN_BINARY) + " train --data " + path("data") + " --config " +
+                            path("cfg.yaml") + " --seed 3 --epochs 8 --threads 1";
+  ASSERT_EQ(run("train --data " + path("data") + " --config " + path("cfg.yaml") +
+                " --seed 3 --epochs 8 --threads 1 --out " + path("full.pt"))
+                .exit_code,
+            0);
+  // Send SIGTERM once the first epoch is reported; the training has 7 more to go.
+  const std::string script = train + " --out " + path("part.pt") + " 2> " + path("log") + " & pid=$!; " +
+                             "while ! grep -q 'epoch   1/8' " + path("log") + "; do sleep 0.02; done; " +
+                             "kill -TERM $pid; wait $pid; echo $? > " + path("code");
+  write_file_atomic(path("interrupt.sh"), script + "\n");
+  ASSERT_EQ(std::system(("bash " + path("interrupt.sh")).c_str()), 0);
+  EXPECT_EQ(std::stoi(read_file(path("code"))), 143);
+  const std::string log = read_file(path("log"));
+  EXPECT_NE(log.find("interrupted by SIGTERM"), std::string::npos) << log;
+  EXPECT_NE(
+      log.find("Resume with:\n  iaplan train --stage teacher --data " + path("data") + " --out " + path("part.pt")),
+      std::string::npos)
+      << log;
+  EXPECT_NE(log.find("--seed 3 --epochs 8 --threads 1 --resume"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(path("part.pt"))) << log;
+  EXPECT_TRUE(fs::exists(path("part.ckpt"))) << log;
+  CliRun r = run("train --data " + path("data") + " --config " + path("cfg.yaml") +
+                 " --seed 3 --epochs 8 --threads 1 --out " + path("part.pt") + " --resume");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("resumed from its checkpoint after epoch"), std::string::npos) << r.output;
+  EXPECT_TRUE(read_file(path("part.pt")) == read_file(path("full.pt")));
 }

@@ -128,9 +128,11 @@ TEST(Training, UnsplittableDataIsAnInputError) {
   TrainingRequest req;
   req.model = small_config();
   EXPECT_THROW(train_model(data, req, temp_file("never.pt")), InputError);
-  EXPECT_THROW(parse_training_stage("distil"), InputError);
-  EXPECT_EQ(parse_training_stage("hint"), TrainingStage::kHint);
-  EXPECT_EQ(parse_training_stage("teacher"), TrainingStage::kTeacher);
+  EXPECT_THROW(parse_training_recipe("distil"), InputError);
+  EXPECT_EQ(parse_training_recipe("hint"), TrainingRecipe::kHint);
+  EXPECT_EQ(parse_training_recipe("teacher"), TrainingRecipe::kTeacher);
+  EXPECT_EQ(parse_training_recipe("student"), TrainingRecipe::kStudent);
+  EXPECT_EQ(parse_training_recipe("finetune"), TrainingRecipe::kFinetune);
 }
 
 TEST(Training, BoundedTeacherLossFollowsEquation3) {
@@ -141,6 +143,49 @@ TEST(Training, BoundedTeacherLossFollowsEquation3) {
   auto teacher = torch::cat({torch::full({1, kHorizonPoints, 2}, 0.5f), torch::full({1, kHorizonPoints, 2}, 1.0f)});
   EXPECT_NEAR(bounded_teacher_loss(student, teacher, truth, 0.0).item<double>(), 0.5, 1e-6);
   EXPECT_NEAR(bounded_teacher_loss(student, teacher, truth, 1.0).item<double>(), (1.0 + 0.25) / 2, 1e-6);
+}
+
+TEST(Training, BoundedTeacherLossIsZeroOnlyWhenTheStudentWinsByTheMargin) {
+  // One sample: student error 0.5 per coordinate (e_S = 0.25 m²), teacher 1.0 (e_T = 1 m²).
+  auto truth = torch::zeros({1, kHorizonPoints, 2});
+  auto student = torch::full({1, kHorizonPoints, 2}, 0.5f).requires_grad_(true);
+  auto teacher = torch::full({1, kHorizonPoints, 2}, 1.0f).requires_grad_(true);
+  // e_S + n = 0.25 + 0.5 < 1: the student beats the teacher by more than the margin → no teacher loss.
+  EXPECT_EQ(bounded_teacher_loss(student, teacher, truth, 0.5).item<double>(), 0.0);
+  // e_S + n = 1 is not > e_T = 1 (Eq. 3 is strict) → still 0.
+  EXPECT_EQ(bounded_teacher_loss(student, teacher, truth, 0.75).item<double>(), 0.0);
+  // e_S + n = 1.05 > 1 → the L2 term e_S = 0.25, the same as the plain mean squared error.
+  auto active = bounded_teacher_loss(student, teacher, truth, 0.8);
+  EXPECT_NEAR(active.item<double>(), 0.25, 1e-7);
+  EXPECT_NEAR(active.item<double>(), (student - truth).pow(2).mean().item<double>(), 1e-7);
+  // Gradient of e_S = mean((s − r)²) over 50 values: 2 · 0.5 / 50 per element; none reaches the teacher.
+  active.backward();
+  EXPECT_NEAR(student.grad()[0][7][1].item<double>(), 2.0 * 0.5 / 50.0, 1e-7);
+  EXPECT_FALSE(teacher.grad().defined());
+}
+
+TEST(Training, DistillationLossIsSmoothL1PlusBoundedTeacherTerm) {
+  auto truth = torch::zeros({1, kHorizonPoints, 2});
+  auto teacher = torch::full({1, kHorizonPoints, 2}, 0.5f);  // e_T = 0.25 m²
+  // Student error 1 m everywhere: SmoothL1 (β = 1) = |x| − 0.5 = 0.5; e_S = 1 > e_T → + 0.4 · 1.
+  auto student = torch::full({1, kHorizonPoints, 2}, 1.0f);
+  EXPECT_NEAR(distillation_loss(student, teacher, truth, 0.4, 0.0).item<double>(), 0.5 + 0.4 * 1.0, 1e-6);
+  // Student error 0.2 m: SmoothL1 = 0.5 · 0.04 = 0.02; e_S = 0.04 + 0 < 0.25 → the teacher term is off.
+  student = torch::full({1, kHorizonPoints, 2}, 0.2f);
+  EXPECT_NEAR(distillation_loss(student, teacher, truth, 0.4, 0.0).item<double>(), 0.02, 1e-6);
+  // With a margin of 0.3 m² the same student is within the margin of the teacher → 0.02 + 0.4 · 0.04.
+  EXPECT_NEAR(distillation_loss(student, teacher, truth, 0.4, 0.3).item<double>(), 0.02 + 0.4 * 0.04, 1e-6);
+}
+
+TEST(Training, HintLossIsHalfTheSquaredH0DistanceAveragedOverTheBatch) {
+  // Sample 0: h0_S − h0_T = (−1, −2) → ½ · 5 = 2.5; sample 1: (3, 4) → ½ · 25 = 12.5; mean 7.5.
+  const auto teacher = torch::tensor({{1.0f, 2.0f}, {0.0f, 0.0f}});
+  auto student = torch::tensor({{0.0f, 0.0f}, {3.0f, 4.0f}}).requires_grad_(true);
+  auto loss = hint_loss(student, teacher);
+  EXPECT_NEAR(loss.item<double>(), 7.5, 1e-6);
+  loss.backward();  // d/dh0_S = (h0_S − h0_T) / batch
+  EXPECT_NEAR(student.grad()[1][1].item<double>(), 4.0 / 2.0, 1e-6);
+  EXPECT_NEAR(student.grad()[0][0].item<double>(), -1.0 / 2.0, 1e-6);
 }
 
 TEST(Training, HintThenDistillTrainTheStudent) {
@@ -154,7 +199,7 @@ TEST(Training, HintThenDistillTrainTheStudent) {
 
   // (b) Hint: only the encoder learns, towards the teacher's h0; the decoder keeps its initial weights.
   TrainingRequest h;
-  h.stage = TrainingStage::kHint;
+  h.recipe = TrainingRecipe::kHint;
   h.model = small_config();
   h.model.feedforward_dim = 16;  // same family, smaller FFN; h0 size must match
   h.teacher_model = teacher;
@@ -170,17 +215,29 @@ TEST(Training, HintThenDistillTrainTheStudent) {
   EXPECT_LT(losses.back(), losses.front() / 5.0) << losses.front() << " -> " << losses.back();
   torch::manual_seed(2);
   InteractionPredictor fresh(h.model);
-  const LoadedModel student = load_model_file(hint), frozen = load_model_file(teacher);
+  LoadedModel student = load_model_file(hint), frozen = load_model_file(teacher);
   auto fresh_params = fresh->named_parameters(), student_params = student.model->named_parameters();
   EXPECT_TRUE(torch::equal(fresh_params["gru.weight_hh"], student_params["gru.weight_hh"]));
   EXPECT_TRUE(torch::equal(fresh_params["head.0.weight"], student_params["head.0.weight"]));
   EXPECT_FALSE(torch::equal(fresh_params["v2r1.ff1.weight"], student_params["v2r1.ff1.weight"]));
   EXPECT_TRUE(torch::equal(student.model->named_buffers()["pos_scale"], frozen.model->named_buffers()["pos_scale"]));
   EXPECT_EQ(nlohmann::json::parse(student.metadata.training_json)["stage"], "hint");
+  // L_gui over the whole data set: the fresh student (its initialisation, with the teacher's normalisation)
+  // against the trained one.
+  {
+    torch::NoGradGuard no_grad;
+    copy_normalisation(frozen.model, fresh);
+    for (auto* m : {&fresh, &student.model, &frozen.model}) (*m)->eval();
+    const Batch all = batch_from_records(records_tensor(data));
+    const auto h0_teacher = frozen.model->encode(all).h0;
+    const double before = hint_loss(fresh->encode(all).h0, h0_teacher).item<double>();
+    const double after = hint_loss(student.model->encode(all).h0, h0_teacher).item<double>();
+    EXPECT_LT(after, before / 5.0) << before << " -> " << after;
+  }
 
   // (c) Distillation of the whole student from the hint-stage weights.
   TrainingRequest d;
-  d.stage = TrainingStage::kDistill;
+  d.recipe = TrainingRecipe::kDistill;
   d.teacher_model = teacher;
   d.init_model = hint;
   d.training.epochs = 6;
@@ -197,7 +254,7 @@ TEST(Training, HintThenDistillTrainTheStudent) {
 TEST(Training, StudentStagesNeedAUsableTeacher) {
   const Dataset data = tiny_data(4, 6);
   TrainingRequest h;
-  h.stage = TrainingStage::kHint;
+  h.recipe = TrainingRecipe::kHint;
   h.model = small_config();
   h.training.epochs = 1;
   EXPECT_THROW(train_model(data, h, temp_file("x.pt")), InputError);
@@ -218,4 +275,220 @@ TEST(Training, StudentStagesNeedAUsableTeacher) {
   h.teacher_model = temp_file("missing.pt");
   EXPECT_THROW(train_model(data, h, temp_file("x.pt")), InputError);
   fs::remove(teacher);
+}
+
+namespace {
+
+/// Trains a small teacher on `data` (3 epochs) and returns its file.
+fs::path train_teacher(const Dataset& data, const std::string& name) {
+  const fs::path teacher = temp_file(name);
+  TrainingRequest t;
+  t.model = small_config();
+  t.training.epochs = 3;
+  t.seed = 1;
+  train_model(data, t, teacher);
+  return teacher;
+}
+
+std::string fingerprint_of(const fs::path& model_file) {
+  LoadedModel m = load_model_file(model_file);
+  return parameters_fingerprint(m.model);
+}
+
+void remove_run(const fs::path& out) {
+  for (const auto& p : {out, checkpoint_path(out), hint_model_path(out), checkpoint_path(hint_model_path(out))}) {
+    fs::remove(p);
+  }
+}
+
+}  // namespace
+
+TEST(Training, StudentRecipeDistilsFromTheHintStageWeights) {
+  const Dataset data = tiny_data(5, 4);
+  const fs::path teacher = train_teacher(data, "s_teacher.pt"), out = temp_file("student.pt");
+  TrainingRequest req;
+  req.recipe = TrainingRecipe::kStudent;
+  req.model = small_config();
+  req.teacher_model = teacher;
+  req.training.epochs = 3;
+  req.seed = 4;
+  std::vector<PhaseStart> starts;
+  std::vector<std::string> phases_per_epoch;
+  req.on_phase_start = [&](const PhaseStart& p) { starts.push_back(p); };
+  req.on_epoch = [&](const EpochProgress& p) { phases_per_epoch.push_back(p.phase); };
+  train_model(data, req, out);
+  ASSERT_EQ(starts.size(), 2u);
+  EXPECT_EQ(starts[0].phase, "hint");
+  EXPECT_TRUE(starts[0].init_model.empty());  // random initialisation (Algorithm 1)
+  EXPECT_EQ(starts[1].phase, "distill");
+  EXPECT_EQ(starts[1].init_model, hint_model_path(out));
+  // The distillation's weights at its start are the hint stage's result, not a new initialisation.
+  EXPECT_EQ(starts[1].parameters_fingerprint, fingerprint_of(hint_model_path(out)));
+  EXPECT_NE(starts[1].parameters_fingerprint, starts[0].parameters_fingerprint);
+  EXPECT_EQ(phases_per_epoch, (std::vector<std::string>{"hint", "hint", "hint", "distill", "distill", "distill"}));
+  const auto provenance = nlohmann::json::parse(load_model_file(out).metadata.training_json);
+  EXPECT_EQ(provenance["recipe"], "student");
+  EXPECT_EQ(provenance["stage"], "distill");
+  remove_run(out);
+  fs::remove(teacher);
+}
+
+TEST(Training, BaselineRecipesStartWhereThePaperSays) {
+  const Dataset data = tiny_data(5, 6);
+  const fs::path teacher = train_teacher(data, "b_teacher.pt"), out = temp_file("baseline.pt");
+  std::vector<PhaseStart> starts;
+  TrainingRequest req;
+  req.model = small_config();
+  req.training.epochs = 1;
+  req.seed = 6;
+  req.on_phase_start = [&](const PhaseStart& p) { starts.push_back(p); };
+  // Fine-tuning starts from the teacher's weights.
+  req.recipe = TrainingRecipe::kFinetune;
+  req.teacher_model = teacher;
+  train_model(data, req, out);
+  ASSERT_EQ(starts.size(), 1u);
+  EXPECT_EQ(starts[0].parameters_fingerprint, fingerprint_of(teacher));
+  // HAI and CTF start from the seeded random initialisation (the same network for the same seed).
+  torch::manual_seed(6);
+  InteractionPredictor fresh(small_config());
+  req.recipe = TrainingRecipe::kCtf;
+  train_model(data, req, out);
+  EXPECT_EQ(starts[1].parameters_fingerprint, parameters_fingerprint(fresh));
+  req.recipe = TrainingRecipe::kHai;
+  req.teacher_model.clear();
+  train_model(data, req, out);
+  EXPECT_EQ(starts[2].parameters_fingerprint, parameters_fingerprint(fresh));
+  EXPECT_EQ(nlohmann::json::parse(load_model_file(out).metadata.training_json)["recipe"], "hai");
+  remove_run(out);
+  fs::remove(teacher);
+}
+
+TEST(Training, RecipesRefuseMissingOrUnusedModels) {
+  const Dataset data = tiny_data(4, 6);
+  const auto message = [&](TrainingRecipe recipe, const fs::path& teacher, const fs::path& init) {
+    TrainingRequest req;
+    req.recipe = recipe;
+    req.model = small_config();
+    req.training.epochs = 1;
+    req.teacher_model = teacher;
+    req.init_model = init;
+    try {
+      train_model(data, req, temp_file("never.pt"));
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  for (auto recipe : {TrainingRecipe::kStudent, TrainingRecipe::kCtf, TrainingRecipe::kFinetune}) {
+    EXPECT_NE(message(recipe, {}, {}).find("needs a teacher model (--teacher)"), std::string::npos)
+        << to_string(recipe);
+  }
+  EXPECT_NE(message(TrainingRecipe::kStudent, "t.pt", "i.pt").find("does not take --init"), std::string::npos);
+  EXPECT_NE(message(TrainingRecipe::kHai, "t.pt", {}).find("--teacher is not used"), std::string::npos);
+}
+
+namespace {
+
+TrainingRequest resumable_request(TrainingRecipe recipe, const fs::path& teacher) {
+  TrainingRequest req;
+  req.recipe = recipe;
+  req.model = small_config();
+  req.model.dropout = 0.1;  // the torch generator must be restored too
+  req.teacher_model = teacher;
+  req.training.epochs = 4;
+  req.training.batch_size = 8;
+  req.training.early_stopping_patience = 100;
+  req.seed = 5;
+  return req;
+}
+
+}  // namespace
+
+TEST(Training, ResumingFromACheckpointReachesTheUninterruptedWeights) {
+  const Dataset data = tiny_data(5, 4);
+  const fs::path full = temp_file("full.pt"), part = temp_file("part.pt");
+  TrainingRequest req = resumable_request(TrainingRecipe::kTeacher, {});
+  train_model(data, req, full);
+  EXPECT_TRUE(fs::exists(checkpoint_path(full)));
+
+  // Interrupted by a smaller epoch budget, then resumed with the full one.
+  req.training.epochs = 2;
+  EXPECT_EQ(train_model(data, req, part).epochs_run, 2);
+  req.training.epochs = 4;
+  req.resume = true;
+  std::vector<int> resumed;
+  req.on_phase_start = [&](const PhaseStart& p) { resumed.push_back(p.resumed_after_epoch); };
+  EXPECT_EQ(train_model(data, req, part).epochs_run, 4);
+  EXPECT_EQ(resumed, std::vector<int>{2});
+  EXPECT_TRUE(read_file(part) == read_file(full));
+
+  // Interrupted in the middle of epoch 3 (the epoch is abandoned), then resumed.
+  remove_run(part);
+  req.resume = false;
+  req.on_phase_start = nullptr;
+  int batches = 0;
+  int epochs_done = 0;
+  req.on_epoch = [&](const EpochProgress&) { ++epochs_done; };
+  req.stop_requested = [&] { return epochs_done == 2 && ++batches > 3; };
+  const TrainingReport stopped = train_model(data, req, part);
+  EXPECT_TRUE(stopped.interrupted);
+  EXPECT_EQ(stopped.epochs_run, 2);
+  EXPECT_FALSE(fs::exists(part));  // no model file from an interrupted run
+  req.stop_requested = nullptr;
+  req.resume = true;
+  train_model(data, req, part);
+  EXPECT_TRUE(read_file(part) == read_file(full));
+  remove_run(full);
+  remove_run(part);
+}
+
+TEST(Training, StudentRecipeResumesInEitherPhase) {
+  const Dataset data = tiny_data(6, 2);  // 9 batches of 8 per epoch
+  const fs::path teacher = train_teacher(data, "r_teacher.pt");
+  const fs::path out = temp_file("student_resume.pt");
+  TrainingRequest req = resumable_request(TrainingRecipe::kStudent, teacher);
+  req.training.epochs = 3;
+  train_model(data, req, out);
+  const std::string full = read_file(out), full_hint = read_file(hint_model_path(out));
+  for (const int stop_in_phase : {1, 2}) {
+    remove_run(out);
+    TrainingRequest r = req;
+    int phase = 0;
+    int batches = 0;
+    r.on_phase_start = [&](const PhaseStart& p) { phase = p.phase_index; };
+    r.stop_requested = [&] { return phase == stop_in_phase && ++batches > 12; };  // in the phase's epoch 2
+    ASSERT_TRUE(train_model(data, r, out).interrupted) << stop_in_phase;
+    r.stop_requested = nullptr;
+    r.resume = true;
+    std::vector<int> resumed;
+    r.on_phase_start = [&](const PhaseStart& p) { resumed.push_back(p.resumed_after_epoch); };
+    train_model(data, r, out);
+    ASSERT_EQ(resumed.size(), 2u) << stop_in_phase;
+    EXPECT_EQ(resumed, stop_in_phase == 1 ? (std::vector<int>{1, 0}) : (std::vector<int>{3, 1}));
+    EXPECT_TRUE(read_file(out) == full) << "stopped in phase " << stop_in_phase;
+    EXPECT_TRUE(read_file(hint_model_path(out)) == full_hint) << "stopped in phase " << stop_in_phase;
+  }
+  remove_run(out);
+  fs::remove(teacher);
+}
+
+TEST(Training, ResumeRefusesTheCheckpointOfAnotherRun) {
+  const Dataset data = tiny_data(4, 6);
+  const fs::path out = temp_file("other.pt");
+  TrainingRequest req = resumable_request(TrainingRecipe::kTeacher, {});
+  req.training.epochs = 1;
+  train_model(data, req, out);
+  req.seed = 6;
+  req.training.learning_rate = 2e-3;
+  req.resume = true;
+  try {
+    train_model(data, req, out);
+    ADD_FAILURE() << "expected InputError";
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(checkpoint_path(out).string()), std::string::npos) << msg;
+    EXPECT_NE(msg.find("seed: 5 vs 6"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("training.learning_rate: 0.001 vs 0.002"), std::string::npos) << msg;
+  }
+  remove_run(out);
 }

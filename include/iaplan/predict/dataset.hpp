@@ -22,6 +22,9 @@ struct DatasetEpisode {
   std::int64_t first_sample = 0;
   std::int64_t samples = 0;
   std::string kind;  ///< "hdv_hdv" or "av_hdv"
+  /// Episodes of one group are never split apart (e.g. one NGSIM vehicle's episodes); the episode's name when
+  /// meta.json gives none.
+  std::string group;
 };
 
 /// A whole dataset in memory: `records` holds samples() × layout::kRecordFloats floats.
@@ -52,6 +55,13 @@ struct EpisodeSplit {
   std::vector<int> validation;
 };
 EpisodeSplit split_episodes(int episode_count, double validation_fraction, std::uint64_t seed);
+/// The same split over the dataset's episode groups (in order of first appearance): all episodes of a group
+/// go to the same side. With one episode per group it equals split_episodes(episodes, fraction, seed).
+EpisodeSplit split_episode_groups(const Dataset& data, double validation_fraction, std::uint64_t seed);
+
+/// FNV-1a checksum (16 hex digits) of the records and the episode list (names, sizes, groups): two datasets
+/// with equal checksums hold the same samples in the same order.
+std::string dataset_checksum(const Dataset& data);
 
 /// The observation of record `i` as the planner would hand it to a predictor.
 PredictionScene scene_of(const Dataset& data, std::int64_t i);
