@@ -44,6 +44,22 @@ EvaluationTable evaluate_baselines(const Dataset& data) {
   return table;
 }
 
+TrajectoryMetrics evaluate_model(const Dataset& data, const std::filesystem::path& file, int threads) {
+  const auto predictor = TransformerPredictor::load(file, nullptr, threads);
+  MetricsAccumulator acc;
+  for (std::int64_t first = 0; first < data.samples(); first += kEvaluationBatch) {
+    const auto count = std::min(kEvaluationBatch, data.samples() - first);
+    const PredictionResult result = predictor->predict_records(data, first, count);
+    if (!result.ok()) {
+      throw std::runtime_error("model '" + file.string() + "' failed on records " + std::to_string(first) + ".." +
+                               std::to_string(first + count - 1) + ": " + to_string(result.status) + ": " +
+                               result.message);
+    }
+    for (std::int64_t i = 0; i < count; ++i) acc.add(result.hdv[i], target_future_of(data, first + i));
+  }
+  return acc.result();
+}
+
 EvaluationTable evaluate_models(const Dataset& data, const std::vector<ModelSpec>& models, int threads) {
   EvaluationTable table;
   std::set<std::string> names;
@@ -51,19 +67,7 @@ EvaluationTable evaluate_models(const Dataset& data, const std::vector<ModelSpec
     if (!names.insert(spec.name).second) throw InputError("--model: name '" + spec.name + "' given twice");
   }
   for (const auto& spec : models) {
-    const auto predictor = TransformerPredictor::load(spec.file, nullptr, threads);
-    MetricsAccumulator acc;
-    for (std::int64_t first = 0; first < data.samples(); first += kEvaluationBatch) {
-      const auto count = std::min(kEvaluationBatch, data.samples() - first);
-      const PredictionResult result = predictor->predict_records(data, first, count);
-      if (!result.ok()) {
-        throw std::runtime_error("model '" + spec.name + "' (" + spec.file.string() + ") failed on records " +
-                                 std::to_string(first) + ".." + std::to_string(first + count - 1) + ": " +
-                                 to_string(result.status) + ": " + result.message);
-      }
-      for (std::int64_t i = 0; i < count; ++i) acc.add(result.hdv[i], target_future_of(data, first + i));
-    }
-    table.rows.emplace_back(spec.name, acc.result());
+    table.rows.emplace_back(spec.name, evaluate_model(data, spec.file, threads));
   }
   for (auto& row : evaluate_baselines(data).rows) table.rows.push_back(std::move(row));
   return table;

@@ -30,6 +30,10 @@ ModelSpec parse_model_spec(const std::string& text);
 /// and duplicate names; std::runtime_error if a model produces non-finite output.
 EvaluationTable evaluate_models(const Dataset& data, const std::vector<ModelSpec>& models, int threads = 1);
 
+/// Metrics of one model file over all samples of `data` (each record's ego future as its plan). Throws
+/// InputError for an unusable file, std::runtime_error for non-finite output.
+TrajectoryMetrics evaluate_model(const Dataset& data, const std::filesystem::path& file, int threads = 1);
+
 /// Metrics of the two baselines only.
 EvaluationTable evaluate_baselines(const Dataset& data);
 
