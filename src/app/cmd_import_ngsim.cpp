@@ -12,23 +12,47 @@ namespace {
 struct ImportArgs {
   std::string in;
   std::string out;
+  std::string split;
   data::NgsimImportOptions options;
 };
 
 CommandRegistration reg{
     "import-ngsim", [](CLI::App& app) {
       auto args = std::make_shared<ImportArgs>();
-      auto* cmd = app.add_subcommand("import-ngsim", "Convert an NGSIM trajectory file into lane-change episode logs");
+      auto* cmd = app.add_subcommand("import-ngsim", "Convert an NGSIM trajectory file into episode logs");
       cmd->add_option("--in", args->in, "NGSIM file (whitespace-separated, or CSV with header)")->required();
       cmd->add_option("--out", args->out, "Output directory (episodes/, road.json, manifest.json)")->required();
       cmd->add_option("--speed-limit", args->options.speed_limit_mps, "Speed limit for road.json [m/s]")
           ->check(CLI::PositiveNumber);
+      cmd->add_option("--mode", args->options.mode,
+                      "lane-change: one episode per lane change (the destination-lane neighbour as ego); all: every "
+                      "vehicle with its most relevant neighbour (the vehicle in the lane it moves towards, else its "
+                      "leader, else the nearest in an adjacent lane, else its follower)")
+          ->check(CLI::IsMember({"lane-change", "all"}));
+      cmd->add_option("--split", args->split,
+                      "TRAIN,VALIDATION,TEST fractions, e.g. 0.7,0.1,0.2: split by vehicle into OUT/train, "
+                      "OUT/validation, OUT/test and OUT/split.json");
+      cmd->add_option("--split-seed", args->options.split_seed, "Seed of the vehicle split");
       cmd->callback([args] {
-        const auto s = data::import_ngsim(args->in, args->out, args->options);
+        data::NgsimImportOptions options = args->options;
+        if (!args->split.empty()) options.split = data::parse_split(args->split);
+        const auto s = data::import_ngsim(args->in, args->out, options);
         std::cerr << "import-ngsim: " << s.rows << " rows, " << s.vehicles << " tracks, " << s.lane_count
-                  << " lanes of " << s.lane_width_m << " m, " << s.lane_changes << " lane changes -> " << s.episodes
-                  << " episodes (" << s.skipped_no_ego << " without a destination-lane neighbour, " << s.skipped_short
-                  << " too short) in " << args->out << "\n";
+                  << " lanes of " << s.lane_width_m << " m, mode " << options.mode << ": ";
+        if (options.mode == "all") {
+          std::cerr << s.episodes << " episodes (" << s.steps_without_neighbour
+                    << " steps without a neighbour within range, " << s.skipped_brief << " neighbour runs under "
+                    << options.min_segment_s << " s, " << s.skipped_short << " too short); steps per partner:";
+          for (const auto& [relation, steps] : s.steps_by_relation) std::cerr << " " << relation << " " << steps;
+        } else {
+          std::cerr << s.lane_changes << " lane changes -> " << s.episodes << " episodes (" << s.skipped_no_ego
+                    << " without a destination-lane neighbour, " << s.skipped_short << " too short)";
+        }
+        std::cerr << " in " << args->out << "\n";
+        for (const auto& [part, count] : s.episodes_per_part) {
+          std::cerr << "import-ngsim: " << part << ": " << s.vehicles_per_part.at(part) << " vehicles, " << count
+                    << " episodes -> " << args->out << "/" << part << "\n";
+        }
       });
     }};
 

@@ -134,10 +134,12 @@ DatasetStats build_dataset(const fs::path& logs, const fs::path& out, const Data
       ++stats.episodes_skipped;
       continue;
     }
-    episodes.push_back({{"name", e.name},
-                        {"first_sample", first_sample},
-                        {"samples", count},
-                        {"kind", manifest.info.mode == "hdv_hdv" ? "hdv_hdv" : "av_hdv"}});
+    nlohmann::json entry = {{"name", e.name},
+                            {"first_sample", first_sample},
+                            {"samples", count},
+                            {"kind", manifest.info.mode == "hdv_hdv" ? "hdv_hdv" : "av_hdv"}};
+    if (e.summary.contains("group")) entry["group"] = e.summary["group"];  // e.g. one NGSIM vehicle
+    episodes.push_back(std::move(entry));
     ++stats.episodes_used;
     ++ordinal;
   }

@@ -2,10 +2,10 @@
 
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
+#include "iaplan/common/prediction.hpp"
 #include "iaplan/common/road.hpp"
 #include "iaplan/data/episode_csv.hpp"
 #include "iaplan/data/run_output.hpp"
-#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -16,8 +16,10 @@
 #include <cstdlib>
 #include <fstream>
 #include <map>
+#include <random>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 namespace iaplan::data {
 
@@ -169,40 +171,43 @@ std::vector<NgsimRow> read_ngsim(const fs::path& path) {
   return rows;
 }
 
-NgsimImportSummary import_ngsim(const fs::path& input, const fs::path& out, const NgsimImportOptions& o) {
-  const std::vector<NgsimRow> rows = read_ngsim(input);
-  NgsimImportSummary summary;
-  summary.rows = static_cast<std::int64_t>(rows.size());
-  std::set<std::string> locations;
-  for (const auto& r : rows) locations.insert(r.location);
-  if (locations.size() > 1) {
-    std::string list;
-    for (const auto& l : locations) list += (list.empty() ? "" : ", ") + l;
-    throw InputError(input.string() + ": several locations (" + list +
-                     "): import one location at a time (the road geometry is per location)");
-  }
+namespace {
 
-  // 1. Road geometry: lane centres as medians of the lateral position per NGSIM lane, ordered right to left.
+/// The road of DESIGN.md §3 approximated from the data: lane centres as medians of the lateral position per
+/// NGSIM lane (rightmost first), the median spacing as the width.
+struct RoadApproximation {
+  std::vector<std::pair<double, int>> centres;  // (local_x centre, NGSIM lane id), rightmost first
+  double lane_width_m = 0.0;
+  double right_edge_local_x = 0.0;
+  std::map<int, int> lane_index_of;  // NGSIM lane id → our index (0 = rightmost)
+};
+
+RoadApproximation approximate_road(const std::vector<NgsimRow>& rows) {
+  RoadApproximation road;
   std::map<int, std::vector<double>> lateral_by_lane;
   for (const auto& r : rows) lateral_by_lane[r.lane_id].push_back(r.local_x_m);
-  std::vector<std::pair<double, int>> centres;  // (local_x centre, lane id), rightmost first
-  for (const auto& [lane, xs] : lateral_by_lane) centres.emplace_back(median(xs), lane);
-  std::sort(centres.begin(), centres.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  for (const auto& [lane, xs] : lateral_by_lane) road.centres.emplace_back(median(xs), lane);
+  std::sort(road.centres.begin(), road.centres.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
   std::vector<double> spacing;
-  for (std::size_t i = 1; i < centres.size(); ++i) spacing.push_back(centres[i - 1].first - centres[i].first);
-  const double lane_width_m = spacing.empty() ? 12.0 * kFoot_m : median(spacing);
-  const double right_edge_local_x = centres.front().first + 0.5 * lane_width_m;
-  std::map<int, int> lane_index_of;
-  for (std::size_t i = 0; i < centres.size(); ++i) lane_index_of[centres[i].second] = static_cast<int>(i);
-  summary.lane_count = static_cast<int>(centres.size());
-  summary.lane_width_m = lane_width_m;
+  for (std::size_t i = 1; i < road.centres.size(); ++i) {
+    spacing.push_back(road.centres[i - 1].first - road.centres[i].first);
+  }
+  road.lane_width_m = spacing.empty() ? 12.0 * kFoot_m : median(spacing);
+  road.right_edge_local_x = road.centres.front().first + 0.5 * road.lane_width_m;
+  for (std::size_t i = 0; i < road.centres.size(); ++i)
+    road.lane_index_of[road.centres[i].second] = static_cast<int>(i);
+  return road;
+}
 
-  // 2. Tracks on a 100 ms grid keyed on Global_Time: short gaps interpolated, long gaps split the track.
+/// Tracks on a 100 ms grid keyed on Global_Time: short gaps interpolated, long gaps split the track.
+std::vector<Track> build_tracks(const std::vector<NgsimRow>& rows, const NgsimImportOptions& o, double& s_min,
+                                double& s_max) {
   std::map<std::int64_t, std::vector<const NgsimRow*>> by_vehicle;
   for (const auto& r : rows) by_vehicle[r.vehicle_id].push_back(&r);
   std::vector<Track> tracks;
   const std::int64_t max_gap_ms = static_cast<std::int64_t>(std::llround(o.max_interpolated_gap_s * 1000.0));
-  double s_min = 1e300, s_max = -1e300;
+  s_min = 1e300;
+  s_max = -1e300;
   for (auto& [id, list] : by_vehicle) {
     std::stable_sort(list.begin(), list.end(),
                      [](const NgsimRow* a, const NgsimRow* b) { return a->global_time_ms < b->global_time_ms; });
@@ -247,17 +252,19 @@ NgsimImportSummary import_ngsim(const fs::path& input, const fs::path& out, cons
     }
     flush();
   }
-  summary.vehicles = static_cast<std::int64_t>(tracks.size());
+  return tracks;
+}
 
-  // 3. Road frame and derivatives: d from the right edge (positive left); vd from a 0.5 s moving average of
-  //    d; vs from the speed magnitude; heading from (vs, vd); yaw rate by central differences.
+/// Road frame and derivatives: d from the right edge (positive left); vd from a 0.5 s moving average of d; vs
+/// from the speed magnitude; heading from (vs, vd); yaw rate by central differences.
+void derive_kinematics(std::vector<Track>& tracks, const RoadApproximation& road) {
   for (auto& tr : tracks) {
     auto& ss = tr.samples;
     const int n = static_cast<int>(ss.size());
     std::vector<double> smooth(static_cast<std::size_t>(n));
     for (int i = 0; i < n; ++i) {
-      ss[i].d_m = right_edge_local_x - ss[i].local_x_m;
-      ss[i].lane_index = lane_index_of.at(ss[i].lane_id);
+      ss[i].d_m = road.right_edge_local_x - ss[i].local_x_m;
+      ss[i].lane_index = road.lane_index_of.at(ss[i].lane_id);
     }
     for (int i = 0; i < n; ++i) {
       double sum = 0.0;
@@ -276,17 +283,26 @@ NgsimImportSummary import_ngsim(const fs::path& input, const fs::path& out, cons
       ss[i].yaw_rate_radps = (ss[b].heading_rad - ss[a].heading_rad) / ((b - a) * kStep_ms / 1000.0);
     }
   }
+}
 
-  // 4. Time index for neighbour look-ups.
-  std::map<std::int64_t, std::vector<int>> present;  // t_ms → track indices
-  for (int i = 0; i < static_cast<int>(tracks.size()); ++i) {
-    for (const auto& s : tracks[i].samples) present[s.t_ms].push_back(i);
-  }
+/// One episode to write: a target track, its partner (the "ego") and the span of the CSV.
+struct PairEpisode {
+  int target = -1;
+  int ego = -1;
+  std::int64_t t_start = 0;
+  std::int64_t t_end = 0;
+  std::string name;
+  nlohmann::json summary;
+};
 
-  // 5. Lane changes (lane held settle_s before and after) → episodes with the closest destination-lane
-  //    neighbour as the ego.
+using PresentIndex = std::map<std::int64_t, std::vector<int>>;  // t_ms → track indices
+
+/// --mode lane-change: one episode per debounced lane change, with the closest destination-lane neighbour at
+/// the change as the ego.
+std::vector<PairEpisode> lane_change_episodes(const std::vector<Track>& tracks, const PresentIndex& present,
+                                              const NgsimImportOptions& o, NgsimImportSummary& summary) {
   const int settle = std::max(1, static_cast<int>(std::lround(o.settle_s * 1000.0 / kStep_ms)));
-  Manifest manifest;
+  std::vector<PairEpisode> out;
   for (int ti = 0; ti < static_cast<int>(tracks.size()); ++ti) {
     const auto& ss = tracks[ti].samples;
     const int n = static_cast<int>(ss.size());
@@ -300,7 +316,7 @@ NgsimImportSummary import_ngsim(const fs::path& input, const fs::path& out, cons
       const std::int64_t t_c = ss[i].t_ms;
       int ego = -1;
       double best = o.max_ego_distance_m;
-      for (int other : present[t_c]) {
+      for (int other : present.at(t_c)) {
         if (other == ti) continue;
         const Sample* s = tracks[other].at(t_c);
         if (s->lane_id != ss[i].lane_id) continue;
@@ -316,77 +332,333 @@ NgsimImportSummary import_ngsim(const fs::path& input, const fs::path& out, cons
       }
       const Track& target = tracks[ti];
       const Track& neighbour = tracks[ego];
-      const std::int64_t t_start =
-          std::max({t_c - static_cast<std::int64_t>(o.history_s * 1000.0), target.t0(), neighbour.t0()});
-      const std::int64_t t_end =
-          std::min({t_c + static_cast<std::int64_t>(o.future_s * 1000.0), target.t1(), neighbour.t1()});
-      if (static_cast<double>(t_end - t_start) / 1000.0 + 1e-9 < o.min_episode_s) {
+      PairEpisode e;
+      e.target = ti;
+      e.ego = ego;
+      e.t_start = std::max({t_c - static_cast<std::int64_t>(o.history_s * 1000.0), target.t0(), neighbour.t0()});
+      e.t_end = std::min({t_c + static_cast<std::int64_t>(o.future_s * 1000.0), target.t1(), neighbour.t1()});
+      if (static_cast<double>(e.t_end - e.t_start) / 1000.0 + 1e-9 < o.min_episode_s) {
         ++summary.skipped_short;
         continue;
       }
       char name[96];
       std::snprintf(name, sizeof(name), "ngsim_v%lld_t%lld", static_cast<long long>(target.vehicle_id),
                     static_cast<long long>(t_c));
-      // Episode log in the project's format: the neighbour as the ego (role AV), the lane-changer as the
-      // target. x = Local_Y, y = lateral offset from the right road edge; SUMO-like kinematic vehicles
-      // (body-frame vy = 0, heading along the velocity).
-      std::vector<VehicleRecord> rows;
-      for (std::int64_t t = t_start; t <= t_end; t += kStep_ms) {
-        for (const auto& [track, id, role] :
-             {std::tuple<const Track*, const char*, Role>{&neighbour, kEgoId, Role::kAv},
-              {&target, kTargetId, Role::kHdv}}) {
-          const Sample& smp = *track->at(t);
-          VehicleRecord r;
-          r.time_s = static_cast<double>(t - t_start) / 1000.0;
-          r.vehicle_id = id;
-          r.role = role;
-          r.x_m = smp.s_m;
-          r.y_m = smp.d_m;
-          r.vx_mps = std::hypot(smp.vs_mps, smp.vd_mps);
-          r.ax_mps2 = smp.acceleration_mps2;
-          r.heading_rad = smp.heading_rad;
-          r.yaw_rate_radps = smp.yaw_rate_radps;
-          r.lane_index = smp.lane_index;
-          r.length_m = smp.length_m;
-          r.width_m = smp.width_m;
-          rows.push_back(std::move(r));
-        }
-      }
-      const std::string text = episode_csv(rows);
-      write_file_atomic(episode_csv_path(out, name), text);
-      EpisodeEntry entry;
-      entry.index = static_cast<int>(manifest.episodes.size());
-      entry.name = name;
-      entry.status = "ok";
-      entry.checksum = fnv1a_hex(text);
-      entry.summary = {{"kind", "hdv_hdv"},
-                       {"target_vehicle_id", target.vehicle_id},
-                       {"ego_vehicle_id", neighbour.vehicle_id},
-                       {"global_time_start_ms", t_start},
-                       {"lane_change_time_s", static_cast<double>(t_c - t_start) / 1000.0},
-                       {"duration_s", static_cast<double>(t_end - t_start) / 1000.0},
-                       {"from_lane_index", ss[i - 1].lane_index},
-                       {"to_lane_index", ss[i].lane_index}};
-      manifest.episodes.push_back(std::move(entry));
-      ++summary.episodes;
+      e.name = name;
+      e.summary = {{"lane_change_time_s", static_cast<double>(t_c - e.t_start) / 1000.0},
+                   {"from_lane_index", ss[i - 1].lane_index},
+                   {"to_lane_index", ss[i].lane_index}};
+      out.push_back(std::move(e));
     }
   }
+  return out;
+}
 
-  // 6. road.json (straight road along +x) and manifest.json in the formats of a SUMO run.
-  RoadGeometry road;
-  road.reference = ReferenceLine({{s_min - 50.0, 0.0}, {s_max + 50.0, 0.0}});
-  for (std::size_t i = 0; i < centres.size(); ++i) {
-    road.lanes.push_back({static_cast<int>(i), lane_width_m, right_edge_local_x - centres[i].first, o.speed_limit_mps});
+/// How the partner of a window was chosen (--mode all), in order of preference.
+enum class Relation { kTargetLane, kLeader, kAdjacent, kFollower };
+
+const char* to_string(Relation r) {
+  switch (r) {
+    case Relation::kTargetLane:
+      return "target_lane";
+    case Relation::kLeader:
+      return "leader";
+    case Relation::kAdjacent:
+      return "adjacent";
+    case Relation::kFollower:
+      return "follower";
   }
-  write_file_atomic(out / "road.json", road.to_json());
+  return "unknown";
+}
+
+struct Neighbour {
+  int track = -1;
+  Relation relation = Relation::kLeader;
+};
+
+/// Lateral rate at sample i from data up to i only: the mean d over the last 0.5 s minus the mean over the
+/// 0.5 s one second earlier, per second (0 while there is not enough history).
+double causal_lateral_rate(const std::vector<Sample>& ss, int i) {
+  constexpr int kWindow = 5;  // 0.5 s
+  constexpr int kLag = 10;    // 1 s
+  if (i < kLag + kWindow - 1) return 0.0;
+  double now = 0.0, before = 0.0;
+  for (int k = 0; k < kWindow; ++k) {
+    now += ss[i - k].d_m;
+    before += ss[i - kLag - k].d_m;
+  }
+  return (now - before) / kWindow / (kLag * kStep_ms / 1000.0);
+}
+
+/// The most relevant other vehicle of target `ti` at its sample `i`, from the state at that instant: the
+/// nearest vehicle in the adjacent lane the target moves towards (causal lateral rate over the threshold),
+/// else its leader, else the nearest vehicle in either adjacent lane, else its follower; all within
+/// max_ego_distance_m along the road.
+Neighbour relevant_neighbour(const std::vector<Track>& tracks, const std::vector<int>& present, int ti, int i,
+                             const NgsimImportOptions& o) {
+  const Sample& me = tracks[ti].samples[static_cast<std::size_t>(i)];
+  const double rate = causal_lateral_rate(tracks[ti].samples, i);
+  const int towards = rate > o.lateral_rate_threshold_mps ? 1 : (rate < -o.lateral_rate_threshold_mps ? -1 : 0);
+  Neighbour best[4];
+  double best_gap[4] = {o.max_ego_distance_m, o.max_ego_distance_m, o.max_ego_distance_m, o.max_ego_distance_m};
+  for (int other : present) {
+    if (other == ti) continue;
+    const Sample& s = *tracks[other].at(me.t_ms);
+    const double ds = s.s_m - me.s_m;
+    const int lane_offset = s.lane_index - me.lane_index;
+    const auto consider = [&](Relation r) {
+      const auto k = static_cast<std::size_t>(r);
+      if (std::abs(ds) <= best_gap[k]) {
+        best_gap[k] = std::abs(ds);
+        best[k] = {other, r};
+      }
+    };
+    if (towards != 0 && lane_offset == towards) consider(Relation::kTargetLane);
+    if (lane_offset == 0 && ds > 0.0) consider(Relation::kLeader);
+    if (std::abs(lane_offset) == 1) consider(Relation::kAdjacent);
+    if (lane_offset == 0 && ds <= 0.0) consider(Relation::kFollower);
+  }
+  for (const auto& b : best) {
+    if (b.track >= 0) return b;
+  }
+  return {};
+}
+
+/// --mode all: every vehicle as the target; its track is cut where its relevant neighbour changes, and each
+/// run of one neighbour (at least min_segment_s) is an episode whose windows have their "now" inside the run.
+std::vector<PairEpisode> all_vehicle_episodes(const std::vector<Track>& tracks, const PresentIndex& present,
+                                              const NgsimImportOptions& o, NgsimImportSummary& summary) {
+  const std::int64_t history_ms = static_cast<std::int64_t>(kHistoryPoints - 1) * 200;
+  const std::int64_t future_ms = static_cast<std::int64_t>(kHorizonPoints) * 200;
+  const int min_steps = std::max(1, static_cast<int>(std::lround(o.min_segment_s * 1000.0 / kStep_ms)));
+  std::vector<PairEpisode> out;
+  for (int ti = 0; ti < static_cast<int>(tracks.size()); ++ti) {
+    const auto& ss = tracks[ti].samples;
+    const int n = static_cast<int>(ss.size());
+    std::vector<Neighbour> partner(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      partner[static_cast<std::size_t>(i)] = relevant_neighbour(tracks, present.at(ss[i].t_ms), ti, i, o);
+      if (partner[static_cast<std::size_t>(i)].track < 0) ++summary.steps_without_neighbour;
+    }
+    for (int a = 0; a < n;) {
+      int b = a;
+      while (b + 1 < n &&
+             partner[static_cast<std::size_t>(b) + 1].track == partner[static_cast<std::size_t>(a)].track) {
+        ++b;
+      }
+      const int ego = partner[static_cast<std::size_t>(a)].track;
+      const int first = a;
+      a = b + 1;
+      if (ego < 0) continue;
+      if (b - first + 1 < min_steps) {
+        ++summary.skipped_brief;
+        continue;
+      }
+      std::map<std::string, int> relations;
+      for (int i = first; i <= b; ++i) ++relations[to_string(partner[static_cast<std::size_t>(i)].relation)];
+      PairEpisode e;
+      e.target = ti;
+      e.ego = ego;
+      e.t_start = std::max({ss[first].t_ms - history_ms, tracks[ti].t0(), tracks[ego].t0()});
+      e.t_end = std::min({ss[b].t_ms + future_ms, tracks[ti].t1(), tracks[ego].t1()});
+      if (e.t_end - e.t_start < history_ms + future_ms) {
+        ++summary.skipped_short;
+        continue;
+      }
+      const auto main_relation = std::max_element(relations.begin(), relations.end(),
+                                                  [](const auto& x, const auto& y) { return x.second < y.second; });
+      for (const auto& [relation, steps] : relations) summary.steps_by_relation[relation] += steps;
+      char name[112];
+      std::snprintf(name, sizeof(name), "ngsim_v%lld_n%lld_t%lld", static_cast<long long>(tracks[ti].vehicle_id),
+                    static_cast<long long>(tracks[ego].vehicle_id), static_cast<long long>(ss[first].t_ms));
+      e.name = name;
+      e.summary = {{"relation", main_relation->first},
+                   {"relation_steps", relations},
+                   {"segment_start_s", static_cast<double>(ss[first].t_ms - e.t_start) / 1000.0},
+                   {"segment_end_s", static_cast<double>(ss[b].t_ms - e.t_start) / 1000.0}};
+      out.push_back(std::move(e));
+    }
+  }
+  return out;
+}
+
+/// The episode log in the project's format: the partner as the ego (role AV), the target as the target.
+/// x = Local_Y, y = lateral offset from the right road edge; SUMO-like kinematic vehicles (body-frame vy = 0,
+/// heading along the velocity).
+std::string episode_text(const PairEpisode& e, const std::vector<Track>& tracks) {
+  std::vector<VehicleRecord> rows;
+  for (std::int64_t t = e.t_start; t <= e.t_end; t += kStep_ms) {
+    for (const auto& [track, id, role] :
+         {std::tuple<const Track*, const char*, Role>{&tracks[e.ego], kEgoId, Role::kAv},
+          {&tracks[e.target], kTargetId, Role::kHdv}}) {
+      const Sample& smp = *track->at(t);
+      VehicleRecord r;
+      r.time_s = static_cast<double>(t - e.t_start) / 1000.0;
+      r.vehicle_id = id;
+      r.role = role;
+      r.x_m = smp.s_m;
+      r.y_m = smp.d_m;
+      r.vx_mps = std::hypot(smp.vs_mps, smp.vd_mps);
+      r.ax_mps2 = smp.acceleration_mps2;
+      r.heading_rad = smp.heading_rad;
+      r.yaw_rate_radps = smp.yaw_rate_radps;
+      r.lane_index = smp.lane_index;
+      r.length_m = smp.length_m;
+      r.width_m = smp.width_m;
+      rows.push_back(std::move(r));
+    }
+  }
+  return episode_csv(rows);
+}
+
+/// Vehicle ids → part index (0 train, 1 validation, 2 test) by a seeded shuffle of the sorted ids (our own
+/// Fisher–Yates over mt19937_64): the first round(f_train · n) train, the next round(f_val · n) validation.
+std::map<std::int64_t, int> split_vehicles(const std::vector<Track>& tracks, const std::vector<double>& fractions,
+                                           std::uint64_t seed) {
+  std::set<std::int64_t> unique;
+  for (const auto& t : tracks) unique.insert(t.vehicle_id);
+  std::vector<std::int64_t> ids(unique.begin(), unique.end());
+  std::mt19937_64 rng(seed);
+  for (std::size_t i = ids.size(); i > 1; --i) std::swap(ids[i - 1], ids[rng() % i]);
+  const auto n = static_cast<double>(ids.size());
+  const auto n_train = static_cast<std::size_t>(std::llround(fractions[0] * n));
+  const auto n_val = std::min(ids.size() - n_train, static_cast<std::size_t>(std::llround(fractions[1] * n)));
+  std::map<std::int64_t, int> part;
+  for (std::size_t i = 0; i < ids.size(); ++i) part[ids[i]] = i < n_train ? 0 : (i < n_train + n_val ? 1 : 2);
+  return part;
+}
+
+void write_run(const fs::path& dir, const std::vector<const PairEpisode*>& episodes, const std::vector<Track>& tracks,
+               const RoadGeometry& road, const fs::path& input, const std::string& input_hash,
+               const NgsimImportOptions& o) {
+  Manifest manifest;
+  for (const PairEpisode* e : episodes) {
+    const std::string text = episode_text(*e, tracks);
+    write_file_atomic(episode_csv_path(dir, e->name), text);
+    EpisodeEntry entry;
+    entry.index = static_cast<int>(manifest.episodes.size());
+    entry.name = e->name;
+    entry.status = "ok";
+    entry.checksum = fnv1a_hex(text);
+    entry.summary = {{"kind", "hdv_hdv"},
+                     {"import_mode", o.mode},
+                     {"group", "v" + std::to_string(tracks[e->target].vehicle_id)},
+                     {"target_vehicle_id", tracks[e->target].vehicle_id},
+                     {"ego_vehicle_id", tracks[e->ego].vehicle_id},
+                     {"global_time_start_ms", e->t_start},
+                     {"duration_s", static_cast<double>(e->t_end - e->t_start) / 1000.0}};
+    entry.summary.update(e->summary);
+    manifest.episodes.push_back(std::move(entry));
+  }
+  write_file_atomic(dir / "road.json", road.to_json());
   manifest.info.command = "import-ngsim";
-  manifest.info.config_hash = fnv1a_hex(read_file(input));
+  manifest.info.config_hash = input_hash;
   manifest.info.scenario = input.filename().string();
   manifest.info.mode = "hdv_hdv";
   manifest.info.sumo_version = "none (NGSIM)";
+  manifest.info.seed = o.split.empty() ? 0 : o.split_seed;
   manifest.info.episodes_requested = static_cast<int>(manifest.episodes.size());
-  fs::create_directories(out / "episodes");
-  write_file_atomic(out / "manifest.json", manifest.to_json());
+  fs::create_directories(dir / "episodes");
+  write_file_atomic(dir / "manifest.json", manifest.to_json());
+}
+
+}  // namespace
+
+std::vector<double> parse_split(const std::string& text) {
+  std::vector<double> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    char* end = nullptr;
+    const double v = std::strtod(item.c_str(), &end);
+    if (item.empty() || end != item.c_str() + item.size() || !std::isfinite(v) || v < 0.0) {
+      throw InputError("--split '" + text + "': '" + item + "' is not a fraction >= 0");
+    }
+    out.push_back(v);
+  }
+  if (out.size() != 3 || std::abs(out[0] + out[1] + out[2] - 1.0) > 1e-6 || out[0] <= 0.0 || out[2] <= 0.0) {
+    throw InputError("--split '" + text +
+                     "': expected three fractions TRAIN,VALIDATION,TEST that sum to 1, with TRAIN and TEST > 0");
+  }
+  return out;
+}
+
+NgsimImportSummary import_ngsim(const fs::path& input, const fs::path& out, const NgsimImportOptions& o) {
+  if (o.mode != "lane-change" && o.mode != "all") {
+    throw InputError("import-ngsim: unknown --mode '" + o.mode + "' (lane-change or all)");
+  }
+  if (!o.split.empty() && o.split.size() != 3) throw InputError("import-ngsim: --split needs three fractions");
+  const std::vector<NgsimRow> rows = read_ngsim(input);
+  NgsimImportSummary summary;
+  summary.rows = static_cast<std::int64_t>(rows.size());
+  std::set<std::string> locations;
+  for (const auto& r : rows) locations.insert(r.location);
+  if (locations.size() > 1) {
+    std::string list;
+    for (const auto& l : locations) list += (list.empty() ? "" : ", ") + l;
+    throw InputError(input.string() + ": several locations (" + list +
+                     "): import one location at a time (the road geometry is per location)");
+  }
+
+  // 1. Road, tracks, kinematics, the time index for neighbour look-ups.
+  const RoadApproximation approximation = approximate_road(rows);
+  summary.lane_count = static_cast<int>(approximation.centres.size());
+  summary.lane_width_m = approximation.lane_width_m;
+  double s_min = 0.0, s_max = 0.0;
+  std::vector<Track> tracks = build_tracks(rows, o, s_min, s_max);
+  summary.vehicles = static_cast<std::int64_t>(tracks.size());
+  derive_kinematics(tracks, approximation);
+  PresentIndex present;
+  for (int i = 0; i < static_cast<int>(tracks.size()); ++i) {
+    for (const auto& s : tracks[i].samples) present[s.t_ms].push_back(i);
+  }
+
+  // 2. Episodes of the mode.
+  const std::vector<PairEpisode> episodes = o.mode == "all" ? all_vehicle_episodes(tracks, present, o, summary)
+                                                            : lane_change_episodes(tracks, present, o, summary);
+  summary.episodes = static_cast<std::int64_t>(episodes.size());
+
+  // 3. road.json (straight road along +x), one run directory, or one per part of the vehicle split.
+  RoadGeometry road;
+  road.reference = ReferenceLine({{s_min - 50.0, 0.0}, {s_max + 50.0, 0.0}});
+  for (std::size_t i = 0; i < approximation.centres.size(); ++i) {
+    road.lanes.push_back({static_cast<int>(i), approximation.lane_width_m,
+                          approximation.right_edge_local_x - approximation.centres[i].first, o.speed_limit_mps});
+  }
+  const std::string input_hash = fnv1a_hex(read_file(input));
+  if (o.split.empty()) {
+    std::vector<const PairEpisode*> all;
+    for (const auto& e : episodes) all.push_back(&e);
+    write_run(out, all, tracks, road, input, input_hash, o);
+    return summary;
+  }
+  const auto part_of = split_vehicles(tracks, o.split, o.split_seed);
+  const char* names[3] = {"train", "validation", "test"};
+  std::vector<const PairEpisode*> parts[3];
+  nlohmann::json split = {{"seed", o.split_seed},
+                          {"fractions", o.split},
+                          {"input", input.filename().string()},
+                          {"input_hash", input_hash},
+                          {"mode", o.mode}};
+  int cross_partner[3] = {0, 0, 0};
+  for (const auto& e : episodes) {
+    const int p = part_of.at(tracks[e.target].vehicle_id);
+    parts[p].push_back(&e);
+    if (part_of.at(tracks[e.ego].vehicle_id) != p) ++cross_partner[p];
+  }
+  for (int p = 0; p < 3; ++p) {
+    nlohmann::json ids = nlohmann::json::array();
+    for (const auto& [id, part] : part_of) {
+      if (part == p) ids.push_back(id);
+    }
+    split["parts"][names[p]] = {{"vehicles", ids},
+                                {"episodes", parts[p].size()},
+                                {"episodes_with_partner_from_another_part", cross_partner[p]}};
+    write_run(out / names[p], parts[p], tracks, road, input, input_hash, o);
+    summary.episodes_per_part[names[p]] = static_cast<std::int64_t>(parts[p].size());
+    summary.vehicles_per_part[names[p]] = static_cast<std::int64_t>(ids.size());
+  }
+  write_file_atomic(out / "split.json", split.dump(1) + "\n");
   return summary;
 }
 

@@ -27,3 +27,12 @@ TEST(ShippedConfigs, HdvDatasetLoads) {
   EXPECT_EQ(c.sim.encounter.mode, "hdv_hdv");
   EXPECT_GT(c.sim.background.vehicles, 0);
 }
+
+TEST(ShippedConfigs, NgsimLikeHdvAndSimToRealLoad) {
+  const app::AppConfig like = app::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/ngsim_like_hdv.yaml");
+  EXPECT_EQ(like.sim.encounter.mode, "hdv_hdv");
+  EXPECT_NE(like.sim.scenario.sumocfg.find("us101like.sumocfg"), std::string::npos);
+  const app::AppConfig s2r = app::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/sim_to_real.yaml");
+  EXPECT_EQ(s2r.predictor, predict::PredictorConfig{});  // the hint stage needs the teacher's architecture
+  EXPECT_LT(s2r.training.epochs, predict::TrainingConfig{}.epochs);
+}

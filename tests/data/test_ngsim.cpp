@@ -12,6 +12,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -188,4 +189,122 @@ TEST_F(Ngsim, MalformedRowsNameTheLine) {
   EXPECT_NE(msg.find("needs the header line"), std::string::npos) << msg;
   msg = import_error("\n\n");
   EXPECT_NE(msg.find("no data rows"), std::string::npos) << msg;
+}
+
+namespace {
+
+/// Three vehicles for --mode all, 20 s at 10 Hz on a 3-lane road (NGSIM lane 1 leftmost; centres at 6, 18,
+/// 30 ft): A (id 1) in lane 2 with B (id 2) 100 ft ahead in the same lane; A moves to lane 1 between 10 and
+/// 13 s; C (id 3) drives in lane 1, 60 ft ahead of A.
+std::vector<Row> all_mode_scenario() {
+  std::vector<Row> rows;
+  const long long t0 = 1118846979700;
+  for (int f = 0; f < 200; ++f) {
+    const double t = f * 0.1;
+    const double u = std::clamp((t - 10.0) / 3.0, 0.0, 1.0);
+    const double xa = 18.0 - 12.0 * (10 * u * u * u - 15 * u * u * u * u + 6 * u * u * u * u * u);
+    rows.push_back({1, f + 1, t0 + f * 100, xa, 100.0 + 50.0 * t, 50.0, xa < 12.0 ? 1 : 2});
+    rows.push_back({2, f + 1, t0 + f * 100, 18.0, 200.0 + 50.0 * t, 50.0, 2});
+    rows.push_back({3, f + 1, t0 + f * 100, 6.0, 160.0 + 50.0 * t, 50.0, 1});
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST_F(Ngsim, ModeAllPairsEveryVehicleWithItsMostRelevantNeighbour) {
+  write_file_atomic(dir_ / "all.txt", whitespace_form(all_mode_scenario()));
+  NgsimImportOptions options;
+  options.mode = "all";
+  const auto summary = import_ngsim(dir_ / "all.txt", dir_ / "all", options);
+  const Manifest manifest = Manifest::read(dir_ / "all");
+  std::map<int, std::vector<const EpisodeEntry*>> by_target;
+  for (const auto& e : manifest.episodes) by_target[e.summary["target_vehicle_id"].get<int>()].push_back(&e);
+  // A: its leader B until it starts moving towards lane 1, then C (the lane it moves to; then its leader).
+  ASSERT_EQ(by_target[1].size(), 2u);
+  EXPECT_EQ(by_target[1][0]->summary["ego_vehicle_id"], 2);
+  EXPECT_EQ(by_target[1][0]->summary["relation"], "leader");
+  EXPECT_EQ(by_target[1][1]->summary["ego_vehicle_id"], 3);
+  EXPECT_TRUE(by_target[1][1]->summary["relation_steps"].contains("target_lane"));
+  EXPECT_TRUE(by_target[1][1]->summary["relation_steps"].contains("leader"));
+  // The switch happens once A moves left (the lane change starts at 10 s), not before.
+  const double switch_s = by_target[1][1]->summary["segment_start_s"].get<double>() +
+                          by_target[1][1]->summary["global_time_start_ms"].get<double>() / 1000.0 - 1118846979.7;
+  EXPECT_GT(switch_s, 10.0);
+  EXPECT_LT(switch_s, 11.5);
+  // B has no leader and no lane change: the nearest vehicle in an adjacent lane, C (40 ft behind), the whole
+  // time (A, its follower until A leaves the lane, ranks below an adjacent vehicle).
+  ASSERT_EQ(by_target[2].size(), 1u);
+  EXPECT_EQ(by_target[2][0]->summary["ego_vehicle_id"], 3);
+  EXPECT_EQ(by_target[2][0]->summary["relation"], "adjacent");
+  EXPECT_EQ(by_target[2][0]->summary["duration_s"], 19.9);
+  // C: no leader; B (40 ft ahead, adjacent) is nearer than A; once A is in C's lane, A is C's follower, and an
+  // adjacent vehicle ranks above a follower.
+  ASSERT_EQ(by_target[3].size(), 1u);
+  EXPECT_EQ(by_target[3][0]->summary["ego_vehicle_id"], 2);
+  EXPECT_EQ(by_target[3][0]->summary["group"], "v3");
+  EXPECT_EQ(summary.steps_without_neighbour, 0);
+  // Windows have their "now" inside the neighbour's run: B's and C's whole 19.9 s give (19.9 − 8) / 0.2 + 1.
+  const DatasetStats stats = build_dataset(dir_ / "all", dir_ / "all_ds", DatasetOptions{});
+  EXPECT_EQ(stats.episodes_used, 4);
+  const auto meta = nlohmann::json::parse(read_file(dir_ / "all_ds" / "meta.json"));
+  for (const auto& e : meta["episodes"]) {
+    if (e["name"].get<std::string>().rfind("ngsim_v2_", 0) == 0) EXPECT_EQ(e["samples"], 60);
+    EXPECT_EQ(e["group"], "v" + e["name"].get<std::string>().substr(7, 1));
+  }
+}
+
+TEST_F(Ngsim, SplitByVehicleIsSeededRecordedAndTheSameInBothModes) {
+  write_file_atomic(dir_ / "all.txt", whitespace_form(all_mode_scenario()));
+  NgsimImportOptions options;
+  options.mode = "all";
+  options.split = parse_split("0.34,0.33,0.33");
+  options.split_seed = 4;
+  const auto summary = import_ngsim(dir_ / "all.txt", dir_ / "split", options);
+  EXPECT_EQ(summary.vehicles_per_part.at("train") + summary.vehicles_per_part.at("validation") +
+                summary.vehicles_per_part.at("test"),
+            3);
+  const auto split = nlohmann::json::parse(read_file(dir_ / "split" / "split.json"));
+  EXPECT_EQ(split["seed"], 4);
+  EXPECT_EQ(split["mode"], "all");
+  for (const char* part : {"train", "validation", "test"}) {
+    ASSERT_EQ(split["parts"][part]["vehicles"].size(), 1u) << part;
+    const int vehicle = split["parts"][part]["vehicles"][0];
+    // Every episode of a part has its target among the part's vehicles; the part is a run directory.
+    const Manifest m = Manifest::read(dir_ / "split" / part);
+    EXPECT_FALSE(m.episodes.empty()) << part;
+    for (const auto& e : m.episodes) EXPECT_EQ(e.summary["target_vehicle_id"], vehicle) << part;
+    EXPECT_TRUE(fs::exists(dir_ / "split" / part / "road.json"));
+  }
+  // The same seed splits the lane-change import identically (the split is over the file's vehicles).
+  options.mode = "lane-change";
+  import_ngsim(dir_ / "all.txt", dir_ / "split_lc", options);
+  const auto split_lc = nlohmann::json::parse(read_file(dir_ / "split_lc" / "split.json"));
+  for (const char* part : {"train", "validation", "test"}) {
+    EXPECT_EQ(split_lc["parts"][part]["vehicles"], split["parts"][part]["vehicles"]) << part;
+  }
+  // Another seed, another assignment (for some seed of a few).
+  bool differs = false;
+  for (std::uint64_t seed = 5; seed < 10 && !differs; ++seed) {
+    options.split_seed = seed;
+    import_ngsim(dir_ / "all.txt", dir_ / "split_other", options);
+    const auto other = nlohmann::json::parse(read_file(dir_ / "split_other" / "split.json"));
+    differs = other["parts"]["test"]["vehicles"] != split["parts"]["test"]["vehicles"];
+  }
+  EXPECT_TRUE(differs);
+}
+
+TEST_F(Ngsim, BadSplitsAndModesNameTheOption) {
+  for (const char* bad : {"0.7,0.2", "0.7,0.2,0.2", "0,0.5,0.5", "0.5,0.5,0", "a,b,c"}) {
+    try {
+      parse_split(bad);
+      ADD_FAILURE() << bad;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("--split '" + std::string(bad) + "'"), std::string::npos) << e.what();
+    }
+  }
+  write_file_atomic(dir_ / "all.txt", whitespace_form(all_mode_scenario()));
+  NgsimImportOptions options;
+  options.mode = "every";
+  EXPECT_THROW(import_ngsim(dir_ / "all.txt", dir_ / "x", options), InputError);
 }

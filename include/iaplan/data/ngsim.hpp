@@ -1,11 +1,13 @@
 #pragma once
 // `iaplan import-ngsim`: NGSIM vehicle-trajectory files (US-101 / I-80 / Lankershim / Peachtree layout) →
-// episode logs in the project's CSV format, one episode per lane change (the lane-changing vehicle is the
-// target HDV, its closest neighbour in the destination lane the "ego" with role AV). docs/ngsim_import.md
-// lists what is approximated.
+// episode logs in the project's CSV format: one episode per lane change (--mode lane-change: the lane-changing
+// vehicle is the target HDV, its closest neighbour in the destination lane the "ego" with role AV), or every
+// vehicle paired with its most relevant neighbour (--mode all); optionally split by vehicle into train,
+// validation and test run directories. docs/ngsim_import.md lists what is approximated.
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -19,6 +21,16 @@ struct NgsimImportOptions {
   double max_interpolated_gap_s = 0.5;  ///< missing frames up to this long are interpolated; longer gaps split
   double max_ego_distance_m = 60.0;     ///< the ego must be within this longitudinal distance at the lane change
   double settle_s = 1.0;                ///< lane must be held this long before and after a change (debounce)
+  /// "lane-change": one episode per lane change; "all": every vehicle, cut where its relevant neighbour
+  /// (the vehicle in the lane it moves towards, else its leader, else the nearest in an adjacent lane, else its
+  /// follower) changes.
+  std::string mode = "lane-change";
+  double lateral_rate_threshold_mps = 0.25;  ///< "all": moving towards a lane above this causal lateral rate
+  double min_segment_s = 1.0;                ///< "all": shorter runs of one neighbour are dropped
+  /// Empty, or {train, validation, test} fractions: split by vehicle (seeded) into OUT/train, OUT/validation,
+  /// OUT/test run directories and OUT/split.json.
+  std::vector<double> split;
+  std::uint64_t split_seed = 1;  ///< seed of the vehicle split
 };
 
 /// One NGSIM row in SI units, as read.
@@ -50,9 +62,22 @@ struct NgsimImportSummary {
   std::int64_t skipped_short = 0;   ///< lane changes whose common window with the ego is too short
   int lane_count = 0;
   double lane_width_m = 0.0;
+  // --mode all:
+  std::int64_t steps_without_neighbour = 0;               ///< 0.1 s steps of a target with no vehicle within range
+  std::int64_t skipped_brief = 0;                         ///< runs of one neighbour shorter than min_segment_s
+  std::map<std::string, std::int64_t> steps_by_relation;  ///< 0.1 s steps written, per partner relation
+  // --split:
+  std::map<std::string, std::int64_t> episodes_per_part;  ///< train, validation, test
+  std::map<std::string, std::int64_t> vehicles_per_part;
 };
 
-/// Reads `input` and writes OUT/episodes/<name>.csv, OUT/road.json and OUT/manifest.json (each atomically).
+/// Parses "TRAIN,VALIDATION,TEST" fractions (each >= 0, summing to 1, TRAIN and TEST > 0). Throws InputError
+/// naming --split and the value.
+std::vector<double> parse_split(const std::string& text);
+
+/// Reads `input` and writes OUT/episodes/<name>.csv, OUT/road.json and OUT/manifest.json (each atomically);
+/// with options.split, one such run directory per part (OUT/train, OUT/validation, OUT/test) and OUT/split.json
+/// (seed, fractions, the vehicle ids of each part). Throws InputError for a bad file or options.
 NgsimImportSummary import_ngsim(const std::filesystem::path& input, const std::filesystem::path& out,
                                 const NgsimImportOptions& options = {});
 
