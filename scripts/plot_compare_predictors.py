@@ -15,6 +15,7 @@ import os
 import sys
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -53,6 +54,13 @@ def bar_chart(table, networks, path, title):
     width = 0.8 / max(len(networks), 1)
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for ax, column, name in zip(axes, ["ade_m", "fde_m"], ["ADE [m]", "FDE [m]"]):
+        shown = [v for n in networks for z in sizes for v in values(table, n, z, column)]
+        if shown and min(shown) > 0 and max(shown) > 8 * min(shown):
+            ax.set_yscale("log")  # one network far off (e.g. a zero-shot teacher): keep the others readable
+            ax.yaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+            ax.yaxis.set_minor_formatter(matplotlib.ticker.FuncFormatter(
+                lambda v, _: f"{v:g}" if f"{v:g}"[0] in "235" else ""))
+            name += " (log scale)"
         for k, network in enumerate(networks):
             for i, size in enumerate(sizes):
                 v = values(table, network, size, column)
@@ -64,6 +72,8 @@ def bar_chart(table, networks, path, title):
                 ax.bar(x, mean, width * 0.92, yerr=std if len(v) > 1 else None, capsize=3,
                        color=colours[k % len(colours)], label=table["labels"].get(network, network) if i == 0 else None)
                 ax.plot([x] * len(v), v, "k.", markersize=3)
+        if ax.get_yscale() == "log":
+            ax.set_ylim(min(1.0, 0.5 * min(shown)), 1.6 * max(shown))
         ax.set_xticks(range(len(sizes)))
         ax.set_xticklabels([size_name(table, s) for s in sizes], fontsize=8)
         ax.set_ylabel(name)

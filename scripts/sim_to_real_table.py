@@ -15,6 +15,7 @@ import os
 import sys
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -100,12 +101,20 @@ def main():
         colours = ["tab:gray" if summary[k]["network"] == "cv" else
                    "tab:orange" if summary[k]["network"] == "teacher" else
                    "tab:red" if k == "real_scratch" else "tab:blue" for k in labels]
+        if min(means) > 0 and max(means) > 8 * min(means):
+            ax.set_yscale("log")  # a zero-shot teacher far off: keep the others readable
+            ax.yaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+            ax.yaxis.set_minor_formatter(matplotlib.ticker.FuncFormatter(
+                lambda v, _: f"{v:g}" if f"{v:g}"[0] in "235" else ""))
+            name += " (log scale)"
         ax.bar(range(len(labels)), means, yerr=stds, capsize=3, color=colours)
         for i, k in enumerate(labels):
             vals = [m["scores"][c] for m in rows[k]["models"]]
             ax.plot([i] * len(vals), vals, "k.", markersize=3)
         ax.axhline(cv[c]["mean"] * (0.70 if c == "fde_m" else 1.0), color="k", ls="--", lw=0.8,
                    label="0.70 × CV" if c == "fde_m" else "CV")
+        if ax.get_yscale() == "log":
+            ax.set_ylim(min(1.0, 0.5 * min(means)), 1.6 * max(means))
         ax.set_xticks(range(len(labels)))
         ax.set_xticklabels(labels, rotation=35, ha="right", fontsize=8)
         ax.set_ylabel(name)
