@@ -295,20 +295,13 @@ void run_jobs(const CompareArgs& a, const std::vector<const ModelJob*>& todo, in
   }
 }
 
-void run(const CompareArgs& a) {
-  // 1. Options, config and data.
-  const auto networks = split_list(a.networks);
-  for (const auto& n : networks) {
-    if (std::find(kStudentNetworks.begin(), kStudentNetworks.end(), n) == kStudentNetworks.end()) {
-      throw InputError("--networks: unknown network '" + n + "' (student, hai, ctf, finetune)");
-    }
-  }
-  const auto size_labels = predict::parse_student_sizes(a.sizes, "--student-sizes");
+/// Display names of --label NETWORK=NAME.
+std::map<std::string, std::string> parse_labels(const std::vector<std::string>& specs) {
+  const std::set<std::string> known{"teacher", "student", "hai", "ctf", "finetune", "cv", "ca"};
   std::map<std::string, std::string> labels;
-  for (const auto& l : a.labels) {
+  for (const auto& l : specs) {
     const auto eq = l.find('=');
     const std::string network = l.substr(0, eq);
-    const std::set<std::string> known{"teacher", "student", "hai", "ctf", "finetune", "cv", "ca"};
     if (eq == std::string::npos || eq + 1 == l.size() || !known.count(network)) {
       throw InputError("--label '" + l +
                        "': expected NETWORK=NAME with NETWORK one of teacher, student, hai, ctf, "
@@ -316,28 +309,21 @@ void run(const CompareArgs& a) {
     }
     labels[network] = l.substr(eq + 1);
   }
-  if (a.teacher.empty() && a.teacher_data.empty()) {
-    throw InputError("compare-predictors needs --teacher-data (to train the teacher) or --teacher (a trained one)");
-  }
-  const AppConfig config = load_app_config(a.config);
-  std::unique_ptr<Source> teacher_data;
-  if (!a.teacher_data.empty()) teacher_data = std::make_unique<Source>(read_source(a.teacher_data));
-  const Source student = read_source(a.student_data);
-  const Source test = read_source(a.test);
-  const std::string teacher_checksum = a.teacher.empty() ? std::string() : fnv1a_hex(read_file(a.teacher));
-  const json settings = run_settings(a, config, teacher_data.get(), student, test, teacher_checksum);
-  check_output_directory(a, settings);
+  return labels;
+}
 
-  // 2. Student-data subsamples (nested, by episode, fixed seed), written for the workers.
+/// The student-data subsamples (nested, by episode, fixed seed), written to OUT/data/size_<label> for the
+/// workers; each Dataset's source is its directory.
+std::vector<predict::StudentSize> make_subsets(const CompareArgs& a, const Source& student, const Source* teacher_data,
+                                               std::vector<predict::Dataset>& subsets) {
   std::vector<predict::StudentSize> sizes;
-  std::vector<predict::Dataset> subsets;
-  for (const auto& label : size_labels) {
+  for (const auto& label : predict::parse_student_sizes(a.sizes, "--student-sizes")) {
     predict::StudentSize z;
     z.label = label;
     if (label == "all") {
       z.requested_samples = student.data.samples();
     } else {
-      if (!teacher_data) {
+      if (teacher_data == nullptr) {
         throw InputError("--student-sizes " + label + " is a fraction of the teacher set: it needs --teacher-data");
       }
       z.fraction = std::stod(label);
@@ -355,8 +341,65 @@ void run(const CompareArgs& a) {
                    static_cast<long long>(student.data.samples()));
     }
   }
+  return sizes;
+}
 
-  // 3. The models: the teacher (unless given), then per size, seed and network.
+/// Scores the teacher, every trained model and the baselines on the test set and writes table.md/json.
+void write_tables(const CompareArgs& a, const std::vector<ModelJob>& jobs, std::size_t first_student,
+                  const fs::path& teacher, const std::vector<predict::StudentSize>& sizes,
+                  const std::vector<std::string>& networks, const Source& test) {
+  std::vector<predict::ComparedModel> models;
+  models.push_back({"teacher", "", a.teacher.empty() ? 1 : 0, teacher});
+  for (std::size_t i = first_student; i < jobs.size(); ++i) models.push_back(jobs[i].model);
+  models.push_back({"cv", "", 0, {}});
+  models.push_back({"ca", "", 0, {}});
+  const auto scorers = make_scorers(test.data);
+  std::vector<const predict::ModelScorer*> scorer_list;
+  predict::CompareTable table;
+  for (const auto& s : scorers) {
+    scorer_list.push_back(s.get());
+    for (const auto& c : s->columns()) table.columns.push_back(c);
+  }
+  table.sizes = sizes;
+  table.networks = {"teacher"};
+  for (const auto& n : kStudentNetworks) {
+    if (std::find(networks.begin(), networks.end(), n) != networks.end()) table.networks.push_back(n);
+  }
+  table.networks.insert(table.networks.end(), {"cv", "ca"});
+  table.labels = parse_labels(a.labels);
+  table.test_source = a.test;
+  table.test_samples = test.data.samples();
+  table.models = predict::score_models(models, scorer_list);
+  const std::string markdown = predict::compare_table_markdown(table);
+  write_file_atomic(fs::path(a.out) / "table.md", markdown);
+  write_file_atomic(fs::path(a.out) / "table.json", predict::compare_table_json(table));
+  std::cout << markdown;
+}
+
+void run(const CompareArgs& a) {
+  // 1. Options, config and data; refuse an OUT that holds something else.
+  const auto networks = split_list(a.networks);
+  for (const auto& n : networks) {
+    if (std::find(kStudentNetworks.begin(), kStudentNetworks.end(), n) == kStudentNetworks.end()) {
+      throw InputError("--networks: unknown network '" + n + "' (student, hai, ctf, finetune)");
+    }
+  }
+  parse_labels(a.labels);
+  if (a.teacher.empty() && a.teacher_data.empty()) {
+    throw InputError("compare-predictors needs --teacher-data (to train the teacher) or --teacher (a trained one)");
+  }
+  const AppConfig config = load_app_config(a.config);
+  std::unique_ptr<Source> teacher_data;
+  if (!a.teacher_data.empty()) teacher_data = std::make_unique<Source>(read_source(a.teacher_data));
+  const Source student = read_source(a.student_data);
+  const Source test = read_source(a.test);
+  const std::string teacher_checksum = a.teacher.empty() ? std::string() : fnv1a_hex(read_file(a.teacher));
+  const json settings = run_settings(a, config, teacher_data.get(), student, test, teacher_checksum);
+  check_output_directory(a, settings);
+
+  // 2. Student-data subsamples; 3. the models: the teacher (unless given), then per size, seed and network.
+  std::vector<predict::Dataset> subsets;
+  const std::vector<predict::StudentSize> sizes = make_subsets(a, student, teacher_data.get(), subsets);
   const fs::path models_dir = fs::path(a.out) / "models";
   const fs::path teacher = a.teacher.empty() ? models_dir / "teacher.pt" : fs::path(a.teacher);
   std::vector<ModelJob> jobs;
@@ -387,34 +430,9 @@ void run(const CompareArgs& a) {
   if (first_student == 1) train_missing(0, 1, 1);
   train_missing(first_student, jobs.size(), a.jobs);
 
-  // 5. Scores on the one test set, the table, the final manifest.
-  std::vector<predict::ComparedModel> models;
-  models.push_back({"teacher", "", a.teacher.empty() ? 1 : 0, teacher});
-  for (std::size_t i = first_student; i < jobs.size(); ++i) models.push_back(jobs[i].model);
-  models.push_back({"cv", "", 0, {}});
-  models.push_back({"ca", "", 0, {}});
-  const auto scorers = make_scorers(test.data);
-  std::vector<const predict::ModelScorer*> scorer_list;
-  predict::CompareTable table;
-  for (const auto& s : scorers) {
-    scorer_list.push_back(s.get());
-    for (const auto& c : s->columns()) table.columns.push_back(c);
-  }
-  table.sizes = sizes;
-  table.networks = {"teacher"};
-  for (const auto& n : kStudentNetworks) {
-    if (std::find(networks.begin(), networks.end(), n) != networks.end()) table.networks.push_back(n);
-  }
-  table.networks.insert(table.networks.end(), {"cv", "ca"});
-  table.labels = labels;
-  table.test_source = a.test;
-  table.test_samples = test.data.samples();
-  table.models = predict::score_models(models, scorer_list);
-  const std::string markdown = predict::compare_table_markdown(table);
-  write_file_atomic(fs::path(a.out) / "table.md", markdown);
-  write_file_atomic(fs::path(a.out) / "table.json", predict::compare_table_json(table));
+  // 5. Scores on the one test set, the tables, the final manifest.
+  write_tables(a, jobs, first_student, teacher, sizes, networks, test);
   write_file_atomic(fs::path(a.out) / "manifest.json", manifest_json(a, settings, sizes, jobs, "complete").dump(1));
-  std::cout << markdown;
   std::fprintf(stderr,
                "compare-predictors: wrote %s/table.md and table.json; figures: /usr/bin/python3 "
                "scripts/plot_compare_predictors.py %s\n",

@@ -65,7 +65,8 @@ std::string job_command_line(const WorkerJob& job) {
 
 WorkerPoolResult run_worker_jobs(const std::vector<WorkerJob>& jobs, int parallel,
                                  const std::function<void(const WorkerJob&, const WorkerOutcome&)>& on_done) {
-  const fs::path exe = fs::read_symlink("/proc/self/exe");
+  // Not the resolved path: /proc/self/exe runs this very binary even if its file was replaced by a rebuild.
+  const fs::path exe = "/proc/self/exe";
   struct sigaction action {
   }, old_int{}, old_term{};
   action.sa_handler = on_pool_signal;

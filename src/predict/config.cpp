@@ -22,6 +22,7 @@ void read_predictor_config(config::Section s, PredictorConfig& c) {
   s.read("dropout", c.dropout, {0.0, 1.0, false, true});
   s.read("plan_input", c.plan_input);
   s.read("decoder_input", c.decoder_input, {"concat", "sum"});
+  s.read("step_offset", c.step_offset, {"mean", "current_velocity"});
   if (c.attention_heads > 0 && c.model_dim % c.attention_heads != 0) {
     s.error("attention_heads", "a divisor of model_dim (" + std::to_string(c.model_dim) + ")");
   }
@@ -52,7 +53,8 @@ nlohmann::json as_json(const PredictorConfig& c) {
                         {"gate_hidden", c.gate_hidden},
                         {"dropout", c.dropout},
                         {"plan_input", c.plan_input},
-                        {"decoder_input", c.decoder_input}};
+                        {"decoder_input", c.decoder_input},
+                        {"step_offset", c.step_offset}};
 }
 }  // namespace
 
@@ -71,12 +73,14 @@ PredictorConfig predictor_config_from_json(const std::string& text, const std::s
     c.dropout = j.at("dropout").get<double>();
     c.plan_input = j.at("plan_input").get<bool>();
     c.decoder_input = j.value("decoder_input", std::string("sum"));  // files before the option: Eq. (2) sum
+    c.step_offset = j.value("step_offset", std::string("mean"));     // files before the option
   } catch (const nlohmann::json::exception& e) {
     throw InputError(source + ": malformed predictor architecture entry: " + e.what());
   }
   if (c.model_dim <= 0 || c.attention_heads <= 0 || c.model_dim % c.attention_heads != 0 || c.feedforward_dim <= 0 ||
       c.decoder_hidden <= 0 || c.head_hidden <= 0 || c.gate_hidden <= 0 ||
-      (c.decoder_input != "sum" && c.decoder_input != "concat")) {
+      (c.decoder_input != "sum" && c.decoder_input != "concat") ||
+      (c.step_offset != "mean" && c.step_offset != "current_velocity")) {
     throw InputError(source + ": invalid predictor architecture " + text);
   }
   return c;

@@ -216,12 +216,17 @@ Encoding InteractionPredictorImpl::encode(const Batch& b) {
   return out;
 }
 
-torch::Tensor InteractionPredictorImpl::decode(const Encoding& enc, const torch::Tensor& target_now,
+torch::Tensor InteractionPredictorImpl::decode(const Encoding& enc, const torch::Tensor& target_state,
                                                const torch::Tensor& plan) {
   auto plan_n = (plan - pos_offset_) / pos_scale_;
   if (!config_.plan_input) plan_n = torch::zeros_like(plan_n);
   auto hidden = torch::tanh(h0_projection(enc.h0));
-  auto pos = target_now;
+  auto pos = target_state.narrow(1, 0, 2);
+  // The step every head output is added to: the data's mean step (in delta_offset_), plus, with
+  // "current_velocity", the step the target's current velocity would make.
+  auto step_reference = config_.step_offset == "current_velocity"
+                            ? target_state.narrow(1, 2, 2) * kPredictorStep_s + delta_offset_
+                            : delta_offset_.expand_as(pos);
   std::vector<torch::Tensor> steps;
   steps.reserve(kHorizonPoints);
   for (int t = 0; t < kHorizonPoints; ++t) {
@@ -231,7 +236,7 @@ torch::Tensor InteractionPredictorImpl::decode(const Encoding& enc, const torch:
     auto own_term = (pos - pos_offset_) / pos_scale_;
     auto input = config_.decoder_input == "sum" ? plan_term + own_term : torch::cat({plan_term, own_term}, 1);
     hidden = gru(input, hidden);
-    auto delta = head->forward(hidden) * delta_scale_ + delta_offset_;
+    auto delta = head->forward(hidden) * delta_scale_ + step_reference;
     pos = pos + delta;
     steps.push_back(pos);
   }
@@ -239,8 +244,7 @@ torch::Tensor InteractionPredictorImpl::decode(const Encoding& enc, const torch:
 }
 
 torch::Tensor InteractionPredictorImpl::forward(const Batch& batch) {
-  auto now = batch.target_history.select(1, kHistoryPoints - 1).narrow(1, 0, 2);
-  return decode(encode(batch), now, batch.plan);
+  return decode(encode(batch), batch.target_history.select(1, kHistoryPoints - 1), batch.plan);
 }
 
 torch::Tensor bounded_teacher_loss(const torch::Tensor& student, const torch::Tensor& teacher,

@@ -85,13 +85,15 @@ class InteractionPredictorImpl : public torch::nn::Module {
   /// Encoder (batch B) → h0 and eps.
   Encoding encode(const Batch& batch);
   /// Decoder: 25 chained GRU cells from h0 (B, ·); input eps·X_AV,plan(t') + X̂_HDV(t'−1) (Eq. 2, normalised
-  /// positions); X̂_HDV(t) = target_now (B, 2); plan (B, 25, 2). Returns X̂_HDV (B, 25, 2) in metres.
-  torch::Tensor decode(const Encoding& encoding, const torch::Tensor& target_now, const torch::Tensor& plan);
+  /// positions); X̂_HDV(t) = the position of target_state (B, 4: s, d, vs, vd, the target's last history
+  /// point); plan (B, 25, 2). Returns X̂_HDV (B, 25, 2) in metres.
+  torch::Tensor decode(const Encoding& encoding, const torch::Tensor& target_state, const torch::Tensor& plan);
   /// encode + decode on a batch whose rows each carry their own plan.
   torch::Tensor forward(const Batch& batch);
 
   /// Road-frame normalisation (stored as buffers, so saved with the weights): positions, velocities and
-  /// per-step displacements as (offset, scale) pairs of (s, d).
+  /// per-step displacements as (offset, scale) pairs of (s, d). With step_offset "current_velocity" the
+  /// displacement pair describes the deviation of a step from the current-velocity step.
   void set_normalisation(const torch::Tensor& pos_offset, const torch::Tensor& pos_scale,
                          const torch::Tensor& vel_offset, const torch::Tensor& vel_scale,
                          const torch::Tensor& delta_offset, const torch::Tensor& delta_scale);

@@ -200,6 +200,9 @@ void fit_normalisation(InteractionPredictor& model, const torch::Tensor& records
   auto now = b.target_history.select(1, kHistoryPoints - 1).narrow(1, 0, 2).unsqueeze(1);
   auto steps = torch::cat({now, b.target_future}, 1);
   auto delta = steps.narrow(1, 1, kHorizonPoints) - steps.narrow(1, 0, kHorizonPoints);
+  if (model->config().step_offset == "current_velocity") {  // deviations from the current-velocity step
+    delta = delta - b.target_history.select(1, kHistoryPoints - 1).narrow(1, 2, 2).unsqueeze(1) * kPredictorStep_s;
+  }
   auto [delta_offset, delta_scale] =
       offset_scale(delta.select(2, 0).flatten(), delta.select(2, 1).flatten(), 1e-3, 1e-3);
   model->set_normalisation(pos_offset, pos_scale, vel_offset, vel_scale, delta_offset, delta_scale);

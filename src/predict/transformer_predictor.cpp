@@ -107,7 +107,7 @@ PredictionResult TransformerPredictor::predict(const PredictionScene& scene, con
     Encoding enc = model->encode(batch);
     enc.h0 = enc.h0.expand({k, -1});
     enc.eps = enc.eps.expand({k, -1});
-    auto now = batch.target_history.select(1, kHistoryPoints - 1).narrow(1, 0, 2).expand({k, -1});
+    auto now = batch.target_history.select(1, kHistoryPoints - 1).expand({k, -1});
     return to_result(model->decode(enc, now, batch.plan), impl_->loaded.metadata.step_covariance);
   } catch (const std::exception& e) {
     result.status = PredictionStatus::kModelError;

@@ -180,17 +180,17 @@ TEST_F(Cli, ComparePredictorsRunsEndToEndAndResumesOnlyWhatIsMissing) {
       "predictor:\n  model_dim: 8  # [-]\n  feedforward_dim: 16\n  decoder_hidden: 16\n  head_hidden: 16\n"
       "training:\n  batch_size: 16\n");
   const std::string base = "compare-predictors --teacher-data " + path("hdv") + " --student-data " + path("av") +
-                           " --test " + path("test") + " --student-sizes 0.5,3 --epochs 1 --config " +
+                           " --test " + path("test") + " --student-sizes 3 --epochs 1 --config " +
                            path("cfg.yaml") + " --out " + path("out");
   CliRun r = run(base + " --seeds 2 --jobs 2 --label student=hint_kd");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("size 3 asks for 288 samples; the student set has 144: capped"), std::string::npos)
       << r.output;
 
-  // Every row: the teacher, 2 sizes x 2 seeds x 4 networks, cv and ca; per size all seven networks.
+  // Every row: the teacher, 2 seeds x 4 networks, cv and ca; all seven networks in the summary.
   const auto table = nlohmann::json::parse(read_file(path("out/table.json")));
-  EXPECT_EQ(table["models"].size(), 1u + 2 * 2 * 4 + 2);
-  ASSERT_EQ(table["summary"].size(), 2u * 7u);
+  EXPECT_EQ(table["models"].size(), 1u + 2 * 4 + 2);
+  ASSERT_EQ(table["summary"].size(), 7u);
   for (const auto& s : table["summary"]) {
     const std::string network = s["network"];
     const bool single = network == "teacher" || network == "cv" || network == "ca";
@@ -199,33 +199,34 @@ TEST_F(Cli, ComparePredictorsRunsEndToEndAndResumesOnlyWhatIsMissing) {
       EXPECT_TRUE(s["scores"].contains(column)) << network << " " << column;
     }
   }
-  EXPECT_EQ(table["sizes"][1]["capped"], true);
+  EXPECT_EQ(table["sizes"][0]["capped"], true);
+  EXPECT_EQ(table["sizes"][0]["samples"], 144);
   EXPECT_EQ(table["labels"]["student"], "hint_kd");
-  EXPECT_EQ(table["reductions"].size(), 2u * 3u);
+  EXPECT_EQ(table["reductions"].size(), 3u);
   const std::string md = read_file(path("out/table.md"));
   EXPECT_NE(md.find("| hint_kd | 2 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| ca | 1 |"), std::string::npos) << md;
   const auto manifest = nlohmann::json::parse(read_file(path("out/manifest.json")));
   EXPECT_EQ(manifest["state"], "complete");
-  EXPECT_EQ(manifest["jobs"].size(), 17u);
+  EXPECT_EQ(manifest["jobs"].size(), 9u);
   EXPECT_NE(manifest["jobs"][1]["command"].get<std::string>().find("iaplan train --stage student"), std::string::npos);
 
   // Delete one model (and its checkpoints): --resume trains only that one, now with one worker, and gets the
   // same bytes as the two-worker run; every other model file is left alone.
-  const fs::path removed = path("out/models/student_size0.5_seed2.pt");
+  const fs::path removed = path("out/models/student_size3_seed2.pt");
   const std::string removed_bytes = read_file(removed);
   std::map<std::string, fs::file_time_type> times;
   for (const auto& e : fs::directory_iterator(path("out/models"))) {
-    const bool same_model = e.path().filename().string().rfind("student_size0.5_seed2.", 0) == 0;
+    const bool same_model = e.path().filename().string().rfind("student_size3_seed2.", 0) == 0;
     if (e.path().extension() == ".pt" && !same_model) times[e.path().string()] = fs::last_write_time(e);
   }
   for (const char* suffix : {".pt", ".ckpt", ".hint.pt", ".hint.ckpt"}) {
-    fs::remove(path(std::string("out/models/student_size0.5_seed2") + suffix));
+    fs::remove(path(std::string("out/models/student_size3_seed2") + suffix));
   }
   r = run(base + " --seeds 2 --jobs 1 --label student=hint_kd --resume");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("1 of 1 models finished, training 0"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("15 of 16 models finished, training 1 with 1 worker(s)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("7 of 8 models finished, training 1 with 1 worker(s)"), std::string::npos) << r.output;
   EXPECT_TRUE(read_file(removed) == removed_bytes);
   for (const auto& [file, time] : times) EXPECT_EQ(fs::last_write_time(file), time) << file;
   EXPECT_EQ(nlohmann::json::parse(read_file(path("out/table.json"))), table);

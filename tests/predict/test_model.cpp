@@ -1,6 +1,7 @@
 // Module-level tests of the network: shapes, masking, the gate, determinism, interaction wiring.
 #include "predict/model.hpp"
 
+#include "iaplan/predict/metrics.hpp"
 #include "iaplan/predict/transformer_predictor.hpp"
 
 #include <gtest/gtest.h>
@@ -201,4 +202,40 @@ TEST(PredictorApi, BadRequestsGiveStatusNotExceptions) {
   scene.hdv_history[2].vs_mps = std::numeric_limits<double>::infinity();
   EXPECT_EQ(predictor->predict(scene, {ego_future_of(data, 0)}).status, PredictionStatus::kInvalidInput);
   EXPECT_EQ(predictor->predict_records(data, data.samples(), 1).status, PredictionStatus::kInvalidInput);
+}
+
+TEST(PredictorModel, StepOffsetCurrentVelocityStartsFromConstantVelocity) {
+  // With the head's output layer zeroed every step is the reference step alone: the current-velocity step
+  // (identity normalisation, zero mean offset) gives exactly constant velocity; the "mean" reference (zero
+  // here) leaves the target where it is.
+  const Dataset data = small_data();
+  const Batch b = batch_from_records(records_tensor(data).narrow(0, 0, 4));
+  for (const char* mode : {"current_velocity", "mean"}) {
+    PredictorConfig c = small_config();
+    c.step_offset = mode;
+    torch::manual_seed(2);
+    InteractionPredictor model(c);
+    {
+      torch::NoGradGuard no_grad;
+      auto last = model->head->ptr<torch::nn::LinearImpl>(2);
+      last->weight.zero_();
+      last->bias.zero_();
+    }
+    model->eval();
+    const auto out = model->forward(b);
+    for (int i = 0; i < 4; ++i) {
+      const PredictedPath cv = constant_velocity_prediction(scene_of(data, i));
+      const auto now = b.target_history[i][kHistoryPoints - 1];
+      for (int k : {0, 12, 24}) {
+        const double s = out[i][k][0].item<double>(), d = out[i][k][1].item<double>();
+        if (std::string(mode) == "current_velocity") {
+          EXPECT_NEAR(s, cv[k].s_m, 1e-3) << i << " " << k;
+          EXPECT_NEAR(d, cv[k].d_m, 1e-3) << i << " " << k;
+        } else {
+          EXPECT_NEAR(s, now[0].item<double>(), 1e-4);
+          EXPECT_NEAR(d, now[1].item<double>(), 1e-4);
+        }
+      }
+    }
+  }
 }

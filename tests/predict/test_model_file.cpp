@@ -168,3 +168,21 @@ TEST(ModelFile, NonFiniteWeightsGiveNonFiniteStatus) {
   EXPECT_TRUE(r.hdv.empty());
   fs::remove(path);
 }
+
+TEST(ModelFile, ArchitectureJsonRoundTripsAndOldFilesKeepTheirMeaning) {
+  PredictorConfig c;
+  c.step_offset = "current_velocity";
+  EXPECT_EQ(predictor_config_from_json(to_json(c), "test"), c);
+  // Written before decoder_input and step_offset existed: Eq. (2) as printed, steps from the data's mean.
+  const PredictorConfig old = predictor_config_from_json(
+      R"({"model_dim":32,"attention_heads":2,"feedforward_dim":64,"decoder_hidden":64,"head_hidden":64,)"
+      R"("gate_hidden":32,"dropout":0.1,"plan_input":true})",
+      "old");
+  EXPECT_EQ(old.decoder_input, "sum");
+  EXPECT_EQ(old.step_offset, "mean");
+  EXPECT_THROW(predictor_config_from_json(R"({"model_dim":32,"attention_heads":2,"feedforward_dim":64,)"
+                                          R"("decoder_hidden":64,"head_hidden":64,"gate_hidden":32,"dropout":0.1,)"
+                                          R"("plan_input":true,"step_offset":"velocity"})",
+                                          "bad"),
+               InputError);
+}

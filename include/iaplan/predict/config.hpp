@@ -25,6 +25,11 @@ struct PredictorConfig {
   /// two input weight blocks tied; untying them keeps the plan and the HDV's own position apart, which made
   /// training reliably find the interactive solution (docs/predictor.md).
   std::string decoder_input = "concat";
+  /// What each decoder step's displacement is measured from. "mean": the head's output (de-normalised) is the
+  /// step itself, offset by the training data's mean step. "current_velocity": the head gives the deviation
+  /// from the target's current velocity, ΔX̂(t') = v_HDV(t)·Δt + head(h(t')) — constant velocity is the
+  /// network's starting point, whatever the speed range of the training data (docs/predictor.md).
+  std::string step_offset = "mean";
 
   bool operator==(const PredictorConfig& other) const;
   bool operator!=(const PredictorConfig& other) const { return !(*this == other); }
