@@ -704,10 +704,20 @@ std::vector<std::string> run_key_differences(const std::string& stored, const st
                                              bool ignore_epochs) {
   std::map<std::string, json> a, b;
   try {
-    flatten(json::parse(stored), "", a);
-    flatten(json::parse(current), "", b);
+    // The architecture is compared as the model loader reads it: keys added since a key was written take
+    // their defaults for old files (e.g. predictor.step_offset "mean").
+    const auto normalised = [](json key) {
+      if (key.contains("predictor")) {
+        key["predictor"] = json::parse(to_json(predictor_config_from_json(key["predictor"].dump(), "run key")));
+      }
+      return key;
+    };
+    flatten(normalised(json::parse(stored)), "", a);
+    flatten(normalised(json::parse(current)), "", b);
   } catch (const json::exception& e) {
     return {std::string("run key is not valid JSON: ") + e.what()};
+  } catch (const InputError& e) {
+    return {std::string("run key: ") + e.what()};
   }
   std::vector<std::string> out;
   for (const auto& [key, value] : b) {

@@ -492,3 +492,21 @@ TEST(Training, ResumeRefusesTheCheckpointOfAnotherRun) {
   }
   remove_run(out);
 }
+
+TEST(Training, RunKeysCompareArchitecturesAsTheLoaderReadsThem) {
+  const Dataset data = tiny_data(2, 6);
+  TrainingRequest req;
+  req.model = small_config();
+  auto key = nlohmann::json::parse(training_run_key(data, req));
+  EXPECT_EQ(key["predictor"]["step_offset"], "mean");
+  auto older = key;
+  older["predictor"].erase("step_offset");  // written before the option existed
+  EXPECT_TRUE(run_key_differences(older.dump(), key.dump(), false).empty());
+  req.model.step_offset = "current_velocity";
+  const auto diff = run_key_differences(older.dump(), training_run_key(data, req), false);
+  ASSERT_EQ(diff.size(), 1u);
+  EXPECT_EQ(diff[0], R"(predictor.step_offset: "mean" vs "current_velocity")");
+  req.training.epochs = 7;
+  EXPECT_EQ(run_key_differences(key.dump(), training_run_key(data, req), true).size(), 1u);  // epochs ignored
+  EXPECT_EQ(run_key_differences(key.dump(), training_run_key(data, req), false).size(), 2u);
+}
