@@ -2,6 +2,7 @@
 // student-data sizes (docs/predictor.md, "Comparing predictors"). Every model is trained by an `iaplan train`
 // worker process; the table scores them all on one test set.
 #include "app/app_config.hpp"
+#include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
 #include "app/worker_pool.hpp"
 #include "iaplan/common/error.hpp"
@@ -270,17 +271,19 @@ void run_jobs(const CompareArgs& a, const std::vector<const ModelJob*>& todo, in
   for (const ModelJob* j : todo) workers.push_back(j->worker);
   int done = 0;
   std::vector<std::string> failed;
-  const WorkerPoolResult r = run_worker_jobs(workers, parallel, [&](const WorkerJob& w, const WorkerOutcome& o) {
+  PoolOptions pool;
+  pool.jobs = parallel;
+  pool.stop_on_signal = true;  // the running trainings checkpoint and exit
+  pool.on_done = [&](int k, const WorkerOutcome& o) {
+    const WorkerJob& w = workers[static_cast<std::size_t>(k)];
     ++done;
     if (o.ok()) {
       std::fprintf(stderr, "compare-predictors: [%d/%zu] %s done\n", done, workers.size(), w.id.c_str());
     } else if (o.exit_code != 130 && o.exit_code != 143) {
-      failed.push_back(
-          w.id + " (" +
-          (o.signal ? "killed by signal " + std::to_string(o.signal) : "exit code " + std::to_string(o.exit_code)) +
-          "; log " + w.log.string() + ")");
+      failed.push_back(w.id + " (" + o.describe() + "; log " + w.log.string() + ")");
     }
-  });
+  };
+  const PoolResult r = run_in_workers(workers, pool);
   if (r.stop_signal != 0) {
     std::cerr << "compare-predictors: interrupted by " << (r.stop_signal == SIGINT ? "SIGINT" : "SIGTERM")
               << "; finished models and the running jobs' checkpoints are kept. Resume with:\n  " << command_line(a)
@@ -446,23 +449,33 @@ CommandRegistration reg{
           "compare-predictors",
           "Train the teacher and, per seed and student-data size, student, hai, ctf and finetune; score them and "
           "the cv/ca baselines on one test set (table.md, table.json)");
-      cmd->add_option("--teacher-data", args->teacher_data, "Dataset the teacher is trained on (HDV-HDV)");
+      cmd->add_option("--teacher-data", args->teacher_data, "Dataset the teacher is trained on (HDV-HDV)")
+          ->check(checks::existing_directory());
       cmd->add_option("--teacher", args->teacher,
-                      "Use this trained teacher instead of training one (--teacher-data then only sets the sizes)");
-      cmd->add_option("--student-data", args->student_data, "Dataset the students are trained on (AV-HDV)")->required();
-      cmd->add_option("--test", args->test, "Dataset every model is scored on")->required();
-      cmd->add_option("--seeds", args->seeds, "Seeds 1..N per network and size")->check(CLI::Range(1, 1000));
+                      "Use this trained teacher instead of training one (--teacher-data then only sets the sizes)")
+          ->check(checks::existing_file());
+      cmd->add_option("--student-data", args->student_data, "Dataset the students are trained on (AV-HDV)")
+          ->required()
+          ->check(checks::existing_directory());
+      cmd->add_option("--test", args->test, "Dataset every model is scored on")
+          ->required()
+          ->check(checks::existing_directory());
+      cmd->add_option("--seeds", args->seeds, "Seeds 1..N per network and size")
+          ->check(checks::integer_in(1, 1000, "a seed count in [1, 1000]"));
       cmd->add_option("--student-sizes", args->sizes,
                       "Comma-separated fractions of the teacher set's sample count (subsampled from the student "
                       "set by episode; larger than the student set: capped), or 'all'");
       cmd->add_option("--networks", args->networks, "Which of student,hai,ctf,finetune to train");
       cmd->add_option("--label", args->labels, "NETWORK=NAME: display name in the tables and figures (repeatable)");
-      cmd->add_option("--out", args->out, "Output directory")->required();
-      cmd->add_option("--config", args->config, "YAML config passed to every training (predictor:, training:)");
-      cmd->add_option("--epochs", args->epochs, "Override training.epochs")->check(CLI::PositiveNumber);
+      cmd->add_option("--out", args->out, "Output directory")->required()->check(checks::output_directory());
+      cmd->add_option("--config", args->config, "YAML config passed to every training (predictor:, training:)")
+          ->check(checks::existing_file());
+      cmd->add_option("--epochs", args->epochs, "Override training.epochs")
+          ->check(checks::integer_in(1, 100000, "an epoch count in [1, 100000]"));
       cmd->add_option("--jobs", args->jobs, "Worker processes (one torch thread each); results do not depend on it")
-          ->check(CLI::Range(1, 256));
-      cmd->add_option("--subsample-seed", args->subsample_seed, "Seed of the student-data subsamples");
+          ->check(checks::integer_in(1, 256, "a number of worker processes in [1, 256]"));
+      cmd->add_option("--subsample-seed", args->subsample_seed, "Seed of the student-data subsamples")
+          ->check(checks::unsigned_integer());
       cmd->add_flag("--resume", args->resume,
                     "Continue the run in --out: keep finished models (checked), continue interrupted ones from "
                     "their checkpoints, train the rest");

@@ -1,5 +1,7 @@
 // iaplan import-ngsim: NGSIM trajectory file → episode logs (docs/ngsim_import.md).
+#include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
+#include "iaplan/common/error.hpp"
 #include "iaplan/data/ngsim.hpp"
 
 #include <iostream>
@@ -16,23 +18,45 @@ struct ImportArgs {
   data::NgsimImportOptions options;
 };
 
+/// --split through data::parse_split, whose message already names the option: "--split: '0.7,0.2': ...".
+CLI::Validator split_check() {
+  return CLI::Validator(
+      [](std::string& value) -> std::string {
+        try {
+          data::parse_split(value);
+        } catch (const InputError& e) {
+          const std::string message = e.what();
+          const std::string prefix = "--split ";
+          return message.rfind(prefix, 0) == 0 ? message.substr(prefix.size()) : message;
+        }
+        return {};
+      },
+      "TRAIN,VALIDATION,TEST");
+}
+
 CommandRegistration reg{
     "import-ngsim", [](CLI::App& app) {
       auto args = std::make_shared<ImportArgs>();
       auto* cmd = app.add_subcommand("import-ngsim", "Convert an NGSIM trajectory file into episode logs");
-      cmd->add_option("--in", args->in, "NGSIM file (whitespace-separated, or CSV with header)")->required();
-      cmd->add_option("--out", args->out, "Output directory (episodes/, road.json, manifest.json)")->required();
+      cmd->add_option("--in", args->in, "NGSIM file (whitespace-separated, or CSV with header)")
+          ->required()
+          ->check(checks::existing_file());
+      cmd->add_option("--out", args->out, "Output directory (episodes/, road.json, manifest.json)")
+          ->required()
+          ->check(checks::output_directory());
       cmd->add_option("--speed-limit", args->options.speed_limit_mps, "Speed limit for road.json [m/s]")
-          ->check(CLI::PositiveNumber);
+          ->check(checks::number_in(0.1, 100.0, "a speed limit in [0.1, 100] m/s"));
       cmd->add_option("--mode", args->options.mode,
                       "lane-change: one episode per lane change (the destination-lane neighbour as ego); all: every "
                       "vehicle with its most relevant neighbour (the vehicle in the lane it moves towards, else its "
                       "leader, else the nearest in an adjacent lane, else its follower)")
-          ->check(CLI::IsMember({"lane-change", "all"}));
+          ->check(checks::one_of({"lane-change", "all"}));
       cmd->add_option("--split", args->split,
                       "TRAIN,VALIDATION,TEST fractions, e.g. 0.7,0.1,0.2: split by vehicle into OUT/train, "
-                      "OUT/validation, OUT/test and OUT/split.json");
-      cmd->add_option("--split-seed", args->options.split_seed, "Seed of the vehicle split");
+                      "OUT/validation, OUT/test and OUT/split.json")
+          ->check(split_check());
+      cmd->add_option("--split-seed", args->options.split_seed, "Seed of the vehicle split")
+          ->check(checks::unsigned_integer());
       cmd->callback([args] {
         data::NgsimImportOptions options = args->options;
         if (!args->split.empty()) options.split = data::parse_split(args->split);

@@ -1,6 +1,7 @@
 // iaplan train: trains the interaction-aware predictor (the transfer-learning stages and recipes of
 // DESIGN.md §6), with a checkpoint after every epoch, --resume, and a clean stop on SIGINT/SIGTERM.
 #include "app/app_config.hpp"
+#include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
 #include "iaplan/predict/config.hpp"
 #include "iaplan/predict/dataset.hpp"
@@ -134,19 +135,28 @@ CommandRegistration reg{
     "train", [](CLI::App& app) {
       auto args = std::make_shared<TrainArgs>();
       auto* cmd = app.add_subcommand("train", "Train the interaction-aware HDV predictor");
-      cmd->add_option("--stage", args->stage, kStageHelp)->check(CLI::IsMember(predict::training_recipe_names()));
-      cmd->add_option("--teacher", args->teacher, "Frozen teacher model (hint, distill, student, ctf, finetune)");
+      cmd->add_option("--stage", args->stage, kStageHelp)->check(checks::one_of(predict::training_recipe_names()));
+      cmd->add_option("--teacher", args->teacher, "Frozen teacher model (hint, distill, student, ctf, finetune)")
+          ->check(checks::existing_file());
       cmd->add_option("--init", args->init,
                       "Start from this model's weights, architecture and normalisation (teacher: fine-tuning; "
-                      "distill: the hint-stage student)");
-      cmd->add_option("--data", args->data, "Dataset directory (meta.json + samples.f32)")->required();
+                      "distill: the hint-stage student)")
+          ->check(checks::existing_file());
+      cmd->add_option("--data", args->data, "Dataset directory (meta.json + samples.f32)")
+          ->required()
+          ->check(checks::existing_directory());
       cmd->add_option("--out", args->out, "Model file to write; its checkpoint is OUT with extension .ckpt")
-          ->required();
+          ->required()
+          ->check(checks::output_file());
       cmd->add_option("--config", args->config,
-                      "YAML config (its predictor: and training: sections; e.g. configs/default.yaml)");
-      cmd->add_option("--seed", args->seed, "Seed: split, initialisation, shuffling, dropout");
-      cmd->add_option("--epochs", args->epochs, "Override training.epochs")->check(CLI::PositiveNumber);
-      cmd->add_option("--threads", args->threads, "Override training.threads")->check(CLI::PositiveNumber);
+                      "YAML config (its predictor: and training: sections; e.g. configs/default.yaml)")
+          ->check(checks::existing_file());
+      cmd->add_option("--seed", args->seed, "Seed: split, initialisation, shuffling, dropout")
+          ->check(checks::unsigned_integer());
+      cmd->add_option("--epochs", args->epochs, "Override training.epochs")
+          ->check(checks::integer_in(1, 100000, "an epoch count in [1, 100000]"));
+      cmd->add_option("--threads", args->threads, "Override training.threads")
+          ->check(checks::integer_in(1, 256, "a thread count in [1, 256]"));
       cmd->add_flag("--no-plan-input", args->no_plan_input,
                     "Non-interactive ablation: zero the AV plan input (stored in the model)");
       cmd->add_flag("--resume", args->resume,

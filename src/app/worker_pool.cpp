@@ -1,24 +1,145 @@
 #include "app/worker_pool.hpp"
 
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <cerrno>
 #include <csignal>
+#include <cstdio>
 #include <cstring>
-#include <fcntl.h>
-#include <map>
-#include <spawn.h>
+#include <ctime>
 #include <stdexcept>
-#include <sys/wait.h>
-#include <time.h>
-#include <unistd.h>
+#include <system_error>
 
 namespace iaplan::app {
 namespace {
 
 namespace fs = std::filesystem;
 
+// Exit codes of a function task's worker process besides 0 (run(k) returned true).
+constexpr int kTaskFailedExit = 10;  // run(k) returned false: the task reported its own failure
+constexpr int kTaskThrewExit = 4;    // run(k) threw; its message is on stderr
+
 volatile std::sig_atomic_t g_pool_signal = 0;
 
 extern "C" void on_pool_signal(int signo) { g_pool_signal = signo; }
+
+/// SIGINT and SIGTERM handled by the pool while it runs (PoolOptions::stop_on_signal); the previous handlers
+/// come back when it ends, and in every forked worker before its task runs.
+class StopSignals {
+ public:
+  explicit StopSignals(bool install) : installed_(install) {
+    g_pool_signal = 0;
+    if (!installed_) {
+      return;
+    }
+    struct sigaction action {};
+    action.sa_handler = on_pool_signal;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGINT, &action, &old_int_);
+    sigaction(SIGTERM, &action, &old_term_);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+  ~StopSignals() { restore(); }
+
+  void restore() {
+    if (installed_) {
+      sigaction(SIGINT, &old_int_, nullptr);
+      sigaction(SIGTERM, &old_term_, nullptr);
+      installed_ = false;
+    }
+  }
+
+ private:
+  bool installed_;
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
+
+void pause_briefly() {
+  timespec t{0, 10000000L};  // 10 ms; a signal ends it early
+  ::nanosleep(&t, nullptr);
+}
+
+/// Tells options.progress and options.on_done that task k has ended.
+void report(const PoolOptions& options, int k, const WorkerOutcome& outcome) {
+  if (options.progress != nullptr) {
+    options.progress->done(outcome.ok());
+  }
+  if (options.on_done) {
+    options.on_done(k, outcome);
+  }
+}
+
+/// The scheduler both kinds of task share: starts tasks 0 … count − 1 in order through `start` (which returns
+/// the child's pid), at most options.jobs at a time, and reaps them; for every ended task `classify` sees the
+/// outcome first (the kind's own bookkeeping), then options.progress and options.on_done. On a stop signal no
+/// further task starts and the running ones get the signal. If starting a task throws, the running ones are
+/// terminated and awaited and the exception propagates.
+void schedule(int count, const PoolOptions& options, const std::function<pid_t(int)>& start,
+              const std::function<void(int, const WorkerOutcome&)>& classify, PoolResult& result) {
+  const int jobs = std::max(1, options.jobs);
+  std::map<pid_t, int> running;  // pid → task
+  int next = 0;
+  bool forwarded = false;
+  try {
+    while ((next < count && g_pool_signal == 0) || !running.empty()) {
+      // 1. Start tasks while there is room and no stop was asked for.
+      while (g_pool_signal == 0 && static_cast<int>(running.size()) < jobs && next < count) {
+        running[start(next)] = next;
+        ++next;
+      }
+      // 2. Forward a stop to the running tasks once.
+      if (g_pool_signal != 0 && !forwarded) {
+        for (const auto& entry : running) {
+          ::kill(entry.first, static_cast<int>(g_pool_signal));
+        }
+        forwarded = true;
+      }
+      // 3. Reap the ended ones (only our own children: other children of this process are left alone).
+      bool reaped = false;
+      for (auto it = running.begin(); it != running.end();) {
+        int status = 0;
+        const pid_t r = ::waitpid(it->first, &status, WNOHANG);
+        if (r == 0 || (r < 0 && errno == EINTR)) {
+          ++it;
+          continue;
+        }
+        WorkerOutcome outcome;
+        if (r > 0 && WIFEXITED(status)) {
+          outcome.exit_code = WEXITSTATUS(status);
+        }
+        if (r > 0 && WIFSIGNALED(status)) {
+          outcome.signal = WTERMSIG(status);
+        }
+        const int k = it->second;
+        it = running.erase(it);
+        reaped = true;
+        classify(k, outcome);
+        report(options, k, outcome);
+      }
+      if (!reaped && !running.empty()) {
+        pause_briefly();
+      }
+    }
+  } catch (...) {
+    for (const auto& entry : running) {
+      ::kill(entry.first, SIGTERM);
+    }
+    for (const auto& entry : running) {
+      ::waitpid(entry.first, nullptr, 0);
+    }
+    throw;
+  }
+  result.stop_signal = static_cast<int>(g_pool_signal);
+  for (int k = next; k < count; ++k) {
+    result.not_started.push_back(k);
+  }
+}
 
 fs::path part_path(const fs::path& log) {
   fs::path p = log;
@@ -36,7 +157,10 @@ pid_t spawn(const fs::path& exe, const WorkerJob& job) {
   std::vector<std::string> words{"iaplan"};
   words.insert(words.end(), job.args.begin(), job.args.end());
   std::vector<char*> argv;
-  for (auto& w : words) argv.push_back(w.data());
+  argv.reserve(words.size() + 1);
+  for (auto& w : words) {
+    argv.push_back(w.data());
+  }
   argv.push_back(nullptr);
   pid_t pid = 0;
   const int rc = ::posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv.data(), environ);
@@ -47,12 +171,39 @@ pid_t spawn(const fs::path& exe, const WorkerJob& job) {
   return pid;
 }
 
-void pause_briefly() {
-  timespec t{0, 50000000L};  // 50 ms; a signal ends it early
-  ::nanosleep(&t, nullptr);
+}  // namespace
+
+Progress::Progress(int total, bool enabled, std::string unit)
+    : total_(total), enabled_(enabled), unit_(std::move(unit)), start_(std::chrono::steady_clock::now()) {}
+
+void Progress::done(bool ok) {
+  ok ? ++ok_ : ++failed_;
+  const auto now = std::chrono::steady_clock::now();
+  const int finished = ok_ + failed_;
+  if (!enabled_ || (now - last_ < std::chrono::milliseconds(500) && finished != total_)) {
+    return;
+  }
+  last_ = now;
+  const double elapsed = std::chrono::duration<double>(now - start_).count();
+  const double rate = elapsed > 0 ? finished / elapsed : 0.0;
+  const double eta = rate > 0 ? (total_ - finished) / rate : 0.0;
+  std::fprintf(stderr, "\r[iaplan] %d/%d %s (%d ok, %d failed)  %.1f %s/s  ETA %.0f s   ", finished, total_,
+               unit_.c_str(), ok_, failed_, rate, unit_.c_str(), eta);
+  if (finished == total_) {
+    std::fprintf(stderr, "\n");
+  }
 }
 
-}  // namespace
+double Progress::elapsed_s() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+std::string WorkerOutcome::describe() const {
+  if (signal != 0) {
+    return "killed by signal " + std::to_string(signal);
+  }
+  return exit_code >= 0 ? "exited with code " + std::to_string(exit_code) : std::string("ended unobserved");
+}
 
 std::string job_command_line(const WorkerJob& job) {
   std::string out = "iaplan";
@@ -63,64 +214,62 @@ std::string job_command_line(const WorkerJob& job) {
   return out;
 }
 
-WorkerPoolResult run_worker_jobs(const std::vector<WorkerJob>& jobs, int parallel,
-                                 const std::function<void(const WorkerJob&, const WorkerOutcome&)>& on_done) {
+PoolResult run_in_workers(int count, const std::function<bool(int)>& run, const PoolOptions& options) {
+  PoolResult result;
+  if (std::min(options.jobs, count) <= 1) {
+    for (int k = 0; k < count; ++k) {
+      WorkerOutcome outcome;
+      outcome.exit_code = run(k) ? 0 : kTaskFailedExit;
+      report(options, k, outcome);
+    }
+    return result;
+  }
+  StopSignals signals(options.stop_on_signal);
+  const auto start = [&](int k) {
+    std::fflush(stdout);
+    std::fflush(stderr);
+    const pid_t pid = ::fork();
+    if (pid < 0) {
+      throw std::runtime_error(std::string("cannot fork a worker process: ") + std::strerror(errno));
+    }
+    if (pid == 0) {
+      signals.restore();
+      int code = kTaskThrewExit;
+      try {
+        code = run(k) ? 0 : kTaskFailedExit;
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "iaplan worker: %s\n", e.what());
+      }
+      std::fflush(stdout);
+      std::fflush(stderr);
+      ::_exit(code);
+    }
+    return pid;
+  };
+  const auto classify = [&](int k, const WorkerOutcome& o) {
+    if (!o.ok() && o.exit_code != kTaskFailedExit) {
+      result.lost[k] = "worker process " + o.describe();
+    }
+  };
+  schedule(count, options, start, classify, result);
+  return result;
+}
+
+PoolResult run_in_workers(const std::vector<WorkerJob>& jobs, const PoolOptions& options) {
   // Not the resolved path: /proc/self/exe runs this very binary even if its file was replaced by a rebuild.
   const fs::path exe = "/proc/self/exe";
-  struct sigaction action {
-  }, old_int{}, old_term{};
-  action.sa_handler = on_pool_signal;
-  sigemptyset(&action.sa_mask);
-  g_pool_signal = 0;
-  sigaction(SIGINT, &action, &old_int);
-  sigaction(SIGTERM, &action, &old_term);
-
-  std::map<pid_t, std::size_t> running;
-  std::size_t next = 0;
-  bool forwarded = false;
-  WorkerPoolResult result;
-  try {
-    while (next < jobs.size() || !running.empty()) {
-      // 1. Start jobs while there is room and no stop was asked for.
-      while (g_pool_signal == 0 && static_cast<int>(running.size()) < std::max(parallel, 1) && next < jobs.size()) {
-        running[spawn(exe, jobs[next])] = next;
-        ++next;
-      }
-      // 2. Forward a stop to the running jobs once (they checkpoint and exit).
-      if (g_pool_signal != 0 && !forwarded) {
-        for (const auto& [pid, index] : running) ::kill(pid, static_cast<int>(g_pool_signal));
-        forwarded = true;
-      }
-      // 3. Reap finished jobs.
-      int status = 0;
-      const pid_t pid = ::waitpid(-1, &status, WNOHANG);
-      if (pid == 0 || (pid < 0 && errno == EINTR)) {
-        pause_briefly();
-        continue;
-      }
-      if (pid < 0) break;  // no children left
-      const auto it = running.find(pid);
-      if (it == running.end()) continue;
-      const WorkerJob& job = jobs[it->second];
-      running.erase(it);
-      std::error_code ec;
-      fs::rename(part_path(job.log), job.log, ec);
-      WorkerOutcome outcome;
-      if (WIFEXITED(status)) outcome.exit_code = WEXITSTATUS(status);
-      if (WIFSIGNALED(status)) outcome.signal = WTERMSIG(status);
-      if (on_done) on_done(job, outcome);
+  PoolResult result;
+  StopSignals signals(options.stop_on_signal);
+  const auto start = [&](int k) { return spawn(exe, jobs[static_cast<std::size_t>(k)]); };
+  const auto classify = [&](int k, const WorkerOutcome& o) {
+    const WorkerJob& job = jobs[static_cast<std::size_t>(k)];
+    std::error_code ec;
+    fs::rename(part_path(job.log), job.log, ec);
+    if (o.signal != 0) {
+      result.lost[k] = "worker process " + o.describe();
     }
-  } catch (...) {
-    for (const auto& [pid, index] : running) ::kill(pid, SIGTERM);
-    for (const auto& [pid, index] : running) ::waitpid(pid, nullptr, 0);
-    sigaction(SIGINT, &old_int, nullptr);
-    sigaction(SIGTERM, &old_term, nullptr);
-    throw;
-  }
-  sigaction(SIGINT, &old_int, nullptr);
-  sigaction(SIGTERM, &old_term, nullptr);
-  result.stop_signal = static_cast<int>(g_pool_signal);
-  for (std::size_t i = next; i < jobs.size(); ++i) result.not_started.push_back(jobs[i].id);
+  };
+  schedule(static_cast<int>(jobs.size()), options, start, classify, result);
   return result;
 }
 

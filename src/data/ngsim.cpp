@@ -29,6 +29,14 @@ namespace {
 
 constexpr double kFoot_m = 0.3048;
 constexpr std::int64_t kStep_ms = 100;  // NGSIM is 10 Hz
+// Bounds of the integer columns (checked as doubles before any conversion) and of positions. NGSIM's
+// Global_Time is Unix time in ms (about 1.1e12 in 2005); lane ids run 1-8.
+constexpr double kMaxVehicleId = 1e9;
+constexpr double kMaxGlobalTime_ms = 1e15;
+constexpr double kMaxLaneId = 100;
+constexpr double kMaxDistance_ft = 1e6;
+constexpr double kMinLaneWidth_m = 1.0;
+constexpr double kMaxLaneWidth_m = 20.0;
 
 const std::vector<std::string>& standard_columns() {
   static const std::vector<std::string> names = {
@@ -107,9 +115,15 @@ double median(std::vector<double> v) {
 }  // namespace
 
 std::vector<NgsimRow> read_ngsim(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError("cannot read NGSIM file '" + path.string() + "'");
-  const std::string name = path.string();
+  std::ifstream file(path, std::ios::binary);
+  if (!file) throw InputError("cannot read NGSIM file '" + path.string() + "'");
+  std::ostringstream text;
+  text << file.rdbuf();
+  return parse_ngsim(text.str(), path.string());
+}
+
+std::vector<NgsimRow> parse_ngsim(const std::string& text, const std::string& name) {
+  std::istringstream in(text);
   std::vector<NgsimRow> rows;
   std::string line;
   int line_no = 0;
@@ -148,22 +162,36 @@ std::vector<NgsimRow> read_ngsim(const fs::path& path) {
                        " columns, found " + std::to_string(fields.size()));
     }
     const auto get = [&](const char* c) { return parse_number(fields[column.at(c)], where, c); };
+    // A whole number in [lo, hi], checked before any conversion to an integer type.
+    const auto whole = [&](const char* c, double lo, double hi, const char* expected) {
+      const double v = get(c);
+      if (v < lo || v > hi || v != std::floor(v)) {
+        throw InputError(where + ": column '" + c + "': value '" + fields[column.at(c)] + "' is not " + expected);
+      }
+      return v;
+    };
+    // Lengths and kinematics in feet (ft/s, ft/s^2): bounded so that no later sum or product overflows.
+    const auto bounded = [&](const char* c, double lo, double hi, const char* expected) {
+      const double v = get(c);
+      if (v < lo || v > hi) {
+        throw InputError(where + ": column '" + c + "': value '" + fields[column.at(c)] + "' is not " + expected);
+      }
+      return v;
+    };
     NgsimRow row;
     row.line = line_no;
-    row.vehicle_id = static_cast<std::int64_t>(get("Vehicle_ID"));
-    row.global_time_ms = static_cast<std::int64_t>(std::llround(get("Global_Time")));
-    row.local_x_m = get("Local_X") * kFoot_m;
-    row.local_y_m = get("Local_Y") * kFoot_m;
-    row.length_m = get("v_length") * kFoot_m;
-    row.width_m = get("v_Width") * kFoot_m;
-    row.speed_mps = get("v_Vel") * kFoot_m;
-    row.acceleration_mps2 = get("v_Acc") * kFoot_m;
-    const double lane = get("Lane_ID");
-    if (lane < 1 || lane != std::floor(lane)) {
-      throw InputError(where + ": column 'Lane_ID': value '" + fields[column.at("Lane_ID")] +
-                       "' is not a lane number >= 1");
-    }
-    row.lane_id = static_cast<int>(lane);
+    row.vehicle_id = static_cast<std::int64_t>(whole("Vehicle_ID", 0, kMaxVehicleId, "a vehicle id in [0, 1e9]"));
+    row.global_time_ms =
+        static_cast<std::int64_t>(std::llround(bounded("Global_Time", 0, kMaxGlobalTime_ms, "a time in [0, 1e15] ms")));
+    row.local_x_m =
+        bounded("Local_X", -kMaxDistance_ft, kMaxDistance_ft, "a lateral position in [-1e6, 1e6] ft") * kFoot_m;
+    row.local_y_m =
+        bounded("Local_Y", -kMaxDistance_ft, kMaxDistance_ft, "a longitudinal position in [-1e6, 1e6] ft") * kFoot_m;
+    row.length_m = bounded("v_length", 0.0, 1000.0, "a vehicle length in [0, 1000] ft") * kFoot_m;
+    row.width_m = bounded("v_Width", 0.0, 100.0, "a vehicle width in [0, 100] ft") * kFoot_m;
+    row.speed_mps = bounded("v_Vel", -1000.0, 1000.0, "a speed in [-1000, 1000] ft/s") * kFoot_m;
+    row.acceleration_mps2 = bounded("v_Acc", -1000.0, 1000.0, "an acceleration in [-1000, 1000] ft/s^2") * kFoot_m;
+    row.lane_id = static_cast<int>(whole("Lane_ID", 1, kMaxLaneId, "a lane number in [1, 100]"));
     if (column.count("Location")) row.location = fields[column.at("Location")];
     rows.push_back(row);
   }
@@ -182,7 +210,8 @@ struct RoadApproximation {
   std::map<int, int> lane_index_of;  // NGSIM lane id → our index (0 = rightmost)
 };
 
-RoadApproximation approximate_road(const std::vector<NgsimRow>& rows) {
+/// Throws InputError naming `source` when the lane centres give a lane width road.json would refuse.
+RoadApproximation approximate_road(const std::vector<NgsimRow>& rows, const std::string& source) {
   RoadApproximation road;
   std::map<int, std::vector<double>> lateral_by_lane;
   for (const auto& r : rows) lateral_by_lane[r.lane_id].push_back(r.local_x_m);
@@ -193,6 +222,14 @@ RoadApproximation approximate_road(const std::vector<NgsimRow>& rows) {
     spacing.push_back(road.centres[i - 1].first - road.centres[i].first);
   }
   road.lane_width_m = spacing.empty() ? 12.0 * kFoot_m : median(spacing);
+  // road.json's readers accept lane widths of 0.1-100 m; a real road's lanes are 2.5-5 m wide.
+  if (road.lane_width_m < kMinLaneWidth_m || road.lane_width_m > kMaxLaneWidth_m) {
+    char width[32];
+    std::snprintf(width, sizeof width, "%.3g", road.lane_width_m);
+    throw InputError(source + ": the lane centres (median Local_X of each of " + std::to_string(road.centres.size()) +
+                     " Lane_IDs) give a lane width of " + width + " m, expected 1 to 20 m (are Local_X and Lane_ID " +
+                     "consistent?)");
+  }
   road.right_edge_local_x = road.centres.front().first + 0.5 * road.lane_width_m;
   for (std::size_t i = 0; i < road.centres.size(); ++i)
     road.lane_index_of[road.centres[i].second] = static_cast<int>(i);
@@ -230,7 +267,7 @@ std::vector<Track> build_tracks(const std::vector<NgsimRow>& rows, const NgsimIm
       s_min = std::min(s_min, s.s_m);
       s_max = std::max(s_max, s.s_m);
       if (!track.samples.empty()) {
-        const Sample& prev = track.samples.back();
+        const Sample prev = track.samples.back();  // a copy: the interpolation below appends to samples
         const std::int64_t gap = s.t_ms - prev.t_ms;
         if (gap <= 0) continue;  // duplicate instant: keep the first row
         if (gap > max_gap_ms) {
@@ -528,13 +565,15 @@ std::map<std::int64_t, int> split_vehicles(const std::vector<Track>& tracks, con
   return part;
 }
 
-void write_run(const fs::path& dir, const std::vector<const PairEpisode*>& episodes, const std::vector<Track>& tracks,
-               const RoadGeometry& road, const fs::path& input, const std::string& input_hash,
-               const NgsimImportOptions& o) {
-  Manifest manifest;
+/// One run directory in memory: the episode logs of `episodes` and their manifest.
+NgsimRun make_run(const std::string& part, const std::vector<const PairEpisode*>& episodes,
+                  const std::vector<Track>& tracks, const std::string& source_file_name, const std::string& source_hash,
+                  const NgsimImportOptions& o) {
+  NgsimRun run;
+  run.part = part;
+  Manifest& manifest = run.manifest;
   for (const PairEpisode* e : episodes) {
-    const std::string text = episode_text(*e, tracks);
-    write_file_atomic(episode_csv_path(dir, e->name), text);
+    std::string text = episode_text(*e, tracks);
     EpisodeEntry entry;
     entry.index = static_cast<int>(manifest.episodes.size());
     entry.name = e->name;
@@ -549,17 +588,16 @@ void write_run(const fs::path& dir, const std::vector<const PairEpisode*>& episo
                      {"duration_s", static_cast<double>(e->t_end - e->t_start) / 1000.0}};
     entry.summary.update(e->summary);
     manifest.episodes.push_back(std::move(entry));
+    run.episode_logs.emplace_back(e->name, std::move(text));
   }
-  write_file_atomic(dir / "road.json", road.to_json());
   manifest.info.command = "import-ngsim";
-  manifest.info.config_hash = input_hash;
-  manifest.info.scenario = input.filename().string();
+  manifest.info.config_hash = source_hash;
+  manifest.info.scenario = source_file_name;
   manifest.info.mode = "hdv_hdv";
   manifest.info.sumo_version = "none (NGSIM)";
   manifest.info.seed = o.split.empty() ? 0 : o.split_seed;
   manifest.info.episodes_requested = static_cast<int>(manifest.episodes.size());
-  fs::create_directories(dir / "episodes");
-  write_file_atomic(dir / "manifest.json", manifest.to_json());
+  return run;
 }
 
 }  // namespace
@@ -584,24 +622,46 @@ std::vector<double> parse_split(const std::string& text) {
 }
 
 NgsimImportSummary import_ngsim(const fs::path& input, const fs::path& out, const NgsimImportOptions& o) {
+  std::ifstream file(input, std::ios::binary);
+  if (!file) throw InputError("cannot read NGSIM file '" + input.string() + "'");
+  std::ostringstream text;
+  text << file.rdbuf();
+  const NgsimConversion c = convert_ngsim(parse_ngsim(text.str(), input.string()), input.string(),
+                                          input.filename().string(), fnv1a_hex(text.str()), o);
+  // Everything is computed before anything is written; the manifests go last (a directory with a manifest is
+  // complete), split.json after them.
+  for (const NgsimRun& run : c.runs) {
+    const fs::path dir = out / run.part;
+    for (const auto& [name, csv] : run.episode_logs) write_file_atomic(episode_csv_path(dir, name), csv);
+    write_file_atomic(dir / "road.json", c.road_json);
+    fs::create_directories(dir / "episodes");
+  }
+  for (const NgsimRun& run : c.runs) write_file_atomic(out / run.part / "manifest.json", run.manifest.to_json());
+  if (!c.split_json.empty()) write_file_atomic(out / "split.json", c.split_json);
+  return c.summary;
+}
+
+NgsimConversion convert_ngsim(const std::vector<NgsimRow>& rows, const std::string& source,
+                              const std::string& source_file_name, const std::string& source_hash,
+                              const NgsimImportOptions& o) {
   if (o.mode != "lane-change" && o.mode != "all") {
     throw InputError("import-ngsim: unknown --mode '" + o.mode + "' (lane-change or all)");
   }
   if (!o.split.empty() && o.split.size() != 3) throw InputError("import-ngsim: --split needs three fractions");
-  const std::vector<NgsimRow> rows = read_ngsim(input);
-  NgsimImportSummary summary;
+  NgsimConversion conversion;
+  NgsimImportSummary& summary = conversion.summary;
   summary.rows = static_cast<std::int64_t>(rows.size());
   std::set<std::string> locations;
   for (const auto& r : rows) locations.insert(r.location);
   if (locations.size() > 1) {
     std::string list;
     for (const auto& l : locations) list += (list.empty() ? "" : ", ") + l;
-    throw InputError(input.string() + ": several locations (" + list +
+    throw InputError(source + ": several locations (" + list +
                      "): import one location at a time (the road geometry is per location)");
   }
 
   // 1. Road, tracks, kinematics, the time index for neighbour look-ups.
-  const RoadApproximation approximation = approximate_road(rows);
+  const RoadApproximation approximation = approximate_road(rows, source);
   summary.lane_count = static_cast<int>(approximation.centres.size());
   summary.lane_width_m = approximation.lane_width_m;
   double s_min = 0.0, s_max = 0.0;
@@ -625,20 +685,20 @@ NgsimImportSummary import_ngsim(const fs::path& input, const fs::path& out, cons
     road.lanes.push_back({static_cast<int>(i), approximation.lane_width_m,
                           approximation.right_edge_local_x - approximation.centres[i].first, o.speed_limit_mps});
   }
-  const std::string input_hash = fnv1a_hex(read_file(input));
+  conversion.road_json = road.to_json();
   if (o.split.empty()) {
     std::vector<const PairEpisode*> all;
     for (const auto& e : episodes) all.push_back(&e);
-    write_run(out, all, tracks, road, input, input_hash, o);
-    return summary;
+    conversion.runs.push_back(make_run("", all, tracks, source_file_name, source_hash, o));
+    return conversion;
   }
   const auto part_of = split_vehicles(tracks, o.split, o.split_seed);
   const char* names[3] = {"train", "validation", "test"};
   std::vector<const PairEpisode*> parts[3];
   nlohmann::json split = {{"seed", o.split_seed},
                           {"fractions", o.split},
-                          {"input", input.filename().string()},
-                          {"input_hash", input_hash},
+                          {"input", source_file_name},
+                          {"input_hash", source_hash},
                           {"mode", o.mode}};
   int cross_partner[3] = {0, 0, 0};
   for (const auto& e : episodes) {
@@ -654,12 +714,12 @@ NgsimImportSummary import_ngsim(const fs::path& input, const fs::path& out, cons
     split["parts"][names[p]] = {{"vehicles", ids},
                                 {"episodes", parts[p].size()},
                                 {"episodes_with_partner_from_another_part", cross_partner[p]}};
-    write_run(out / names[p], parts[p], tracks, road, input, input_hash, o);
+    conversion.runs.push_back(make_run(names[p], parts[p], tracks, source_file_name, source_hash, o));
     summary.episodes_per_part[names[p]] = static_cast<std::int64_t>(parts[p].size());
     summary.vehicles_per_part[names[p]] = static_cast<std::int64_t>(ids.size());
   }
-  write_file_atomic(out / "split.json", split.dump(1) + "\n");
-  return summary;
+  conversion.split_json = split.dump(1) + "\n";
+  return conversion;
 }
 
 }  // namespace iaplan::data

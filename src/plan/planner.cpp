@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
+#include <limits>
 #include <sstream>
 
 namespace iaplan::plan {
@@ -18,17 +20,14 @@ bool finite(const RoadState& s) {
   return std::isfinite(s.s_m) && std::isfinite(s.d_m) && std::isfinite(s.vs_mps) && std::isfinite(s.vd_mps);
 }
 
-// Half-extent of a road-aligned box (half length hl, half width hw) along the unit direction (c, s).
-double box_support_m(double hl, double hw, double c, double s) {
-  const double ac = std::abs(c);
-  const double as = std::abs(s);
-  if (ac < 1e-12) {
-    return hw;
-  }
-  if (as < 1e-12) {
-    return hl;
-  }
-  return std::min(hl / ac, hw / as);
+// Clearance between two road-aligned boxes whose centres are (ds, dd) apart, with half lengths summing to
+// hl and half widths to hw: the distance between the rectangles (0 when they overlap). Exact for boxes
+// aligned with the road; the distance along the line between the centres overestimates it for diagonal
+// positions (a car ahead in the next lane) by up to the box size.
+double box_gap_m(double ds, double dd, double hl, double hw) {
+  const double gs = std::max(0.0, std::abs(ds) - hl);
+  const double gd = std::max(0.0, std::abs(dd) - hw);
+  return std::hypot(gs, gd);
 }
 
 // Path curvature from the road-frame kinematics: road curvature plus the curvature of the (s, d) curve.
@@ -75,14 +74,21 @@ std::vector<Candidate> generate(const PlannerInput& in, const PlannerConfig& cfg
   out.reserve(speeds.size() *
                   (1 + in.target_lane_centres_d_m.size() * cfg.lane_change_times_s.size() * cfg.start_delays_s.size()) +
               1);
-  const double keep_time = cfg.lane_change_times_s.front();
+  // A manoeuvre in progress keeps its end time for the candidates that continue it.
+  auto lateral_times = [&](double target) {
+    if (in.manoeuvre_time_s > 0.0 && std::abs(target - in.manoeuvre_target_d_m) < 1e-6) {
+      return std::vector<double>{in.manoeuvre_time_s};
+    }
+    return cfg.lane_change_times_s;
+  };
+  const double keep_time = lateral_times(in.current_lane_centre_d_m).front();
   for (double v : speeds) {
     out.push_back(make_candidate(CandidateKind::kLaneKeep, in, in.current_lane_centre_d_m, v, 0.0, keep_time,
                                  cfg.max_accel_mps2, cfg.max_jerk_mps3));
   }
   for (double target : in.target_lane_centres_d_m) {
     for (double v : speeds) {
-      for (double time : cfg.lane_change_times_s) {
+      for (double time : lateral_times(target)) {
         for (double delay : cfg.start_delays_s) {
           if (delay > 0.0 && !at_rest_laterally) {
             continue;
@@ -98,7 +104,7 @@ std::vector<Candidate> generate(const PlannerInput& in, const PlannerConfig& cfg
   return out;
 }
 
-bool prediction_usable(const PredictionResult& p, std::size_t plans, std::string& why) {
+bool prediction_usable(const PredictionResult& p, std::size_t plans, bool need_uncertainty, std::string& why) {
   if (!p.ok()) {
     why = std::string(to_string(p.status)) + ": " + p.message;
     return false;
@@ -107,8 +113,12 @@ bool prediction_usable(const PredictionResult& p, std::size_t plans, std::string
     why = "predictor returned " + std::to_string(p.hdv.size()) + " paths for " + std::to_string(plans) + " plans";
     return false;
   }
-  if (!p.step_covariance.empty() && static_cast<int>(p.step_covariance.size()) != kHorizonPoints) {
-    why = "predictor returned " + std::to_string(p.step_covariance.size()) + " covariances";
+  if (!p.step_uncertainty.empty() && static_cast<int>(p.step_uncertainty.size()) != kHorizonPoints) {
+    why = "predictor returned " + std::to_string(p.step_uncertainty.size()) + " error regions";
+    return false;
+  }
+  if (need_uncertainty && p.step_uncertainty.empty()) {
+    why = "planner.use_uncertainty is true but the predictor gave no error regions (attach a calibration)";
     return false;
   }
   for (const PredictedPath& path : p.hdv) {
@@ -119,10 +129,58 @@ bool prediction_usable(const PredictionResult& p, std::size_t plans, std::string
       }
     }
   }
-  for (const Covariance2& c : p.step_covariance) {
-    if (!std::isfinite(c.ss) || !std::isfinite(c.sd) || !std::isfinite(c.dd)) {
-      why = "non-finite covariance";
+  for (const StepUncertainty& u : p.step_uncertainty) {
+    const Covariance2& c = u.covariance;
+    if (!std::isfinite(c.ss) || !std::isfinite(c.sd) || !std::isfinite(c.dd) || !std::isfinite(u.radius) ||
+        !std::isfinite(u.bias.s_m) || !std::isfinite(u.bias.d_m)) {
+      why = "non-finite error region";
       return false;
+    }
+  }
+  return true;
+}
+
+// Step 2: every HDV's response to every plan. The interactive HDVs in one batched call, the others by the
+// fallback; an interactive prediction that is unusable is replaced by the fallback's. Returns false (with
+// `why`) when some HDV has no usable prediction at all.
+bool predict_all(const PlannerInput& in, const std::vector<PlanPath>& plans, const PlannerPredictors& predictors,
+                 bool need_uncertainty, PlannerResult& result, std::string& why) {
+  const std::size_t count = in.hdvs.size();
+  result.predictions.assign(count, PredictionResult{});
+  result.prediction_source.assign(count, std::string());
+  for (const bool interactive : {true, false}) {
+    std::vector<std::size_t> members;
+    std::vector<PredictionScene> scenes;
+    for (std::size_t h = 0; h < count; ++h) {
+      if (in.hdvs[h].interactive == interactive) {
+        members.push_back(h);
+        scenes.push_back(in.hdvs[h].scene);
+      }
+    }
+    if (members.empty()) {
+      continue;
+    }
+    const HdvPredictor& predictor = interactive ? predictors.interactive : predictors.fallback;
+    std::vector<PredictionResult> answers = predictor.predict_many(scenes, plans);
+    answers.resize(members.size());  // a predictor answering too few scenes leaves failed results
+    for (std::size_t i = 0; i < members.size(); ++i) {
+      const std::size_t h = members[i];
+      std::string problem;
+      if (!prediction_usable(answers[i], plans.size(), need_uncertainty, problem) && interactive) {
+        result.message += (result.message.empty() ? "" : "; ") + std::string("HDV ") + in.hdvs[h].id + ": " +
+                          predictor.name() + " failed (" + problem + "), " + predictors.fallback.name() + " used";
+        ++result.prediction_fallbacks;
+        answers[i] = predictors.fallback.predict(scenes[i], plans);
+        result.prediction_source[h] = predictors.fallback.name();
+        problem.clear();
+      } else {
+        result.prediction_source[h] = predictor.name();
+      }
+      if (!problem.empty() || !prediction_usable(answers[i], plans.size(), need_uncertainty, problem)) {
+        why = "HDV " + in.hdvs[h].id + ": " + problem;
+        return false;
+      }
+      result.predictions[h] = std::move(answers[i]);
     }
   }
   return true;
@@ -137,9 +195,15 @@ void evaluate_kinematics(Candidate& c, const PlannerInput& in, const ReferenceLi
   bool slip_ok = true;
   Indicators ind;
   double max_beta = 0.0;
-  for (int k = 0; k < kHorizonPoints; ++k) {
+  // Over the predictor horizon, and on to the end of the lateral manoeuvre when it ends later: a delayed
+  // manoeuvre must not look cheaper for having part of itself beyond the horizon.
+  const int samples =
+      std::max(kHorizonPoints, static_cast<int>(std::ceil(c.lateral.end_time_s() / kPredictorStep_s - 1e-9)));
+  for (int k = 0; k < samples; ++k) {
     const CandidateState st = sample(c, (k + 1) * kPredictorStep_s);
-    c.path[k] = {st.s_m, st.d_m};
+    if (k < kHorizonPoints) {
+      c.path[k] = {st.s_m, st.d_m};
+    }
     const ReferenceLinePoint road = line.evaluate(in.origin_arc_length_m + st.s_m);
     const double kappa = path_curvature_1pm(st, road.curvature_1pm);
     const double speed2 = st.vs_mps * st.vs_mps + st.vd_mps * st.vd_mps;
@@ -163,6 +227,8 @@ void evaluate_kinematics(Candidate& c, const PlannerInput& in, const ReferenceLi
 void evaluate_safety(Candidate& c, int index, const PlannerInput& in, const std::vector<PredictionResult>& predictions,
                      std::vector<std::vector<uq::PreparedEllipse>>& ellipse_shapes, const PlannerConfig& cfg,
                      const vehicle::VehicleParams& veh) {
+  // Eq. 10: box gap S ≥ L_ell + S_saf, L_ell the region's radius from its centre (prediction + bias) towards
+  // the AV; O_saf from the AV point to the region's nearest point.
   const double av_hl = 0.5 * veh.length_m;
   const double av_hw = 0.5 * veh.width_m;
   double margin = std::numeric_limits<double>::infinity();
@@ -174,13 +240,18 @@ void evaluate_safety(Candidate& c, int index, const PlannerInput& in, const std:
     const bool with_ellipse = !ellipse_shapes[h].empty();
     for (int k = 0; k < kHorizonPoints; ++k) {
       const RoadPoint2& p = c.path[k];
-      const RoadPoint2& q = hdv[k];
+      // The HDV's centre: the prediction, shifted by the mean error when the calibrated region is used.
+      RoadPoint2 q = hdv[k];
+      if (with_ellipse) {
+        const RoadPoint2& bias = predictions[h].step_uncertainty[k].bias;
+        q = {q.s_m + bias.s_m, q.d_m + bias.d_m};
+      }
       const double ds = p.s_m - q.s_m;
       const double dd = p.d_m - q.d_m;
       const double dist = std::sqrt(ds * ds + dd * dd);
       const double ux = dist > 0.0 ? ds / dist : 1.0;
       const double uy = dist > 0.0 ? dd / dist : 0.0;
-      const double gap = dist - box_support_m(av_hl, av_hw, ux, uy) - box_support_m(hl, hw, ux, uy);
+      const double gap = box_gap_m(ds, dd, av_hl + hl, av_hw + hw);
       double l_ell = 0.0;
       double es = ds;
       double ed = dd;
@@ -303,6 +374,12 @@ CandidateState sample(const Candidate& candidate, double t_s) {
 
 PlannerResult plan_cycle(const PlannerInput& input, const HdvPredictor& predictor, const ReferenceLine& reference_line,
                          const PlannerConfig& config, const vehicle::VehicleParams& vehicle) {
+  return plan_cycle(input, PlannerPredictors{predictor, predictor}, reference_line, config, vehicle);
+}
+
+PlannerResult plan_cycle(const PlannerInput& input, const PlannerPredictors& predictors,
+                         const ReferenceLine& reference_line, const PlannerConfig& config,
+                         const vehicle::VehicleParams& vehicle) {
   PlannerResult result;
   std::string why;
   if (!input_valid(input, why)) {
@@ -341,24 +418,18 @@ PlannerResult plan_cycle(const PlannerInput& input, const HdvPredictor& predicto
     plans.push_back(c.path);
   }
 
-  // 2. Predictions, one batched call per HDV.
-  bool predictions_ok = true;
+  // 2. Predictions: all interactive HDVs in one batched call, the others by the fallback.
+  const bool predictions_ok = predict_all(input, plans, predictors, config.use_uncertainty, result, why);
   std::vector<std::vector<uq::PreparedEllipse>> shapes(input.hdvs.size());
-  result.predictions.reserve(input.hdvs.size());
-  for (std::size_t h = 0; h < input.hdvs.size(); ++h) {
-    result.predictions.push_back(predictor.predict(input.hdvs[h].scene, plans));
-    if (!prediction_usable(result.predictions.back(), plans.size(), why)) {
-      predictions_ok = false;
-      result.message = "HDV " + std::to_string(h) + ": " + why;
-      break;
-    }
-    if (config.use_uncertainty && !result.predictions.back().step_covariance.empty()) {
-      for (const Covariance2& cov : result.predictions.back().step_covariance) {
-        shapes[h].emplace_back(uq::ellipse_from_covariance(cov, config.ellipse_confidence));
+  if (predictions_ok && config.use_uncertainty) {
+    for (std::size_t h = 0; h < input.hdvs.size(); ++h) {
+      for (const StepUncertainty& u : result.predictions[h].step_uncertainty) {
+        shapes[h].emplace_back(uq::ellipse_from_uncertainty(u, {0.0, 0.0}));
       }
     }
   }
   if (!predictions_ok) {
+    result.message += (result.message.empty() ? "" : "; ") + why;
     for (Candidate& c : result.candidates) {
       c.rejection = RejectionReason::kNoPrediction;
     }
@@ -382,21 +453,41 @@ PlannerResult plan_cycle(const PlannerInput& input, const HdvPredictor& predicto
     ++result.rejection_counts[static_cast<int>(c.rejection)];
   }
 
-  // 5. TOPSIS among the feasible regular candidates.
+  // 5. TOPSIS among the feasible regular candidates (with lane_change_priority: among the feasible lane
+  //    changes when there are any).
   std::vector<int> feasible;
-  std::vector<std::vector<double>> matrix;
   for (int i = 0; i < braking; ++i) {
-    const Candidate& c = result.candidates[i];
-    if (c.feasible()) {
+    if (result.candidates[i].feasible()) {
       feasible.push_back(i);
-      const double safety = c.indicators.safety < config.safety_negligible ? 0.0 : c.indicators.safety;
-      matrix.push_back({safety, c.indicators.stability, c.indicators.comfort, c.indicators.efficiency});
     }
   }
   result.feasible_count = static_cast<int>(feasible.size());
+  if (config.lane_change_priority) {
+    // The feasible lane changes that start earliest: a delayed start is the fallback for when starting now
+    // is not feasible. (Its safety cost, summed over the prediction horizon only, is otherwise lower just for
+    // entering the target lane later, and a receding-horizon planner would postpone forever.)
+    std::vector<int> changes;
+    std::copy_if(feasible.begin(), feasible.end(), std::back_inserter(changes),
+                 [&](int i) { return result.candidates[i].kind == CandidateKind::kLaneChange; });
+    if (!changes.empty()) {
+      double earliest = std::numeric_limits<double>::infinity();
+      for (int i : changes) {
+        earliest = std::min(earliest, result.candidates[i].start_delay_s);
+      }
+      feasible.clear();
+      std::copy_if(changes.begin(), changes.end(), std::back_inserter(feasible),
+                   [&](int i) { return result.candidates[i].start_delay_s <= earliest + 1e-9; });
+    }
+  }
+  std::vector<std::vector<double>> matrix;
+  for (int i : feasible) {
+    const Candidate& c = result.candidates[i];
+    const double safety = c.indicators.safety < config.safety_negligible ? 0.0 : c.indicators.safety;
+    matrix.push_back({safety, c.indicators.stability, c.indicators.comfort, c.indicators.efficiency});
+  }
   if (feasible.empty()) {
     result.status = PlannerStatus::kFallbackBraking;
-    result.message = "no feasible candidate; braking";
+    result.message += (result.message.empty() ? "" : "; ") + std::string("no feasible candidate; braking");
     result.chosen = braking;
   } else {
     const TopsisResult ranking =
@@ -426,7 +517,6 @@ void load(config::Section section, PlannerConfig& c) {
   section.read("side_slip_coefficient", c.side_slip_coefficient, Range::positive());
   section.read("safe_distance_m", c.safe_distance_m, Range::non_negative());
   section.read("use_uncertainty", c.use_uncertainty);
-  section.read("ellipse_confidence", c.ellipse_confidence, Range{0.0, 1.0, true, true});
   section.read("zeta_longitudinal_1pm2", c.zeta_longitudinal_1pm2, Range::non_negative());
   section.read("zeta_lateral_1pm2", c.zeta_lateral_1pm2, Range::non_negative());
   section.read("weight_safety", c.weight_safety, Range::non_negative());
@@ -434,6 +524,7 @@ void load(config::Section section, PlannerConfig& c) {
   section.read("weight_comfort", c.weight_comfort, Range::non_negative());
   section.read("weight_efficiency", c.weight_efficiency, Range::non_negative());
   section.read("safety_negligible", c.safety_negligible, Range::non_negative());
+  section.read("lane_change_priority", c.lane_change_priority);
   if (c.lane_change_times_s.empty()) {
     section.error("lane_change_times_s", "a non-empty list of durations");
   }

@@ -1,3 +1,16 @@
 iaplan_test(test_cli SOURCES test_cli.cpp DEPS iaplan::common nlohmann_json::nlohmann_json LABELS sumo)
 iaplan_test(test_config_files SOURCES test_config_files.cpp ${PROJECT_SOURCE_DIR}/src/app/app_config.cpp
-  DEPS iaplan::sim iaplan::plan iaplan::control iaplan::predict)
+  ${PROJECT_SOURCE_DIR}/src/app/experiment_config.cpp
+  DEPS iaplan::sim iaplan::plan iaplan::control iaplan::predict iaplan::pipeline)
+iaplan_test(test_experiment_cli SOURCES test_experiment_cli.cpp DEPS iaplan::common nlohmann_json::nlohmann_json
+  LABELS sumo TIMEOUT 600)
+
+# The Python figure and replay scripts on a tiny experiment (real SUMO, headless; Debian's /usr/bin/python3).
+add_test(NAME figure_scripts
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_figure_scripts.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/figure_scripts)
+set_tests_properties(figure_scripts PROPERTIES TIMEOUT 180 LABELS sumo)
+iaplan_test(test_cli_errors SOURCES test_cli_errors.cpp DEPS iaplan::common)
+iaplan_test(test_bad_input SOURCES test_bad_input.cpp DEPS iaplan::data nlohmann_json::nlohmann_json LABELS sumo)
+# The worker pool on its own (function tasks, a stop on SIGINT, command tasks running this test binary).
+iaplan_test(test_worker_pool SOURCES test_worker_pool.cpp ${PROJECT_SOURCE_DIR}/src/app/worker_pool.cpp)

@@ -40,9 +40,9 @@ std::vector<Row> scenario() {
     const double t = f * 0.1;
     const double u = std::clamp((t - 4.5) / 3.0, 0.0, 1.0);
     const double x1 = 18.0 - 12.0 * (10 * u * u * u - 15 * u * u * u * u + 6 * u * u * u * u * u);
-    rows.push_back({1, f + 1, t0 + f * 100, x1, 100.0 + 50.0 * t, 50.0, x1 < 12.0 ? 1 : 2});
-    if (f < 30 || f > 32) rows.push_back({2, f + 1, t0 + f * 100, 6.0, 80.0 + 52.0 * t, 52.0, 1});
-    if (f < 40 || f >= 60) rows.push_back({3, f + 1, t0 + f * 100, 30.0, 60.0 + 55.0 * t, 55.0, 3});
+    rows.push_back({1, f + 1, t0 + f * 100LL, x1, 100.0 + 50.0 * t, 50.0, x1 < 12.0 ? 1 : 2});
+    if (f < 30 || f > 32) rows.push_back({2, f + 1, t0 + f * 100LL, 6.0, 80.0 + 52.0 * t, 52.0, 1});
+    if (f < 40 || f >= 60) rows.push_back({3, f + 1, t0 + f * 100LL, 30.0, 60.0 + 55.0 * t, 55.0, 3});
   }
   return rows;
 }
@@ -203,9 +203,9 @@ std::vector<Row> all_mode_scenario() {
     const double t = f * 0.1;
     const double u = std::clamp((t - 10.0) / 3.0, 0.0, 1.0);
     const double xa = 18.0 - 12.0 * (10 * u * u * u - 15 * u * u * u * u + 6 * u * u * u * u * u);
-    rows.push_back({1, f + 1, t0 + f * 100, xa, 100.0 + 50.0 * t, 50.0, xa < 12.0 ? 1 : 2});
-    rows.push_back({2, f + 1, t0 + f * 100, 18.0, 200.0 + 50.0 * t, 50.0, 2});
-    rows.push_back({3, f + 1, t0 + f * 100, 6.0, 160.0 + 50.0 * t, 50.0, 1});
+    rows.push_back({1, f + 1, t0 + f * 100LL, xa, 100.0 + 50.0 * t, 50.0, xa < 12.0 ? 1 : 2});
+    rows.push_back({2, f + 1, t0 + f * 100LL, 18.0, 200.0 + 50.0 * t, 50.0, 2});
+    rows.push_back({3, f + 1, t0 + f * 100LL, 6.0, 160.0 + 50.0 * t, 50.0, 1});
   }
   return rows;
 }
@@ -307,4 +307,65 @@ TEST_F(Ngsim, BadSplitsAndModesNameTheOption) {
   NgsimImportOptions options;
   options.mode = "every";
   EXPECT_THROW(import_ngsim(dir_ / "all.txt", dir_ / "x", options), InputError);
+}
+
+TEST(NgsimText, OutOfRangeAndNonFiniteValuesNameLineColumnAndValue) {
+  const std::string header =
+      "Vehicle_ID,Frame_ID,Total_Frames,Global_Time,Local_X,Local_Y,Global_X,Global_Y,v_length,v_Width,v_Class,"
+      "v_Vel,v_Acc,Lane_ID,Preceding,Following,Space_Headway,Time_Headway\n";
+  // Columns: id, frame, total, time, x, y, gx, gy, length, width, class, vel, acc, lane, ...
+  const auto line = [](const std::string& id, const std::string& time, const std::string& x, const std::string& vel,
+                       const std::string& lane) {
+    return id + ",1,120," + time + "," + x + ",100,0,0,15,6,2," + vel + ",0," + lane + ",0,0,0,0\n";
+  };
+  const std::string good = line("1", "1118846979700", "6", "50", "1");
+  EXPECT_EQ(parse_ngsim(header + good, "us101.csv").size(), 1u);
+  struct Case {
+    std::string row;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {line("1e300", "1118846979700", "6", "50", "1"),
+       "us101.csv:3: column 'Vehicle_ID': value '1e300' is not a vehicle id in [0, 1e9]"},
+      {line("2.5", "1118846979700", "6", "50", "1"),
+       "us101.csv:3: column 'Vehicle_ID': value '2.5' is not a vehicle id in [0, 1e9]"},
+      {line("1", "-5", "6", "50", "1"), "us101.csv:3: column 'Global_Time': value '-5' is not a time in [0, 1e15] ms"},
+      {line("1", "9e18", "6", "50", "1"),
+       "us101.csv:3: column 'Global_Time': value '9e18' is not a time in [0, 1e15] ms"},
+      {line("1", "1118846979700", "nan", "50", "1"), "us101.csv:3: column 'Local_X': value 'nan' is not a number"},
+      {line("1", "1118846979700", "1e9", "50", "1"),
+       "us101.csv:3: column 'Local_X': value '1e9' is not a lateral position in [-1e6, 1e6] ft"},
+      {line("1", "1118846979700", "6", "inf", "1"), "us101.csv:3: column 'v_Vel': value 'inf' is not a number"},
+      {line("1", "1118846979700", "6", "50", "0"), "us101.csv:3: column 'Lane_ID': value '0' is not a lane number"},
+      {line("1", "1118846979700", "6", "50", "1e10"),
+       "us101.csv:3: column 'Lane_ID': value '1e10' is not a lane number in [1, 100]"},
+  };
+  for (const auto& c : cases) {
+    try {
+      parse_ngsim(header + good + c.row, "us101.csv");
+      ADD_FAILURE() << "accepted: " << c.row;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(c.message), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(NgsimText, LaneCentresTooCloseForARoadAreRejected) {
+  // Two Lane_IDs whose vehicles drive 0.2 ft apart: no road with 0.06 m lanes (road.json would be rejected).
+  std::ostringstream text;
+  for (int f = 0; f < 20; ++f) {
+    text << "1 " << f + 1 << " 20 " << 1118846979700 + 100LL * f << " 6.0 " << 100 + 5 * f
+         << " 0 0 15 6 2 50 0 1 0 0 0 0\n";
+    text << "2 " << f + 1 << " 20 " << 1118846979700 + 100LL * f << " 6.2 " << 80 + 5 * f
+         << " 0 0 15 6 2 50 0 2 0 0 0 0\n";
+  }
+  try {
+    convert_ngsim(parse_ngsim(text.str(), "close.txt"), "close.txt", "close.txt", "0");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("close.txt: the lane centres (median Local_X of each of 2 Lane_IDs) give a "
+                                         "lane width of 0.061 m, expected 1 to 20 m"),
+              std::string::npos)
+        << e.what();
+  }
 }

@@ -180,8 +180,8 @@ TEST_F(Cli, ComparePredictorsRunsEndToEndAndResumesOnlyWhatIsMissing) {
       "predictor:\n  model_dim: 8  # [-]\n  feedforward_dim: 16\n  decoder_hidden: 16\n  head_hidden: 16\n"
       "training:\n  batch_size: 16\n");
   const std::string base = "compare-predictors --teacher-data " + path("hdv") + " --student-data " + path("av") +
-                           " --test " + path("test") + " --student-sizes 3 --epochs 1 --config " +
-                           path("cfg.yaml") + " --out " + path("out");
+                           " --test " + path("test") + " --student-sizes 3 --epochs 1 --config " + path("cfg.yaml") +
+                           " --out " + path("out");
   CliRun r = run(base + " --seeds 2 --jobs 2 --label student=hint_kd");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("size 3 asks for 288 samples; the student set has 144: capped"), std::string::npos)

@@ -5,10 +5,13 @@
 // vehicle paired with its most relevant neighbour (--mode all); optionally split by vehicle into train,
 // validation and test run directories. docs/ngsim_import.md lists what is approximated.
 
+#include "iaplan/data/run_output.hpp"
+
 #include <cstdint>
 #include <filesystem>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace iaplan::data {
@@ -53,6 +56,12 @@ struct NgsimRow {
 /// header column).
 std::vector<NgsimRow> read_ngsim(const std::filesystem::path& path);
 
+/// Parses NGSIM text (what read_ngsim reads from a file; `name` stands for the file in messages). Besides
+/// the checks above: Vehicle_ID, Global_Time and Lane_ID are whole numbers in [0, 1e9], [0, 1e15] ms and
+/// [1, 100], positions within ±1e6 ft, lengths, speeds and accelerations within physical bounds, so that no
+/// later conversion or sum overflows.
+std::vector<NgsimRow> parse_ngsim(const std::string& text, const std::string& name);
+
 struct NgsimImportSummary {
   std::int64_t rows = 0;
   std::int64_t vehicles = 0;        ///< continuous tracks after splitting at gaps
@@ -75,9 +84,34 @@ struct NgsimImportSummary {
 /// naming --split and the value.
 std::vector<double> parse_split(const std::string& text);
 
-/// Reads `input` and writes OUT/episodes/<name>.csv, OUT/road.json and OUT/manifest.json (each atomically);
-/// with options.split, one such run directory per part (OUT/train, OUT/validation, OUT/test) and OUT/split.json
-/// (seed, fractions, the vehicle ids of each part). Throws InputError for a bad file or options.
+/// One run directory of an import, built in memory.
+struct NgsimRun {
+  std::string part;  ///< "" (OUT itself), or "train", "validation", "test" (OUT/<part>) with a split
+  std::vector<std::pair<std::string, std::string>> episode_logs;  ///< episode name, CSV text
+  Manifest manifest;
+};
+
+/// What import_ngsim writes, built in memory.
+struct NgsimConversion {
+  NgsimImportSummary summary;
+  std::string road_json;       ///< the same road in every run directory
+  std::vector<NgsimRun> runs;  ///< one run, or the three parts of options.split
+  std::string split_json;      ///< OUT/split.json with options.split, else empty
+};
+
+/// The conversion of parsed rows (the part of import_ngsim that touches no file; the fuzzer runs it):
+/// tracks on the 100 ms grid, then the episodes of options.mode (one per lane change with its destination-lane
+/// neighbour, or every vehicle with its most relevant neighbour), optionally split by vehicle. `source` names
+/// the input in messages; `source_file_name` and `source_hash` go into the manifests. Throws InputError for
+/// rows from several locations, lane centres that give no road, or bad options.
+NgsimConversion convert_ngsim(const std::vector<NgsimRow>& rows, const std::string& source,
+                              const std::string& source_file_name, const std::string& source_hash,
+                              const NgsimImportOptions& options = {});
+
+/// Reads `input` and writes OUT/episodes/<name>.csv, OUT/road.json and OUT/manifest.json (each atomically,
+/// after the whole conversion succeeded; the manifest last); with options.split, one such run directory per
+/// part (OUT/train, OUT/validation, OUT/test) and OUT/split.json (seed, fractions, the vehicle ids of each
+/// part). Throws InputError for a bad file or options.
 NgsimImportSummary import_ngsim(const std::filesystem::path& input, const std::filesystem::path& out,
                                 const NgsimImportOptions& options = {});
 

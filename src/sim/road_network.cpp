@@ -1,0 +1,204 @@
+#include "sim/road_network.hpp"
+
+#include "iaplan/common/error.hpp"
+#include "iaplan/sim/episode.hpp"
+#include "sim/sumo_session.hpp"
+
+#include <libsumo/libsumo.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+namespace iaplan::sim {
+namespace {
+
+struct GeometryCache {
+  std::string key;
+  RoadGeometry road;
+};
+GeometryCache& geometry_cache() {
+  static GeometryCache cache;
+  return cache;
+}
+
+}  // namespace
+
+std::string resolve_route(const std::string& wanted) {
+  const auto routes = libsumo::Route::getIDList();
+  if (std::find(routes.begin(), routes.end(), wanted) != routes.end()) {
+    return wanted;
+  }
+  if (routes.empty()) {
+    throw InputError("scenario defines no route (expected a route with id '" + wanted + "')");
+  }
+  return routes.front();
+}
+
+namespace {
+
+// The lane of `edge` that `from` (a lane of the previous edge) connects to: the lowest index among its
+// successors on that edge, or the lane whose shape starts nearest to where `from` ends.
+std::string next_chain_lane(const std::string& from, const std::string& edge) {
+  int best = -1;
+  for (const auto& link : libsumo::Lane::getLinks(from)) {
+    const std::string& lane = link.approachedLane;
+    if (lane.rfind(edge + "_", 0) == 0) {
+      const int index = std::stoi(lane.substr(edge.size() + 1));
+      best = best < 0 ? index : std::min(best, index);
+    }
+  }
+  if (best >= 0) {
+    return edge + "_" + std::to_string(best);
+  }
+  const auto end = libsumo::Lane::getShape(from).value.back();
+  double nearest = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < libsumo::Edge::getLaneNumber(edge); ++i) {
+    const auto start = libsumo::Lane::getShape(edge + "_" + std::to_string(i)).value.front();
+    const double d = std::hypot(start.x - end.x, start.y - end.y);
+    if (d < nearest) {
+      nearest = d;
+      best = i;
+    }
+  }
+  return edge + "_" + std::to_string(best);
+}
+
+// The lanes of `edge` as offsets from the reference line, which runs along the right edge of lane `chain`
+// (lanes are parallel within an edge: offsets accumulate the widths).
+std::vector<LaneInfo> edge_lanes(const std::string& edge, int chain) {
+  const int count = libsumo::Edge::getLaneNumber(edge);
+  std::vector<LaneInfo> lanes(static_cast<std::size_t>(count));
+  std::vector<double> right(static_cast<std::size_t>(count) + 1, 0.0);  // right edge offset of lane i
+  for (int i = 0; i < count; ++i) {
+    lanes[i].index = i;
+    lanes[i].width_m = libsumo::Lane::getWidth(edge + "_" + std::to_string(i));
+    lanes[i].speed_limit_mps = libsumo::Lane::getMaxSpeed(edge + "_" + std::to_string(i));
+  }
+  for (int i = 0; i < count; ++i) {
+    right[i + 1] = right[i] + lanes[i].width_m;
+  }
+  for (int i = 0; i < count; ++i) {
+    lanes[i].centre_d_m = right[i] - right[chain] + 0.5 * lanes[i].width_m;
+  }
+  return lanes;
+}
+
+bool same_layout(const std::vector<LaneInfo>& a, const std::vector<LaneInfo>& b) {
+  if (a.size() != b.size()) {
+    return false;
+  }
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (std::abs(a[i].centre_d_m - b[i].centre_d_m) > 1e-3 || std::abs(a[i].width_m - b[i].width_m) > 1e-3 ||
+        std::abs(a[i].speed_limit_mps - b[i].speed_limit_mps) > 1e-3) {
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+RoadGeometry road_from_network(const std::string& route_id) {
+  const auto edges = libsumo::Route::getEdges(route_id);
+  if (edges.empty()) {
+    throw InputError("route '" + route_id + "' has no edges");
+  }
+  // The chain of lanes the reference line follows: lane 0 of the first edge, then whatever it connects to.
+  // Its right edge is the reference line, continuous even where lanes are added or dropped on the right.
+  RoadGeometry road;
+  std::vector<Point2> reference;
+  std::vector<std::pair<std::size_t, std::vector<LaneInfo>>> layouts;  // (first reference point, lanes)
+  std::string chain = edges.front() + "_0";
+  for (std::size_t e = 0; e < edges.size(); ++e) {
+    if (e > 0) {
+      chain = next_chain_lane(chain, edges[e]);
+    }
+    const int chain_index = std::stoi(chain.substr(edges[e].size() + 1));
+    const double half = 0.5 * libsumo::Lane::getWidth(chain);
+    const auto shape = libsumo::Lane::getShape(chain).value;
+    const std::size_t first_point = reference.size();
+    for (std::size_t i = 0; i < shape.size(); ++i) {
+      // Shift the lane's centre line right by half its width (normal from the neighbouring points).
+      const auto& a = shape[i == 0 ? 0 : i - 1];
+      const auto& b = shape[i + 1 < shape.size() ? i + 1 : i];
+      const double len = std::hypot(b.x - a.x, b.y - a.y);
+      if (len < 1e-9) {
+        continue;
+      }
+      const Point2 p{shape[i].x + half * (b.y - a.y) / len, shape[i].y - half * (b.x - a.x) / len};
+      if (!reference.empty() && std::hypot(reference.back().x_m - p.x_m, reference.back().y_m - p.y_m) < 1e-3) {
+        continue;
+      }
+      reference.push_back(p);
+    }
+    layouts.emplace_back(first_point, edge_lanes(edges[e], chain_index));
+  }
+  if (reference.size() < 2) {
+    throw InputError("route '" + route_id + "': lane shape has fewer than two points");
+  }
+  road.reference = ReferenceLine(reference);
+  road.lanes = layouts.front().second;
+  const std::vector<LaneInfo>* current = &road.lanes;
+  for (std::size_t e = 1; e < layouts.size(); ++e) {
+    if (same_layout(*current, layouts[e].second)) {
+      continue;
+    }
+    const std::size_t at = std::min(layouts[e].first, reference.size() - 1);
+    RoadSection section;
+    section.s_begin_m = road.reference.to_frenet(reference[at]).s_m;
+    section.lanes = layouts[e].second;
+    road.sections.push_back(std::move(section));
+    current = &road.sections.back().lanes;
+  }
+  return road;
+}
+
+void check_scenario_file(const SimConfig& config) {
+  if (config.scenario.sumocfg.empty()) {
+    throw InputError("no scenario: set scenario.sumocfg in the config or pass --scenario FILE.sumocfg");
+  }
+  if (!std::filesystem::exists(config.scenario.sumocfg)) {
+    throw InputError("scenario file '" + config.scenario.sumocfg + "' does not exist");
+  }
+}
+
+std::vector<std::string> route_edges(const SimConfig& config) {
+  check_scenario_file(config);
+  SumoSession session(sumo_arguments(config.scenario.sumocfg, config.scenario.step_length_s, 0, 3.0, 1.0, ""));
+  return libsumo::Route::getEdges(resolve_route(config.scenario.route_id));
+}
+
+RoadGeometry load_road(const SimConfig& config) {
+  check_scenario_file(config);
+  auto& cache = geometry_cache();
+  const std::string key = config.scenario.sumocfg + "#" + config.scenario.route_id;
+  if (cache.key == key) {
+    return cache.road;
+  }
+  try {
+    SumoSession session(sumo_arguments(config.scenario.sumocfg, config.scenario.step_length_s, 0, 3.0, 1.0, ""));
+    cache.road = road_from_network(resolve_route(config.scenario.route_id));
+  } catch (const InputError& e) {
+    throw InputError("scenario '" + config.scenario.sumocfg + "': " + e.what());
+  } catch (const std::exception& e) {
+    throw InputError("scenario '" + config.scenario.sumocfg + "' cannot be loaded by SUMO: " + e.what());
+  }
+  if (cache.road.lanes.size() < 2) {
+    throw InputError("scenario '" + config.scenario.sumocfg + "': the route's road has " +
+                     std::to_string(cache.road.lanes.size()) +
+                     " lane(s); the lane-exchange encounter needs at least 2");
+  }
+  cache.key = key;
+  return cache.road;
+}
+
+std::string sumo_version() {
+  const auto v = libsumo::Simulation::getVersion();
+  std::string text = v.second;
+  const auto pos = text.rfind(' ');
+  return pos == std::string::npos ? text : text.substr(pos + 1);
+}
+
+}  // namespace iaplan::sim
