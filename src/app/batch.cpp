@@ -190,13 +190,14 @@ BatchSummary run_batch(const AppConfig& config, const BatchOptions& options) {
   write_file_atomic(out / "road.json", road.to_json());
 
   Progress progress(static_cast<int>(indices.size()), options.progress, "episodes");
-  const std::map<int, std::string> lost = run_in_workers(
-      static_cast<int>(indices.size()), options.jobs,
-      [&](int k) {
-        return run_and_write(config, policy.get(), indices[static_cast<std::size_t>(k)], out).status ==
-               sim::EpisodeStatus::kOk;
-      },
-      progress);
+  PoolOptions pool;
+  pool.jobs = options.jobs;
+  pool.progress = &progress;
+  const auto run = [&](int k) {
+    return run_and_write(config, policy.get(), indices[static_cast<std::size_t>(k)], out).status ==
+           sim::EpisodeStatus::kOk;
+  };
+  const std::map<int, std::string> lost = run_in_workers(static_cast<int>(indices.size()), run, pool).lost;
 
   data::RunInfo info;
   info.command = options.command;

@@ -449,16 +449,17 @@ ExperimentSummary run_experiment(const AppConfig& config, const ExperimentOption
   const int tasks = static_cast<int>(episodes.size()) * v_count;
   const int n_scen = static_cast<int>(scenarios.size());
   Progress progress(tasks, options.progress, "runs");
-  const std::map<int, std::string> lost = run_in_workers(
-      tasks, options.jobs,
-      [&](int t) {
-        const int episode = episodes[static_cast<std::size_t>(t / v_count)];
-        const int v = t % v_count;
-        const int s = episode % n_scen;
-        const fs::path dir = run_dir(out, scenarios[static_cast<std::size_t>(s)].speed_class, variants[v]);
-        return run_and_write(configs[v][s], policies[v].get(), episode, dir).status == sim::EpisodeStatus::kOk;
-      },
-      progress);
+  PoolOptions pool;
+  pool.jobs = options.jobs;
+  pool.progress = &progress;
+  const auto run = [&](int t) {
+    const int episode = episodes[static_cast<std::size_t>(t / v_count)];
+    const int v = t % v_count;
+    const int s = episode % n_scen;
+    const fs::path dir = run_dir(out, scenarios[static_cast<std::size_t>(s)].speed_class, variants[v]);
+    return run_and_write(configs[v][s], policies[v].get(), episode, dir).status == sim::EpisodeStatus::kOk;
+  };
+  const std::map<int, std::string> lost = run_in_workers(tasks, run, pool).lost;
 
   // One run manifest per (speed class, variant), then the experiment's tables.
   ExperimentSummary summary;

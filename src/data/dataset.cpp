@@ -177,10 +177,17 @@ DatasetStats build_dataset(const std::vector<fs::path>& runs, const fs::path& ou
         ++stats.episodes_skipped;
         continue;
       }
-      episodes.push_back({{"name", prefix + e.name},
-                          {"first_sample", first_sample},
-                          {"samples", count},
-                          {"kind", manifest.info.mode == "hdv_hdv" ? "hdv_hdv" : "av_hdv"}});
+      nlohmann::json entry = {{"name", prefix + e.name},
+                              {"first_sample", first_sample},
+                              {"samples", count},
+                              {"kind", manifest.info.mode == "hdv_hdv" ? "hdv_hdv" : "av_hdv"}};
+      if (e.summary.contains("group")) {  // e.g. one NGSIM vehicle; distinct per run when pooling
+        const nlohmann::json& group = e.summary["group"];
+        entry["group"] = prefix.empty()
+                             ? group
+                             : nlohmann::json(prefix + (group.is_string() ? group.get<std::string>() : group.dump()));
+      }
+      episodes.push_back(std::move(entry));
       ++stats.episodes_used;
       ++ordinal;
     }

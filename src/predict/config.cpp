@@ -23,6 +23,7 @@ void read_predictor_config(config::Section s, PredictorConfig& c) {
   s.read("dropout", c.dropout, {0.0, 1.0, false, true});
   s.read("plan_input", c.plan_input);
   s.read("decoder_input", c.decoder_input, {"concat", "sum"});
+  s.read("step_offset", c.step_offset, {"mean", "current_velocity"});
   if (c.attention_heads > 0 && c.model_dim % c.attention_heads != 0) {
     s.error("attention_heads", "a divisor of model_dim (" + std::to_string(c.model_dim) + ")");
   }
@@ -53,7 +54,8 @@ nlohmann::json as_json(const PredictorConfig& c) {
                         {"gate_hidden", c.gate_hidden},
                         {"dropout", c.dropout},
                         {"plan_input", c.plan_input},
-                        {"decoder_input", c.decoder_input}};
+                        {"decoder_input", c.decoder_input},
+                        {"step_offset", c.step_offset}};
 }
 }  // namespace
 
@@ -79,14 +81,18 @@ PredictorConfig predictor_config_from_json(const std::string& text, const std::s
   c.dropout = jr::number(j, "dropout", where, 0.0, 0.999999);
   c.plan_input = jr::boolean(j, "plan_input", where);
   c.decoder_input = jr::string_or(j, "decoder_input", where, "sum");  // files before the option: Eq. (2) sum
+  c.step_offset = jr::string_or(j, "step_offset", where, "mean");     // files before the option
   if (c.model_dim % c.attention_heads != 0) {
     throw InputError(where + ": key 'attention_heads': " + std::to_string(c.attention_heads) +
                      " does not divide model_dim " + std::to_string(c.model_dim));
   }
-  if (c.decoder_input != "sum" && c.decoder_input != "concat") {
-    throw InputError(where + ": key 'decoder_input': expected \"concat\" or \"sum\", found \"" + c.decoder_input +
-                     "\"");
-  }
+  const auto expect_either = [&](const char* key, const std::string& value, const char* a, const char* b) {
+    if (value != a && value != b) {
+      throw InputError(where + ": key '" + key + "': expected \"" + a + "\" or \"" + b + "\", found \"" + value + "\"");
+    }
+  };
+  expect_either("decoder_input", c.decoder_input, "concat", "sum");
+  expect_either("step_offset", c.step_offset, "current_velocity", "mean");
   return c;
 }
 

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <random>
 
@@ -111,6 +112,7 @@ Dataset parse_meta(const std::string& text, const std::string& meta_name, std::i
     }
     ep.samples = jr::integer(episodes[i], "samples", where, 0, samples - next);  // never past 'samples'
     ep.kind = jr::string_or(episodes[i], "kind", where, "unknown");
+    ep.group = jr::string_or(episodes[i], "group", where, ep.name);
     next += ep.samples;
     data.episodes.push_back(std::move(ep));
   }
@@ -186,7 +188,9 @@ void write_dataset(const fs::path& dir, const Dataset& data, const std::string& 
   }
   json episodes = json::array();
   for (const auto& e : data.episodes) {
-    episodes.push_back({{"name", e.name}, {"first_sample", e.first_sample}, {"samples", e.samples}, {"kind", e.kind}});
+    json entry = {{"name", e.name}, {"first_sample", e.first_sample}, {"samples", e.samples}, {"kind", e.kind}};
+    if (!e.group.empty() && e.group != e.name) entry["group"] = e.group;
+    episodes.push_back(std::move(entry));
   }
   const json meta = {{"format", "iaplan-dataset"},
                      {"version", 1},
@@ -240,6 +244,36 @@ EpisodeSplit split_episodes(int episode_count, double validation_fraction, std::
   std::sort(split.validation.begin(), split.validation.end());
   std::sort(split.train.begin(), split.train.end());
   return split;
+}
+
+EpisodeSplit split_episode_groups(const Dataset& data, double validation_fraction, std::uint64_t seed) {
+  std::vector<std::string> groups;
+  std::map<std::string, int> group_index;
+  std::vector<int> group_of;
+  for (const auto& e : data.episodes) {
+    const std::string& g = e.group.empty() ? e.name : e.group;
+    const auto inserted = group_index.emplace(g, static_cast<int>(groups.size()));
+    if (inserted.second) groups.push_back(g);
+    group_of.push_back(inserted.first->second);
+  }
+  const EpisodeSplit by_group = split_episodes(static_cast<int>(groups.size()), validation_fraction, seed);
+  std::vector<bool> is_validation(groups.size(), false);
+  for (int g : by_group.validation) is_validation[static_cast<std::size_t>(g)] = true;
+  EpisodeSplit split;
+  for (std::size_t i = 0; i < group_of.size(); ++i) {
+    (is_validation[static_cast<std::size_t>(group_of[i])] ? split.validation : split.train)
+        .push_back(static_cast<int>(i));
+  }
+  return split;
+}
+
+std::string dataset_checksum(const Dataset& data) {
+  std::string bytes(data.records.size() * sizeof(float), '\0');
+  std::memcpy(bytes.data(), data.records.data(), bytes.size());
+  for (const auto& e : data.episodes) {
+    bytes += e.name + '\n' + std::to_string(e.samples) + '\n' + (e.group.empty() ? e.name : e.group) + '\n';
+  }
+  return fnv1a_hex(bytes);
 }
 
 PredictionScene scene_of(const Dataset& data, std::int64_t i) {

@@ -85,13 +85,15 @@ class InteractionPredictorImpl : public torch::nn::Module {
   /// Encoder (batch B) → h0 and eps.
   Encoding encode(const Batch& batch);
   /// Decoder: 25 chained GRU cells from h0 (B, ·); input eps·X_AV,plan(t') + X̂_HDV(t'−1) (Eq. 2, normalised
-  /// positions); X̂_HDV(t) = target_now (B, 2); plan (B, 25, 2). Returns X̂_HDV (B, 25, 2) in metres.
-  torch::Tensor decode(const Encoding& encoding, const torch::Tensor& target_now, const torch::Tensor& plan);
+  /// positions); X̂_HDV(t) = the position of target_state (B, 4: s, d, vs, vd, the target's last history
+  /// point); plan (B, 25, 2). Returns X̂_HDV (B, 25, 2) in metres.
+  torch::Tensor decode(const Encoding& encoding, const torch::Tensor& target_state, const torch::Tensor& plan);
   /// encode + decode on a batch whose rows each carry their own plan.
   torch::Tensor forward(const Batch& batch);
 
   /// Road-frame normalisation (stored as buffers, so saved with the weights): positions, velocities and
-  /// per-step displacements as (offset, scale) pairs of (s, d).
+  /// per-step displacements as (offset, scale) pairs of (s, d). With step_offset "current_velocity" the
+  /// displacement pair describes the deviation of a step from the current-velocity step.
   void set_normalisation(const torch::Tensor& pos_offset, const torch::Tensor& pos_scale,
                          const torch::Tensor& vel_offset, const torch::Tensor& vel_scale,
                          const torch::Tensor& delta_offset, const torch::Tensor& delta_scale);
@@ -122,6 +124,19 @@ TORCH_MODULE(InteractionPredictor);
 /// squared error e_S if e_S + margin > e_T (the teacher's), else 0. Gradients flow through the student only.
 torch::Tensor bounded_teacher_loss(const torch::Tensor& student, const torch::Tensor& teacher,
                                    const torch::Tensor& truth, double margin_m2);
+
+/// The hint loss L_gui of Eq. (6): ½‖h0_T − h0_S‖², summed over the features and averaged over the batch.
+/// Gradients flow through the student only.
+torch::Tensor hint_loss(const torch::Tensor& student_h0, const torch::Tensor& teacher_h0);
+
+/// The student's regression loss of Eq. (4): SmoothL1(X̂_S, X_R) (β = 1 m, mean over the elements) +
+/// `weight` · L_T (bounded_teacher_loss with `margin_m2`).
+torch::Tensor distillation_loss(const torch::Tensor& student, const torch::Tensor& teacher, const torch::Tensor& truth,
+                                double weight, double margin_m2);
+
+/// FNV-1a (16 hex digits) of the bytes of every parameter, in registration order: equal fingerprints mean
+/// equal weights.
+std::string parameters_fingerprint(InteractionPredictor& model);
 
 /// Parameters of the modules that produce h0 (the hint stage's "guided layers").
 std::vector<torch::Tensor> encoder_parameters(InteractionPredictor& model);

@@ -139,7 +139,7 @@ std::vector<PredictionResult> TransformerPredictor::predict_many(const std::vect
     Encoding enc = model->encode(batch);
     enc.h0 = enc.h0.repeat_interleave(k, 0);
     enc.eps = enc.eps.repeat_interleave(k, 0);
-    auto now = batch.target_history.select(1, kHistoryPoints - 1).narrow(1, 0, 2).repeat_interleave(k, 0);
+    auto now = batch.target_history.select(1, kHistoryPoints - 1).repeat_interleave(k, 0);
     const Batch plan_batch = batch_from_scene(scenes[batch_members.front()], plans);
     const auto plan = plan_batch.plan.repeat({m_count, 1, 1});
     const torch::Tensor out = model->decode(enc, now, plan);

@@ -58,6 +58,17 @@ TEST(CliErrors, NegativeAndMalformedCountsNameOptionAndValue) {
       {"dataset --logs DIR --out DIR/out --stride-s nan", {"--stride-s: nan is not a time in [0.1, 60] s"}},
       {"import-ngsim --in EXISTING --out DIR/out --speed-limit -3",
        {"--speed-limit: -3 is not a speed limit in [0.1, 100] m/s"}},
+      {"import-ngsim --in EXISTING --out DIR/out --split 0.7,0.2",
+       {"--split: '0.7,0.2': expected three fractions TRAIN,VALIDATION,TEST that sum to 1"}},
+      {"import-ngsim --in EXISTING --out DIR/out --split 0.7,x,0.2", {"--split: '0.7,x,0.2': 'x' is not a fraction"}},
+      {"import-ngsim --in EXISTING --out DIR/out --split-seed -1",
+       {"--split-seed: -1 is not an integer in [0, 18446744073709551615]"}},
+      {"compare-predictors --student-data DIR --test DIR --teacher-data DIR --out DIR/out --seeds 0",
+       {"--seeds: 0 is not a seed count in [1, 1000]"}},
+      {"compare-predictors --student-data DIR --test DIR --teacher-data DIR --out DIR/out --jobs 0",
+       {"--jobs: 0 is not a number of worker processes in [1, 256]"}},
+      {"compare-predictors --student-data DIR --test DIR --teacher-data DIR --out DIR/out --epochs 2.5",
+       {"--epochs: 2.5 is not an epoch count in [1, 100000]"}},
   });
 }
 
@@ -67,7 +78,13 @@ TEST(CliErrors, MissingFilesAndUnknownValuesAreNamed) {
       {"simulate --config DIR --out DIR/out", {"--config: '", "' is a directory, expected a file"}},
       {"train --data DIR/nodata --out DIR/m.pt", {"--data: directory '", "/nodata' does not exist"}},
       {"train --data DIR --out DIR", {"--out: '", "' is a directory, expected a file name"}},
-      {"train --data DIR --out DIR/m.pt --stage student", {"--stage: 'student' is not one of teacher, hint, distill"}},
+      {"train --data DIR --out DIR/m.pt --stage pupil",
+       {"--stage: 'pupil' is not one of teacher, hint, distill, student, hai, ctf, finetune"}},
+      {"import-ngsim --in EXISTING --out DIR/out --mode every", {"--mode: 'every' is not one of lane-change, all"}},
+      {"compare-predictors --student-data DIR/nodata --test DIR --teacher EXISTING --out DIR/out",
+       {"--student-data: directory '", "/nodata' does not exist"}},
+      {"compare-predictors --student-data DIR --test DIR --teacher DIR/none.pt --out DIR/out",
+       {"--teacher: file '", "/none.pt' does not exist"}},
       {"evaluate --model teacher --data DIR --json DIR/e.json", {"--model: 'teacher' is not NAME=FILE"}},
       {"evaluate --model t=DIR/none.pt --data DIR --json DIR/e.json", {"--model: file '", "none.pt' does not exist"}},
       {"dataset --logs EXISTING --out DIR/out", {"--logs: '", "existing.json' is a file, expected a directory"}},
@@ -78,9 +95,9 @@ TEST(CliErrors, MissingFilesAndUnknownValuesAreNamed) {
 TEST(CliErrors, UnknownCommandsOptionsAndRepeatsExitTwo) {
   expect_exit_2({
       {"frobnicate",
-       {"iaplan: error: unknown command 'frobnicate' (commands: calibrate, coverage, dataset, evaluate, experiment, "
-        "generate,"}},
-      {"", {"iaplan: error: no command given (commands: calibrate, coverage, dataset, evaluate,"}},
+       {"iaplan: error: unknown command 'frobnicate' (commands: calibrate, compare-predictors, coverage, dataset, "
+        "evaluate, experiment, generate,"}},
+      {"", {"iaplan: error: no command given (commands: calibrate, compare-predictors, coverage, dataset,"}},
       // A misspelt option is reported, not the required option it was meant to be.
       {"generate --confg CONFIG --episodes 2 --out DIR/out",
        {"unknown option or unexpected argument: --confg ", "Run 'iaplan generate --help' for the options."}},

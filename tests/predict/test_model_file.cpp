@@ -324,6 +324,24 @@ TEST(ModelFile, NonFiniteWeightsGiveNonFiniteStatus) {
   fs::remove(path);
 }
 
+TEST(ModelFile, ArchitectureJsonRoundTripsAndOldFilesKeepTheirMeaning) {
+  PredictorConfig c;
+  c.step_offset = "current_velocity";
+  EXPECT_EQ(predictor_config_from_json(to_json(c), "test"), c);
+  // Written before decoder_input and step_offset existed: Eq. (2) as printed, steps from the data's mean.
+  const PredictorConfig old = predictor_config_from_json(
+      R"({"model_dim":32,"attention_heads":2,"feedforward_dim":64,"decoder_hidden":64,"head_hidden":64,)"
+      R"("gate_hidden":32,"dropout":0.1,"plan_input":true})",
+      "old");
+  EXPECT_EQ(old.decoder_input, "sum");
+  EXPECT_EQ(old.step_offset, "mean");
+  EXPECT_THROW(predictor_config_from_json(R"({"model_dim":32,"attention_heads":2,"feedforward_dim":64,)"
+                                          R"("decoder_hidden":64,"head_hidden":64,"gate_hidden":32,"dropout":0.1,)"
+                                          R"("plan_input":true,"step_offset":"velocity"})",
+                                          "bad"),
+               InputError);
+}
+
 // The same files through the binary: `evaluate --model`, `train --init` and `train --teacher` exit 2 naming
 // the file and what is wrong with it, and leave the output they were asked to write untouched.
 TEST(ModelFileCli, EveryBadModelFileExitsTwoNamingIt) {

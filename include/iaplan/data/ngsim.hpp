@@ -1,13 +1,15 @@
 #pragma once
 // `iaplan import-ngsim`: NGSIM vehicle-trajectory files (US-101 / I-80 / Lankershim / Peachtree layout) →
-// episode logs in the project's CSV format, one episode per lane change (the lane-changing vehicle is the
-// target HDV, its closest neighbour in the destination lane the "ego" with role AV). docs/ngsim_import.md
-// lists what is approximated.
+// episode logs in the project's CSV format: one episode per lane change (--mode lane-change: the lane-changing
+// vehicle is the target HDV, its closest neighbour in the destination lane the "ego" with role AV), or every
+// vehicle paired with its most relevant neighbour (--mode all); optionally split by vehicle into train,
+// validation and test run directories. docs/ngsim_import.md lists what is approximated.
 
 #include "iaplan/data/run_output.hpp"
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -22,6 +24,16 @@ struct NgsimImportOptions {
   double max_interpolated_gap_s = 0.5;  ///< missing frames up to this long are interpolated; longer gaps split
   double max_ego_distance_m = 60.0;     ///< the ego must be within this longitudinal distance at the lane change
   double settle_s = 1.0;                ///< lane must be held this long before and after a change (debounce)
+  /// "lane-change": one episode per lane change; "all": every vehicle, cut where its relevant neighbour
+  /// (the vehicle in the lane it moves towards, else its leader, else the nearest in an adjacent lane, else its
+  /// follower) changes.
+  std::string mode = "lane-change";
+  double lateral_rate_threshold_mps = 0.25;  ///< "all": moving towards a lane above this causal lateral rate
+  double min_segment_s = 1.0;                ///< "all": shorter runs of one neighbour are dropped
+  /// Empty, or {train, validation, test} fractions: split by vehicle (seeded) into OUT/train, OUT/validation,
+  /// OUT/test run directories and OUT/split.json.
+  std::vector<double> split;
+  std::uint64_t split_seed = 1;  ///< seed of the vehicle split
 };
 
 /// One NGSIM row in SI units, as read.
@@ -59,26 +71,47 @@ struct NgsimImportSummary {
   std::int64_t skipped_short = 0;   ///< lane changes whose common window with the ego is too short
   int lane_count = 0;
   double lane_width_m = 0.0;
+  // --mode all:
+  std::int64_t steps_without_neighbour = 0;               ///< 0.1 s steps of a target with no vehicle within range
+  std::int64_t skipped_brief = 0;                         ///< runs of one neighbour shorter than min_segment_s
+  std::map<std::string, std::int64_t> steps_by_relation;  ///< 0.1 s steps written, per partner relation
+  // --split:
+  std::map<std::string, std::int64_t> episodes_per_part;  ///< train, validation, test
+  std::map<std::string, std::int64_t> vehicles_per_part;
+};
+
+/// Parses "TRAIN,VALIDATION,TEST" fractions (each >= 0, summing to 1, TRAIN and TEST > 0). Throws InputError
+/// naming --split and the value.
+std::vector<double> parse_split(const std::string& text);
+
+/// One run directory of an import, built in memory.
+struct NgsimRun {
+  std::string part;  ///< "" (OUT itself), or "train", "validation", "test" (OUT/<part>) with a split
+  std::vector<std::pair<std::string, std::string>> episode_logs;  ///< episode name, CSV text
+  Manifest manifest;
 };
 
 /// What import_ngsim writes, built in memory.
 struct NgsimConversion {
   NgsimImportSummary summary;
-  std::vector<std::pair<std::string, std::string>> episode_logs;  ///< episode name, CSV text
-  std::string road_json;
-  Manifest manifest;
+  std::string road_json;       ///< the same road in every run directory
+  std::vector<NgsimRun> runs;  ///< one run, or the three parts of options.split
+  std::string split_json;      ///< OUT/split.json with options.split, else empty
 };
 
 /// The conversion of parsed rows (the part of import_ngsim that touches no file; the fuzzer runs it):
-/// tracks on the 100 ms grid, lane changes, one episode per lane change with its destination-lane
-/// neighbour. `source` names the input in messages; `source_file_name` and `source_hash` go into the
-/// manifest. Throws InputError for rows from several locations.
+/// tracks on the 100 ms grid, then the episodes of options.mode (one per lane change with its destination-lane
+/// neighbour, or every vehicle with its most relevant neighbour), optionally split by vehicle. `source` names
+/// the input in messages; `source_file_name` and `source_hash` go into the manifests. Throws InputError for
+/// rows from several locations, lane centres that give no road, or bad options.
 NgsimConversion convert_ngsim(const std::vector<NgsimRow>& rows, const std::string& source,
                               const std::string& source_file_name, const std::string& source_hash,
                               const NgsimImportOptions& options = {});
 
 /// Reads `input` and writes OUT/episodes/<name>.csv, OUT/road.json and OUT/manifest.json (each atomically,
-/// after the whole conversion succeeded; the manifest last).
+/// after the whole conversion succeeded; the manifest last); with options.split, one such run directory per
+/// part (OUT/train, OUT/validation, OUT/test) and OUT/split.json (seed, fractions, the vehicle ids of each
+/// part). Throws InputError for a bad file or options.
 NgsimImportSummary import_ngsim(const std::filesystem::path& input, const std::filesystem::path& out,
                                 const NgsimImportOptions& options = {});
 
