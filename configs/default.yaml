@@ -94,6 +94,7 @@ mpc:                                      # trajectory-tracking MPC (paper Eq. 1
   warm_start: true                        # [-] start from the shifted previous solution
   screening_fraction: 0.5                 # [-] soft constraints enter the QP above this fraction of their bound
   fallback_decel_mps2: 4.0                # [m/s^2] braking fallback deceleration
+  linearization: reference                # [-] stage k about the reference at k*step_s (reference) or all about the current state (current)
 
 planner:                                  # candidate planner (paper Section IV-A/B)
   lane_change_times_s: [4.5]              # [s] lateral manoeuvre durations

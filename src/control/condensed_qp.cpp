@@ -1,6 +1,7 @@
 #include "condensed_qp.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 
 namespace iaplan::control {
@@ -91,37 +92,157 @@ CondensedQp select_rows(const CondensedQp& full, const std::vector<int>& rows) {
 
 Eigen::VectorXd soft_constraint_values(const CondensedQp& qp, const Eigen::VectorXd& u) { return qp.G * u + qp.offset; }
 
-CondensedQp build_condensed_qp(const vehicle::State& state, const Eigen::MatrixXd& reference, const MpcConfig& cfg,
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// The angle a wrapped into [−π, π].
+double wrap_angle(double a) { return std::remainder(a, 2.0 * kPi); }
+
+bool finite_sample(const ReferenceSample& r) {
+  return std::isfinite(r.t_s) && std::isfinite(r.x_m) && std::isfinite(r.y_m) && std::isfinite(r.speed_mps);
+}
+
+// Each sample's heading: its own, or the direction from the previous to the next sample; unwrapped so that
+// the sequence runs continuously from yaw_now.
+std::vector<double> sample_headings(const std::vector<ReferenceSample>& ref, double yaw_now) {
+  constexpr double kStandingSq_m2 = 1e-6;  // samples closer than 1 mm give no direction
+  const std::size_t m = ref.size();
+  std::vector<double> heading(m);
+  double last = yaw_now;
+  for (std::size_t i = 0; i < m; ++i) {
+    double h = ref[i].heading_rad;
+    if (!std::isfinite(h)) {
+      const ReferenceSample& a = ref[i == 0 ? 0 : i - 1];
+      const ReferenceSample& b = ref[i + 1 == m ? i : i + 1];
+      const double dx = b.x_m - a.x_m;
+      const double dy = b.y_m - a.y_m;
+      h = dx * dx + dy * dy > kStandingSq_m2 ? std::atan2(dy, dx) : last;
+    }
+    heading[i] = last + wrap_angle(h - last);
+    last = heading[i];
+  }
+  return heading;
+}
+
+}  // namespace
+
+bool sample_reference(const std::vector<ReferenceSample>& ref, int n, double dt, double yaw_now_rad,
+                      Eigen::MatrixXd& out) {
+  if (ref.size() < 2) {
+    return false;
+  }
+  for (std::size_t i = 0; i < ref.size(); ++i) {
+    if (!finite_sample(ref[i]) || (i > 0 && !(ref[i].t_s > ref[i - 1].t_s))) {
+      return false;
+    }
+  }
+  const std::vector<double> heading = sample_headings(ref, yaw_now_rad);
+  out.resize(n + 1, kRefColumns);
+  std::size_t seg = 0;
+  for (int j = 0; j <= n; ++j) {
+    const double t = j * dt;
+    while (seg + 2 < ref.size() && ref[seg + 1].t_s < t) {
+      ++seg;
+    }
+    const ReferenceSample& a = ref[seg];
+    const ReferenceSample& b = ref[seg + 1];
+    double w = (t - a.t_s) / (b.t_s - a.t_s);
+    w = std::max(w, 0.0);  // before the first sample: hold it
+    out(j, kRefSpeed) = a.speed_mps + w * (b.speed_mps - a.speed_mps);
+    out(j, kRefX) = a.x_m + w * (b.x_m - a.x_m);
+    out(j, kRefY) = a.y_m + w * (b.y_m - a.y_m);
+    out(j, kRefHeading) = heading[seg] + w * (heading[seg + 1] - heading[seg]);
+    if (t > ref.back().t_s) {
+      // Speed and heading held past the end, position extrapolated along the last segment.
+      out(j, kRefSpeed) = b.speed_mps;
+      out(j, kRefHeading) = heading[seg + 1];
+    }
+  }
+  return true;
+}
+
+std::vector<vehicle::State> operating_points(const vehicle::State& state, const Eigen::MatrixXd& sampled,
+                                             Linearization linearization) {
+  const auto n = static_cast<int>(sampled.rows()) - 1;
+  std::vector<vehicle::State> ops(static_cast<std::size_t>(n + 1), state);
+  if (linearization == Linearization::kReference) {
+    for (int j = 1; j <= n; ++j) {
+      vehicle::State& op = ops[static_cast<std::size_t>(j)];
+      op = vehicle::State{};
+      op.x_m = sampled(j, kRefX);
+      op.y_m = sampled(j, kRefY);
+      op.vx_mps = sampled(j, kRefSpeed);
+      op.yaw_rad = sampled(j, kRefHeading);
+    }
+  }
+  return ops;
+}
+
+vehicle::AffineModel stage_model(const vehicle::State& op, double step_s, const vehicle::VehicleParams& p,
+                                 std::vector<std::pair<vehicle::State, vehicle::AffineModel>>& cache) {
+  // The model at zero yaw (position does not enter A, B or c) ...
+  const vehicle::AffineModel* rotated = nullptr;
+  for (const auto& [key, model] : cache) {
+    if (key.vx_mps == op.vx_mps && key.vy_mps == op.vy_mps && key.yaw_rate_radps == op.yaw_rate_radps) {
+      rotated = &model;
+      break;
+    }
+  }
+  if (rotated == nullptr) {
+    vehicle::State zero_yaw;
+    zero_yaw.vx_mps = op.vx_mps;
+    zero_yaw.vy_mps = op.vy_mps;
+    zero_yaw.yaw_rate_radps = op.yaw_rate_radps;
+    cache.emplace_back(zero_yaw, vehicle::discretize_zoh(vehicle::linearize(zero_yaw, vehicle::Input{}, p), step_s));
+    rotated = &cache.back().second;
+  }
+  // ... in the world frame: with ξ' = M ξ + m, M = diag(R(−ψ), I₄), m = −ψ e_ψ, the continuous models agree
+  // (f(ξ) = M⁻¹ f(M ξ + m)), hence so do their ZOH discretisations: A = M⁻¹ A' M, B = M⁻¹ B',
+  // c = M⁻¹ (c' + A' m − m).
+  constexpr int kYaw = 4;
+  Eigen::Matrix<double, kStateSize, kStateSize> m_inv = Eigen::Matrix<double, kStateSize, kStateSize>::Identity();
+  const double c = std::cos(op.yaw_rad);
+  const double s = std::sin(op.yaw_rad);
+  m_inv.topLeftCorner<2, 2>() << c, -s, s, c;
+  vehicle::StateVector shift = vehicle::StateVector::Zero();
+  shift(kYaw) = -op.yaw_rad;
+  vehicle::AffineModel out;
+  out.A.noalias() = m_inv * rotated->A * m_inv.transpose();
+  out.B.noalias() = m_inv * rotated->B;
+  out.c.noalias() = m_inv * (rotated->c + rotated->A * shift - shift);
+  return out;
+}
+
+CondensedQp build_condensed_qp(const vehicle::State& state, const Eigen::MatrixXd& reference,
+                               const std::vector<vehicle::State>& ops, const MpcConfig& cfg,
                                const vehicle::VehicleParams& p) {
   const int n = cfg.horizon_steps;
+  assert(reference.rows() == n && static_cast<int>(ops.size()) == n + 1);
   CondensedQp qp;
   qp.horizon = n;
   qp.n_u = kInputSize * n;
   qp.n_s = kSoftPerStage * n;
   qp.rho1 = cfg.slack_weight_linear;
   qp.rho2 = cfg.slack_weight_quadratic;
-
-  // Model linearised about the current state (the paper's "linearised about the current vx").
-  const vehicle::AffineModel model =
-      vehicle::discretize_zoh(vehicle::linearize(state, vehicle::Input{}, p), cfg.step_s);
   const vehicle::StateVector x0 = vehicle::to_vector(state);
 
-  // Prediction matrices: ξ_{k+1} = A ξ_k + B u_k + c.
+  // Prediction with the stage models ξ_{k+1} = A_k ξ_k + B_k u_k + c_k: free_{k+1} = A_k free_k + c_k, and
+  // Γ_{k+1,j} = Φ(k+1, j+1) B_j (Φ the product of the stage matrices in between), built as Γ_{k+1,k} = B_k,
+  // Γ_{k+1,j} = A_k Γ_{k,j}.
   qp.Gamma = Eigen::MatrixXd::Zero(kStateSize * n, qp.n_u);
   qp.free_response.resize(kStateSize * n);
+  std::vector<std::pair<vehicle::State, vehicle::AffineModel>> cache;
   Eigen::Matrix<double, kStateSize, 1> xf = x0;
-  // AB[j] = A^j B
-  std::vector<Eigen::Matrix<double, kStateSize, kInputSize>> ab(n);
-  ab[0] = model.B;
-  for (int j = 1; j < n; ++j) {
-    ab[j] = model.A * ab[j - 1];
-  }
   for (int k = 0; k < n; ++k) {
+    const vehicle::AffineModel model = stage_model(ops[static_cast<std::size_t>(k)], cfg.step_s, p, cache);
     xf = model.A * xf + model.c;
     qp.free_response.segment<kStateSize>(kStateSize * k) = xf;
-    for (int j = 0; j <= k; ++j) {
-      qp.Gamma.block<kStateSize, kInputSize>(kStateSize * k, kInputSize * j) = ab[k - j];
+    for (int j = 0; j < k; ++j) {
+      qp.Gamma.block<kStateSize, kInputSize>(kStateSize * k, kInputSize * j).noalias() =
+          model.A * qp.Gamma.block<kStateSize, kInputSize>(kStateSize * (k - 1), kInputSize * j);
     }
+    qp.Gamma.block<kStateSize, kInputSize>(kStateSize * k, kInputSize * k) = model.B;
   }
 
   // Tracking cost Σ ‖C ξ_k − r_k‖²_Q + ‖u_{k−1}‖²_R with C picking [vx, x, y] (Eq. 19a).
@@ -143,20 +264,21 @@ CondensedQp build_condensed_qp(const vehicle::State& state, const Eigen::MatrixX
     qp.H(kInputSize * k + 1, kInputSize * k + 1) += 2.0 * cfg.weight_steer;
   }
 
-  // Soft constraints (Eqs. 19c–e), linear in the states with vx frozen at the linearisation speed.
-  const double v = std::max(state.vx_mps, 1.0);
+  // Soft constraints (Eqs. 19c–e), linear in the states with vx frozen at the linearisation speed of the
+  // state they constrain (operating point j for ξ_j).
+  const auto speed = [&ops](int j) { return std::max(ops[static_cast<std::size_t>(j)].vx_mps, 1.0); };
   const double lf = p.cg_to_front_m;
   const double lr = p.cg_to_rear_m;
   const double alpha_f_max = vehicle::front_slip_limit_rad(p);
   const double alpha_r_max = vehicle::rear_slip_limit_rad(p);
-  const double gamma_max = vehicle::yaw_rate_limit_radps(v, p);
   qp.G = Eigen::MatrixXd::Zero(qp.n_s, qp.n_u);
   qp.offset.resize(qp.n_s);
   qp.bound.resize(qp.n_s);
   qp.row_cols.resize(qp.n_s);
   for (int k = 0; k < n; ++k) {
     const int r = kSoftPerStage * k;
-    // α_f,k = δ_k − (vy_k + l_f γ_k)/v with ξ_0 the measured state.
+    // α_f,k = δ_k − (vy_k + l_f γ_k)/v_k with ξ_0 the measured state.
+    const double v = speed(k);
     Eigen::RowVectorXd gf = Eigen::RowVectorXd::Zero(qp.n_u);
     double of = 0.0;
     if (k == 0) {
@@ -171,15 +293,16 @@ CondensedQp build_condensed_qp(const vehicle::State& state, const Eigen::MatrixX
     qp.offset(r) = of;
     qp.bound(r) = alpha_f_max;
     qp.row_cols[r] = kInputSize * (k + 1);
-    // γ_{k+1}.
+    // γ_{k+1}, bounded by μg/v_{k+1}.
     const int base = kStateSize * k;
+    const double v_next = speed(k + 1);
     qp.G.row(r + 1) = qp.Gamma.row(base + 5);
     qp.offset(r + 1) = qp.free_response(base + 5);
-    qp.bound(r + 1) = gamma_max;
+    qp.bound(r + 1) = vehicle::yaw_rate_limit_radps(v_next, p);
     qp.row_cols[r + 1] = kInputSize * (k + 1);
-    // α_r,k+1 = −(vy − l_r γ)/v.
-    qp.G.row(r + 2) = -(qp.Gamma.row(base + 3) - lr * qp.Gamma.row(base + 5)) / v;
-    qp.offset(r + 2) = -(qp.free_response(base + 3) - lr * qp.free_response(base + 5)) / v;
+    // α_r,k+1 = −(vy − l_r γ)/v_{k+1}.
+    qp.G.row(r + 2) = -(qp.Gamma.row(base + 3) - lr * qp.Gamma.row(base + 5)) / v_next;
+    qp.offset(r + 2) = -(qp.free_response(base + 3) - lr * qp.free_response(base + 5)) / v_next;
     qp.bound(r + 2) = alpha_r_max;
     qp.row_cols[r + 2] = kInputSize * (k + 1);
   }

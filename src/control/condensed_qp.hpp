@@ -1,18 +1,21 @@
 #pragma once
 // The condensed MPC quadratic program (internal to the control library; tests include it for the
 // finite-difference checks). Decision vector z = [u_0 … u_{N−1}, s_0 … s_{S−1}], u_k = [a_x, δ], one slack per
-// soft constraint. States are eliminated: ξ = free + Γ u (stacked ξ_1 … ξ_N).
+// soft constraint. States are eliminated: ξ = free + Γ u (stacked ξ_1 … ξ_N), with the time-varying model
+// ξ_{k+1} = A_k ξ_k + B_k u_k + c_k of stage k linearised about operating point k.
 //
 //   min  ½ uᵀ H u + fᵀ u + c0 + Σ (ρ1 s_i + ρ2 s_i²)
 //   s.t. G_i u + o_i − s_i ≤  b_i,   G_i u + o_i + s_i ≥ −b_i,   s_i ≥ 0,   u_min ≤ u ≤ u_max
 //
 // Soft constraints per stage k = 0 … N−1, in this order: front slip α_f(ξ_k, δ_k) (Eq. 19d), yaw rate γ_{k+1}
-// (Eq. 19c'), rear slip α_r(ξ_{k+1}) (Eq. 19e). Ipopt rows are 2i (upper) and 2i+1 (lower).
+// (Eq. 19c'), rear slip α_r(ξ_{k+1}) (Eq. 19e), each with vx frozen at the linearisation speed of the state it
+// constrains. Ipopt rows are 2i (upper) and 2i+1 (lower).
 
 #include "iaplan/control/mpc.hpp"
 
 #include <Eigen/Dense>
 
+#include <utility>
 #include <vector>
 
 namespace iaplan::control {
@@ -55,8 +58,37 @@ CondensedQp select_rows(const CondensedQp& full, const std::vector<int>& rows);
 /// Values G_i u + o_i of all soft constraints of `qp` at inputs u.
 Eigen::VectorXd soft_constraint_values(const CondensedQp& qp, const Eigen::VectorXd& u);
 
-/// Builds the QP for one MPC step. `reference` must hold N rows [vx, x, y] for ξ_1 … ξ_N.
-CondensedQp build_condensed_qp(const vehicle::State& state, const Eigen::MatrixXd& reference, const MpcConfig& config,
+/// Columns of a sampled reference (sample_reference).
+enum ReferenceColumn : int { kRefSpeed = 0, kRefX = 1, kRefY = 2, kRefHeading = 3, kRefColumns = 4 };
+
+/// The reference at the stage times t_j = j·step_s, j = 0 … horizon (row j): speed [m/s], x, y [m] and
+/// heading [rad], interpolated linearly and extrapolated past the last sample along the last segment (speed
+/// and heading held). Absent (non-finite) headings are the direction from the previous to the next sample
+/// (one-sided at the ends; the last defined heading where the vehicle stands, the current yaw before any).
+/// Headings are unwrapped so that they run continuously from `yaw_now_rad` (the plant's yaw is not wrapped).
+/// Returns false for fewer than two samples, non-finite times, positions or speeds, or times that do not
+/// increase.
+bool sample_reference(const std::vector<ReferenceSample>& reference, int horizon, double step_s, double yaw_now_rad,
+                      Eigen::MatrixXd& out);
+
+/// The horizon + 1 operating points of one solve: point j is where ξ_j is expected. Stage k's model is
+/// linearised about point k, and the soft constraints on ξ_j use point j's speed. kCurrent: all are the
+/// measured state. kReference: point 0 is the measured state, point j ≥ 1 the sampled reference row j
+/// (position, vx = speed, yaw = heading, vy = γ = 0; the lateral states enter the model only through
+/// second-order terms, and with them zero every stage at one speed shares one discretisation).
+std::vector<vehicle::State> operating_points(const vehicle::State& state, const Eigen::MatrixXd& sampled_reference,
+                                             Linearization linearization);
+
+/// The discrete model of one stage: vehicle::discretize_zoh(vehicle::linearize(op, 0), step_s), computed for
+/// op rotated to zero yaw and rotated back (the model is equivariant under rotations of the world frame), so
+/// that operating points that differ only in position and yaw share the matrix exponential in `cache`.
+vehicle::AffineModel stage_model(const vehicle::State& op, double step_s, const vehicle::VehicleParams& vehicle,
+                                 std::vector<std::pair<vehicle::State, vehicle::AffineModel>>& cache);
+
+/// Builds the QP for one MPC step. `tracking` holds N rows [vx, x, y] for ξ_1 … ξ_N; `operating_points`
+/// holds N + 1 points (see operating_points()).
+CondensedQp build_condensed_qp(const vehicle::State& state, const Eigen::MatrixXd& tracking,
+                               const std::vector<vehicle::State>& operating_points, const MpcConfig& config,
                                const vehicle::VehicleParams& vehicle);
 
 }  // namespace iaplan::control

@@ -27,41 +27,6 @@ bool finite(const vehicle::State& s) {
          std::isfinite(s.yaw_rad) && std::isfinite(s.yaw_rate_radps);
 }
 
-// Reference rows [vx, x, y] at t = k·dt, k = 1..N, by linear interpolation (extrapolation past the end).
-bool sample_reference(const std::vector<ReferenceSample>& ref, int n, double dt, Eigen::MatrixXd& out) {
-  if (ref.size() < 2) {
-    return false;
-  }
-  for (std::size_t i = 0; i < ref.size(); ++i) {
-    const ReferenceSample& r = ref[i];
-    if (!std::isfinite(r.t_s) || !std::isfinite(r.x_m) || !std::isfinite(r.y_m) || !std::isfinite(r.speed_mps)) {
-      return false;
-    }
-    if (i > 0 && !(r.t_s > ref[i - 1].t_s)) {
-      return false;
-    }
-  }
-  out.resize(n, 3);
-  std::size_t seg = 0;
-  for (int k = 0; k < n; ++k) {
-    const double t = (k + 1) * dt;
-    while (seg + 2 < ref.size() && ref[seg + 1].t_s < t) {
-      ++seg;
-    }
-    const ReferenceSample& a = ref[seg];
-    const ReferenceSample& b = ref[seg + 1];
-    double w = (t - a.t_s) / (b.t_s - a.t_s);
-    w = std::max(w, 0.0);  // before the first sample: hold it
-    out(k, 0) = a.speed_mps + w * (b.speed_mps - a.speed_mps);
-    out(k, 1) = a.x_m + w * (b.x_m - a.x_m);
-    out(k, 2) = a.y_m + w * (b.y_m - a.y_m);
-    if (t > ref.back().t_s) {
-      out(k, 0) = b.speed_mps;  // speed held past the end, position extrapolated along the last segment
-    }
-  }
-  return true;
-}
-
 vehicle::Input clamp_input(vehicle::Input u, const vehicle::VehicleParams& p) {
   u.ax_mps2 = std::clamp(u.ax_mps2, p.min_accel_mps2, p.max_accel_mps2);
   u.steer_rad = std::clamp(u.steer_rad, -p.max_steer_rad, p.max_steer_rad);
@@ -84,6 +49,16 @@ const char* to_string(MpcStatus status) {
       return "solver_error";
     case MpcStatus::kInvalidInput:
       return "invalid_input";
+  }
+  return "unknown";
+}
+
+const char* to_string(Linearization linearization) {
+  switch (linearization) {
+    case Linearization::kReference:
+      return "reference";
+    case Linearization::kCurrent:
+      return "current";
   }
   return "unknown";
 }
@@ -225,7 +200,7 @@ MpcResult MpcController::solve(const vehicle::State& state, const std::vector<Re
   ++m.stats.solves;
   MpcResult r;
   Eigen::MatrixXd ref;
-  if (!finite(state) || !sample_reference(reference, m.config.horizon_steps, m.config.step_s, ref)) {
+  if (!finite(state) || !sample_reference(reference, m.config.horizon_steps, m.config.step_s, state.yaw_rad, ref)) {
     r.status = MpcStatus::kInvalidInput;
     r.message = "non-finite state, or reference with fewer than two finite samples at increasing times";
     m.fallback(r, nullptr);
@@ -234,8 +209,9 @@ MpcResult MpcController::solve(const vehicle::State& state, const std::vector<Re
     return r;
   }
 
-  // 1. Condensed QP about the current state.
-  const CondensedQp qp = build_condensed_qp(state, ref, m.config, m.vehicle);
+  // 1. Condensed QP, linearised along the reference or about the current state.
+  const CondensedQp qp = build_condensed_qp(state, ref.bottomRows(m.config.horizon_steps).leftCols(3),
+                                            operating_points(state, ref, m.config.linearization), m.config, m.vehicle);
   // 2. Warm start from the shifted previous solution (full size: every soft constraint has a slot).
   const QpIterate full_start = m.warm_start(qp);
   // 3. Constraint screening: keep the soft constraints that are near their bounds at the starting point; after
@@ -294,13 +270,17 @@ MpcResult MpcController::solve(const vehicle::State& state, const std::vector<Re
     options.tolerance = m.config.tolerance;
     sol = solve_qp_ipopt(reduced, start, options);
     r.iterations += sol.iterations;
-    // Map the reduced solution back to the full layout (left-out constraints: zero slack and multipliers).
+    // Map the reduced solution back to the full layout. A left-out constraint is inactive: zero slack and row
+    // multipliers, and the slack's bound multiplier ρ1 (stationarity in the slack: ρ1 + 2ρ2 s − λ_u + λ_l =
+    // z_l). So a constraint that enters a later QP starts dual-consistent; with zero, every entering row costs
+    // the warm start several Ipopt iterations (measured on a steady arc: 9 instead of 4 per solve).
     const QpIterate& red = sol.iterate;
     if (red.z.size() != reduced.n_z()) {
       break;
     }
     full_solution.z = Eigen::VectorXd::Zero(qp.n_z());
     full_solution.z_lower = Eigen::VectorXd::Zero(qp.n_z());
+    full_solution.z_lower.tail(qp.n_s).setConstant(qp.rho1);
     full_solution.z_upper = Eigen::VectorXd::Zero(qp.n_z());
     full_solution.lambda = Eigen::VectorXd::Zero(qp.n_rows());
     full_solution.z.head(qp.n_u) = red.z.head(qp.n_u);
@@ -412,6 +392,9 @@ void load(config::Section section, MpcConfig& c) {
   section.read("warm_start", c.warm_start);
   section.read("screening_fraction", c.screening_fraction, Range::unit());
   section.read("fallback_decel_mps2", c.fallback_decel_mps2, Range::positive());
+  std::string linearization = to_string(c.linearization);
+  section.read("linearization", linearization, {"reference", "current"});
+  c.linearization = linearization == "current" ? Linearization::kCurrent : Linearization::kReference;
 }
 
 }  // namespace iaplan::control

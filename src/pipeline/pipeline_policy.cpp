@@ -184,7 +184,7 @@ sim::AvCommand PipelinePolicy::step(const sim::AvObservation& obs) {
   std::vector<control::ReferenceSample> reference;
   reference.reserve(plan_.reference.size());
   for (const plan::ReferencePoint& r : plan_.reference) {
-    reference.push_back({r.t_s - elapsed, r.x_m, r.y_m, r.speed_mps});
+    reference.push_back({r.t_s - elapsed, r.x_m, r.y_m, r.speed_mps, r.heading_rad});
   }
   const control::MpcResult mpc = mpc_.solve(obs.av, reference);
   cmd.input = mpc.command;

@@ -70,7 +70,7 @@ TEST(ClosedLoop, PlannerAndMpcOvertakeSlowLeader) {
       planner_not_ok += r.status == plan::PlannerStatus::kOk ? 0 : 1;
       reference.clear();
       for (const plan::ReferencePoint& p : r.reference) {
-        reference.push_back({p.t_s, p.x_m, p.y_m, p.speed_mps});
+        reference.push_back({p.t_s, p.x_m, p.y_m, p.speed_mps, p.heading_rad});
       }
       plan_time = t;
     }

@@ -1,11 +1,13 @@
 #pragma once
 // The trajectory-tracking MPC of the paper's Section IV-C, Eq. (19) (DESIGN.md §9): a QP on the linear bicycle
-// model (vehicle::linearize + discretize_zoh, linearised about the current state), condensed so that only the
-// inputs and the slacks of the soft state constraints are decision variables, solved by Ipopt (kept out of
-// this header). The controller object holds the previous solution for warm starts and the fallback.
+// model (vehicle::linearize + discretize_zoh, each stage linearised about the reference at that stage, or every
+// stage about the current state), condensed so that only the inputs and the slacks of the soft state
+// constraints are decision variables, solved by Ipopt (kept out of this header). The controller object holds
+// the previous solution for warm starts and the fallback.
 
 #include "iaplan/vehicle/bicycle.hpp"
 
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -15,6 +17,17 @@ class Section;
 }
 
 namespace iaplan::control {
+
+/// Where the prediction model of each stage is linearised.
+enum class Linearization {
+  /// Stage 0 about the measured state, stage k ≥ 1 about the reference at t = k·step_s (position, speed as
+  /// vx, yaw from the reference heading, vy = γ = 0): a time-varying model that follows a curved reference.
+  kReference,
+  /// Every stage about the measured state (the paper's "linearised about the current vx"): one model for the
+  /// whole horizon, with the yaw frozen at its current value.
+  kCurrent,
+};
+const char* to_string(Linearization linearization);
 
 struct MpcConfig {
   int horizon_steps = 20;               ///< N_p
@@ -35,19 +48,24 @@ struct MpcConfig {
   /// again. 0 keeps every constraint.
   double screening_fraction = 0.5;
   double fallback_decel_mps2 = 4.0;  ///< deceleration of the braking fallback (magnitude)
+  /// Where each stage's model is linearised (`linearization: reference | current`).
+  Linearization linearization = Linearization::kReference;
 };
 
 /// Reads the `mpc:` section; errors are collected in the document.
 void load(config::Section section, MpcConfig& config);
 
-/// A reference sample in the world frame: time from now [s], CoG position [m] and speed [m/s] (Eq. 19a
-/// tracks ξ̄ = [vx, x, y]). The controller interpolates linearly at t = k·step_s, k = 1..N_p, and
-/// extrapolates past the last sample along the last segment.
+/// A reference sample in the world frame: time from now [s], CoG position [m], speed [m/s] (Eq. 19a
+/// tracks ξ̄ = [vx, x, y]) and direction of travel [rad, CCW from +x], which only sets where the model is
+/// linearised (Linearization::kReference). The controller interpolates linearly at t = k·step_s,
+/// k = 1..N_p, and extrapolates past the last sample along the last segment (speed and heading held). A
+/// non-finite heading counts as absent: the direction from the previous to the next sample is used instead.
 struct ReferenceSample {
   double t_s = 0.0;
   double x_m = 0.0;
   double y_m = 0.0;
   double speed_mps = 0.0;
+  double heading_rad = std::numeric_limits<double>::quiet_NaN();
 };
 
 enum class MpcStatus {
