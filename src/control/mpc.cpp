@@ -352,7 +352,19 @@ MpcResult MpcController::solve(const vehicle::State& state, const std::vector<Re
     }
     r.command = r.inputs.front();
     m.fill_prediction(qp, u, r);
-    ++m.cycles_since_previous;
+    // Without any earlier solution it also starts the next solve: after a cold start stopped by the deadline,
+    // restarting cold would stop again (a lateral-velocity kick on a loaded machine: 5–6 of 30 solves late,
+    // 1 with this). An earlier converged solution stays the start: when every solve is late
+    // (a tight arc with a deadline of a third of the solve time), chaining unconverged iterates drifted off by
+    // metres in 7 of 36 runs, restarting from the converged solution in 2.
+    if (!m.have_previous) {
+      m.previous = sol.iterate;
+      m.previous_included = solved_included;
+      m.have_previous = true;
+      m.cycles_since_previous = 1;
+    } else {
+      ++m.cycles_since_previous;
+    }
   } else if (usable) {
     const Eigen::VectorXd u = sol.iterate.z.head(qp.n_u);
     r.inputs.resize(qp.horizon);

@@ -663,6 +663,28 @@ TEST(Mpc, StoppedSolveUsesItsLastIterate) {
   ASSERT_EQ(r.predicted.size(), static_cast<std::size_t>(cfg.horizon_steps));
 }
 
+TEST(Mpc, StoppedSolveWarmStartsTheNextOne) {
+  // After the lateral-velocity kick a cold start needs 16 Ipopt iterations (over two screening rounds, 10 in
+  // the second). With a limit of 8 per round the first solve stops; the next one starts from its iterate and
+  // finishes in a few iterations, where a cold start on the same problem stops again. (Under the 20 ms
+  // deadline on a loaded machine, restarting cold after a late cold start made the following solves late too.)
+  const VehicleParams p;
+  MpcConfig cfg = untimed();
+  cfg.max_iterations = 8;
+  State s;
+  s.vx_mps = 20.0;
+  s.vy_mps = 1.0;
+  MpcController mpc(cfg, p);
+  const MpcResult first = mpc.solve(s, lane_change_reference(0.0, 20.0, 100.0, 0.0, 4.5));
+  ASSERT_EQ(first.fallback, FallbackKind::kLastIterate) << to_string(first.status);
+  const State next = vehicle::step_plant(s, first.command, 0.1, p);
+  const MpcResult second = mpc.solve(next, lane_change_reference(0.1, 20.0, 100.0, 0.0, 4.5));
+  EXPECT_TRUE(second.ok()) << to_string(second.status);
+  EXPECT_LE(second.iterations, 6);
+  MpcController cold(cfg, p);
+  EXPECT_EQ(cold.solve(next, lane_change_reference(0.1, 20.0, 100.0, 0.0, 4.5)).fallback, FallbackKind::kLastIterate);
+}
+
 TEST(Mpc, InvalidInputFallsBack) {
   MpcController mpc(MpcConfig{}, VehicleParams{});
   State s;

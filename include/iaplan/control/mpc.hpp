@@ -81,8 +81,10 @@ const char* to_string(MpcStatus status);
 enum class FallbackKind {
   kNone,             ///< the command comes from this solve
   kLastIterate,      ///< the deadline or the iteration limit stopped the solve after at least one iteration: its
-                     ///< last iterate (within the input bounds) is used, being newer than any previous solution
-  kShiftedPrevious,  ///< the previous successful input sequence, advanced by the cycles since it was computed
+                     ///< last iterate (within the input bounds) is used, being newer than any previous solution;
+                     ///< without an earlier solution it also warm-starts the next solve
+  kShiftedPrevious,  ///< the previous input sequence (solved, or that first last iterate), advanced by the
+                     ///< cycles since it was computed
   kBraking,          ///< no usable previous sequence: brake at fallback_decel, hold the last steering angle
 };
 const char* to_string(FallbackKind kind);
