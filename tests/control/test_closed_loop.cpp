@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 namespace iaplan {
 namespace {
@@ -24,12 +25,17 @@ PredictionScene hdv_scene(double s_now, double d, double vs) {
   return scene;
 }
 
-TEST(ClosedLoop, PlannerAndMpcOvertakeSlowLeader) {
+struct Overtake {
+  double final_y_m = 0.0;
+  double final_gap_m = 0.0;  ///< AV ahead of the HDV (centres) at the end
+  double min_gap_m = 1e9;
+  int mpc_fallbacks = 0;
+  int planner_not_ok = 0;
+  bool changed_lane = false;
+};
+
+Overtake overtake(const control::MpcConfig& mcfg, const plan::PlannerConfig& pcfg) {
   const vehicle::VehicleParams veh;
-  plan::PlannerConfig pcfg;
-  pcfg.use_uncertainty = false;
-  control::MpcConfig mcfg;
-  mcfg.deadline_s = 5.0;
   control::MpcController mpc(mcfg, veh);
   const plan::ConstantVelocityPredictor predictor;
   const ReferenceLine road = ReferenceLine::straight({0.0, 0.0}, 0.0, 3000.0);
@@ -89,12 +95,39 @@ TEST(ClosedLoop, PlannerAndMpcOvertakeSlowLeader) {
     }
     changed_lane = changed_lane || av.y_m > 1.5 * kLane - 0.2;
   }
-  EXPECT_EQ(fallbacks, 0);
-  EXPECT_EQ(planner_not_ok, 0);
-  EXPECT_TRUE(changed_lane);
-  EXPECT_NEAR(av.y_m, 1.5 * kLane, 0.2);
-  EXPECT_GT(min_gap, pcfg.safe_distance_m);
-  EXPECT_GT(av.x_m, hdv_x);  // overtaken
+  Overtake out;
+  out.final_y_m = av.y_m;
+  out.final_gap_m = av.x_m - hdv_x;
+  out.min_gap_m = min_gap;
+  out.mpc_fallbacks = fallbacks;
+  out.planner_not_ok = planner_not_ok;
+  out.changed_lane = changed_lane;
+  return out;
+}
+
+TEST(ClosedLoop, PlannerAndMpcOvertakeSlowLeader) {
+  plan::PlannerConfig pcfg;
+  pcfg.use_uncertainty = false;
+  // Untimed (no MPC fallback allowed), and with the default 20 ms deadline: on a loaded machine a few solves
+  // may be late and use the MPC's fallback, which must not change the outcome. Those are counted, not
+  // asserted.
+  control::MpcConfig untimed;
+  untimed.deadline_s = 5.0;
+  for (const bool timed : {false, true}) {
+    SCOPED_TRACE(timed ? "default deadline" : "untimed");
+    const Overtake r = overtake(timed ? control::MpcConfig{} : untimed, pcfg);
+    if (timed) {
+      ::testing::Test::RecordProperty("default_deadline_mpc_fallbacks", r.mpc_fallbacks);
+      std::printf("[ default deadline ] %d of 120 MPC solves fell back\n", r.mpc_fallbacks);
+    } else {
+      EXPECT_EQ(r.mpc_fallbacks, 0);
+    }
+    EXPECT_EQ(r.planner_not_ok, 0);
+    EXPECT_TRUE(r.changed_lane);
+    EXPECT_NEAR(r.final_y_m, 1.5 * kLane, 0.2);
+    EXPECT_GT(r.min_gap_m, pcfg.safe_distance_m);
+    EXPECT_GT(r.final_gap_m, 0.0);  // overtaken
+  }
 }
 
 }  // namespace

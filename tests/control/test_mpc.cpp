@@ -43,13 +43,16 @@ MpcConfig untimed() {
   return c;
 }
 
-// The closed-loop tests run under each of these timings; untimed: no fallback allowed.
+// The closed-loop tests run twice: untimed (no fallback allowed) and with the default 20 ms deadline, where a
+// loaded machine may make a few solves late. Their behaviour (tracking error, bounds) must hold either way;
+// the fallbacks of the timed run are counted and reported, not asserted (a late solve uses its last iterate
+// or the shifted previous plan, which is what the deadline is for).
 struct Timing {
   const char* name;
   MpcConfig config;
   bool allow_fallbacks;
 };
-std::vector<Timing> timings() { return {{"untimed", untimed(), false}}; }
+std::vector<Timing> timings() { return {{"untimed", untimed(), false}, {"default_deadline", MpcConfig{}, true}}; }
 
 void expect_fallbacks(const Timing& timing, int fallbacks, int solves) {
   if (timing.allow_fallbacks) {
@@ -189,7 +192,9 @@ TEST(Mpc, TracksCircularArcWithEitherLinearisation) {
   // Left-hand arc of radius 150 m at 25 m/s (lateral acceleration 4.2 m/s²), starting straight. Linearised
   // about the current yaw each cycle (kCurrent), the receding horizon absorbs the heading change; linearised
   // along the reference (kReference), the model turns with the arc and the shifted warm start fits the next
-  // problem better (fewer Ipopt iterations).
+  // problem better (fewer Ipopt iterations). Untimed only: with half the soft constraints in the QP a solve
+  // takes 3–4 iterations, ≈ 7 ms on a quiet 2.1 GHz core and over 20 ms when the test runs next to others on
+  // a loaded machine, so the default deadline would test the machine, not the controller.
   const VehicleParams p;
   double late_iterations_per_solve[2] = {0.0, 0.0};
   for (const Linearization lin : {Linearization::kReference, Linearization::kCurrent}) {
