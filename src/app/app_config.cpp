@@ -7,20 +7,24 @@
 namespace iaplan::app {
 
 AppConfig load_app_config(const std::string& path) {
-  AppConfig out;
   auto doc = path.empty() ? config::Document::empty() : config::Document::from_file(path);
   const std::string dir = path.empty() ? std::string() : std::filesystem::path(path).parent_path().string();
+  return load_app_config(doc, dir.empty() ? "." : dir);
+}
+
+AppConfig load_app_config(config::Document& doc, const std::string& config_dir) {
+  AppConfig out;
   auto root = doc.root();
-  sim::load(root, out.sim, dir.empty() ? "." : dir);
+  sim::load(root, out.sim, config_dir);
   root.read("policy", out.policy, {"scripted", "pipeline", "sumo_driver"});
   pipeline::load(root.section("pipeline"), out.pipeline);
-  out.predictors = pipeline::load_predictor_files(root.section("predictors"), dir.empty() ? "." : dir);
+  out.predictors = pipeline::load_predictor_files(root.section("predictors"), config_dir);
   plan::load(root.section("planner"), out.planner);
   control::load(root.section("mpc"), out.mpc);
   control::load(root.section("tune_mpc"), out.tune_mpc);
   predict::read_predictor_config(root.section("predictor"), out.predictor);
   predict::read_training_config(root.section("training"), out.training);
-  load_experiment(root, out.experiment, dir.empty() ? "." : dir);
+  load_experiment(root, out.experiment, config_dir);
   if (out.policy == "pipeline" && out.predictors.count(out.pipeline.predictor) == 0) {
     root.section("pipeline").error("predictor", "the name of an entry of predictors: (or cv)");
   }

@@ -1,6 +1,7 @@
 #include "iaplan/common/road.hpp"
 
 #include "iaplan/common/error.hpp"
+#include "iaplan/common/json_read.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -11,15 +12,29 @@
 
 namespace iaplan {
 
-double RoadGeometry::left_edge_d_m() const {
-  if (lanes.empty()) {
-    return 0.0;
+const std::vector<LaneInfo>& RoadGeometry::lanes_at(double s_m) const {
+  const std::vector<LaneInfo>* current = &lanes;
+  for (const RoadSection& section : sections) {
+    if (s_m < section.s_begin_m) {
+      break;
+    }
+    current = &section.lanes;
   }
-  return lanes.back().centre_d_m + 0.5 * lanes.back().width_m;
+  return *current;
 }
 
-int RoadGeometry::lane_at(double d_m) const {
-  for (const auto& lane : lanes) {
+double RoadGeometry::left_edge_d_m(double s_m) const {
+  const auto& here = lanes_at(s_m);
+  return here.empty() ? 0.0 : here.back().centre_d_m + 0.5 * here.back().width_m;
+}
+
+double RoadGeometry::right_edge_d_m(double s_m) const {
+  const auto& here = lanes_at(s_m);
+  return here.empty() ? 0.0 : here.front().centre_d_m - 0.5 * here.front().width_m;
+}
+
+int RoadGeometry::lane_at(double s_m, double d_m) const {
+  for (const auto& lane : lanes_at(s_m)) {
     if (d_m >= lane.centre_d_m - 0.5 * lane.width_m && d_m < lane.centre_d_m + 0.5 * lane.width_m) {
       return lane.index;
     }
@@ -27,16 +42,34 @@ int RoadGeometry::lane_at(double d_m) const {
   return -1;
 }
 
+int RoadGeometry::nearest_lane(double s_m, double d_m) const {
+  int best = -1;
+  double nearest = std::numeric_limits<double>::infinity();
+  for (const auto& lane : lanes_at(s_m)) {
+    if (std::abs(d_m - lane.centre_d_m) < nearest) {
+      nearest = std::abs(d_m - lane.centre_d_m);
+      best = lane.index;
+    }
+  }
+  return best;
+}
+
+const LaneInfo& RoadGeometry::lane(double s_m, int index) const {
+  const auto& here = lanes_at(s_m);
+  assert(!here.empty());
+  return here[static_cast<std::size_t>(std::clamp(index, 0, static_cast<int>(here.size()) - 1))];
+}
+
 RoadSample RoadGeometry::sample(double s_m, int lane) const {
   RoadSample out;
   out.s_m = s_m;
-  if (lanes.empty()) {
+  if (lanes_at(s_m).empty()) {
     return out;
   }
-  const auto& info = lanes[static_cast<std::size_t>(std::clamp(lane, 0, static_cast<int>(lanes.size()) - 1))];
+  const LaneInfo& info = this->lane(s_m, lane);
   out.centre_d_m = info.centre_d_m;
-  out.left_d_m = left_edge_d_m();
-  out.right_d_m = right_edge_d_m();
+  out.left_d_m = left_edge_d_m(s_m);
+  out.right_d_m = right_edge_d_m(s_m);
   out.speed_limit_mps = info.speed_limit_mps;
   out.curvature_1pm = reference.curvature_1pm(s_m);
   out.valid = s_m >= 0.0 && s_m <= reference.length_m();
@@ -62,38 +95,91 @@ std::string RoadGeometry::to_json() const {
     pts.push_back({p.x_m, p.y_m});
   }
   j["reference_line"] = pts;
-  nlohmann::json ls = nlohmann::json::array();
-  for (const auto& l : lanes) {
-    ls.push_back({{"index", l.index},
-                  {"width_m", l.width_m},
-                  {"centre_d_m", l.centre_d_m},
-                  {"speed_limit_mps", l.speed_limit_mps}});
+  auto lanes_json = [](const std::vector<LaneInfo>& lanes_here) {
+    nlohmann::json ls = nlohmann::json::array();
+    for (const auto& l : lanes_here) {
+      ls.push_back({{"index", l.index},
+                    {"width_m", l.width_m},
+                    {"centre_d_m", l.centre_d_m},
+                    {"speed_limit_mps", l.speed_limit_mps}});
+    }
+    return ls;
+  };
+  j["lanes"] = lanes_json(lanes);
+  if (!sections.empty()) {
+    nlohmann::json ss = nlohmann::json::array();
+    for (const auto& s : sections) {
+      ss.push_back({{"s_begin_m", s.s_begin_m}, {"lanes", lanes_json(s.lanes)}});
+    }
+    j["sections"] = ss;
   }
-  j["lanes"] = ls;
   return j.dump(1) + "\n";
 }
 
 RoadGeometry RoadGeometry::from_json(const std::string& text, const std::string& source) {
-  RoadGeometry road;
+  namespace jr = json_read;
+  nlohmann::json j;
   try {
-    const auto j = nlohmann::json::parse(text);
-    std::vector<Point2> pts;
-    for (const auto& p : j.at("reference_line")) {
-      pts.push_back({p.at(0).get<double>(), p.at(1).get<double>()});
-    }
-    if (pts.size() < 2) {
-      throw InputError(source + ": 'reference_line' needs at least two points");
-    }
-    road.reference = ReferenceLine(pts);
-    for (const auto& l : j.at("lanes")) {
-      road.lanes.push_back({l.at("index").get<int>(), l.at("width_m").get<double>(), l.at("centre_d_m").get<double>(),
-                            l.at("speed_limit_mps").get<double>()});
-    }
-    if (road.lanes.empty()) {
-      throw InputError(source + ": 'lanes' is empty");
-    }
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     throw InputError(source + ": not a valid road.json (" + std::string(e.what()) + ")");
+  }
+  constexpr double kMaxCoordinate_m = 1e7;  // SUMO networks are local frames of at most a few hundred km
+  RoadGeometry road;
+  const nlohmann::json& line = jr::array(j, "reference_line", source);
+  std::vector<Point2> pts;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const std::string what = "reference_line[" + std::to_string(i) + "]";
+    if (!line[i].is_array() || line[i].size() != 2) {
+      throw InputError(source + ": " + what + ": expected an [x, y] pair, found " + jr::shown(line[i]));
+    }
+    Point2 p{jr::number_value(line[i][0], what + "[0]", source), jr::number_value(line[i][1], what + "[1]", source)};
+    if (std::abs(p.x_m) > kMaxCoordinate_m || std::abs(p.y_m) > kMaxCoordinate_m) {
+      throw InputError(source + ": " + what + ": coordinates must lie in [-1e7, 1e7] m, found " + jr::shown(line[i]));
+    }
+    pts.push_back(p);
+  }
+  try {
+    road.reference = ReferenceLine(pts);
+  } catch (const InputError& e) {
+    throw InputError(source + ": 'reference_line': " + e.what());
+  }
+  auto read_lanes = [&](const nlohmann::json& list, const std::string& key) {
+    if (list.empty()) {
+      throw InputError(source + ": '" + key + "' is empty");
+    }
+    std::vector<LaneInfo> out;
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const std::string where = source + ": " + key + "[" + std::to_string(i) + "]";
+      LaneInfo lane;
+      lane.index = static_cast<int>(jr::integer(list[i], "index", where, static_cast<std::int64_t>(i),
+                                                static_cast<std::int64_t>(i)));  // lanes listed in index order
+      lane.width_m = jr::number(list[i], "width_m", where, 0.1, 100.0);
+      lane.centre_d_m = jr::number(list[i], "centre_d_m", where, -kMaxCoordinate_m, kMaxCoordinate_m);
+      lane.speed_limit_mps = jr::number(list[i], "speed_limit_mps", where, 0.0, 1000.0);
+      out.push_back(lane);
+    }
+    return out;
+  };
+  road.lanes = read_lanes(jr::array(j, "lanes", source), "lanes");
+  if (j.contains("sections")) {
+    const nlohmann::json& sections = jr::array(j, "sections", source);
+    double previous_m = 0.0;
+    for (std::size_t i = 0; i < sections.size(); ++i) {
+      const std::string key = "sections[" + std::to_string(i) + "]";
+      if (!sections[i].is_object()) {
+        throw InputError(source + ": " + key + ": expected an object, found " + jr::shown(sections[i]));
+      }
+      RoadSection section;
+      section.s_begin_m = jr::number(sections[i], "s_begin_m", source + ": " + key, 0.0, kMaxCoordinate_m);
+      if (!(section.s_begin_m > previous_m)) {
+        throw InputError(source + ": " + key + ".s_begin_m: expected sections at increasing arc lengths > 0, found " +
+                         jr::shown(sections[i]["s_begin_m"]));
+      }
+      previous_m = section.s_begin_m;
+      section.lanes = read_lanes(jr::array(sections[i], "lanes", source + ": " + key), key + ".lanes");
+      road.sections.push_back(std::move(section));
+    }
   }
   return road;
 }

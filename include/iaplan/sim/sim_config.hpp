@@ -70,7 +70,14 @@ struct EncounterConfig {
   /// and lane-change models with the ego's sampled driver, asked to change lanes like an HDV (the
   /// `sumo_driver` reference of the experiments).
   std::string av_driver = "plant";
-  std::string kind = "random";               ///< swap, merge or random
+  std::string kind = "random";  ///< swap, merge or random
+  /// Share of "follow" encounters (the target behind the ego in its lane; for the teacher's data): drawn on
+  /// top of kind.
+  double follow_probability = 0.0;
+  /// follow: the target's time headway behind the ego beyond its own desired headway tau (SUMO inserts a
+  /// vehicle only at a safe gap)
+  Interval follow_headway_s{0.3, 1.2};
+  Interval follow_speed_ratio{0.95, 1.05};   ///< follow: the target's initial speed over the ego's
   double merge_probability = 0.5;            ///< with kind random: chance of a merge (needs >= 3 lanes)
   Interval start_s_m{80.0, 120.0};           ///< ego's initial arc length along the route
   Interval gap_m{-20.0, 20.0};               ///< target's initial arc length minus the ego's
