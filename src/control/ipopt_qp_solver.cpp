@@ -9,6 +9,9 @@
 
 #include <chrono>
 #include <mutex>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 namespace iaplan::control {
 namespace {
@@ -229,6 +232,14 @@ Applications& applications() {
 void prepare_ipopt() {
   std::lock_guard<std::mutex> lock(ipopt_mutex());
   applications();
+#if defined(__GLIBC__)
+  // Every solve builds a new Ipopt algorithm and MUMPS instance, allocating and freeing a few MB; glibc then
+  // trims the top of the heap and the next solve page-faults it back in (brk, page faults and malloc were
+  // about a third of a warm solve's profile). Keeping 64 MiB of padding at the top of the heap made warm
+  // solves ~20 % faster (BM_MpcSolveWarm/20, BM_ClosedLoopEpisode). Process-wide, set once.
+  static const bool padded = [] { return mallopt(M_TOP_PAD, 64 << 20) == 1; }();
+  (void)padded;
+#endif
 }
 
 QpSolution solve_qp_ipopt(const CondensedQp& qp, const QpIterate& start, const QpSolverOptions& options) {

@@ -30,7 +30,8 @@ struct QpSolution {
   QpIterate iterate;  // final point (valid whenever Ipopt returned one)
 };
 
-/// Creates the shared Ipopt applications (otherwise done by the first solve, inside its deadline).
+/// Creates the shared Ipopt applications (otherwise done by the first solve, inside its deadline). With glibc,
+/// the first call also sets the process's M_TOP_PAD to 64 MiB (see the definition).
 void prepare_ipopt();
 
 /// Solves `qp` starting from `start` (primal only, or primal-dual for a warm start). Serialised across
