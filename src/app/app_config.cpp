@@ -48,23 +48,4 @@ void set_policy(AppConfig& config, const std::string& policy, const std::string&
   config.sim.encounter.av_driver = policy == "sumo_driver" ? "sumo" : "plant";
 }
 
-std::unique_ptr<sim::AvPolicy> make_policy(const AppConfig& config) {
-  if (config.policy != "pipeline" || config.sim.encounter.mode != "av_hdv") {
-    return nullptr;
-  }
-  const std::string& name = config.pipeline.predictor;
-  const auto interactive = config.predictors.find(name);
-  if (interactive == config.predictors.end()) {
-    throw InputError(config.source + ": pipeline.predictor '" + name + "' is not an entry of predictors:");
-  }
-  auto learned = pipeline::load_predictor(name, interactive->second, config.training.threads);
-  auto fallback = pipeline::load_predictor("cv", config.predictors.at("cv"));
-  try {
-    return std::make_unique<pipeline::PipelinePolicy>(config.pipeline, config.planner, config.mpc, config.sim.vehicle,
-                                                      learned, fallback);
-  } catch (const InputError& e) {
-    throw InputError(config.source + ": " + e.what());
-  }
-}
-
 }  // namespace iaplan::app

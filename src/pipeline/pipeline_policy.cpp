@@ -30,19 +30,6 @@ Point2 reference_at(const std::vector<plan::ReferencePoint>& ref, double t) {
 
 }  // namespace
 
-void load(config::Section section, PipelineConfig& c) {
-  using config::Range;
-  section.read("predictor", c.predictor);
-  section.read("replan_period_s", c.replan_period_s, Range::closed(0.01, 5.0));
-  section.read("interaction_range_m", c.interaction_range_m, Range::non_negative());
-  section.read("perception_range_m", c.perception_range_m, Range::non_negative());
-  section.read("desired_speed_factor", c.desired_speed_factor, Range::closed(0.1, 2.0));
-  section.read("min_manoeuvre_time_s", c.min_manoeuvre_time_s, Range::closed(0.2, 10.0));
-  if (c.perception_range_m < c.interaction_range_m) {
-    section.error("perception_range_m", "at least interaction_range_m");
-  }
-}
-
 PipelinePolicy::PipelinePolicy(const PipelineConfig& config, const plan::PlannerConfig& planner,
                                const control::MpcConfig& mpc, const vehicle::VehicleParams& vehicle,
                                std::shared_ptr<const HdvPredictor> interactive,

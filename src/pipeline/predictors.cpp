@@ -20,29 +20,7 @@ bool is_constant_velocity(const PredictorFiles& files) {
   return files.model.empty() || files.model == kConstantVelocity;
 }
 
-std::string resolve(const std::string& path, const std::string& dir) {
-  if (path.empty() || path == kConstantVelocity || std::filesystem::path(path).is_absolute() || dir.empty()) {
-    return path;
-  }
-  return (std::filesystem::path(dir) / path).lexically_normal().string();
-}
-
 }  // namespace
-
-std::map<std::string, PredictorFiles> load_predictor_files(config::Section section, const std::string& config_dir) {
-  std::map<std::string, PredictorFiles> out;
-  out["cv"] = PredictorFiles{};
-  for (const std::string& name : section.keys()) {
-    auto entry = section.section(name);
-    PredictorFiles files = out[name];
-    entry.read("model", files.model);
-    entry.read("calibration", files.calibration);
-    files.model = resolve(files.model, config_dir);
-    files.calibration = resolve(files.calibration, config_dir);
-    out[name] = files;
-  }
-  return out;
-}
 
 std::string predictor_identity(const PredictorFiles& files) {
   if (is_constant_velocity(files)) {
