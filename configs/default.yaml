@@ -141,7 +141,7 @@ mpc:                                      # trajectory-tracking MPC (paper Eq. 1
   tolerance: 1.0e-6                       # [-] Ipopt tol
   warm_start: true                        # [-] start from the shifted previous solution
   screening_fraction: 0.5                 # [-] soft constraints enter the QP above this fraction of their bound
-  fallback_decel_mps2: 4.0                # [m/s^2] braking fallback deceleration
+  fallback_decel_mps2: 6.0                # [m/s^2] MPC braking fallback deceleration (= planner.braking_decel_mps2)
   linearization: reference                # [-] stage k about the reference at k*step_s (reference) or all about the current state (current)
 
 planner:                                  # candidate planner (paper Section IV-A/B)
@@ -150,7 +150,7 @@ planner:                                  # candidate planner (paper Section IV-
   start_delays_s: [0.0, 1.0]              # [s] lane-change start delays
   max_accel_mps2: 2.0                     # [m/s^2] a_x,max of the speed profiles
   max_jerk_mps3: 2.0                      # [m/s^3] G_max of the speed profiles
-  braking_decel_mps2: 4.0                 # [m/s^2] braking fallback
+  braking_decel_mps2: 6.0                 # [m/s^2] braking fallback (the AV's actuator limit: HDVs brake at up to 5.5)
   braking_jerk_mps3: 8.0                  # [m/s^3] braking fallback
   reference_step_s: 0.1                   # [s] MPC reference sampling (divides 0.2 s)
   side_slip_coefficient: 0.02             # [s^2/m] c in |beta| <= atan(c mu g) (Eq. 9)
