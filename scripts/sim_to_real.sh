@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Sim-to-real on NGSIM US-101 (docs/results_real_data.md): the whole chain from the shared data file.
+# Sim-to-real on NGSIM US-101: the whole chain from the shared data file.
 #
 #   1. gunzip the NGSIM subset into WORK (never into the repository);
 #   2. import-ngsim --mode all and --mode lane-change, split by vehicle (--split, --split-seed), and the
