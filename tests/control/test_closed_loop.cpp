@@ -5,6 +5,8 @@
 #include "iaplan/plan/constant_velocity_predictor.hpp"
 #include "iaplan/plan/planner.hpp"
 
+#include "build_kind.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -114,6 +116,9 @@ TEST(ClosedLoop, PlannerAndMpcOvertakeSlowLeader) {
   control::MpcConfig untimed;
   untimed.deadline_s = 5.0;
   for (const bool timed : {false, true}) {
+    if (timed && test::kSanitizedBuild) {
+      continue;  // the default deadline only in the product's build (build_kind.hpp)
+    }
     SCOPED_TRACE(timed ? "default deadline" : "untimed");
     const Overtake r = overtake(timed ? control::MpcConfig{} : untimed, pcfg);
     if (timed) {

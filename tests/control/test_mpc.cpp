@@ -4,6 +4,8 @@
 #include "iaplan/common/error.hpp"
 #include "iaplan/config/reader.hpp"
 
+#include "build_kind.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -52,7 +54,13 @@ struct Timing {
   MpcConfig config;
   bool allow_fallbacks;
 };
-std::vector<Timing> timings() { return {{"untimed", untimed(), false}, {"default_deadline", MpcConfig{}, true}}; }
+// The default deadline only in the product's build (build_kind.hpp).
+std::vector<Timing> timings() {
+  if (test::kSanitizedBuild) {
+    return {{"untimed", untimed(), false}};
+  }
+  return {{"untimed", untimed(), false}, {"default_deadline", MpcConfig{}, true}};
+}
 
 void expect_fallbacks(const Timing& timing, int fallbacks, int solves) {
   if (timing.allow_fallbacks) {
