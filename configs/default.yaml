@@ -26,6 +26,9 @@ predictors:                               # model files and their calibrations (
   teacher:
     model: ../models/teacher.pt           # [path] relative to this file
     calibration: ../models/teacher.calibration.json  # [path]
+  no_plan:                                # the non-interactive ablation (variant no_plan_input)
+    model: ../models/no_plan.pt           # [path]
+    calibration: ../models/no_plan.calibration.json  # [path]
   cv:
     calibration: ../models/cv.calibration.json       # [path] constant velocity's own calibration
 
