@@ -1,4 +1,5 @@
 #include "iaplan/data/episode_csv.hpp"
+#include "data/csv_cells.hpp"
 
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
@@ -61,18 +62,7 @@ constexpr double kMaxTime_s = 1e6;            // far beyond any episode; keeps s
 constexpr long kMinInteger = -1;              // -1: "none" (off any lane, no candidate)
 constexpr long kMaxInteger = 1000000;
 
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::istringstream in(line);
-  while (std::getline(in, cell, ',')) {
-    out.push_back(cell);
-  }
-  if (!line.empty() && line.back() == ',') {
-    out.emplace_back();
-  }
-  return out;
-}
+std::vector<std::string> split(const std::string& line) { return split_csv_line(line); }
 
 /// The cells of one data line, with messages that name the file, the line and the column.
 class Row {

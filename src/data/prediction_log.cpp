@@ -1,4 +1,5 @@
 #include "iaplan/data/prediction_log.hpp"
+#include "data/csv_cells.hpp"
 
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
@@ -17,18 +18,7 @@ constexpr const char* kHeader =
     "cov_ss_m2,cov_sd_m2,cov_dd_m2,radius,semi_major_m,semi_minor_m,angle_rad";
 constexpr int kColumns = 19;
 
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::istringstream in(line);
-  while (std::getline(in, cell, ',')) {
-    out.push_back(cell);
-  }
-  if (!line.empty() && line.back() == ',') {
-    out.emplace_back();
-  }
-  return out;
-}
+std::vector<std::string> split(const std::string& line) { return split_csv_line(line); }
 
 }  // namespace
 
