@@ -1,5 +1,6 @@
 #include "app/batch.hpp"
 
+#include "app/resume.hpp"
 #include "app/worker_pool.hpp"
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
@@ -9,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <cstdio>
@@ -170,12 +172,65 @@ std::vector<int> shard_indices(int episodes, int shard_index, int shard_count) {
   return indices;
 }
 
+data::RunInfo run_info(const AppConfig& config, const BatchOptions& options) {
+  data::RunInfo info;
+  info.command = options.command;
+  info.config_hash = config.config_hash;
+  info.scenario = fs::path(config.sim.scenario.sumocfg).filename().string();
+  info.mode = config.sim.encounter.mode;
+  info.policy = config.sim.encounter.mode == "av_hdv" ? config.policy : std::string();
+  info.sumo_version = sim::sumo_version();
+  info.seed = config.sim.seed;
+  info.episodes_requested = options.episodes;
+  info.shard_index = options.shard_index;
+  info.shard_count = options.shard_count;
+  return info;
+}
+
+std::vector<int> remaining(const std::vector<int>& indices, const std::set<int>& done) {
+  std::vector<int> todo;
+  for (const int i : indices) {
+    if (done.count(i) == 0) {
+      todo.push_back(i);
+    }
+  }
+  return todo;
+}
+
+void throw_on_task_error(const std::vector<int>& task_errors, const std::string& out) {
+  if (!task_errors.empty()) {
+    throw std::runtime_error(
+        "a worker process could not finish its episode (its message is above); the run "
+        "stopped. The finished episodes are kept in '" +
+        out + "'. " + resume_hint());
+  }
+}
+
+namespace {
+std::vector<std::string>& command_words() {
+  static std::vector<std::string> words;
+  return words;
+}
+}  // namespace
+
+void set_command_line(int argc, char** argv) { command_words().assign(argv + 1, argv + argc); }
+
+std::string resume_hint() {
+  std::string line = "iaplan";
+  bool has_resume = false;
+  for (const std::string& w : command_words()) {
+    if (w == "--overwrite") {
+      continue;
+    }
+    has_resume = has_resume || w == "--resume";
+    const bool quote = w.empty() || w.find_first_of(" \t'\"\\$;&|<>()*?") != std::string::npos;
+    line += " " + (quote ? "'" + w + "'" : w);
+  }
+  return "Resume with:\n  " + line + (has_resume ? "" : " --resume");
+}
+
 BatchSummary run_batch(const AppConfig& config, const BatchOptions& options) {
   const fs::path out(options.out_dir);
-  if (fs::exists(out / "manifest.json") && !options.overwrite) {
-    throw InputError("output directory '" + out.string() +
-                     "' already holds a run (manifest.json); choose another --out or pass --overwrite");
-  }
   // Validate the scenario and build the policy (loading its models) once, in this process, before any worker
   // starts: a bad input is one clear error (exit 2), and the workers inherit what was loaded.
   const RoadGeometry road = sim::load_road(config.sim);
@@ -184,35 +239,46 @@ BatchSummary run_batch(const AppConfig& config, const BatchOptions& options) {
   const std::vector<int> indices = options.only_episode >= 0
                                        ? std::vector<int>{options.only_episode}
                                        : shard_indices(options.episodes, options.shard_index, options.shard_count);
+  const data::RunInfo info = run_info(config, options);
+  const std::set<int> done = prepare_run_dir(out, run_identity(info), indices, options.resume, options.overwrite);
+  const std::vector<int> todo = remaining(indices, done);
   fs::create_directories(out / "episodes");
-  fs::remove_all(out / ".parts");
-  fs::create_directories(out / ".parts");
   write_file_atomic(out / "road.json", road.to_json());
+  if (!done.empty()) {
+    std::fprintf(stderr, "[iaplan] resuming: %zu of %zu episodes complete and kept, %zu to run\n", done.size(),
+                 indices.size(), todo.size());
+  }
 
-  Progress progress(static_cast<int>(indices.size()), options.progress, "episodes");
+  Progress progress(static_cast<int>(todo.size()), options.progress, "episodes");
   PoolOptions pool;
   pool.jobs = options.jobs;
   pool.progress = &progress;
+  pool.stop_on_signal = true;
   const auto run = [&](int k) {
-    return run_and_write(config, policy.get(), indices[static_cast<std::size_t>(k)], out).status ==
+    return run_and_write(config, policy.get(), todo[static_cast<std::size_t>(k)], out).status ==
            sim::EpisodeStatus::kOk;
   };
-  const std::map<int, std::string> lost = run_in_workers(static_cast<int>(indices.size()), run, pool).lost;
+  const PoolResult result = run_in_workers(static_cast<int>(todo.size()), run, pool);
+  throw_on_task_error(result.task_errors, options.out_dir);
 
-  data::RunInfo info;
-  info.command = options.command;
-  info.config_hash = config.config_hash;
-  info.scenario = fs::path(config.sim.scenario.sumocfg).filename().string();
-  info.mode = config.sim.encounter.mode;
-  info.sumo_version = sim::sumo_version();
-  info.seed = config.sim.seed;
-  info.episodes_requested = options.episodes;
-  info.shard_index = options.shard_index;
-  info.shard_count = options.shard_count;
   BatchSummary summary;
+  summary.kept = static_cast<int>(done.size());
+  summary.total = static_cast<int>(indices.size());
+  summary.wall_s = progress.elapsed_s();
+  if (result.stop_signal != 0 && (!result.not_started.empty() || !result.lost.empty())) {
+    summary.stop_signal = result.stop_signal;
+    summary.finished =
+        static_cast<int>(done.size()) + progress.ok() + progress.failed() - static_cast<int>(result.lost.size());
+    return summary;
+  }
+  std::map<int, std::string> lost;  // keyed by position in `indices`
+  for (const auto& [k, why] : result.lost) {
+    const int index = todo[static_cast<std::size_t>(k)];
+    lost[static_cast<int>(std::lower_bound(indices.begin(), indices.end(), index) - indices.begin())] = why;
+  }
   const data::Manifest manifest = assemble_manifest(info, indices, out, lost, summary);
   write_file_atomic(out / "manifest.json", manifest.to_json());
-  summary.wall_s = progress.elapsed_s();
+  finish_run_dir(out);
   return summary;
 }
 

@@ -10,6 +10,7 @@
 
 #include <filesystem>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,7 @@ struct BatchOptions {
   int shard_index = 0;  ///< 1-based; 0: not sharded
   int shard_count = 0;
   bool overwrite = false;
+  bool resume = false;  ///< continue the run in out_dir (app/resume.hpp)
   bool progress = true;
   std::string command = "generate";
   int only_episode = -1;  ///< ≥ 0: run just this episode index (simulate --episode)
@@ -30,7 +32,11 @@ struct BatchOptions {
 struct BatchSummary {
   int ok = 0;
   int failed = 0;
+  int kept = 0;  ///< episodes a resumed run found complete and kept
   double wall_s = 0.0;
+  int stop_signal = 0;  ///< the SIGINT/SIGTERM that interrupted the run (no manifest written), else 0
+  int total = 0;        ///< episodes of this run (shard)
+  int finished = 0;     ///< episodes complete when it was interrupted
 };
 
 /// Parses "i/N" (1 <= i <= N). Throws InputError naming the value otherwise.
@@ -61,7 +67,26 @@ std::string episode_name(int index);
 sim::EpisodeResult run_and_write(const AppConfig& config, sim::AvPolicy* policy, int index,
                                  const std::filesystem::path& out);
 
-/// Runs the episodes of this shard with the config's policy and writes OUT/ (see data/run_output.hpp).
+/// The run's provenance as its manifest records it.
+data::RunInfo run_info(const AppConfig& config, const BatchOptions& options);
+
+/// The indices not in `done`, in order.
+std::vector<int> remaining(const std::vector<int>& indices, const std::set<int>& done);
+
+/// Throws std::runtime_error when the pool stopped because a worker could not finish its task (an output
+/// that cannot be written, say), naming it and saying that finished episodes are kept for --resume.
+void throw_on_task_error(const std::vector<int>& task_errors, const std::string& out);
+
+/// Runs the episodes of this shard with the config's policy and writes OUT/ (see data/run_output.hpp). On
+/// SIGINT/SIGTERM the workers stop, the finished episodes stay recorded (app/resume.hpp) and the summary
+/// says so (stop_signal); no manifest is written.
 BatchSummary run_batch(const AppConfig& config, const BatchOptions& options);
+
+/// The line that tells the user how a stopped run continues: the command line of this process with
+/// --resume (and without --overwrite).
+std::string resume_hint();
+
+/// Records this process's command line for resume_hint (main()).
+void set_command_line(int argc, char** argv);
 
 }  // namespace iaplan::app

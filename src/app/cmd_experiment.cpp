@@ -2,6 +2,7 @@
 #include "app/batch.hpp"
 #include "app/command_registry.hpp"
 #include "app/experiment.hpp"
+#include "app/resume.hpp"
 #include "iaplan/common/error.hpp"
 
 #include <cstdio>
@@ -23,6 +24,8 @@ struct ExperimentArgs {
   int episodes = 0;
   int jobs = 1;
   bool overwrite = false;
+  bool resume = false;
+  int max_failed = 0;
   bool quiet = false;
 };
 
@@ -62,6 +65,12 @@ const CommandRegistration experiment_command{
                       "comma-separated variants (default: experiment.variants), e.g. "
                       "with_uncertainty,without_uncertainty,cv_predictor,no_plan_input,sumo_driver");
       cmd->add_flag("--overwrite", args->overwrite, "replace an existing experiment in --out");
+      cmd->add_flag("--resume", args->resume,
+                    "continue the experiment in --out (interrupted, or finished with failed runs): keeps the runs "
+                    "whose logs match their checksums, redoes the rest; refuses another experiment")
+          ->excludes("--overwrite");
+      cmd->add_option("--max-failed", args->max_failed,
+                      "failed runs allowed before the exit code is 3 (default 0); the experiment always finishes");
       cmd->add_flag("--quiet", args->quiet, "no progress output");
       cmd->callback([args] {
         if (args->episodes < 1) {
@@ -81,7 +90,11 @@ const CommandRegistration experiment_command{
         options.out_dir = args->out;
         options.episodes = args->episodes;
         options.jobs = args->jobs;
+        if (args->max_failed < 0) {
+          throw InputError("--max-failed: " + std::to_string(args->max_failed) + " is not a number of runs >= 0");
+        }
         options.overwrite = args->overwrite;
+        options.resume = args->resume;
         options.progress = !args->quiet;
         options.scenario = args->scenario;
         options.variants = split_list(args->variants);
@@ -89,11 +102,23 @@ const CommandRegistration experiment_command{
           parse_shard(args->shard, options.shard_index, options.shard_count);
         }
         const ExperimentSummary s = run_experiment(config, options);
+        if (s.stop_signal != 0) {
+          throw ExitWith(128 + s.stop_signal, "interrupted by " + signal_name(s.stop_signal) + ": " +
+                                                  std::to_string(s.finished) + " of " + std::to_string(s.total) +
+                                                  " runs are complete and recorded under " + args->out +
+                                                  "/runs (no tables yet). " + resume_hint());
+        }
         std::cout << s.summary_markdown;
         std::fprintf(stderr, "[iaplan] experiment: %d runs ok, %d failed in %.1f s -> %s/summary.md\n", s.ok, s.failed,
                      s.wall_s, args->out.c_str());
         if (s.ok == 0) {
           throw std::runtime_error("every run failed; see " + args->out + "/runs/*/*/manifest.json for the reasons");
+        }
+        if (s.failed > args->max_failed) {
+          throw ExitWith(3, std::to_string(s.failed) + " run(s) failed, more than --max-failed " +
+                                std::to_string(args->max_failed) + "; see " + args->out +
+                                "/runs/*/*/manifest.json for the reasons (--max-failed N allows N; the same command "
+                                "with --resume redoes them)");
         }
       });
     }};

@@ -2,6 +2,7 @@
 #include "app/batch.hpp"
 #include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
+#include "app/resume.hpp"
 #include "iaplan/common/error.hpp"
 
 #include <cstdio>
@@ -22,6 +23,8 @@ struct RunArgs {
   std::string policy;
   int episode = 0;
   bool overwrite = false;
+  bool resume = false;
+  int max_failed = 0;
   bool quiet = false;
 };
 
@@ -67,6 +70,16 @@ int report(const BatchSummary& s, const std::string& out) {
   return s.ok == 0 && s.failed > 0 ? 1 : 0;
 }
 
+/// An interrupted run: what is kept and how to continue (exit 128 + signal).
+void exit_if_interrupted(const BatchSummary& s, const std::string& out) {
+  if (s.stop_signal != 0) {
+    throw ExitWith(128 + s.stop_signal, "interrupted by " + signal_name(s.stop_signal) + ": " +
+                                            std::to_string(s.finished) + " of " + std::to_string(s.total) +
+                                            " episodes are complete and recorded in " + out +
+                                            "/.parts (no manifest yet). " + resume_hint());
+  }
+}
+
 const CommandRegistration simulate_command{
     "simulate", [](CLI::App& app) {
       auto args = std::make_shared<RunArgs>();
@@ -106,6 +119,13 @@ const CommandRegistration generate_command{
       cmd->add_option("--jobs", args->jobs, "worker processes")
           ->check(checks::integer_in(1, 256, "a number of worker processes in [1, 256]"));
       cmd->add_option("--shard", args->shard, "run only shard i of N (1-based), e.g. 2/8; merge with 'iaplan merge'");
+      cmd->add_flag("--resume", args->resume,
+                    "continue the run in --out (interrupted, or finished with failed episodes): keeps the "
+                    "episodes whose logs match their checksums, redoes the rest; refuses another run")
+          ->excludes("--overwrite");
+      cmd->add_option("--max-failed", args->max_failed,
+                      "failed episodes allowed before the exit code is 3 (default 0); the run always finishes")
+          ->check(checks::integer_in(0, 100000000, "a number of episodes >= 0"));
       cmd->callback([args] {
         BatchOptions options;
         if (!args->shard.empty()) {  // before the config: every command-line error first
@@ -116,9 +136,18 @@ const CommandRegistration generate_command{
         options.episodes = args->episodes;
         options.jobs = args->jobs;
         options.overwrite = args->overwrite;
+        options.resume = args->resume;
         options.progress = !args->quiet;
-        if (report(run_batch(config, options), args->out) != 0) {
+        const BatchSummary summary = run_batch(config, options);
+        exit_if_interrupted(summary, args->out);
+        if (report(summary, args->out) != 0) {
           throw std::runtime_error("every episode failed; see " + args->out + "/manifest.json for the reasons");
+        }
+        if (summary.failed > args->max_failed) {
+          throw ExitWith(3, std::to_string(summary.failed) + " episode(s) failed, more than --max-failed " +
+                                std::to_string(args->max_failed) + "; see " + args->out +
+                                "/manifest.json for the reasons (--max-failed N allows N; the same command with "
+                                "--resume redoes them)");
         }
       });
     }};

@@ -1,6 +1,7 @@
 #include "app/experiment.hpp"
 
 #include "app/batch.hpp"
+#include "app/resume.hpp"
 #include "app/worker_pool.hpp"
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
@@ -15,6 +16,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <iterator>
 #include <memory>
 #include <set>
 
@@ -319,6 +321,41 @@ ExperimentInfo read_info(const fs::path& dir) {
   return info;
 }
 
+// The keys a resumed experiment must share with the one that wrote the directory.
+json experiment_identity(const ExperimentInfo& info) {
+  json sc = json::array();
+  for (const auto& s : info.scenarios) {
+    sc.push_back(s.speed_class + ":" + s.sumocfg);
+  }
+  return {{"command", "experiment"},
+          {"config_hash", info.config_hash},
+          {"seed", info.seed},
+          {"episodes_requested", info.episodes_requested},
+          {"shard", info.shard_count > 0 ? std::to_string(info.shard_index) + "/" + std::to_string(info.shard_count)
+                                         : std::string("none")},
+          {"variants", info.variants},
+          {"scenarios", sc},
+          {"sumo_version", info.sumo_version}};
+}
+
+// Readies the experiment directory (app/resume.hpp): refuses an existing experiment unless --overwrite or
+// --resume, and with --resume a different experiment, naming the differences.
+void prepare_experiment_dir(const fs::path& out, const ExperimentInfo& info, bool resume, bool overwrite) {
+  const json identity = experiment_identity(info);
+  const bool finished = fs::exists(out / "manifest.json");
+  if (resume && has_progress(out)) {
+    check_same_run(identity, read_progress(out), out / "progress.json", "--resume");
+  } else if (resume && finished) {
+    check_same_run(identity, experiment_identity(read_info(out)), out / "manifest.json", "--resume");
+  } else if (!resume && !overwrite && (finished || has_progress(out))) {
+    throw InputError("output directory '" + out.string() + "' already holds " +
+                     (finished ? "an experiment (manifest.json)" : "an interrupted experiment (progress.json)") +
+                     ": pass --resume to continue it" + (finished ? " (redoes its failed runs)" : "") +
+                     ", --overwrite to replace it, or choose another --out");
+  }
+  write_progress(out, identity);
+}
+
 // Rows of every (episode, variant) in episode order, from the run manifests under `out`.
 std::vector<MetricRow> collect_rows(const fs::path& out, const ExperimentInfo& info) {
   std::map<std::pair<int, int>, MetricRow> rows;  // (episode, variant index)
@@ -387,10 +424,6 @@ bool is_experiment_dir(const fs::path& dir) {
 
 ExperimentSummary run_experiment(const AppConfig& config, const ExperimentOptions& options) {
   const fs::path out(options.out_dir);
-  if (fs::exists(out / "manifest.json") && !options.overwrite) {
-    throw InputError("output directory '" + out.string() +
-                     "' already holds a run (manifest.json); choose another --out or pass --overwrite");
-  }
   const std::vector<std::string> variants = options.variants.empty() ? config.experiment.variants : options.variants;
   if (variants.empty()) {
     throw InputError("experiment: no variants (experiment.variants or --variants)");
@@ -432,68 +465,6 @@ ExperimentSummary run_experiment(const AppConfig& config, const ExperimentOption
     }
   }
   const std::vector<int> episodes = shard_indices(options.episodes, options.shard_index, options.shard_count);
-  for (const ScenarioSpec& s : scenarios) {
-    for (const auto& v : variants) {
-      const fs::path dir = run_dir(out, s.speed_class, v);
-      fs::create_directories(dir / "episodes");
-      fs::remove_all(dir / ".parts");
-      fs::create_directories(dir / ".parts");
-      AppConfig sc = config;
-      sc.sim.scenario.sumocfg = s.sumocfg;
-      write_file_atomic(dir / "road.json", sim::load_road(sc.sim).to_json());
-    }
-  }
-
-  // Tasks in episode-major order: task t is episode episodes[t / V] under variant t % V.
-  const int v_count = static_cast<int>(variants.size());
-  const int tasks = static_cast<int>(episodes.size()) * v_count;
-  const int n_scen = static_cast<int>(scenarios.size());
-  Progress progress(tasks, options.progress, "runs");
-  PoolOptions pool;
-  pool.jobs = options.jobs;
-  pool.progress = &progress;
-  const auto run = [&](int t) {
-    const int episode = episodes[static_cast<std::size_t>(t / v_count)];
-    const int v = t % v_count;
-    const int s = episode % n_scen;
-    const fs::path dir = run_dir(out, scenarios[static_cast<std::size_t>(s)].speed_class, variants[v]);
-    return run_and_write(configs[v][s], policies[v].get(), episode, dir).status == sim::EpisodeStatus::kOk;
-  };
-  const std::map<int, std::string> lost = run_in_workers(tasks, run, pool).lost;
-
-  // One run manifest per (speed class, variant), then the experiment's tables.
-  ExperimentSummary summary;
-  for (int s = 0; s < n_scen; ++s) {
-    for (int v = 0; v < v_count; ++v) {
-      std::vector<int> indices;
-      std::map<int, std::string> lost_here;
-      for (std::size_t k = 0; k < episodes.size(); ++k) {
-        if (episodes[k] % n_scen != s) {
-          continue;
-        }
-        const auto it = lost.find(static_cast<int>(k) * v_count + v);
-        if (it != lost.end()) {
-          lost_here[static_cast<int>(indices.size())] = it->second;
-        }
-        indices.push_back(episodes[k]);
-      }
-      data::RunInfo info;
-      info.command = "experiment";
-      info.config_hash = config.config_hash;
-      info.scenario = fs::path(scenarios[s].sumocfg).filename().string();
-      info.mode = "av_hdv";
-      info.sumo_version = sim::sumo_version();
-      info.seed = config.sim.seed;
-      info.episodes_requested = options.episodes;
-      info.shard_index = options.shard_index;
-      info.shard_count = options.shard_count;
-      BatchSummary counts;
-      const fs::path dir = run_dir(out, scenarios[s].speed_class, variants[v]);
-      write_file_atomic(dir / "manifest.json", assemble_manifest(info, indices, dir, lost_here, counts).to_json());
-      summary.ok += counts.ok;
-      summary.failed += counts.failed;
-    }
-  }
   ExperimentInfo info;
   info.config_hash = config.config_hash;
   info.seed = config.sim.seed;
@@ -508,7 +479,102 @@ ExperimentSummary run_experiment(const AppConfig& config, const ExperimentOption
   info.bootstrap_resamples = config.experiment.bootstrap_resamples;
   info.bootstrap_seed = config.experiment.bootstrap_seed;
   info.sumo_version = sim::sumo_version();
+  prepare_experiment_dir(out, info, options.resume, options.overwrite);
+
+  // Every (speed class, variant) run directory, with the episodes a resumed run finds complete.
+  const int v_count = static_cast<int>(variants.size());
+  const int n_scen = static_cast<int>(scenarios.size());
+  const auto run_info_of = [&](int s, int v) {
+    data::RunInfo ri;
+    ri.command = "experiment";
+    ri.config_hash = config.config_hash;
+    ri.scenario = fs::path(scenarios[s].sumocfg).filename().string();
+    ri.mode = "av_hdv";
+    ri.policy = configs[v][s].policy;
+    ri.sumo_version = info.sumo_version;
+    ri.seed = config.sim.seed;
+    ri.episodes_requested = options.episodes;
+    ri.shard_index = options.shard_index;
+    ri.shard_count = options.shard_count;
+    return ri;
+  };
+  const auto episodes_of = [&](int s) {
+    std::vector<int> indices;
+    std::copy_if(episodes.begin(), episodes.end(), std::back_inserter(indices), [&](int e) { return e % n_scen == s; });
+    return indices;
+  };
+  std::vector<std::vector<std::set<int>>> done(scenarios.size(), std::vector<std::set<int>>(variants.size()));
+  int kept = 0;
+  for (int s = 0; s < n_scen; ++s) {
+    for (int v = 0; v < v_count; ++v) {
+      const fs::path dir = run_dir(out, scenarios[s].speed_class, variants[v]);
+      done[s][v] = prepare_run_dir(dir, run_identity(run_info_of(s, v)), episodes_of(s), options.resume, true);
+      kept += static_cast<int>(done[s][v].size());
+      fs::create_directories(dir / "episodes");
+      write_file_atomic(dir / "road.json", sim::load_road(configs[v][s].sim).to_json());
+    }
+  }
+  // Tasks in episode-major order: every (episode, variant) not yet complete.
+  std::vector<std::pair<int, int>> todo;
+  for (const int e : episodes) {
+    for (int v = 0; v < v_count; ++v) {
+      if (done[e % n_scen][v].count(e) == 0) {
+        todo.emplace_back(e, v);
+      }
+    }
+  }
+  const int total = static_cast<int>(episodes.size()) * v_count;
+  if (kept > 0) {
+    std::fprintf(stderr, "[iaplan] resuming: %d of %d runs complete and kept, %zu to run\n", kept, total, todo.size());
+  }
+  Progress progress(static_cast<int>(todo.size()), options.progress, "runs");
+  PoolOptions pool;
+  pool.jobs = options.jobs;
+  pool.progress = &progress;
+  pool.stop_on_signal = true;
+  const auto run = [&](int t) {
+    const auto [episode, v] = todo[static_cast<std::size_t>(t)];
+    const int s = episode % n_scen;
+    const fs::path dir = run_dir(out, scenarios[static_cast<std::size_t>(s)].speed_class, variants[v]);
+    return run_and_write(configs[v][s], policies[v].get(), episode, dir).status == sim::EpisodeStatus::kOk;
+  };
+  const PoolResult result = run_in_workers(static_cast<int>(todo.size()), run, pool);
+  throw_on_task_error(result.task_errors, options.out_dir);
+  ExperimentSummary summary;
+  summary.wall_s = progress.elapsed_s();
+  summary.total = total;
+  if (result.stop_signal != 0 && (!result.not_started.empty() || !result.lost.empty())) {
+    summary.stop_signal = result.stop_signal;
+    summary.finished = kept + progress.ok() + progress.failed() - static_cast<int>(result.lost.size());
+    return summary;
+  }
+  std::map<std::pair<int, int>, std::string> lost;  // (episode, variant) → why
+  for (const auto& [t, why] : result.lost) {
+    lost[todo[static_cast<std::size_t>(t)]] = why;
+  }
+
+  // One run manifest per (speed class, variant), then the experiment's tables.
+  for (int s = 0; s < n_scen; ++s) {
+    for (int v = 0; v < v_count; ++v) {
+      const std::vector<int> indices = episodes_of(s);
+      std::map<int, std::string> lost_here;
+      for (std::size_t k = 0; k < indices.size(); ++k) {
+        const auto it = lost.find({indices[k], v});
+        if (it != lost.end()) {
+          lost_here[static_cast<int>(k)] = it->second;
+        }
+      }
+      BatchSummary counts;
+      const fs::path dir = run_dir(out, scenarios[s].speed_class, variants[v]);
+      write_file_atomic(dir / "manifest.json",
+                        assemble_manifest(run_info_of(s, v), indices, dir, lost_here, counts).to_json());
+      finish_run_dir(dir);
+      summary.ok += counts.ok;
+      summary.failed += counts.failed;
+    }
+  }
   summary.summary_markdown = write_tables(out, info);
+  finish_run_dir(out);
   summary.wall_s = progress.elapsed_s();
   return summary;
 }

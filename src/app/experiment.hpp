@@ -27,6 +27,7 @@ struct ExperimentOptions {
   int shard_index = 0;
   int shard_count = 0;
   bool overwrite = false;
+  bool resume = false;  ///< continue the experiment in out_dir (app/resume.hpp)
   bool progress = true;
   std::vector<std::string> variants;  ///< empty: the config's list
   std::string scenario;               ///< non-empty: run every episode on this scenario
@@ -37,10 +38,14 @@ struct ExperimentSummary {
   int failed = 0;
   double wall_s = 0.0;
   std::string summary_markdown;
+  int stop_signal = 0;  ///< the SIGINT/SIGTERM that interrupted it (no tables written), else 0
+  int total = 0;        ///< (episode, variant) runs of this experiment (shard)
+  int finished = 0;     ///< runs complete when it was interrupted
 };
 
-/// Runs the experiment and writes DIR (see the file comment). Throws InputError for an unknown variant, a
-/// variant whose predictor is not configured, unusable model or calibration files, or a bad scenario.
+/// Runs the experiment and writes DIR (see the file comment); on SIGINT/SIGTERM stops like run_batch. Throws InputError
+/// for an unknown variant, a variant whose predictor is not configured, unusable model or calibration files, or a bad
+/// scenario.
 ExperimentSummary run_experiment(const AppConfig& config, const ExperimentOptions& options);
 
 /// Merges the shard directories of one experiment into `out` (same config, seed, variants; shards

@@ -1,4 +1,5 @@
 // iaplan: interaction-aware motion planning in SUMO co-simulation. Subcommands are in cmd_*.cpp.
+#include "app/batch.hpp"
 #include "app/command_registry.hpp"
 #include "iaplan/common/error.hpp"
 
@@ -85,6 +86,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "iaplan 0.1.0");
   iaplan::app::setup_all_commands(app);
+  iaplan::app::set_command_line(argc, argv);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -95,6 +97,11 @@ int main(int argc, char** argv) {
     std::cerr << "iaplan: error: " << iaplan::app::describe_parse_error(app, e) << "\n"
               << "Run '" << iaplan::app::command_path(app) << " --help' for the options.\n";
     return 2;
+  } catch (const iaplan::app::ExitWith& e) {
+    if (*e.what() != '\0') {
+      std::cerr << "iaplan: " << e.what() << '\n';
+    }
+    return e.code();
   } catch (const iaplan::InputError& e) {
     std::cerr << "iaplan: error: " << e.what() << '\n';
     return 2;

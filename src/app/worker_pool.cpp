@@ -25,10 +25,19 @@ constexpr int kTaskThrewExit = 4;    // run(k) threw; its message is on stderr
 
 volatile std::sig_atomic_t g_pool_signal = 0;
 
-extern "C" void on_pool_signal(int signo) { g_pool_signal = signo; }
+/// The first SIGINT/SIGTERM asks for a clean stop; a second one ends the process at once, as without the pool.
+extern "C" void on_pool_signal(int signo) {
+  if (g_pool_signal != 0) {
+    std::signal(signo, SIG_DFL);
+    std::raise(signo);
+    return;
+  }
+  g_pool_signal = signo;
+}
 
 /// SIGINT and SIGTERM handled by the pool while it runs (PoolOptions::stop_on_signal); the previous handlers
-/// come back when it ends, and in every forked worker before its task runs.
+/// come back when it ends, and in every forked worker before its task runs. A signal this process was started
+/// ignoring (a background job of a non-interactive shell ignores SIGINT) stays ignored.
 class StopSignals {
  public:
   explicit StopSignals(bool install) : installed_(install) {
@@ -39,8 +48,14 @@ class StopSignals {
     struct sigaction action {};
     action.sa_handler = on_pool_signal;
     sigemptyset(&action.sa_mask);
-    sigaction(SIGINT, &action, &old_int_);
-    sigaction(SIGTERM, &action, &old_term_);
+    sigaction(SIGINT, nullptr, &old_int_);
+    sigaction(SIGTERM, nullptr, &old_term_);
+    if (old_int_.sa_handler != SIG_IGN) {
+      sigaction(SIGINT, &action, nullptr);
+    }
+    if (old_term_.sa_handler != SIG_IGN) {
+      sigaction(SIGTERM, &action, nullptr);
+    }
   }
   StopSignals(const StopSignals&) = delete;
   StopSignals& operator=(const StopSignals&) = delete;
@@ -77,19 +92,21 @@ void report(const PoolOptions& options, int k, const WorkerOutcome& outcome) {
 
 /// The scheduler both kinds of task share: starts tasks 0 … count − 1 in order through `start` (which returns
 /// the child's pid), at most options.jobs at a time, and reaps them; for every ended task `classify` sees the
-/// outcome first (the kind's own bookkeeping), then options.progress and options.on_done. On a stop signal no
-/// further task starts and the running ones get the signal. If starting a task throws, the running ones are
-/// terminated and awaited and the exception propagates.
+/// outcome first (the kind's own bookkeeping; it returns true to start no further task), then
+/// options.progress and options.on_done. On a stop signal no further task starts and the running ones get the
+/// signal. If starting a task throws, the running ones are terminated and awaited and the exception
+/// propagates.
 void schedule(int count, const PoolOptions& options, const std::function<pid_t(int)>& start,
-              const std::function<void(int, const WorkerOutcome&)>& classify, PoolResult& result) {
+              const std::function<bool(int, const WorkerOutcome&)>& classify, PoolResult& result) {
   const int jobs = std::max(1, options.jobs);
   std::map<pid_t, int> running;  // pid → task
   int next = 0;
   bool forwarded = false;
+  bool halted = false;
   try {
-    while ((next < count && g_pool_signal == 0) || !running.empty()) {
+    while ((next < count && g_pool_signal == 0 && !halted) || !running.empty()) {
       // 1. Start tasks while there is room and no stop was asked for.
-      while (g_pool_signal == 0 && static_cast<int>(running.size()) < jobs && next < count) {
+      while (g_pool_signal == 0 && !halted && static_cast<int>(running.size()) < jobs && next < count) {
         running[start(next)] = next;
         ++next;
       }
@@ -119,7 +136,7 @@ void schedule(int count, const PoolOptions& options, const std::function<pid_t(i
         const int k = it->second;
         it = running.erase(it);
         reaped = true;
-        classify(k, outcome);
+        halted = classify(k, outcome) || halted;
         report(options, k, outcome);
       }
       if (!reaped && !running.empty()) {
@@ -216,15 +233,21 @@ std::string job_command_line(const WorkerJob& job) {
 
 PoolResult run_in_workers(int count, const std::function<bool(int)>& run, const PoolOptions& options) {
   PoolResult result;
+  StopSignals signals(options.stop_on_signal);
   if (std::min(options.jobs, count) <= 1) {
-    for (int k = 0; k < count; ++k) {
+    // In this process: a stop signal ends the run after the current task.
+    int k = 0;
+    for (; k < count && g_pool_signal == 0; ++k) {
       WorkerOutcome outcome;
       outcome.exit_code = run(k) ? 0 : kTaskFailedExit;
       report(options, k, outcome);
     }
+    result.stop_signal = static_cast<int>(g_pool_signal);
+    for (; k < count; ++k) {
+      result.not_started.push_back(k);
+    }
     return result;
   }
-  StopSignals signals(options.stop_on_signal);
   const auto start = [&](int k) {
     std::fflush(stdout);
     std::fflush(stderr);
@@ -250,6 +273,11 @@ PoolResult run_in_workers(int count, const std::function<bool(int)>& run, const 
     if (!o.ok() && o.exit_code != kTaskFailedExit) {
       result.lost[k] = "worker process " + o.describe();
     }
+    if (o.exit_code == kTaskThrewExit) {  // not the task's own failure (e.g. its output could not be written)
+      result.task_errors.push_back(k);
+      return true;
+    }
+    return false;
   };
   schedule(count, options, start, classify, result);
   return result;
@@ -268,6 +296,7 @@ PoolResult run_in_workers(const std::vector<WorkerJob>& jobs, const PoolOptions&
     if (o.signal != 0) {
       result.lost[k] = "worker process " + o.describe();
     }
+    return false;
   };
   schedule(static_cast<int>(jobs.size()), options, start, classify, result);
   return result;

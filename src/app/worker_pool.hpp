@@ -71,12 +71,17 @@ struct PoolResult {
   /// tasks) exited other than by returning from `run`.
   std::map<int, std::string> lost;
   int stop_signal = 0;           ///< the SIGINT/SIGTERM that stopped the pool (stop_on_signal), else 0
-  std::vector<int> not_started;  ///< tasks left unstarted after that stop
+  std::vector<int> not_started;  ///< tasks left unstarted after that stop (or after a task error)
+  /// Function tasks whose `run` threw in a worker process (its message is on stderr). The first one stops
+  /// the pool like a stop signal: it is not a task's own failure but, say, an output that cannot be written.
+  std::vector<int> task_errors;
 };
 
 /// Function tasks: `run(k)` returns whether task k succeeded and must not throw for a task's own failure (in
-/// a worker process an exception loses the task; in this process it propagates). A task's outcome is exit
-/// code 0 when it succeeded. Throws std::runtime_error if a worker process cannot be started.
+/// a worker process an exception loses the task and stops the pool, see PoolResult::task_errors; in this
+/// process it propagates). A task's outcome is exit code 0 when it succeeded. With stop_on_signal and one
+/// job, a stop signal ends the run after the current task. Throws std::runtime_error if a worker process
+/// cannot be started.
 PoolResult run_in_workers(int count, const std::function<bool(int)>& run, const PoolOptions& options);
 
 /// Command tasks: task k is `jobs[k]` (the executable is /proc/self/exe); its outcome is the command's exit

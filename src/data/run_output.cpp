@@ -25,6 +25,9 @@ std::string Manifest::to_json() const {
   j["config_hash"] = info.config_hash;
   j["scenario"] = info.scenario;
   j["mode"] = info.mode;
+  if (!info.policy.empty()) {
+    j["policy"] = info.policy;
+  }
   j["sumo_version"] = info.sumo_version;
   j["seed"] = info.seed;
   j["episodes_requested"] = info.episodes_requested;
@@ -91,6 +94,7 @@ Manifest Manifest::parse(const std::string& text, const std::string& name) {
   m.info.config_hash = jr::string(j, "config_hash", name);
   m.info.scenario = jr::string(j, "scenario", name);
   m.info.mode = jr::string(j, "mode", name);
+  m.info.policy = jr::string_or(j, "policy", name, "");
   m.info.sumo_version = jr::string(j, "sumo_version", name);
   m.info.seed = jr::unsigned_integer(j, "seed", name);
   m.info.episodes_requested = static_cast<int>(jr::integer(j, "episodes_requested", name, 0, kMaxInt));
@@ -146,6 +150,7 @@ void merge_runs(const std::vector<fs::path>& inputs, const fs::path& out) {
     if (info.seed != first.seed) mismatch("seed", std::to_string(first.seed), std::to_string(info.seed));
     if (info.scenario != first.scenario) mismatch("scenario", first.scenario, info.scenario);
     if (info.mode != first.mode) mismatch("mode", first.mode, info.mode);
+    if (info.policy != first.policy) mismatch("policy", first.policy, info.policy);
     if (info.sumo_version != first.sumo_version) mismatch("SUMO version", first.sumo_version, info.sumo_version);
     if (info.episodes_requested != first.episodes_requested) {
       mismatch("episode count", std::to_string(first.episodes_requested), std::to_string(info.episodes_requested));

@@ -10,6 +10,12 @@
 #include <sstream>
 #include <string>
 #include <sys/wait.h>
+#include <chrono>
+#include <csignal>
+#include <fcntl.h>
+#include <thread>
+#include <unistd.h>
+#include <vector>
 
 namespace iaplan::test {
 
@@ -74,6 +80,66 @@ inline std::map<std::string, std::string> tree(const std::filesystem::path& dir)
     }
   }
   return out;
+}
+
+inline std::vector<std::string> words(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  std::string w;
+  while (in >> w) {
+    out.push_back(w);
+  }
+  return out;
+}
+
+/// iaplan started as a job-control shell starts a foreground job: in a process group of its own, SIGINT and
+/// SIGTERM at their defaults (a background job of a non-interactive shell would ignore SIGINT), output to
+/// `log`.
+inline pid_t start_iaplan(const std::string& args, const std::filesystem::path& log) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::setpgid(0, 0);
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(fd, STDOUT_FILENO);
+    ::dup2(fd, STDERR_FILENO);
+    std::vector<std::string> w = words(args);
+    std::vector<char*> argv{const_cast<char*>(IAPLAN_BINARY)};
+    for (auto& x : w) {
+      argv.push_back(x.data());
+    }
+    argv.push_back(nullptr);
+    ::execv(IAPLAN_BINARY, argv.data());
+    ::_exit(127);
+  }
+  ::setpgid(pid, pid);
+  return pid;
+}
+
+inline int wait_exit_code(pid_t pid) {
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 1000 + WTERMSIG(status);
+}
+
+/// Files (recursively) below `dir` whose path contains `part`.
+inline int count_files(const std::filesystem::path& dir, const std::string& part) {
+  int n = 0;
+  std::error_code ec;
+  for (auto it = std::filesystem::recursive_directory_iterator(dir, ec);
+       !ec && it != std::filesystem::recursive_directory_iterator(); it.increment(ec)) {
+    n += it->is_regular_file(ec) && it->path().string().find(part) != std::string::npos ? 1 : 0;
+  }
+  return n;
+}
+
+/// Waits until at least `n` episodes have finished in `dir` (their part files), or 60 s.
+inline void await_parts(const std::filesystem::path& dir, int n) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (count_files(dir, "/.parts/") < n && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
 }
 
 }  // namespace iaplan::test

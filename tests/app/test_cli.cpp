@@ -123,7 +123,7 @@ TEST(Cli, SumoErrorInOneEpisodeIsRecordedAndTheBatchContinues) {
   // Start positions up to 2.6 km on a 2 km road: some episodes cannot insert their vehicles.
   write_text(cfg, "scenario:\n  sumocfg: " + std::string(IAPLAN_SCENARIO_DIR) +
                       "/highway3/highway_high.sumocfg\n  duration_s: 5\nencounter:\n  start_s_m: [100, 2600]\n");
-  const auto r = run_iaplan(generate(cfg, 10, dir / "o", "--jobs 2"));
+  const auto r = run_iaplan(generate(cfg, 10, dir / "o", "--jobs 2 --max-failed 10"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto m = manifest(dir / "o");
   int ok = 0;
@@ -139,6 +139,11 @@ TEST(Cli, SumoErrorInOneEpisodeIsRecordedAndTheBatchContinues) {
   EXPECT_GT(ok, 0);
   EXPECT_GT(failed, 0);
   EXPECT_EQ(m["episodes_failed"], failed);
+  // Without the allowance (default 0) the same batch still finishes, but says so in its exit code.
+  const auto strict = run_iaplan(generate(cfg, 10, dir / "p", "--jobs 2"));
+  EXPECT_EQ(strict.exit_code, 3) << strict.output;
+  EXPECT_NE(strict.output.find("more than --max-failed 0"), std::string::npos) << strict.output;
+  EXPECT_EQ(manifest(dir / "p")["episodes_failed"], failed);
 }
 
 TEST(Cli, ExistingRunIsNotOverwrittenWithoutAsking) {

@@ -148,3 +148,30 @@ TEST(ExperimentCli, UnknownVariantAndBadEpisodesAreNamed) {
   EXPECT_NE(none.output.find("--episodes"), std::string::npos) << none.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "u/manifest.json"));
 }
+
+TEST(ExperimentCli, SigtermThenResumeGivesTheUninterruptedExperiment) {
+  ScratchDir dir;
+  const std::string config = test_config(dir);
+  ASSERT_EQ(run_iaplan(experiment(config, 2, dir / "whole", "--jobs 2")).exit_code, 0);
+
+  const pid_t pid = start_iaplan(experiment(config, 2, dir / "cut", "--jobs 2"), dir / "cut.log");
+  await_parts(dir / "cut", 1);
+  ::kill(pid, SIGTERM);  // the parent only: it stops its workers itself
+  EXPECT_EQ(wait_exit_code(pid), 143) << slurp(dir / "cut.log");
+  const std::string log = slurp(dir / "cut.log");
+  EXPECT_NE(log.find("interrupted by SIGTERM"), std::string::npos) << log;
+  EXPECT_NE(log.find("--resume"), std::string::npos) << log;
+  EXPECT_FALSE(std::filesystem::exists(dir / "cut/summary.md"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "cut/manifest.json"));
+  EXPECT_LT(count_files(dir / "cut", "/.parts/"), 4) << "the experiment was not interrupted";
+
+  const auto resumed = run_iaplan(experiment(config, 2, dir / "cut", "--jobs 2 --resume"));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("complete and kept"), std::string::npos) << resumed.output;
+  EXPECT_EQ(comparable(dir / "cut"), comparable(dir / "whole"));
+  // Resuming a finished experiment with another variant list is refused, naming it.
+  const auto other = run_iaplan(experiment(config, 2, dir / "cut", "--resume --variants with_uncertainty"));
+  EXPECT_EQ(other.exit_code, 2);
+  EXPECT_NE(other.output.find("variants: [\"with_uncertainty\",\"without_uncertainty\"] there"), std::string::npos)
+      << other.output;
+}

@@ -20,6 +20,7 @@ struct RunInfo {
   std::string config_hash;
   std::string scenario;  ///< scenario file name (without directories)
   std::string mode;      ///< av_hdv or hdv_hdv
+  std::string policy;    ///< who drove the AV (av_hdv: scripted, pipeline, sumo_driver); empty in hdv_hdv
   std::string sumo_version;
   unsigned long long seed = 0;
   int episodes_requested = 0;
