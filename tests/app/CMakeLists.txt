@@ -17,3 +17,9 @@ iaplan_test(test_worker_pool SOURCES test_worker_pool.cpp ${PROJECT_SOURCE_DIR}/
 # Interrupt (SIGINT to the process group, SIGTERM), resume and a SIGKILLed worker, through the binary.
 iaplan_test(test_resume_cli SOURCES test_resume_cli.cpp DEPS iaplan::common nlohmann_json::nlohmann_json
   LABELS sumo TIMEOUT 300)
+# scripts/reproduce.sh --quick end to end: HDV data, teacher, calibration, closed-loop AV data, students,
+# experiment, report (real SUMO and training on tiny data).
+add_test(NAME reproduce_quick
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_reproduce.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/reproduce_quick)
+set_tests_properties(reproduce_quick PROPERTIES TIMEOUT 900 LABELS sumo)

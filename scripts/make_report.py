@@ -1,0 +1,233 @@
+#!/usr/bin/python3
+"""The report of a scripts/reproduce.sh run: DIR/report.md and DIR/summary.json.
+
+Usage: /usr/bin/python3 scripts/make_report.py DIR [--scale NAME] [--wall-s S] [--command TEXT]
+
+DIR is the output folder of reproduce.sh. report.md holds, in the paper's order, the predictor table (from
+compare/table.md: ADE/FDE and RMSE at 1-5 s per network, mean and spread over seeds, reductions beside the
+paper's), the counterfactual table (counterfactual/summary.md, when the step ran), the per-step coverage
+(coverage/*.md), the experiment's summary per variant and speed class (experiment/summary.md) and the figures
+(PNG, each with its caption). summary.json carries the headline numbers under stable keys:
+  scale, wall_s, git_revision, command,
+  predictors[network][size] = {ade_m, ade_std_m, fde_m, fde_std_m, models},
+  reductions = [{size, student_vs, ade_percent, fde_percent, paper_simulator_ade_percent, ...}],
+  coverage[report][predictor] = {per_step_min, per_step_max, whole_trajectory, mean_area_m2, samples},
+  experiment[speed_class][variant] = {runs, ok, collision_rate, at_fault_collision_rate,
+                                      safety_violation_rate, lane_change_completed_rate, min_distance_m_mean},
+  counterfactual = counterfactual/summary.json, or null.
+A missing or malformed input names the file and exits with status 2.
+"""
+
+import argparse
+import csv
+import json
+import os
+import subprocess
+import sys
+
+
+class InputError(Exception):
+    pass
+
+
+def read_json(path):
+    try:
+        with open(path, encoding="utf-8") as f:
+            return json.load(f)
+    except FileNotFoundError:
+        raise InputError(f"{path}: missing (did its reproduce.sh step run?)")
+    except json.JSONDecodeError as e:
+        raise InputError(f"{path}: not valid JSON ({e})")
+
+
+def read_text(path):
+    try:
+        with open(path, encoding="utf-8") as f:
+            return f.read()
+    except FileNotFoundError:
+        raise InputError(f"{path}: missing (did its reproduce.sh step run?)")
+
+
+def demote(markdown, levels=2):
+    """Headings of an embedded Markdown file two levels down, so they nest under the report's sections."""
+    out = []
+    for line in markdown.splitlines():
+        if line.startswith("#"):
+            line = "#" * levels + line
+        out.append(line)
+    return "\n".join(out).strip() + "\n"
+
+
+def predictor_summary(table, path):
+    result = {}
+    try:
+        for row in table["summary"]:
+            scores = row["scores"]
+            ade, fde = scores.get("ade_m"), scores.get("fde_m")
+            if not ade or not fde:
+                continue
+            size = row["size"] if row["size"] else "teacher_set"
+            result.setdefault(row["network"], {})[size] = {
+                "ade_m": ade["mean"], "ade_std_m": ade["std"], "fde_m": fde["mean"], "fde_std_m": fde["std"],
+                "models": row["models"]}
+        return result, table.get("reductions", [])
+    except (KeyError, TypeError) as e:
+        raise InputError(f"{path}: key {e} missing or malformed (expected the table.json of compare-predictors)")
+
+
+def coverage_summary(path):
+    report = read_json(path)
+    out = {}
+    try:
+        for name, r in report.items():
+            inside = r["inside_fraction"]
+            out[name] = {"per_step_min": min(inside), "per_step_max": max(inside),
+                         "whole_trajectory": r["whole_trajectory"], "mean_area_m2": r["mean_area_m2"],
+                         "samples": r["samples"]}
+    except (KeyError, TypeError, ValueError) as e:
+        raise InputError(f"{path}: key {e} missing or malformed (expected the JSON of iaplan coverage)")
+    return out
+
+
+def experiment_summary(path):
+    rates = ["collision", "at_fault_collision", "safety_violation", "lane_change_completed"]
+    groups = {}
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            for row in csv.DictReader(f):
+                for cls in (row["speed_class"], "all"):
+                    g = groups.setdefault(cls, {}).setdefault(row["variant"], {"runs": 0, "ok": 0, "dist": []})
+                    g["runs"] += 1
+                    if row["status"] != "ok":
+                        continue
+                    g["ok"] += 1
+                    for r in rates:
+                        g[r] = g.get(r, 0) + int(row[r] not in ("", "nan") and float(row[r]) > 0.5)
+                    if row["min_distance_m"] not in ("", "nan"):
+                        g["dist"].append(float(row["min_distance_m"]))
+    except FileNotFoundError:
+        raise InputError(f"{path}: missing (did the experiment step run?)")
+    except (KeyError, ValueError) as e:
+        raise InputError(f"{path}: column {e} missing or not a number (expected iaplan experiment's metrics.csv)")
+    out = {}
+    for cls, variants in groups.items():
+        for v, g in variants.items():
+            n = max(g["ok"], 1)
+            entry = {"runs": g["runs"], "ok": g["ok"]}
+            for r in rates:
+                entry[r + "_rate"] = g.get(r, 0) / n
+            entry["min_distance_m_mean"] = sum(g["dist"]) / len(g["dist"]) if g["dist"] else None
+            out.setdefault(cls, {})[v] = entry
+    return out
+
+
+def figure(md, png, caption_file=None, caption=None, base=""):
+    rel = os.path.relpath(png, base)
+    if caption is None and caption_file and os.path.exists(caption_file):
+        caption = read_text(caption_file).strip()
+    md.append(f"![{os.path.basename(png)}]({rel})\n")
+    if caption:
+        md.append(f"*{caption}*\n")
+
+
+def git_revision(root):
+    try:
+        return subprocess.run(["git", "-C", root, "describe", "--always", "--dirty"], capture_output=True,
+                              text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("dir")
+    p.add_argument("--scale", default="default")
+    p.add_argument("--wall-s", type=float, default=None)
+    p.add_argument("--command", default="scripts/reproduce.sh")
+    a = p.parse_args()
+    d = a.dir
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    md = [f"# iaplan reproduction report ({a.scale} scale)\n",
+          f"Produced by `{a.command}` at revision `{git_revision(root)}`"
+          + (f" in {a.wall_s / 60:.1f} min" if a.wall_s else "") + ". Every number below is read from the files "
+          "of this folder; the commands of each step are in `scripts/reproduce.sh`.\n"]
+
+    # 1. Predictors (paper Table II / Figs. 9, 11).
+    table_json = os.path.join(d, "compare", "table.json")
+    predictors, reductions = predictor_summary(read_json(table_json), table_json)
+    md.append("## 1. Predictors: teacher, student and baselines on closed-loop AV-HDV test data\n")
+    md.append("Trained on this run's HDV-HDV (teacher) and closed-loop AV-HDV (students) data; scored on the "
+              "AV-HDV test split. Mean and spread over the seeds; the reductions stand beside the paper's.\n")
+    md.append(demote(read_text(os.path.join(d, "compare", "table.md"))))
+    for name, caption in (("fig9_networks.png", "Fig. 9: ADE/FDE per network and student-data size."),
+                          ("fig11_student_vs_ctf.png", "Fig. 11: hint + distillation against distillation alone.")):
+        png = os.path.join(d, "compare", name)
+        if os.path.exists(png):
+            figure(md, png, caption=caption, base=d)
+
+    # 2. Counterfactual.
+    md.append("## 2. Counterfactual (what-if) evaluation against SUMO re-simulation\n")
+    cf_md = os.path.join(d, "counterfactual", "summary.md")
+    counterfactual = None
+    if os.path.exists(cf_md):
+        md.append(demote(read_text(cf_md)))
+        counterfactual = read_json(os.path.join(d, "counterfactual", "summary.json"))
+    else:
+        md.append("Not run: this build has no `iaplan counterfactual` command.\n")
+
+    # 3. Coverage.
+    md.append("## 3. Coverage of the 95 % regions per horizon step\n")
+    md.append("Fraction of true target positions inside the calibrated region at each step (target 0.95, "
+              "band 0.93-0.97); the full reports with region areas are in `coverage/`.\n")
+    coverage = {}
+    columns = []
+    for name, title in (("teacher_hdv_test", "teacher, HDV-HDV test"),
+                        ("cv_hdv_test", "CV, HDV-HDV test"),
+                        ("teacher_av_test", "teacher (HDV-HDV calibration), closed-loop test"),
+                        ("teacher_recalibrated_av_test", "teacher (closed-loop calibration), closed-loop test"),
+                        ("student_av_test", "student (closed-loop calibration), closed-loop test")):
+        path = os.path.join(d, "coverage", name + ".md.json")
+        coverage[name] = coverage_summary(path)
+        report = read_json(path)
+        for predictor, r in report.items():
+            columns.append((title, r["inside_fraction"], r["whole_trajectory"], r["mean_area_m2"]))
+    md.append("| step | horizon [s] | " + " | ".join(c[0] for c in columns) + " |")
+    md.append("|---:|---:|" + "---:|" * len(columns))
+    steps = len(columns[0][1]) if columns else 0
+    for k in range(steps):
+        md.append(f"| {k + 1} | {0.2 * (k + 1):.1f} | " + " | ".join(f"{c[1][k]:.3f}" for c in columns) + " |")
+    md.append("| whole trajectory | | " + " | ".join(f"{c[2]:.3f}" for c in columns) + " |")
+    md.append("| mean area [m²] | | " + " | ".join(f"{c[3]:.1f}" for c in columns) + " |\n")
+    for png, caption in (("coverage_hdv_test.png", None), ("coverage_closed_loop.png", None)):
+        path = os.path.join(d, "figures", png)
+        figure(md, path, caption_file=os.path.splitext(path)[0] + ".txt", caption=caption, base=d)
+
+    # 4. Experiment.
+    md.append("## 4. Paired closed-loop experiment\n")
+    md.append(demote(read_text(os.path.join(d, "experiment", "summary.md"))))
+    experiment = experiment_summary(os.path.join(d, "experiment", "metrics.csv"))
+    fig_dir = os.path.join(d, "figures", "experiment")
+    if os.path.isdir(fig_dir):
+        md.append("### Figures (Figs. 14-21 style episode panels, ellipses, minimum-distance distributions)\n")
+        for name in sorted(os.listdir(fig_dir)):
+            if name.endswith(".png"):
+                path = os.path.join(fig_dir, name)
+                figure(md, path, caption_file=os.path.splitext(path)[0] + ".txt", base=d)
+
+    summary = {"scale": a.scale, "wall_s": a.wall_s, "git_revision": git_revision(root), "command": a.command,
+               "predictors": predictors, "reductions": reductions, "coverage": coverage,
+               "experiment": experiment, "counterfactual": counterfactual}
+    for name, text in (("report.md", "\n".join(md)), ("summary.json", json.dumps(summary, indent=1) + "\n")):
+        tmp = os.path.join(d, name + ".tmp")
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, os.path.join(d, name))
+    print(f"report: wrote {os.path.join(d, 'report.md')} and summary.json")
+
+
+if __name__ == "__main__":
+    try:
+        main()
+    except InputError as e:
+        print(f"make_report.py: error: {e}", file=sys.stderr)
+        sys.exit(2)

@@ -1,0 +1,235 @@
+#!/usr/bin/env bash
+# The whole method in one run, from an empty folder to DIR/report.md (issue 10):
+#   1. HDV–HDV encounters on both speed classes (configs/hdv_dataset.yaml) -> train / calibration / test sets;
+#   2. the interaction-aware teacher and the no-plan ablation (configs/teacher_training.yaml);
+#   3. calibration of their per-step 95 % regions and of constant velocity;
+#   4. AV–HDV data from the closed loop: the pipeline with that teacher drives the AV (and, for comparison,
+#      the scripted policy), HDVs apply the response profile;
+#   5. the student (hint + bounded distillation) and the HAI / CTF / fine-tune baselines over seeds and
+#      student-data sizes (iaplan compare-predictors), the student's calibration on closed-loop data;
+#   6. the counterfactual (what-if) evaluation against SUMO re-simulation, when the binary has it;
+#   7. the paired experiment: with / without uncertainty (teacher), the student, constant velocity and SUMO's
+#      own driver on the same encounters;
+#   8. the report: DIR/report.md (tables and figures in the paper's order) and DIR/summary.json.
+# Every step prints what it does and skips work whose output is complete; interrupted steps continue
+# (generate/experiment/train/compare-predictors --resume), so rerunning after Ctrl-C loses nothing.
+#
+# Usage: scripts/reproduce.sh --out DIR [--quick] [--jobs J] [--build DIR]
+#   --quick   a few episodes and epochs: the chain end to end in about 5 minutes (tests/app/test_reproduce.sh)
+#   --jobs J  worker processes (default: the number of cores); one torch thread each
+# The default scale is timed in docs/results.md ("End-to-end reproduction").
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+build="${IAPLAN_BUILD_DIR:-$root/build}"
+out=""
+quick=0
+jobs="$(nproc)"
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --out) out=${2:?--out needs a directory}; shift 2 ;;
+    --quick) quick=1; shift ;;
+    --jobs) jobs=${2:?--jobs needs a number}; shift 2 ;;
+    --build) build=${2:?--build needs a directory}; shift 2 ;;
+    -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
+    *) echo "reproduce.sh: unknown option '$1' (usage: scripts/reproduce.sh --out DIR [--quick] [--jobs J] [--build DIR])" >&2; exit 2 ;;
+  esac
+done
+[ -n "$out" ] || { echo "reproduce.sh: --out DIR is required" >&2; exit 2; }
+case "$jobs" in ''|*[!0-9]*|0) echo "reproduce.sh: --jobs '$jobs': expected a positive integer" >&2; exit 2 ;; esac
+iaplan="$build/src/app/iaplan"
+[ -x "$iaplan" ] || { echo "reproduce.sh: no iaplan binary at $iaplan (run scripts/build.sh, or pass --build DIR)" >&2; exit 2; }
+py=/usr/bin/python3
+mkdir -p "$out"
+out="$(cd "$out" && pwd)"
+started=$(date +%s)
+
+# ---- scale -----------------------------------------------------------------------------------------------
+if [ "$quick" = 1 ]; then
+  scale=quick
+  hdv_high=(48 12 12); hdv_low=(24 8 8)    # train / calibration / test episodes per speed class
+  av_high=(16 8 8); av_low=(8 4 4)
+  teacher_epochs=3; student_epochs=2; seeds=1; sizes="0.2"; networks="student,hai"
+  cf_scenes=2; exp_episodes=4
+else
+  scale=default
+  hdv_high=(420 90 90); hdv_low=(210 45 45)
+  av_high=(160 60 60); av_low=(80 30 30)
+  teacher_epochs=20; student_epochs=15; seeds=3; sizes="0.01,0.05"; networks="student,hai,ctf,finetune"
+  cf_scenes=30; exp_episodes=60
+fi
+largest_size="${sizes##*,}"
+
+step() { printf '\n== [%s] %s\n' "$(date +%H:%M:%S)" "$*" >&2; }
+skip() { printf '   (done already: %s)\n' "$*" >&2; }
+
+# A run directory of `generate`: skipped when finished, continued when interrupted. Insertion failures of
+# SUMO at the sampled start positions are expected (a few per hundred) and allowed.
+generate() {  # NAME CONFIG SCENARIO SEED EPISODES [extra...]
+  local name=$1 config=$2 scenario=$3 seed=$4 episodes=$5; shift 5
+  local dir="$out/logs/$name"
+  if [ -f "$dir/manifest.json" ]; then skip "$dir"; return; fi
+  step "generate $name: $episodes episodes, seed $seed, $(basename "$scenario") $*"
+  "$iaplan" generate --config "$config" --scenario "$scenario" --seed "$seed" --episodes "$episodes" \
+    --jobs "$jobs" --out "$dir" --resume --max-failed "$episodes" --quiet "$@"
+}
+
+dataset() {  # NAME RUN...
+  local name=$1; shift
+  local dir="$out/data/$name"
+  if [ -f "$dir/meta.json" ]; then skip "$dir"; return; fi
+  local args=()
+  for r in "$@"; do args+=(--logs "$out/logs/$r"); done
+  step "dataset $name from $*"
+  "$iaplan" dataset "${args[@]}" --out "$dir"
+}
+
+train() {  # OUT_FILE LOG [train args...]
+  local file=$1 log=$2; shift 2
+  if [ -f "$file" ]; then skip "$file"; return; fi
+  "$iaplan" train "$@" --out "$file" --threads 1 --resume > "$log" 2>&1 || { tail -n 20 "$log" >&2; return 1; }
+  tail -n 1 "$log" >&2
+}
+
+calibrate() {  # MODEL DATA OUT
+  if [ -f "$3" ]; then skip "$3"; return; fi
+  "$iaplan" calibrate --model "$1" --data "$2" --out "$3"
+}
+
+coverage() {  # OUT MODEL CALIBRATION DATA
+  if [ -f "$1.json" ]; then skip "$1"; return; fi
+  "$iaplan" coverage --model "$2" --calibration "$3" --data "$4" --out "$1" > /dev/null
+}
+
+low="$root/sumo_scenarios/highway3/highway_low.sumocfg"
+high="$root/sumo_scenarios/highway3/highway_high.sumocfg"
+hdv="$root/configs/hdv_dataset.yaml"
+models="$out/models"
+mkdir -p "$out/logs" "$out/data" "$models" "$out/coverage"
+
+# ---- 1. HDV–HDV data ---------------------------------------------------------------------------------------
+step "1. HDV-HDV encounters ($scale scale)"
+generate hdv_high_train "$hdv" "$high" 1 "${hdv_high[0]}"
+generate hdv_high_cal "$hdv" "$high" 1234 "${hdv_high[1]}"
+generate hdv_high_test "$hdv" "$high" 4321 "${hdv_high[2]}"
+generate hdv_low_train "$hdv" "$low" 2 "${hdv_low[0]}"
+generate hdv_low_cal "$hdv" "$low" 1235 "${hdv_low[1]}"
+generate hdv_low_test "$hdv" "$low" 4322 "${hdv_low[2]}"
+for s in train cal test; do dataset "hdv_$s" "hdv_high_$s" "hdv_low_$s"; done
+
+# ---- 2. teacher and no-plan ablation (in parallel when there are two cores) ----------------------------------
+step "2. teacher and no-plan ablation (at most $teacher_epochs epochs, seed 1)"
+teacher_args=(--stage teacher --data "$out/data/hdv_train" --config "$root/configs/teacher_training.yaml"
+  --seed 1 --epochs "$teacher_epochs")
+if [ "$jobs" -ge 2 ]; then
+  train "$models/teacher.pt" "$models/teacher.log" "${teacher_args[@]}" &
+  t_pid=$!
+  train "$models/no_plan.pt" "$models/no_plan.log" "${teacher_args[@]}" --no-plan-input
+  wait "$t_pid"
+else
+  train "$models/teacher.pt" "$models/teacher.log" "${teacher_args[@]}"
+  train "$models/no_plan.pt" "$models/no_plan.log" "${teacher_args[@]}" --no-plan-input
+fi
+
+# ---- 3. calibration ----------------------------------------------------------------------------------------
+step "3. calibration of the 95 % regions on the held-out calibration split"
+calibrate "$models/teacher.pt" "$out/data/hdv_cal" "$models/teacher.calibration.json"
+calibrate "$models/no_plan.pt" "$out/data/hdv_cal" "$models/no_plan.calibration.json"
+calibrate cv "$out/data/hdv_cal" "$models/cv.calibration.json"
+coverage "$out/coverage/teacher_hdv_test.md" "$models/teacher.pt" "$models/teacher.calibration.json" "$out/data/hdv_test"
+coverage "$out/coverage/cv_hdv_test.md" cv "$models/cv.calibration.json" "$out/data/hdv_test"
+
+# The config of every closed-loop step: configs/default.yaml with this run's models.
+config="$out/config.yaml"
+if [ ! -f "$config" ]; then
+  sed -e "s|\.\./models/|$models/|g" -e "s|\.\./sumo_scenarios/|$root/sumo_scenarios/|g" \
+    "$root/configs/default.yaml" > "$config.tmp"
+  mv "$config.tmp" "$config"
+fi
+
+# ---- 4. AV–HDV data from the closed loop ---------------------------------------------------------------------
+step "4. AV-HDV encounters in the closed loop (pipeline with the teacher; scripted policy for comparison)"
+generate av_high_train "$config" "$high" 11 "${av_high[0]}" --policy pipeline
+generate av_high_cal "$config" "$high" 1311 "${av_high[1]}" --policy pipeline
+generate av_high_test "$config" "$high" 4411 "${av_high[2]}" --policy pipeline
+generate av_low_train "$config" "$low" 12 "${av_low[0]}" --policy pipeline
+generate av_low_cal "$config" "$low" 1312 "${av_low[1]}" --policy pipeline
+generate av_low_test "$config" "$low" 4412 "${av_low[2]}" --policy pipeline
+generate scripted_high_train "$config" "$high" 11 "${av_high[0]}" --policy scripted
+generate scripted_low_train "$config" "$low" 12 "${av_low[0]}" --policy scripted
+for s in train cal test; do dataset "av_$s" "av_high_$s" "av_low_$s"; done
+dataset scripted_train scripted_high_train scripted_low_train
+# How the teacher's HDV–HDV regions hold on closed-loop data, and the same after recalibrating on it.
+calibrate "$models/teacher.pt" "$out/data/av_cal" "$models/teacher_closed_loop.calibration.json"
+coverage "$out/coverage/teacher_av_test.md" "$models/teacher.pt" "$models/teacher.calibration.json" "$out/data/av_test"
+coverage "$out/coverage/teacher_recalibrated_av_test.md" "$models/teacher.pt" \
+  "$models/teacher_closed_loop.calibration.json" "$out/data/av_test"
+
+# ---- 5. transfer: student and baselines over seeds -----------------------------------------------------------
+step "5. student (hint + distillation), HAI, CTF, fine-tuning: $seeds seed(s), sizes $sizes of the teacher set"
+if [ -f "$out/compare/table.json" ]; then
+  skip "$out/compare"
+else
+  resume=()
+  [ -f "$out/compare/manifest.json" ] && resume=(--resume)
+  "$iaplan" compare-predictors --teacher "$models/teacher.pt" --teacher-data "$out/data/hdv_train" \
+    --student-data "$out/data/av_train" --test "$out/data/av_test" --seeds "$seeds" --student-sizes "$sizes" \
+    --networks "$networks" --epochs "$student_epochs" --config "$root/configs/teacher_training.yaml" \
+    --jobs "$jobs" --out "$out/compare" "${resume[@]}"
+fi
+student="$out/compare/models/student_size${largest_size}_seed1.pt"
+if [ ! -f "$models/student.pt" ]; then cp "$student" "$models/student.pt.tmp" && mv "$models/student.pt.tmp" "$models/student.pt"; fi
+calibrate "$models/student.pt" "$out/data/av_cal" "$models/student.calibration.json"
+coverage "$out/coverage/student_av_test.md" "$models/student.pt" "$models/student.calibration.json" "$out/data/av_test"
+if ! grep -q '^  student:' "$config"; then
+  {
+    echo "  student:                                # reproduce.sh: the student of step 5, calibrated on closed-loop data"
+    echo "    model: $models/student.pt"
+    echo "    calibration: $models/student.calibration.json"
+  } > "$config.student"
+  # Insert the entry into the predictors: section (after its cv: entry).
+  awk -v add="$config.student" '{print} /^  cv:/ {cv=1; next} cv && /calibration:/ {while ((getline l < add) > 0) print l; cv=0}' \
+    "$config" > "$config.tmp" && mv "$config.tmp" "$config" && rm -f "$config.student"
+fi
+
+# ---- 6. counterfactual evaluation ----------------------------------------------------------------------------
+step "6. counterfactual (what-if) evaluation: $cf_scenes scenes"
+if "$iaplan" --help | grep -q '^  counterfactual'; then
+  if [ -f "$out/counterfactual/summary.json" ]; then
+    skip "$out/counterfactual"
+  else
+    "$iaplan" counterfactual --config "$config" --model teacher="$models/teacher.pt" \
+      --model no_plan="$models/no_plan.pt" --model student="$models/student.pt" --scenes "$cf_scenes" \
+      --jobs "$jobs" --out "$out/counterfactual" --overwrite
+  fi
+else
+  echo "   this binary has no 'counterfactual' command: the report says so" >&2
+fi
+
+# ---- 7. the paired experiment --------------------------------------------------------------------------------
+variants="with_uncertainty,without_uncertainty,student,cv_predictor,sumo_driver"
+step "7. paired experiment: $exp_episodes encounters x ($variants)"
+if [ -f "$out/experiment/summary.md" ] && [ ! -f "$out/experiment/progress.json" ]; then
+  skip "$out/experiment"
+else
+  "$iaplan" experiment --config "$config" --episodes "$exp_episodes" --variants "$variants" --jobs "$jobs" \
+    --out "$out/experiment" --resume --max-failed "$exp_episodes" --quiet > /dev/null
+fi
+
+# ---- 8. figures and the report -------------------------------------------------------------------------------
+step "8. figures and report"
+mkdir -p "$out/figures"
+"$py" "$root/scripts/plot_compare_predictors.py" "$out/compare" > /dev/null
+"$py" "$root/scripts/plot_coverage.py" "$out/coverage/teacher_hdv_test.md.json" "$out/coverage/cv_hdv_test.md.json" \
+  --labels "teacher (HDV-HDV test),CV (HDV-HDV test)" --out "$out/figures/coverage_hdv_test.png"
+"$py" "$root/scripts/plot_coverage.py" "$out/coverage/teacher_av_test.md.json" \
+  "$out/coverage/teacher_recalibrated_av_test.md.json" "$out/coverage/student_av_test.md.json" \
+  --labels "teacher / HDV-HDV calibration,teacher / closed-loop calibration,student / closed-loop calibration" \
+  --out "$out/figures/coverage_closed_loop.png"
+"$py" "$root/scripts/plot_experiment.py" "$out/experiment" --variants with_uncertainty,without_uncertainty \
+  --out "$out/figures/experiment" > /dev/null
+elapsed=$(( $(date +%s) - started ))
+"$py" "$root/scripts/make_report.py" "$out" --scale "$scale" --wall-s "$elapsed" \
+  --command "scripts/reproduce.sh --out $out$([ "$quick" = 1 ] && echo ' --quick') --jobs $jobs"
+step "done in $((elapsed / 60)) min $((elapsed % 60)) s"
+echo "report:  $out/report.md" >&2
+echo "summary: $out/summary.json" >&2
