@@ -12,9 +12,11 @@ out="${IAPLAN_OUT:-$root/out/default}"
 jobs="${IAPLAN_JOBS:-$(nproc)}"
 "${IAPLAN_BUILD_DIR:-$root/build}/src/app/iaplan" experiment --config "$root/configs/default.yaml" \
   --episodes 20 --jobs "$jobs" --out "$out" --overwrite "$@"
+/usr/bin/python3 "$root/scripts/plot_experiment.py" "$out" --out "$out/figures" > /dev/null
+/usr/bin/python3 "$root/scripts/make_report.py" "$out" --command "scripts/main.sh $*" > /dev/null
 cat "$out/summary.md"
 echo
 echo "summary:  $out/summary.md"
+echo "report:   $out/report.md (the summary with the figures of $out/figures; docs/figures.md)"
 echo "metrics:  $out/metrics.csv (one row per episode and variant)"
 echo "logs:     $out/runs/<speed class>/<variant>/episodes/"
-echo "figures:  /usr/bin/python3 $root/scripts/plot_experiment.py $out   (docs/figures.md)"

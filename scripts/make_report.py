@@ -3,7 +3,8 @@
 
 Usage: /usr/bin/python3 scripts/make_report.py DIR [--scale NAME] [--wall-s S] [--command TEXT]
 
-DIR is the output folder of reproduce.sh. report.md holds, in the paper's order, the predictor table (from
+DIR is the output folder of reproduce.sh, or of one `iaplan experiment` (scripts/main.sh): then report.md holds
+its summary.md and the figures of DIR/figures, and summary.json its per-variant rates. report.md holds, in the paper's order, the predictor table (from
 compare/table.md: ADE/FDE and RMSE at 1-5 s per network, mean and spread over seeds, reductions beside the
 paper's), the counterfactual table (counterfactual/summary.md, when the step ran), the per-step coverage
 (coverage/*.md), the experiment's summary per variant and speed class (experiment/summary.md) and the figures
@@ -138,6 +139,25 @@ def git_revision(root):
         return "unknown"
 
 
+def experiment_report(d, a, root):
+    """The report of one `iaplan experiment` folder (scripts/main.sh): its summary and figures."""
+    md = [f"# iaplan experiment report\n",
+          f"`{a.command}` at revision `{git_revision(root)}`. Tables: `summary.md` (rates with Wilson intervals, "
+          "means with bootstrap intervals, paired differences), one row per run in `metrics.csv`; how to read "
+          "them: docs/experiments.md.\n"]
+    md.append(demote(read_text(os.path.join(d, "summary.md")), 1))
+    fig_dir = os.path.join(d, "figures")
+    if os.path.isdir(fig_dir):
+        md.append("## Figures\n")
+        for name in sorted(os.listdir(fig_dir)):
+            if name.endswith(".png"):
+                path = os.path.join(fig_dir, name)
+                figure(md, path, caption_file=os.path.splitext(path)[0] + ".txt", base=d)
+    summary = {"command": a.command, "git_revision": git_revision(root),
+               "experiment": experiment_summary(os.path.join(d, "metrics.csv"))}
+    return md, summary
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("dir")
@@ -147,6 +167,11 @@ def main():
     a = p.parse_args()
     d = a.dir
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    manifest = os.path.join(d, "manifest.json")
+    if os.path.exists(manifest) and read_json(manifest).get("format") == "iaplan-experiment":
+        md, summary = experiment_report(d, a, root)
+        write_outputs(d, md, summary)
+        return
     md = [f"# iaplan reproduction report ({a.scale} scale)\n",
           f"Produced by `{a.command}` at revision `{git_revision(root)}`"
           + (f" in {a.wall_s / 60:.1f} min" if a.wall_s else "") + ". Every number below is read from the files "
@@ -217,6 +242,10 @@ def main():
     summary = {"scale": a.scale, "wall_s": a.wall_s, "git_revision": git_revision(root), "command": a.command,
                "predictors": predictors, "reductions": reductions, "coverage": coverage,
                "experiment": experiment, "counterfactual": counterfactual}
+    write_outputs(d, md, summary)
+
+
+def write_outputs(d, md, summary):
     for name, text in (("report.md", "\n".join(md)), ("summary.json", json.dumps(summary, indent=1) + "\n")):
         tmp = os.path.join(d, name + ".tmp")
         with open(tmp, "w", encoding="utf-8") as f:

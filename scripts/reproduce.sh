@@ -14,15 +14,20 @@
 # Every step prints what it does and skips work whose output is complete; interrupted steps continue
 # (generate/experiment/train/compare-predictors --resume), so rerunning after Ctrl-C loses nothing.
 #
-# Usage: scripts/reproduce.sh --out DIR [--quick] [--jobs J] [--build DIR]
-#   --quick   a few episodes and epochs: the chain end to end in about 5 minutes (tests/app/test_reproduce.sh)
-#   --jobs J  worker processes (default: the number of cores); one torch thread each
+# Usage: scripts/reproduce.sh --out DIR [--quick] [--jobs J] [--build DIR] [--until STEP] [--plan]
+#   --quick     a few episodes and epochs: the chain end to end in about 1.5 minutes (tests/app/test_reproduce.sh)
+#   --jobs J    worker processes (default: the number of cores); one torch thread each
+#   --until N   stop after step N (scripts/slurm_reproduce.sh runs the chain in parts)
+#   --plan      print the generation runs and the experiment of this scale, one per line, and exit:
+#               "generate NAME CONFIG SCENARIO SEED EPISODES [EXTRA...]" and "experiment EPISODES VARIANTS"
 # The default scale is timed in docs/results.md ("End-to-end reproduction").
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${IAPLAN_BUILD_DIR:-$root/build}"
 out=""
 quick=0
+until=8
+plan=0
 jobs="$(nproc)"
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -30,17 +35,21 @@ while [ $# -gt 0 ]; do
     --quick) quick=1; shift ;;
     --jobs) jobs=${2:?--jobs needs a number}; shift 2 ;;
     --build) build=${2:?--build needs a directory}; shift 2 ;;
-    -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
+    --until) until=${2:?--until needs a step number}; shift 2 ;;
+    --plan) plan=1; shift ;;
+    -h|--help) sed -n '2,24p' "$0"; exit 0 ;;
     *) echo "reproduce.sh: unknown option '$1' (usage: scripts/reproduce.sh --out DIR [--quick] [--jobs J] [--build DIR])" >&2; exit 2 ;;
   esac
 done
 [ -n "$out" ] || { echo "reproduce.sh: --out DIR is required" >&2; exit 2; }
 case "$jobs" in ''|*[!0-9]*|0) echo "reproduce.sh: --jobs '$jobs': expected a positive integer" >&2; exit 2 ;; esac
+case "$until" in [1-8]) ;; *) echo "reproduce.sh: --until '$until': expected a step number 1..8" >&2; exit 2 ;; esac
 iaplan="$build/src/app/iaplan"
 [ -x "$iaplan" ] || { echo "reproduce.sh: no iaplan binary at $iaplan (run scripts/build.sh, or pass --build DIR)" >&2; exit 2; }
 py=/usr/bin/python3
 mkdir -p "$out"
 out="$(cd "$out" && pwd)"
+case "$out$root" in *[[:space:]]*) echo "reproduce.sh: paths with spaces are not supported ('$out')" >&2; exit 2 ;; esac
 started=$(date +%s)
 
 # ---- scale -----------------------------------------------------------------------------------------------
@@ -52,9 +61,10 @@ if [ "$quick" = 1 ]; then
   cf_scenes=2; exp_episodes=4
 else
   scale=default
-  hdv_high=(420 90 90); hdv_low=(210 45 45)
+  # The shipped models' recipe (models/README.md): the same seeds, episodes and training config.
+  hdv_high=(700 150 150); hdv_low=(350 75 75)
   av_high=(160 60 60); av_low=(80 30 30)
-  teacher_epochs=20; student_epochs=15; seeds=3; sizes="0.01,0.05"; networks="student,hai,ctf,finetune"
+  teacher_epochs=30; student_epochs=15; seeds=3; sizes="0.01,0.05"; networks="student,hai,ctf,finetune"
   cf_scenes=30; exp_episodes=60
 fi
 largest_size="${sizes##*,}"
@@ -106,15 +116,34 @@ hdv="$root/configs/hdv_dataset.yaml"
 models="$out/models"
 mkdir -p "$out/logs" "$out/data" "$models" "$out/coverage"
 
+# The generation runs of steps 1 and 4: NAME CONFIG SCENARIO SEED EPISODES [EXTRA...].
+config="$out/config.yaml"  # written in step 3: configs/default.yaml with this run's models
+hdv_runs=(
+  "hdv_high_train $hdv $high 1 ${hdv_high[0]}" "hdv_high_cal $hdv $high 1234 ${hdv_high[1]}"
+  "hdv_high_test $hdv $high 4321 ${hdv_high[2]}" "hdv_low_train $hdv $low 2 ${hdv_low[0]}"
+  "hdv_low_cal $hdv $low 1235 ${hdv_low[1]}" "hdv_low_test $hdv $low 4322 ${hdv_low[2]}")
+av_runs=(
+  "av_high_train $config $high 11 ${av_high[0]} --policy pipeline"
+  "av_high_cal $config $high 1311 ${av_high[1]} --policy pipeline"
+  "av_high_test $config $high 4411 ${av_high[2]} --policy pipeline"
+  "av_low_train $config $low 12 ${av_low[0]} --policy pipeline"
+  "av_low_cal $config $low 1312 ${av_low[1]} --policy pipeline"
+  "av_low_test $config $low 4412 ${av_low[2]} --policy pipeline"
+  "scripted_high_train $config $high 11 ${av_high[0]} --policy scripted"
+  "scripted_low_train $config $low 12 ${av_low[0]} --policy scripted")
+variants="with_uncertainty,without_uncertainty,student,cv_predictor,sumo_driver"
+if [ "$plan" = 1 ]; then
+  for r in "${hdv_runs[@]}" "${av_runs[@]}"; do echo "generate $r"; done
+  echo "experiment $exp_episodes $variants"
+  exit 0
+fi
+stop_after() { if [ "$until" -le "$1" ]; then step "stopping after step $1 (--until $until)"; exit 0; fi; }
+
 # ---- 1. HDV–HDV data ---------------------------------------------------------------------------------------
 step "1. HDV-HDV encounters ($scale scale)"
-generate hdv_high_train "$hdv" "$high" 1 "${hdv_high[0]}"
-generate hdv_high_cal "$hdv" "$high" 1234 "${hdv_high[1]}"
-generate hdv_high_test "$hdv" "$high" 4321 "${hdv_high[2]}"
-generate hdv_low_train "$hdv" "$low" 2 "${hdv_low[0]}"
-generate hdv_low_cal "$hdv" "$low" 1235 "${hdv_low[1]}"
-generate hdv_low_test "$hdv" "$low" 4322 "${hdv_low[2]}"
+for r in "${hdv_runs[@]}"; do generate $r; done
 for s in train cal test; do dataset "hdv_$s" "hdv_high_$s" "hdv_low_$s"; done
+stop_after 1
 
 # ---- 2. teacher and no-plan ablation (in parallel when there are two cores) ----------------------------------
 step "2. teacher and no-plan ablation (at most $teacher_epochs epochs, seed 1)"
@@ -129,6 +158,7 @@ else
   train "$models/teacher.pt" "$models/teacher.log" "${teacher_args[@]}"
   train "$models/no_plan.pt" "$models/no_plan.log" "${teacher_args[@]}" --no-plan-input
 fi
+stop_after 2
 
 # ---- 3. calibration ----------------------------------------------------------------------------------------
 step "3. calibration of the 95 % regions on the held-out calibration split"
@@ -139,23 +169,16 @@ coverage "$out/coverage/teacher_hdv_test.md" "$models/teacher.pt" "$models/teach
 coverage "$out/coverage/cv_hdv_test.md" cv "$models/cv.calibration.json" "$out/data/hdv_test"
 
 # The config of every closed-loop step: configs/default.yaml with this run's models.
-config="$out/config.yaml"
 if [ ! -f "$config" ]; then
   sed -e "s|\.\./models/|$models/|g" -e "s|\.\./sumo_scenarios/|$root/sumo_scenarios/|g" \
     "$root/configs/default.yaml" > "$config.tmp"
   mv "$config.tmp" "$config"
 fi
+stop_after 3
 
 # ---- 4. AV–HDV data from the closed loop ---------------------------------------------------------------------
 step "4. AV-HDV encounters in the closed loop (pipeline with the teacher; scripted policy for comparison)"
-generate av_high_train "$config" "$high" 11 "${av_high[0]}" --policy pipeline
-generate av_high_cal "$config" "$high" 1311 "${av_high[1]}" --policy pipeline
-generate av_high_test "$config" "$high" 4411 "${av_high[2]}" --policy pipeline
-generate av_low_train "$config" "$low" 12 "${av_low[0]}" --policy pipeline
-generate av_low_cal "$config" "$low" 1312 "${av_low[1]}" --policy pipeline
-generate av_low_test "$config" "$low" 4412 "${av_low[2]}" --policy pipeline
-generate scripted_high_train "$config" "$high" 11 "${av_high[0]}" --policy scripted
-generate scripted_low_train "$config" "$low" 12 "${av_low[0]}" --policy scripted
+for r in "${av_runs[@]}"; do generate $r; done
 for s in train cal test; do dataset "av_$s" "av_high_$s" "av_low_$s"; done
 dataset scripted_train scripted_high_train scripted_low_train
 # How the teacher's HDV–HDV regions hold on closed-loop data, and the same after recalibrating on it.
@@ -163,6 +186,7 @@ calibrate "$models/teacher.pt" "$out/data/av_cal" "$models/teacher_closed_loop.c
 coverage "$out/coverage/teacher_av_test.md" "$models/teacher.pt" "$models/teacher.calibration.json" "$out/data/av_test"
 coverage "$out/coverage/teacher_recalibrated_av_test.md" "$models/teacher.pt" \
   "$models/teacher_closed_loop.calibration.json" "$out/data/av_test"
+stop_after 4
 
 # ---- 5. transfer: student and baselines over seeds -----------------------------------------------------------
 step "5. student (hint + distillation), HAI, CTF, fine-tuning: $seeds seed(s), sizes $sizes of the teacher set"
@@ -191,6 +215,8 @@ if ! grep -q '^  student:' "$config"; then
     "$config" > "$config.tmp" && mv "$config.tmp" "$config" && rm -f "$config.student"
 fi
 
+stop_after 5
+
 # ---- 6. counterfactual evaluation ----------------------------------------------------------------------------
 step "6. counterfactual (what-if) evaluation: $cf_scenes scenes"
 if "$iaplan" --help | grep -q '^  counterfactual'; then
@@ -205,8 +231,9 @@ else
   echo "   this binary has no 'counterfactual' command: the report says so" >&2
 fi
 
+stop_after 6
+
 # ---- 7. the paired experiment --------------------------------------------------------------------------------
-variants="with_uncertainty,without_uncertainty,student,cv_predictor,sumo_driver"
 step "7. paired experiment: $exp_episodes encounters x ($variants)"
 if [ -f "$out/experiment/summary.md" ] && [ ! -f "$out/experiment/progress.json" ]; then
   skip "$out/experiment"
@@ -214,6 +241,8 @@ else
   "$iaplan" experiment --config "$config" --episodes "$exp_episodes" --variants "$variants" --jobs "$jobs" \
     --out "$out/experiment" --resume --max-failed "$exp_episodes" --quiet > /dev/null
 fi
+
+stop_after 7
 
 # ---- 8. figures and the report -------------------------------------------------------------------------------
 step "8. figures and report"
