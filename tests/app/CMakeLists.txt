@@ -23,3 +23,8 @@ add_test(NAME reproduce_quick
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_reproduce.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/reproduce_quick)
 set_tests_properties(reproduce_quick PROPERTIES TIMEOUT 900 LABELS sumo)
+# The shipped models load, match their calibrations and give their recorded ADE on a fixed test set.
+add_test(NAME shipped_models
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_shipped_models.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/shipped_models)
+set_tests_properties(shipped_models PROPERTIES TIMEOUT 300 LABELS sumo)
