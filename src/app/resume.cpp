@@ -46,17 +46,14 @@ bool episode_log_intact(const fs::path& out, const std::string& name, const std:
   return fs::is_regular_file(csv, ec) && fnv1a_hex(read_file(csv)) == checksum;
 }
 
-/// The part record of a finished episode if it is well formed and its log is intact; null otherwise.
-json intact_part(const fs::path& out, const fs::path& part, const std::string& name) {
+/// Whether the part record of a finished episode is well formed and (for an ok episode) its log intact.
+bool part_intact(const fs::path& out, const fs::path& part, const std::string& name) {
   const json j = json::parse(read_file(part), nullptr, false);
   if (!j.is_object() || !j.contains("status") || !j["status"].is_string() || !j.contains("checksum") ||
       !j["checksum"].is_string() || j.value("name", "") != name) {
-    return nullptr;
+    return false;
   }
-  if (j["status"] == "ok" && !episode_log_intact(out, name, j["checksum"].get<std::string>())) {
-    return nullptr;
-  }
-  return j;
+  return j["status"] != "ok" || episode_log_intact(out, name, j["checksum"].get<std::string>());
 }
 
 }  // namespace
@@ -138,7 +135,7 @@ std::set<int> prepare_run_dir(const fs::path& out, const json& identity, const s
     if (!fs::exists(part)) {
       continue;
     }
-    if (intact_part(out, part, name).is_null()) {
+    if (!part_intact(out, part, name)) {
       fs::remove(part);  // its log is missing or changed: redo it
     } else {
       done.insert(index);
