@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cstdlib>
 #include <csignal>
 #include <fcntl.h>
 #include <regex>
@@ -154,4 +155,37 @@ TEST(ResumeCli, ResumedRunRedoesAnEpisodeWhoseLogWasDamaged) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("5 of 6 episodes complete and kept, 1 to run"), std::string::npos) << r.output;
   EXPECT_EQ(tree(dir / "o"), before);
+}
+
+TEST(ResumeCli, FullDiskStopsTheRunNamingTheFileAndResumeFinishesItAfterwards) {
+  ScratchDir dir;
+  const fs::path small = dir.path() / "small";
+  fs::create_directories(small);
+  // A 300 kB file system: room for a couple of episodes. Needs the right to mount (root in CI and here).
+  if (std::system(("mount -t tmpfs -o size=300k tmpfs " + small.string() + " 2>/dev/null").c_str()) != 0) {
+    GTEST_SKIP() << "cannot mount a small tmpfs here (not root?)";
+  }
+  struct Unmount {
+    fs::path p;
+    ~Unmount() { std::system(("umount " + p.string()).c_str()); }
+  } unmount{small};
+  ASSERT_EQ(run_iaplan(generate(24, dir / "whole")).exit_code, 0);
+  const auto whole = tree(dir / "whole");
+  const std::string out = (small / "o").string();
+  const auto full = run_iaplan(generate(24, out));
+  EXPECT_EQ(full.exit_code, 1) << full.output;
+  EXPECT_NE(full.output.find("failed writing '" + out + "/episodes/"), std::string::npos) << full.output;
+  EXPECT_NE(full.output.find("(disk full?)"), std::string::npos) << full.output;
+  EXPECT_NE(full.output.find("finished episodes are kept"), std::string::npos) << full.output;
+  EXPECT_FALSE(fs::exists(small / "o/manifest.json"));
+  for (const auto& [name, text] : tree(small / "o")) {  // what is there under a final name is complete
+    if (name.rfind("episodes/", 0) == 0 && name.find(".tmp") == std::string::npos) {
+      EXPECT_EQ(text, whole.at(name)) << name;
+    }
+  }
+  // Room again: the same command with --resume completes the run as if nothing had happened.
+  ASSERT_EQ(std::system(("mount -o remount,size=64m " + small.string()).c_str()), 0);
+  const auto resumed = run_iaplan(generate(24, out, "--resume"));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_EQ(tree(small / "o"), whole);
 }
