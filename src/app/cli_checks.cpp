@@ -1,5 +1,10 @@
 #include "app/cli_checks.hpp"
 
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
 #include <charconv>
 #include <climits>
 #include <cmath>
@@ -169,6 +174,19 @@ CLI::Validator output_directory() {
         const auto status = fs::status(value, ec);
         if (fs::exists(status) && !fs::is_directory(status)) {
           return "'" + value + "' is a file, expected a directory";
+        }
+        // The nearest existing ancestor must be a directory this process can write to (EROFS on a
+        // read-only file system, also for root).
+        fs::path existing = fs::absolute(value, ec);
+        while (!existing.empty() && !fs::exists(existing, ec) && existing.has_parent_path() &&
+               existing != existing.parent_path()) {
+          existing = existing.parent_path();
+        }
+        if (!fs::is_directory(existing, ec)) {
+          return "'" + value + "' cannot be created: '" + existing.string() + "' is not a directory";
+        }
+        if (::access(existing.c_str(), W_OK) != 0) {
+          return "'" + value + "' cannot be written: '" + existing.string() + "': " + std::strerror(errno);
         }
         return {};
       },

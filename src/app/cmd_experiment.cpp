@@ -1,5 +1,6 @@
 // iaplan experiment: paired closed-loop experiments over variants (app/experiment.hpp).
 #include "app/batch.hpp"
+#include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
 #include "app/experiment.hpp"
 #include "app/resume.hpp"
@@ -50,7 +51,7 @@ const CommandRegistration experiment_command{
           "runs/, metrics.csv and summary.md");
       cmd->add_option("--config", args->config, "YAML config (configs/default.yaml)")->required();
       cmd->add_option("--episodes", args->episodes, "number of encounters")->required();
-      cmd->add_option("--out", args->out, "output directory")->required();
+      cmd->add_option("--out", args->out, "output directory")->required()->check(checks::output_directory());
       cmd->add_option_function<unsigned long long>(
           "--seed",
           [args](const unsigned long long& s) {

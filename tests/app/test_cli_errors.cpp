@@ -89,6 +89,10 @@ TEST(CliErrors, MissingFilesAndUnknownValuesAreNamed) {
       {"evaluate --model t=DIR/none.pt --data DIR --json DIR/e.json", {"--model: file '", "none.pt' does not exist"}},
       {"dataset --logs EXISTING --out DIR/out", {"--logs: '", "existing.json' is a file, expected a directory"}},
       {"dataset --logs DIR --out EXISTING", {"--out: '", "existing.json' is a file, expected a directory"}},
+      {"generate --config CONFIG --episodes 2 --out EXISTING/o",
+       {"--out: '", "existing.json/o' cannot be created: '", "existing.json' is not a directory"}},
+      {"experiment --config CONFIG --episodes 2 --out EXISTING/o",
+       {"--out: '", "existing.json/o' cannot be created: '", "existing.json' is not a directory"}},
   });
 }
 
