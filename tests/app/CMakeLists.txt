@@ -17,3 +17,6 @@ iaplan_test(test_worker_pool SOURCES test_worker_pool.cpp ${PROJECT_SOURCE_DIR}/
 # Interrupt (SIGINT to the process group, SIGTERM), resume and a SIGKILLed worker, through the binary.
 iaplan_test(test_resume_cli SOURCES test_resume_cli.cpp DEPS iaplan::common nlohmann_json::nlohmann_json
   LABELS sumo TIMEOUT 300)
+# iaplan counterfactual: bad input (exit 2 naming it) and a two-scene run (real SUMO, headless).
+iaplan_test(test_counterfactual_cli SOURCES test_counterfactual_cli.cpp DEPS iaplan::common nlohmann_json::nlohmann_json
+  LABELS sumo TIMEOUT 120)

@@ -1,0 +1,125 @@
+// iaplan counterfactual: what-if evaluation of predictors against SUMO re-simulation (app/counterfactual.hpp).
+#include "app/cli_checks.hpp"
+#include "app/command_registry.hpp"
+#include "app/counterfactual.hpp"
+#include "iaplan/common/error.hpp"
+
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace iaplan::app {
+namespace {
+
+struct CounterfactualArgs {
+  std::string config;
+  std::vector<std::string> models;
+  std::string scenes;
+  std::string out;
+  std::string policy;
+  int jobs = 1;
+  unsigned long long seed = 0;
+  bool seed_given = false;
+  double branch_delay_s = 0.0;
+  bool overwrite = false;
+  bool quiet = false;
+};
+
+/// NAME=FILE with an existing FILE.
+CLI::Validator model_spec_check() {
+  return CLI::Validator(
+      [](std::string& value) -> std::string {
+        const auto eq = value.find('=');
+        if (eq == std::string::npos || eq == 0 || eq + 1 == value.size()) {
+          return "'" + value + "' is not NAME=FILE";
+        }
+        std::string file = value.substr(eq + 1);
+        return checks::existing_file()(file);
+      },
+      "NAME=FILE");
+}
+
+/// --scenes as text, so that every bad value gets the same message naming the option.
+int parse_scenes(const std::string& text) {
+  std::size_t used = 0;
+  long long n = 0;
+  try {
+    n = std::stoll(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (text.empty() || used != text.size() || n < 1 || n > 1000000) {
+    throw InputError("--scenes: '" + text + "' is not a number of scenes in [1, 1000000]");
+  }
+  return static_cast<int>(n);
+}
+
+const CommandRegistration counterfactual_command{
+    "counterfactual", [](CLI::App& app) {
+      auto args = std::make_shared<CounterfactualArgs>();
+      auto* cmd = app.add_subcommand(
+          "counterfactual",
+          "What-if evaluation: branch each scene at the AV's lane-change request, drive every planner candidate "
+          "in SUMO, and score the models' predicted target responses (ADE/FDE per plan, plan sensitivity); "
+          "writes branches.csv, summary.md, summary.json, manifest.json");
+      cmd->add_option("--config", args->config, "YAML config (configs/default.yaml)")
+          ->required()
+          ->check(checks::existing_file());
+      cmd->add_option("--model", args->models,
+                      "NAME=FILE, repeatable (the constant-velocity baseline `cv` is always scored)")
+          ->check(model_spec_check());
+      cmd->add_option("--scenes", args->scenes, "number of scenes (episode indices 0 … N−1 of the config)")->required();
+      cmd->add_option("--out", args->out, "output directory (must not exist unless --overwrite)")
+          ->required()
+          ->check(checks::output_directory());
+      cmd->add_option("--jobs", args->jobs, "worker processes")
+          ->check(checks::integer_in(1, 256, "a number of workers in [1, 256]"));
+      cmd->add_option_function<unsigned long long>(
+             "--seed",
+             [args](const unsigned long long& s) {
+               args->seed = s;
+               args->seed_given = true;
+             },
+             "run seed (overrides the config's seed)")
+          ->check(checks::unsigned_integer());
+      cmd->add_option("--policy", args->policy,
+                      "who drives the AV before the branching instant: pipeline or scripted (default: the "
+                      "config's policy)")
+          ->check(checks::one_of({"pipeline", "scripted"}));
+      cmd->add_option("--branch-delay", args->branch_delay_s,
+                      "branching instant after the AV's lane-change request [s] (default 0)")
+          ->check(checks::number_in(0.0, 10.0, "a delay in [0, 10] s"));
+      cmd->add_flag("--overwrite", args->overwrite, "replace the results in an existing --out");
+      cmd->add_flag("--quiet", args->quiet, "no progress output");
+      cmd->callback([args] {
+        CounterfactualOptions options;
+        options.scenes = parse_scenes(args->scenes);
+        AppConfig config = load_app_config(args->config);
+        if (args->seed_given) {
+          config.sim.seed = args->seed;
+        }
+        if (!args->policy.empty()) {
+          set_policy(config, args->policy, "--policy");
+        }
+        for (const auto& m : args->models) {
+          options.models.push_back(predict::parse_model_spec(m));
+        }
+        options.out_dir = args->out;
+        options.jobs = args->jobs;
+        options.overwrite = args->overwrite;
+        options.progress = !args->quiet;
+        options.branch_delay_s = args->branch_delay_s;
+        const CounterfactualSummary s = run_counterfactual(config, options);
+        std::cout << s.summary_markdown;
+        std::fprintf(stderr, "[iaplan] counterfactual: %d scenes scored, %d failed in %.1f s -> %s/summary.md\n", s.ok,
+                     s.failed, s.wall_s, args->out.c_str());
+        if (s.ok == 0) {
+          throw std::runtime_error("every scene failed; see " + args->out + "/manifest.json for the reasons");
+        }
+      });
+    }};
+
+}  // namespace
+}  // namespace iaplan::app

@@ -1,0 +1,638 @@
+#include "app/counterfactual.hpp"
+
+#include "app/worker_pool.hpp"
+#include "iaplan/common/error.hpp"
+#include "iaplan/common/files.hpp"
+#include "iaplan/common/statistics.hpp"
+#include "iaplan/pipeline/counterfactual.hpp"
+#include "iaplan/pipeline/predictors.hpp"
+#include "iaplan/plan/constant_velocity_predictor.hpp"
+#include "iaplan/sim/episode.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <set>
+
+namespace iaplan::app {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr const char* kCv = "cv";
+constexpr int kWorstPlans = 3;
+
+struct Model {
+  std::string name;
+  std::string file;      // empty: constant velocity
+  std::string checksum;  // of the file, or "constant_velocity"
+  std::shared_ptr<const HdvPredictor> predictor;
+};
+
+fs::path part_path(const fs::path& out, int scene) {
+  return out / ".parts" / ("scene" + std::to_string(scene) + ".json");
+}
+
+const char* response_name(const sim::EpisodeSpec& spec) {
+  using Kind = sim::EpisodeSpec::TargetResponse::Kind;
+  switch (spec.target_response.kind) {
+    case Kind::kYield:
+      return "yield";
+    case Kind::kContest:
+      return "contest";
+    case Kind::kNone:
+      break;
+  }
+  return "none";
+}
+
+json true_response(const pipeline::BranchOutcome& b) {
+  const RoadState& now = b.scene.hdv_history[kHistoryPoints - 1];
+  return {{"ds_m", b.target_future.back().s_m - now.s_m}, {"dd_m", b.target_future.back().d_m - now.d_m},
+          {"mean_speed_mps", b.target_mean_speed_mps},    {"min_speed_mps", b.target_min_speed_mps},
+          {"max_decel_mps2", b.target_max_decel_mps2},    {"lane_change", b.target_changed_lane},
+          {"min_distance_m", b.min_centre_distance_m},    {"collision", b.collision},
+          {"av_tracking_rms_m", b.av_tracking_rms_m}};
+}
+
+// One scene in a worker: the branches (pipeline::run_scene), every model's what-if answer, the errors per
+// branch and the (true, predicted) differences of every pair of candidate branches.
+json score_scene(const AppConfig& config, sim::AvPolicy* policy, const std::vector<Model>& models, int index,
+                 const pipeline::CounterfactualOptions& options) {
+  const pipeline::CounterfactualScene scene = pipeline::run_scene(config.sim, index, policy, config.planner, options);
+  json j;
+  j["scene"] = index;
+  j["ok"] = scene.ok;
+  j["reason"] = scene.reason;
+  j["t_branch_s"] = scene.t_branch_s;
+  j["kind"] = scene.reference.episode.spec.kind;
+  j["target_response"] = response_name(scene.reference.episode.spec);
+  j["branches"] = json::array();
+  j["pairs"] = json::object();
+  if (!scene.ok) {
+    return j;
+  }
+  std::map<std::string, pipeline::ScenePrediction> predictions;
+  for (const Model& m : models) {
+    predictions[m.name] = pipeline::predict_scene(scene, *m.predictor);
+    if (!predictions[m.name].ok) {
+      j["model_errors"][m.name] = predictions[m.name].message;
+    }
+  }
+  for (std::size_t k = 0; k < scene.plans.size(); ++k) {
+    const pipeline::BranchOutcome& b = scene.branches[k];
+    json row = {{"plan", k},
+                {"kind", scene.plans[k].kind},
+                {"description", scene.plans[k].description},
+                {"ok", b.ok},
+                {"reason", b.reason}};
+    if (b.ok) {
+      row["true"] = true_response(b);
+      for (const Model& m : models) {
+        const pipeline::ScenePrediction& p = predictions[m.name];
+        if (p.ok) {
+          const pipeline::PathDistance e = pipeline::path_distance(p.paths[k], b.target_future);
+          row["models"][m.name] = {{"ade_m", e.mean_m}, {"fde_m", e.final_m}};
+        }
+      }
+    }
+    j["branches"].push_back(row);
+  }
+  // Plan sensitivity over pairs of candidate branches (the driven motion, plan 0, is not a candidate).
+  for (const Model& m : models) {
+    const pipeline::ScenePrediction& p = predictions[m.name];
+    if (!p.ok) {
+      continue;
+    }
+    json pairs = json::array();
+    for (std::size_t a = 1; a < scene.plans.size(); ++a) {
+      for (std::size_t b = a + 1; b < scene.plans.size(); ++b) {
+        if (!scene.branches[a].ok || !scene.branches[b].ok) {
+          continue;
+        }
+        const double truth =
+            pipeline::path_distance(scene.branches[a].target_future, scene.branches[b].target_future).mean_m;
+        const double predicted = pipeline::path_distance(p.paths[a], p.paths[b]).mean_m;
+        pairs.push_back({truth, predicted});
+      }
+    }
+    j["pairs"][m.name] = pairs;
+  }
+  return j;
+}
+
+// ---- aggregation ------------------------------------------------------------------------------------------
+
+struct Spread {
+  int n = 0;
+  double mean = std::nan("");
+  double std = std::nan("");
+  Estimate scene_ci;  // bootstrap over scenes of the per-scene means
+};
+
+struct Pearson {
+  int n = 0;
+  double r = std::nan("");
+  std::string undefined_reason;
+  double mean_true = std::nan("");
+  double mean_predicted = std::nan("");
+  double max_predicted = 0.0;
+};
+
+Pearson pearson(const std::vector<std::pair<double, double>>& xy) {
+  Pearson p;
+  p.n = static_cast<int>(xy.size());
+  if (p.n < 2) {
+    p.undefined_reason = "fewer than two pairs";
+    return p;
+  }
+  double mx = 0.0;
+  double my = 0.0;
+  for (const auto& [x, y] : xy) {
+    mx += x;
+    my += y;
+    p.max_predicted = std::max(p.max_predicted, std::abs(y));
+  }
+  mx /= p.n;
+  my /= p.n;
+  p.mean_true = mx;
+  p.mean_predicted = my;
+  double sxx = 0.0;
+  double syy = 0.0;
+  double sxy = 0.0;
+  for (const auto& [x, y] : xy) {
+    sxx += (x - mx) * (x - mx);
+    syy += (y - my) * (y - my);
+    sxy += (x - mx) * (y - my);
+  }
+  if (p.max_predicted == 0.0) {
+    p.undefined_reason = "the predicted difference is exactly 0 for every pair (the prediction ignores the plan)";
+  } else if (!(syy > 0.0)) {
+    p.undefined_reason = "the predicted difference is the same for every pair";
+  } else if (!(sxx > 0.0)) {
+    p.undefined_reason = "the true difference is the same for every pair";
+  } else {
+    p.r = sxy / std::sqrt(sxx * syy);
+  }
+  return p;
+}
+
+// Values grouped by scene → spread over all values and a bootstrap interval over the scene means.
+Spread spread(const std::map<int, std::vector<double>>& by_scene, const AppConfig& config, std::uint64_t salt) {
+  Spread s;
+  std::vector<double> all;
+  std::vector<double> scene_means;
+  for (const auto& [scene, values] : by_scene) {
+    if (values.empty()) {
+      continue;
+    }
+    double sum = 0.0;
+    for (double v : values) {
+      all.push_back(v);
+      sum += v;
+    }
+    scene_means.push_back(sum / static_cast<double>(values.size()));
+  }
+  s.n = static_cast<int>(all.size());
+  if (s.n == 0) {
+    return s;
+  }
+  double sum = 0.0;
+  for (double v : all) sum += v;
+  s.mean = sum / s.n;
+  double sq = 0.0;
+  for (double v : all) sq += (v - s.mean) * (v - s.mean);
+  s.std = s.n > 1 ? std::sqrt(sq / (s.n - 1)) : 0.0;
+  s.scene_ci =
+      bootstrap_mean(scene_means, config.experiment.bootstrap_resamples, config.experiment.bootstrap_seed + salt);
+  return s;
+}
+
+json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+json spread_json(const Spread& s) {
+  return {{"n", s.n},
+          {"mean", number_or_null(s.mean)},
+          {"std", number_or_null(s.std)},
+          {"scene_bootstrap_ci95", {number_or_null(s.scene_ci.low), number_or_null(s.scene_ci.high)}},
+          {"scenes", s.scene_ci.n}};
+}
+
+std::string fmt(double v, const char* format = "%.3f") {
+  if (!std::isfinite(v)) {
+    return "–";
+  }
+  char text[64];
+  std::snprintf(text, sizeof text, format, v);
+  return text;
+}
+
+struct ModelTables {
+  std::map<int, std::vector<double>> ade, fde;                // candidate branches, by scene
+  std::map<int, std::vector<double>> driven_ade, driven_fde;  // the driven motion, by scene
+  std::map<int, std::vector<double>> ade_minus_cv;            // candidate branches, paired with cv
+  std::map<std::string, std::map<int, std::vector<double>>> ade_by_kind, fde_by_kind;
+  std::map<std::string, std::map<int, std::vector<double>>> ade_by_plan, fde_by_plan;
+  std::vector<std::pair<double, double>> pairs;
+};
+
+struct Aggregate {
+  std::vector<std::string> models;
+  std::map<std::string, ModelTables> tables;
+  int scenes_ok = 0;
+  int scenes_failed = 0;
+  int branches_ok = 0;
+  int branches_failed = 0;
+  std::vector<std::string> failures;  // "scene k: reason"
+};
+
+Aggregate aggregate(const std::vector<json>& parts, const std::vector<std::string>& models) {
+  Aggregate a;
+  a.models = models;
+  for (const json& scene : parts) {
+    const int k = scene.at("scene").get<int>();
+    if (!scene.at("ok").get<bool>()) {
+      ++a.scenes_failed;
+      a.failures.push_back("scene " + std::to_string(k) + ": " + scene.at("reason").get<std::string>());
+      continue;
+    }
+    ++a.scenes_ok;
+    for (const json& b : scene.at("branches")) {
+      if (!b.at("ok").get<bool>()) {
+        ++a.branches_failed;
+        a.failures.push_back("scene " + std::to_string(k) + " plan " + std::to_string(b.at("plan").get<int>()) + ": " +
+                             b.at("reason").get<std::string>());
+        continue;
+      }
+      ++a.branches_ok;
+      const std::string kind = b.at("kind").get<std::string>();
+      const std::string description = b.at("description").get<std::string>();
+      for (const std::string& m : models) {
+        if (!b.contains("models") || !b["models"].contains(m)) {
+          continue;
+        }
+        const double ade = b["models"][m].at("ade_m").get<double>();
+        const double fde = b["models"][m].at("fde_m").get<double>();
+        ModelTables& t = a.tables[m];
+        if (kind == "driven") {
+          t.driven_ade[k].push_back(ade);
+          t.driven_fde[k].push_back(fde);
+          continue;
+        }
+        t.ade[k].push_back(ade);
+        t.fde[k].push_back(fde);
+        t.ade_by_kind[kind][k].push_back(ade);
+        t.fde_by_kind[kind][k].push_back(fde);
+        t.ade_by_plan[description][k].push_back(ade);
+        t.fde_by_plan[description][k].push_back(fde);
+        if (b["models"].contains(kCv)) {
+          t.ade_minus_cv[k].push_back(ade - b["models"][kCv].at("ade_m").get<double>());
+        }
+      }
+    }
+    for (const std::string& m : models) {
+      if (scene.at("pairs").contains(m)) {
+        for (const json& p : scene["pairs"][m]) {
+          a.tables[m].pairs.emplace_back(p.at(0).get<double>(), p.at(1).get<double>());
+        }
+      }
+    }
+  }
+  return a;
+}
+
+// Plans by mean ADE, worst first.
+std::vector<std::pair<std::string, Spread>> ranked(const std::map<std::string, std::map<int, std::vector<double>>>& by,
+                                                   const AppConfig& config) {
+  std::vector<std::pair<std::string, Spread>> out;
+  std::uint64_t salt = 100;
+  for (const auto& [name, values] : by) {
+    out.emplace_back(name, spread(values, config, salt++));
+  }
+  std::stable_sort(out.begin(), out.end(), [](const auto& x, const auto& y) { return x.second.mean > y.second.mean; });
+  return out;
+}
+
+json summary_json(const Aggregate& a, const AppConfig& config, int requested) {
+  json j;
+  j["format"] = "iaplan-counterfactual-summary";
+  j["version"] = 1;
+  j["scenes"] = {{"requested", requested}, {"ok", a.scenes_ok}, {"failed", a.scenes_failed}};
+  j["branches"] = {{"ok", a.branches_ok}, {"failed", a.branches_failed}};
+  j["models"] = json::object();
+  std::uint64_t salt = 0;
+  for (const std::string& m : a.models) {
+    const auto it = a.tables.find(m);
+    const ModelTables t = it != a.tables.end() ? it->second : ModelTables{};
+    json mj;
+    mj["candidates"] = {{"ade_m", spread_json(spread(t.ade, config, salt + 1))},
+                        {"fde_m", spread_json(spread(t.fde, config, salt + 2))}};
+    mj["driven"] = {{"ade_m", spread_json(spread(t.driven_ade, config, salt + 3))},
+                    {"fde_m", spread_json(spread(t.driven_fde, config, salt + 4))}};
+    mj["ade_minus_cv_m"] = spread_json(spread(t.ade_minus_cv, config, salt + 5));
+    const Pearson p = pearson(t.pairs);
+    mj["sensitivity"] = {{"pairs", p.n},
+                         {"pearson_r", number_or_null(p.r)},
+                         {"undefined_reason", p.undefined_reason.empty() ? json(nullptr) : json(p.undefined_reason)},
+                         {"mean_true_difference_m", number_or_null(p.mean_true)},
+                         {"mean_predicted_difference_m", number_or_null(p.mean_predicted)},
+                         {"max_predicted_difference_m", p.max_predicted}};
+    json kinds = json::object();
+    for (const auto& [kind, s] : ranked(t.ade_by_kind, config)) {
+      kinds[kind] = {{"ade_m", spread_json(s)},
+                     {"fde_m", spread_json(spread(t.fde_by_kind.at(kind), config, salt + 6))}};
+    }
+    mj["by_kind"] = kinds;
+    json plans = json::object();
+    json worst = json::array();
+    for (const auto& [plan, s] : ranked(t.ade_by_plan, config)) {
+      plans[plan] = {{"ade_m", spread_json(s)},
+                     {"fde_m", spread_json(spread(t.fde_by_plan.at(plan), config, salt + 7))}};
+      if (static_cast<int>(worst.size()) < kWorstPlans) {
+        worst.push_back(plan);
+      }
+    }
+    mj["by_plan"] = plans;
+    mj["worst_plans"] = worst;
+    j["models"][m] = mj;
+    salt += 10;
+  }
+  return j;
+}
+
+std::string summary_markdown(const json& s, const std::vector<std::string>& models, const AppConfig& config,
+                             const CounterfactualOptions& options, const std::vector<std::string>& failures) {
+  auto cell = [](const json& spread) {
+    if (spread.at("n").get<int>() == 0) {
+      return std::string("–");
+    }
+    const json& ci = spread.at("scene_bootstrap_ci95");
+    auto num = [](const json& v) { return v.is_number() ? fmt(v.get<double>()) : std::string("–"); };
+    return num(spread.at("mean")) + " ± " + num(spread.at("std")) + " [" + num(ci.at(0)) + ", " + num(ci.at(1)) + "]";
+  };
+  std::string md = "# Counterfactual evaluation\n\n";
+  char head[512];
+  std::snprintf(head, sizeof head,
+                "%d scenes requested, %d scored, %d failed; %d branches scored, %d failed. Config %s (hash %s), seed "
+                "%llu. Branching instant: the AV's lane-change request + %.2f s; before it the AV is driven by the "
+                "`%s` policy.\n\n",
+                s["scenes"]["requested"].get<int>(), s["scenes"]["ok"].get<int>(), s["scenes"]["failed"].get<int>(),
+                s["branches"]["ok"].get<int>(), s["branches"]["failed"].get<int>(), config.source.c_str(),
+                config.config_hash.c_str(), config.sim.seed, options.branch_delay_s, config.policy.c_str());
+  md += head;
+  md +=
+      "Errors of the target's predicted 5 s response against SUMO's re-simulation [m]: mean ± standard deviation "
+      "over branches [bootstrap 95 % interval of the mean over scenes]. *Candidates*: every planner candidate at "
+      "the branching instant; *driven*: the motion the policy actually drove (the future a data set holds). "
+      "Plan sensitivity: Pearson r between the predicted and the true mean distance of the target's responses to "
+      "two candidates, over all candidate pairs of all scenes.\n\n";
+  md +=
+      "| model | ADE candidates | FDE candidates | ADE driven | FDE driven | ADE − cv (candidates) | sensitivity r "
+      "(pairs) | mean predicted / true difference |\n|---|---|---|---|---|---|---|---|\n";
+  for (const std::string& m : models) {
+    const json& mj = s["models"][m];
+    const json& sens = mj["sensitivity"];
+    const std::string r = sens["pearson_r"].is_number() ? fmt(sens["pearson_r"].get<double>()) : "undefined";
+    const std::string diffs =
+        (sens["mean_predicted_difference_m"].is_number() ? fmt(sens["mean_predicted_difference_m"].get<double>())
+                                                         : "–") +
+        " / " + (sens["mean_true_difference_m"].is_number() ? fmt(sens["mean_true_difference_m"].get<double>()) : "–");
+    md += "| " + m + " | " + cell(mj["candidates"]["ade_m"]) + " | " + cell(mj["candidates"]["fde_m"]) + " | " +
+          cell(mj["driven"]["ade_m"]) + " | " + cell(mj["driven"]["fde_m"]) + " | " +
+          (m == kCv ? std::string("–") : cell(mj["ade_minus_cv_m"])) + " | " + r + " (" +
+          std::to_string(sens["pairs"].get<int>()) + ") | " + diffs + " |\n";
+  }
+  md += "\n";
+  for (const std::string& m : models) {
+    const json& sens = s["models"][m]["sensitivity"];
+    if (!sens["undefined_reason"].is_null()) {
+      md += "- `" + m + "`: sensitivity undefined: " + sens["undefined_reason"].get<std::string>() + ".\n";
+    }
+  }
+  md += "\n## ADE by plan kind [m]\n\n| model |";
+  std::set<std::string> kinds;
+  for (const std::string& m : models) {
+    for (const auto& [kind, v] : s["models"][m]["by_kind"].items()) {
+      kinds.insert(kind);
+    }
+  }
+  std::string rule = "|---|";
+  for (const auto& k : kinds) {
+    md += " " + k + " |";
+    rule += "---|";
+  }
+  md += "\n" + rule + "\n";
+  for (const std::string& m : models) {
+    md += "| " + m + " |";
+    for (const auto& k : kinds) {
+      const json& by = s["models"][m]["by_kind"];
+      md += " " +
+            (by.contains(k) ? cell(by[k]["ade_m"]) + " (n " + std::to_string(by[k]["ade_m"]["n"].get<int>()) + ")"
+                            : std::string("–")) +
+            " |";
+    }
+    md += "\n";
+  }
+  md += "\n## Worst plans (highest mean ADE) [m]\n\n| model | worst plans (ADE, FDE) |\n|---|---|\n";
+  for (const std::string& m : models) {
+    std::string list;
+    for (const json& p : s["models"][m]["worst_plans"]) {
+      const json& entry = s["models"][m]["by_plan"][p.get<std::string>()];
+      list += (list.empty() ? "" : "; ") + p.get<std::string>() + " (" + fmt(entry["ade_m"]["mean"].get<double>()) +
+              ", " + fmt(entry["fde_m"]["mean"].get<double>()) + ")";
+    }
+    md += "| " + m + " | " + list + " |\n";
+  }
+  if (!failures.empty()) {
+    md += "\n## Failures\n\n";
+    for (const auto& f : failures) {
+      md += "- " + f + "\n";
+    }
+  }
+  return md;
+}
+
+std::string branches_csv(const std::vector<json>& parts, const std::vector<std::string>& models) {
+  std::string csv =
+      "scene,kind,target_response,t_branch_s,plan,plan_kind,plan_description,model,status,ade_m,fde_m,true_ds_m,"
+      "true_dd_m,true_mean_speed_mps,true_min_speed_mps,true_max_decel_mps2,true_lane_change,true_min_distance_m,"
+      "collision,av_tracking_rms_m\n";
+  for (const json& scene : parts) {
+    if (!scene.at("ok").get<bool>()) {
+      continue;
+    }
+    for (const json& b : scene.at("branches")) {
+      for (const std::string& m : models) {
+        csv += std::to_string(scene["scene"].get<int>()) + "," + scene["kind"].get<std::string>() + "," +
+               scene["target_response"].get<std::string>() + "," + fmt(scene["t_branch_s"].get<double>(), "%.2f") +
+               "," + std::to_string(b["plan"].get<int>()) + "," + b["kind"].get<std::string>() + "," +
+               b["description"].get<std::string>() + "," + m + ",";
+        const bool scored = b["ok"].get<bool>() && b.contains("models") && b["models"].contains(m);
+        csv += scored ? "ok" : (b["ok"].get<bool>() ? "prediction_failed" : "branch_failed");
+        if (scored) {
+          const json& t = b["true"];
+          csv += "," + fmt(b["models"][m]["ade_m"].get<double>(), "%.4f") + "," +
+                 fmt(b["models"][m]["fde_m"].get<double>(), "%.4f") + "," + fmt(t["ds_m"].get<double>(), "%.4f") + "," +
+                 fmt(t["dd_m"].get<double>(), "%.4f") + "," + fmt(t["mean_speed_mps"].get<double>(), "%.4f") + "," +
+                 fmt(t["min_speed_mps"].get<double>(), "%.4f") + "," + fmt(t["max_decel_mps2"].get<double>(), "%.4f") +
+                 "," + (t["lane_change"].get<bool>() ? "1" : "0") + "," +
+                 fmt(t["min_distance_m"].get<double>(), "%.4f") + "," + (t["collision"].get<bool>() ? "1" : "0") + "," +
+                 fmt(t["av_tracking_rms_m"].get<double>(), "%.4f");
+        } else {
+          csv += ",,,,,,,,,,,";
+        }
+        csv += "\n";
+      }
+    }
+  }
+  return csv;
+}
+
+std::vector<Model> load_models(const std::vector<predict::ModelSpec>& specs) {
+  std::vector<Model> models;
+  std::set<std::string> names{kCv};
+  for (const predict::ModelSpec& spec : specs) {
+    if (spec.name == kCv) {
+      throw InputError("--model '" + spec.name + "=" + spec.file.string() +
+                       "': 'cv' is the constant-velocity baseline, which is always scored; choose another name");
+    }
+    if (!names.insert(spec.name).second) {
+      throw InputError("--model: the name '" + spec.name + "' is given twice");
+    }
+    Model m;
+    m.name = spec.name;
+    m.file = spec.file.string();
+    const pipeline::PredictorFiles files{m.file, ""};
+    m.checksum = pipeline::predictor_identity(files);
+    m.predictor = pipeline::load_predictor(m.name, files, 1);
+    models.push_back(std::move(m));
+  }
+  Model cv;
+  cv.name = kCv;
+  cv.checksum = "constant_velocity";
+  cv.predictor = std::make_shared<plan::ConstantVelocityPredictor>();
+  models.push_back(std::move(cv));
+  return models;
+}
+
+}  // namespace
+
+CounterfactualSummary run_counterfactual(const AppConfig& base, const CounterfactualOptions& options) {
+  const fs::path out(options.out_dir);
+  // 1. Inputs, all checked before any scene runs.
+  if (base.sim.encounter.mode != "av_hdv") {
+    throw InputError(base.source + ": encounter.mode '" + base.sim.encounter.mode +
+                     "': the counterfactual evaluation needs av_hdv (an AV driven through the plant)");
+  }
+  if (base.policy == "sumo_driver") {
+    throw InputError(base.source +
+                     ": policy 'sumo_driver': the counterfactual evaluation replays the AV's plant commands; use "
+                     "pipeline or scripted (--policy)");
+  }
+  if (fs::exists(out) && !options.overwrite) {
+    throw InputError("--out '" + options.out_dir +
+                     "' already exists: pass --overwrite to replace its results, or choose another --out");
+  }
+  AppConfig config = base;
+  config.mpc.deadline_s = std::max(config.mpc.deadline_s, options.min_mpc_deadline_s);
+  const std::vector<Model> models = load_models(options.models);
+  sim::load_road(config.sim);  // validates the scenario (InputError naming it)
+  const std::unique_ptr<sim::AvPolicy> policy = make_policy(config);
+  fs::remove_all(out / ".parts");
+  fs::create_directories(out / ".parts");
+
+  // 2. Scenes in worker processes, each writing its part file.
+  pipeline::CounterfactualOptions scene_options;
+  scene_options.branch_delay_s = options.branch_delay_s;
+  Progress progress(options.scenes, options.progress, "scenes");
+  PoolOptions pool;
+  pool.jobs = options.jobs;
+  pool.progress = &progress;
+  const auto run = [&](int k) {
+    const json part = score_scene(config, policy.get(), models, k, scene_options);
+    write_file_atomic(part_path(out, k), part.dump());
+    return part.at("ok").get<bool>();
+  };
+  const PoolResult result = run_in_workers(options.scenes, run, pool);
+  if (!result.task_errors.empty()) {
+    throw std::runtime_error("a worker process could not finish its scene (its message is above)");
+  }
+
+  // 3. Tables from the part files, in scene order.
+  std::vector<json> parts;
+  for (int k = 0; k < options.scenes; ++k) {
+    const fs::path p = part_path(out, k);
+    if (fs::exists(p)) {
+      parts.push_back(json::parse(read_file(p)));
+    } else {
+      const auto lost = result.lost.find(k);
+      parts.push_back({{"scene", k},
+                       {"ok", false},
+                       {"reason", lost != result.lost.end() ? lost->second : std::string("no result written")},
+                       {"branches", json::array()},
+                       {"pairs", json::object()}});
+    }
+  }
+  std::vector<std::string> names;
+  for (const Model& m : models) {
+    names.push_back(m.name);
+  }
+  const Aggregate agg = aggregate(parts, names);
+  const json summary = summary_json(agg, config, options.scenes);
+  CounterfactualSummary s;
+  s.ok = agg.scenes_ok;
+  s.failed = agg.scenes_failed;
+  s.summary_markdown = summary_markdown(summary, names, config, options, agg.failures);
+  json manifest;
+  manifest["format"] = "iaplan-counterfactual";
+  manifest["version"] = 1;
+  manifest["command"] = "counterfactual";
+  manifest["config"] = config.source;
+  manifest["config_hash"] = config.config_hash;
+  manifest["seed"] = config.sim.seed;
+  manifest["scenario"] = fs::path(config.sim.scenario.sumocfg).filename().string();
+  manifest["sumo_version"] = sim::sumo_version();
+  manifest["policy_before_branch"] = config.policy;
+  if (config.policy == "pipeline") {
+    manifest["pipeline_predictor"] = config.pipeline.predictor;
+    manifest["mpc_deadline_s"] = config.mpc.deadline_s;
+  }
+  manifest["branch"] = {{"instant", "ego lane-change request + delay"}, {"delay_s", options.branch_delay_s}};
+  manifest["tracker_gains"] = {{"position_1ps2", scene_options.tracker.position_1ps2},
+                               {"speed_1ps", scene_options.tracker.speed_1ps},
+                               {"lateral_1ps", scene_options.tracker.lateral_1ps},
+                               {"heading_1ps", scene_options.tracker.heading_1ps}};
+  manifest["scenes_requested"] = options.scenes;
+  for (const Model& m : models) {
+    manifest["models"][m.name] = {{"file", m.file.empty() ? json("constant_velocity") : json(m.file)},
+                                  {"checksum", m.checksum}};
+  }
+  manifest["scenes"] = json::array();
+  for (const json& p : parts) {
+    int ok = 0;
+    int failed = 0;
+    for (const json& b : p.at("branches")) {
+      (b.at("ok").get<bool>() ? ok : failed)++;
+    }
+    manifest["scenes"].push_back({{"scene", p.at("scene")},
+                                  {"status", p.at("ok").get<bool>() ? "ok" : "failed"},
+                                  {"reason", p.at("reason")},
+                                  {"branches_ok", ok},
+                                  {"branches_failed", failed}});
+  }
+  write_file_atomic(out / "branches.csv", branches_csv(parts, names));
+  write_file_atomic(out / "summary.json", summary.dump(1) + "\n");
+  write_file_atomic(out / "summary.md", s.summary_markdown);
+  write_file_atomic(out / "manifest.json", manifest.dump(1) + "\n");
+  fs::remove_all(out / ".parts");
+  s.wall_s = progress.elapsed_s();
+  return s;
+}
+
+}  // namespace iaplan::app

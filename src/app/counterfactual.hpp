@@ -1,0 +1,45 @@
+#pragma once
+// `iaplan counterfactual`: what-if evaluation of the predictors against SUMO re-simulation over many scenes
+// (pipeline/counterfactual.hpp does one scene; docs/experiments.md describes the method). Scenes run in worker
+// processes (libsumo: one simulation per process), each writing DIR/.parts/scene<k>.json; the parent then
+// writes, atomically:
+//   DIR/branches.csv   one row per (scene, plan, model): ADE, FDE and the target's true response
+//   DIR/summary.md     per model: ADE/FDE with spread, plan sensitivity (Pearson r), the worst plans
+//   DIR/summary.json   the same numbers under stable keys
+//   DIR/manifest.json  config hash, seed, scenario, SUMO version, pre-branch policy, models with checksums,
+//                      per-scene status
+
+#include "app/app_config.hpp"
+#include "iaplan/predict/evaluation.hpp"
+
+#include <string>
+#include <vector>
+
+namespace iaplan::app {
+
+struct CounterfactualOptions {
+  std::string out_dir;
+  int scenes = 1;
+  int jobs = 1;
+  bool overwrite = false;
+  bool progress = true;
+  double branch_delay_s = 0.0;             ///< branching instant = the ego's lane-change request + this
+  std::vector<predict::ModelSpec> models;  ///< besides the constant-velocity baseline `cv`
+  /// The reference run's MPC deadline is raised to at least this [s], so that the scenes do not depend on the
+  /// machine's load (docs/experiments.md, "Determinism and timing").
+  double min_mpc_deadline_s = 1.0;
+};
+
+struct CounterfactualSummary {
+  int ok = 0;      ///< scenes scored
+  int failed = 0;  ///< scenes that failed (reasons in the manifest)
+  double wall_s = 0.0;
+  std::string summary_markdown;
+};
+
+/// Runs the scenes 0 … scenes − 1 and writes DIR (see the file comment). Throws InputError for a config that
+/// is not av_hdv with a plant-driven AV, a model name given twice or reserved (`cv`), unusable model files
+/// (named), and an existing DIR without `overwrite`.
+CounterfactualSummary run_counterfactual(const AppConfig& config, const CounterfactualOptions& options);
+
+}  // namespace iaplan::app

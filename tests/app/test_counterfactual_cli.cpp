@@ -1,0 +1,107 @@
+// iaplan counterfactual through the binary: bad input is refused with exit 2 and a message naming it, and a
+// small run writes its tables, identically for any number of workers (real SUMO, headless).
+#include "app/cli_helpers.hpp"
+#include "iaplan/common/files.hpp"
+
+#include <nlohmann/json.hpp>
+
+using namespace iaplan::test;
+
+namespace {
+
+const std::string kConfig = std::string(IAPLAN_CONFIG_DIR) + "/default.yaml";
+const std::string kTeacher = std::string(IAPLAN_SOURCE_DIR) + "/models/teacher.pt";
+const std::string kNoPlan = std::string(IAPLAN_SOURCE_DIR) + "/models/no_plan.pt";
+
+std::string counterfactual(const std::string& scenes, const std::string& out, const std::string& extra = "") {
+  return "counterfactual --config " + kConfig + " --model teacher=" + kTeacher + " --scenes " + scenes + " --out " +
+         out + " --quiet " + extra;
+}
+
+}  // namespace
+
+TEST(CounterfactualCli, BadSceneCountIsRefusedNamingTheOption) {
+  ScratchDir dir;
+  for (const std::string bad : {"0", "-3", "abc", "2.5", "''"}) {
+    const auto r = run_iaplan(counterfactual(bad, dir / "out"));
+    EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.output;
+    EXPECT_NE(r.output.find("--scenes"), std::string::npos) << bad << ": " << r.output;
+    EXPECT_FALSE(std::filesystem::exists(dir / "out")) << bad;
+  }
+}
+
+TEST(CounterfactualCli, MissingOrUnusableModelFileIsRefusedNamingIt) {
+  ScratchDir dir;
+  const std::string missing = dir / "no_such_model.pt";
+  auto r = run_iaplan("counterfactual --config " + kConfig + " --model mine=" + missing + " --scenes 1 --out " +
+                      dir / "out");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find(missing), std::string::npos) << r.output;
+  const std::string garbage = dir / "garbage.pt";
+  write_text(garbage, "not a model");
+  r = run_iaplan("counterfactual --config " + kConfig + " --model mine=" + garbage + " --scenes 1 --out " +
+                 dir / "out");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find(garbage), std::string::npos) << r.output;
+  // `cv` is the baseline that is always scored.
+  r = run_iaplan("counterfactual --config " + kConfig + " --model cv=" + kTeacher + " --scenes 1 --out " + dir / "out");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("'cv'"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+}
+
+TEST(CounterfactualCli, ExistingOutputDirectoryIsRefusedWithoutOverwrite) {
+  ScratchDir dir;
+  std::filesystem::create_directories(dir / "out");
+  write_text(dir / "out/keep.txt", "mine");
+  const auto r = run_iaplan(counterfactual("1", dir / "out"));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find(dir / "out"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--overwrite"), std::string::npos) << r.output;
+  EXPECT_EQ(slurp(dir / "out/keep.txt"), "mine");
+  EXPECT_FALSE(std::filesystem::exists(dir / "out/summary.md"));
+}
+
+TEST(CounterfactualCli, SmallRunWritesItsTablesAndWorkersDoNotChangeThem) {
+  ScratchDir dir;
+  const std::string models = " --model no_plan=" + kNoPlan;
+  const auto one = run_iaplan(counterfactual("2", dir / "a", "--jobs 1" + models));
+  ASSERT_EQ(one.exit_code, 0) << one.output;
+  const auto two = run_iaplan(counterfactual("2", dir / "b", "--jobs 2" + models));
+  ASSERT_EQ(two.exit_code, 0) << two.output;
+  const auto a = tree(dir / "a");
+  EXPECT_EQ(a, tree(dir / "b"));
+  ASSERT_EQ(a.size(), 4u);  // branches.csv, summary.md, summary.json, manifest.json (no part files left)
+
+  const auto summary = nlohmann::json::parse(a.at("summary.json"));
+  EXPECT_EQ(summary["scenes"]["ok"], 2);
+  for (const char* model : {"teacher", "no_plan", "cv"}) {
+    const auto& m = summary["models"][model];
+    EXPECT_GT(m["candidates"]["ade_m"]["n"].get<int>(), 20) << model;
+    EXPECT_GT(m["candidates"]["ade_m"]["mean"].get<double>(), 0.0) << model;
+    EXPECT_EQ(m["worst_plans"].size(), 3u) << model;
+    EXPECT_TRUE(m["by_kind"].contains("lane_change")) << model;
+  }
+  // The baselines ignore the plan: their predicted plan differences are exactly 0 and r is undefined, not 0.
+  for (const char* model : {"no_plan", "cv"}) {
+    EXPECT_TRUE(summary["models"][model]["sensitivity"]["pearson_r"].is_null()) << model;
+    EXPECT_EQ(summary["models"][model]["sensitivity"]["max_predicted_difference_m"].get<double>(), 0.0) << model;
+  }
+  EXPECT_TRUE(summary["models"]["teacher"]["sensitivity"]["pearson_r"].is_number());
+  EXPECT_GT(summary["models"]["teacher"]["sensitivity"]["max_predicted_difference_m"].get<double>(), 0.0);
+
+  const auto manifest = nlohmann::json::parse(a.at("manifest.json"));
+  EXPECT_EQ(manifest["models"]["teacher"]["checksum"], iaplan::fnv1a_hex(slurp(kTeacher)));
+  EXPECT_EQ(manifest["seed"], 1);
+  EXPECT_EQ(manifest["scenes"].size(), 2u);
+  // One CSV row per (scene, plan, model) of the scored scenes, plus the header.
+  const std::string& csv = a.at("branches.csv");
+  const long rows = std::count(csv.begin(), csv.end(), '\n') - 1;
+  EXPECT_EQ(rows, 3 * summary["branches"]["ok"].get<int>());
+  EXPECT_NE(a.at("summary.md").find("| teacher |"), std::string::npos);
+
+  // --overwrite replaces the results; a different seed gives different scenes.
+  const auto again = run_iaplan(counterfactual("2", dir / "a", "--overwrite --seed 7" + models));
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_NE(slurp(dir / "a/branches.csv"), csv);
+}
