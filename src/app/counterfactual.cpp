@@ -27,6 +27,9 @@ using nlohmann::json;
 
 constexpr const char* kCv = "cv";
 constexpr int kWorstPlans = 3;
+// Predicted plan differences below this are float rounding of a prediction that does not depend on the plan
+// (the no-plan model's are ~1e-5 m), not sensitivity [m].
+constexpr double kNoSensitivity_m = 1e-3;
 
 struct Model {
   std::string name;
@@ -143,6 +146,7 @@ struct Pearson {
   double mean_true = std::nan("");
   double mean_predicted = std::nan("");
   double max_predicted = 0.0;
+  double slope = std::nan("");  // least-squares slope of the predicted on the true difference
 };
 
 Pearson pearson(const std::vector<std::pair<double, double>>& xy) {
@@ -173,12 +177,20 @@ Pearson pearson(const std::vector<std::pair<double, double>>& xy) {
   }
   if (p.max_predicted == 0.0) {
     p.undefined_reason = "the predicted difference is exactly 0 for every pair (the prediction ignores the plan)";
+  } else if (p.max_predicted < kNoSensitivity_m) {
+    char why[160];
+    std::snprintf(why, sizeof why,
+                  "the predicted differences are float rounding (at most %.1e m for any pair): the prediction does "
+                  "not depend on the plan",
+                  p.max_predicted);
+    p.undefined_reason = why;
   } else if (!(syy > 0.0)) {
     p.undefined_reason = "the predicted difference is the same for every pair";
   } else if (!(sxx > 0.0)) {
     p.undefined_reason = "the true difference is the same for every pair";
   } else {
     p.r = sxy / std::sqrt(sxx * syy);
+    p.slope = sxy / sxx;
   }
   return p;
 }
@@ -234,9 +246,9 @@ std::string fmt(double v, const char* format = "%.3f") {
 }
 
 struct ModelTables {
-  std::map<int, std::vector<double>> ade, fde;                // candidate branches, by scene
-  std::map<int, std::vector<double>> driven_ade, driven_fde;  // the driven motion, by scene
-  std::map<int, std::vector<double>> ade_minus_cv;            // candidate branches, paired with cv
+  std::map<int, std::vector<double>> ade, fde;                          // candidate branches, by scene
+  std::map<int, std::vector<double>> driven_ade, driven_fde;            // the driven motion, by scene
+  std::map<std::string, std::map<int, std::vector<double>>> ade_minus;  // candidate branches, minus another model's
   std::map<std::string, std::map<int, std::vector<double>>> ade_by_kind, fde_by_kind;
   std::map<std::string, std::map<int, std::vector<double>>> ade_by_plan, fde_by_plan;
   std::vector<std::pair<double, double>> pairs;
@@ -291,8 +303,10 @@ Aggregate aggregate(const std::vector<json>& parts, const std::vector<std::strin
         t.fde_by_kind[kind][k].push_back(fde);
         t.ade_by_plan[description][k].push_back(ade);
         t.fde_by_plan[description][k].push_back(fde);
-        if (b["models"].contains(kCv)) {
-          t.ade_minus_cv[k].push_back(ade - b["models"][kCv].at("ade_m").get<double>());
+        for (const std::string& other : models) {
+          if (other != m && b["models"].contains(other)) {
+            t.ade_minus[other][k].push_back(ade - b["models"][other].at("ade_m").get<double>());
+          }
         }
       }
     }
@@ -335,13 +349,18 @@ json summary_json(const Aggregate& a, const AppConfig& config, int requested) {
                         {"fde_m", spread_json(spread(t.fde, config, salt + 2))}};
     mj["driven"] = {{"ade_m", spread_json(spread(t.driven_ade, config, salt + 3))},
                     {"fde_m", spread_json(spread(t.driven_fde, config, salt + 4))}};
-    mj["ade_minus_cv_m"] = spread_json(spread(t.ade_minus_cv, config, salt + 5));
+    json paired = json::object();
+    for (const auto& [other, values] : t.ade_minus) {
+      paired[other] = spread_json(spread(values, config, salt + 5));
+    }
+    mj["paired_ade_difference_m"] = paired;
     const Pearson p = pearson(t.pairs);
     mj["sensitivity"] = {{"pairs", p.n},
                          {"pearson_r", number_or_null(p.r)},
                          {"undefined_reason", p.undefined_reason.empty() ? json(nullptr) : json(p.undefined_reason)},
                          {"mean_true_difference_m", number_or_null(p.mean_true)},
                          {"mean_predicted_difference_m", number_or_null(p.mean_predicted)},
+                         {"slope", number_or_null(p.slope)},
                          {"max_predicted_difference_m", p.max_predicted}};
     json kinds = json::object();
     for (const auto& [kind, s] : ranked(t.ade_by_kind, config)) {
@@ -393,20 +412,17 @@ std::string summary_markdown(const json& s, const std::vector<std::string>& mode
       "Plan sensitivity: Pearson r between the predicted and the true mean distance of the target's responses to "
       "two candidates, over all candidate pairs of all scenes.\n\n";
   md +=
-      "| model | ADE candidates | FDE candidates | ADE driven | FDE driven | ADE − cv (candidates) | sensitivity r "
-      "(pairs) | mean predicted / true difference |\n|---|---|---|---|---|---|---|---|\n";
+      "| model | ADE candidates | FDE candidates | ADE driven | FDE driven | sensitivity r (pairs) | slope | mean "
+      "predicted / true difference |\n|---|---|---|---|---|---|---|---|\n";
+  auto number = [](const json& v) { return v.is_number() ? fmt(v.get<double>()) : std::string("–"); };
   for (const std::string& m : models) {
     const json& mj = s["models"][m];
     const json& sens = mj["sensitivity"];
     const std::string r = sens["pearson_r"].is_number() ? fmt(sens["pearson_r"].get<double>()) : "undefined";
-    const std::string diffs =
-        (sens["mean_predicted_difference_m"].is_number() ? fmt(sens["mean_predicted_difference_m"].get<double>())
-                                                         : "–") +
-        " / " + (sens["mean_true_difference_m"].is_number() ? fmt(sens["mean_true_difference_m"].get<double>()) : "–");
     md += "| " + m + " | " + cell(mj["candidates"]["ade_m"]) + " | " + cell(mj["candidates"]["fde_m"]) + " | " +
-          cell(mj["driven"]["ade_m"]) + " | " + cell(mj["driven"]["fde_m"]) + " | " +
-          (m == kCv ? std::string("–") : cell(mj["ade_minus_cv_m"])) + " | " + r + " (" +
-          std::to_string(sens["pairs"].get<int>()) + ") | " + diffs + " |\n";
+          cell(mj["driven"]["ade_m"]) + " | " + cell(mj["driven"]["fde_m"]) + " | " + r + " (" +
+          std::to_string(sens["pairs"].get<int>()) + ") | " + number(sens["slope"]) + " | " +
+          number(sens["mean_predicted_difference_m"]) + " / " + number(sens["mean_true_difference_m"]) + " |\n";
   }
   md += "\n";
   for (const std::string& m : models) {
@@ -414,6 +430,24 @@ std::string summary_markdown(const json& s, const std::vector<std::string>& mode
     if (!sens["undefined_reason"].is_null()) {
       md += "- `" + m + "`: sensitivity undefined: " + sens["undefined_reason"].get<std::string>() + ".\n";
     }
+  }
+  md +=
+      "\n## Paired ADE differences on the candidate branches (row − column) [m]\n\nMean over branches ± "
+      "standard deviation [bootstrap 95 % interval over scenes]; negative: the row's model is closer to SUMO.\n\n"
+      "| model |";
+  std::string paired_rule = "|---|";
+  for (const std::string& m : models) {
+    md += " " + m + " |";
+    paired_rule += "---|";
+  }
+  md += "\n" + paired_rule + "\n";
+  for (const std::string& m : models) {
+    md += "| " + m + " |";
+    for (const std::string& other : models) {
+      const json& paired = s["models"][m]["paired_ade_difference_m"];
+      md += " " + (paired.contains(other) ? cell(paired[other]) : std::string("–")) + " |";
+    }
+    md += "\n";
   }
   md += "\n## ADE by plan kind [m]\n\n| model |";
   std::set<std::string> kinds;

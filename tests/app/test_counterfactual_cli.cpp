@@ -82,11 +82,14 @@ TEST(CounterfactualCli, SmallRunWritesItsTablesAndWorkersDoNotChangeThem) {
     EXPECT_EQ(m["worst_plans"].size(), 3u) << model;
     EXPECT_TRUE(m["by_kind"].contains("lane_change")) << model;
   }
-  // The baselines ignore the plan: their predicted plan differences are exactly 0 and r is undefined, not 0.
+  // The baselines ignore the plan: their predicted plan differences are 0 (no_plan: up to float rounding) and
+  // r is reported as undefined, with the reason, not as 0.
   for (const char* model : {"no_plan", "cv"}) {
     EXPECT_TRUE(summary["models"][model]["sensitivity"]["pearson_r"].is_null()) << model;
-    EXPECT_EQ(summary["models"][model]["sensitivity"]["max_predicted_difference_m"].get<double>(), 0.0) << model;
+    EXPECT_TRUE(summary["models"][model]["sensitivity"]["undefined_reason"].is_string()) << model;
+    EXPECT_LT(summary["models"][model]["sensitivity"]["max_predicted_difference_m"].get<double>(), 1e-3) << model;
   }
+  EXPECT_EQ(summary["models"]["cv"]["sensitivity"]["max_predicted_difference_m"].get<double>(), 0.0);
   EXPECT_TRUE(summary["models"]["teacher"]["sensitivity"]["pearson_r"].is_number());
   EXPECT_GT(summary["models"]["teacher"]["sensitivity"]["max_predicted_difference_m"].get<double>(), 0.0);
 
