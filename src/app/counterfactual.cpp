@@ -30,6 +30,9 @@ constexpr int kWorstPlans = 3;
 // Predicted plan differences below this are float rounding of a prediction that does not depend on the plan
 // (the no-plan model's are ~1e-5 m), not sensitivity [m].
 constexpr double kNoSensitivity_m = 1e-3;
+// A candidate branch is "responsive" when the target's true path differs from its path under the driven motion
+// by more than this on average [m]: the plan changed what the target did.
+constexpr double kResponsive_m = 0.5;
 
 struct Model {
   std::string name;
@@ -97,6 +100,8 @@ json score_scene(const AppConfig& config, sim::AvPolicy* policy, const std::vect
                 {"reason", b.reason}};
     if (b.ok) {
       row["true"] = true_response(b);
+      row["true"]["difference_to_driven_m"] =
+          pipeline::path_distance(b.target_future, scene.branches.front().target_future).mean_m;
       for (const Model& m : models) {
         const pipeline::ScenePrediction& p = predictions[m.name];
         if (p.ok) {
@@ -248,6 +253,7 @@ std::string fmt(double v, const char* format = "%.3f") {
 struct ModelTables {
   std::map<int, std::vector<double>> ade, fde;                          // candidate branches, by scene
   std::map<int, std::vector<double>> driven_ade, driven_fde;            // the driven motion, by scene
+  std::map<int, std::vector<double>> responsive_ade, responsive_fde;    // candidates that changed the response
   std::map<std::string, std::map<int, std::vector<double>>> ade_minus;  // candidate branches, minus another model's
   std::map<std::string, std::map<int, std::vector<double>>> ade_by_kind, fde_by_kind;
   std::map<std::string, std::map<int, std::vector<double>>> ade_by_plan, fde_by_plan;
@@ -299,6 +305,10 @@ Aggregate aggregate(const std::vector<json>& parts, const std::vector<std::strin
         }
         t.ade[k].push_back(ade);
         t.fde[k].push_back(fde);
+        if (b.at("true").at("difference_to_driven_m").get<double>() > kResponsive_m) {
+          t.responsive_ade[k].push_back(ade);
+          t.responsive_fde[k].push_back(fde);
+        }
         t.ade_by_kind[kind][k].push_back(ade);
         t.fde_by_kind[kind][k].push_back(fde);
         t.ade_by_plan[description][k].push_back(ade);
@@ -339,6 +349,7 @@ json summary_json(const Aggregate& a, const AppConfig& config, int requested) {
   j["version"] = 1;
   j["scenes"] = {{"requested", requested}, {"ok", a.scenes_ok}, {"failed", a.scenes_failed}};
   j["branches"] = {{"ok", a.branches_ok}, {"failed", a.branches_failed}};
+  j["responsive_threshold_m"] = kResponsive_m;
   j["models"] = json::object();
   std::uint64_t salt = 0;
   for (const std::string& m : a.models) {
@@ -349,6 +360,8 @@ json summary_json(const Aggregate& a, const AppConfig& config, int requested) {
                         {"fde_m", spread_json(spread(t.fde, config, salt + 2))}};
     mj["driven"] = {{"ade_m", spread_json(spread(t.driven_ade, config, salt + 3))},
                     {"fde_m", spread_json(spread(t.driven_fde, config, salt + 4))}};
+    mj["responsive"] = {{"ade_m", spread_json(spread(t.responsive_ade, config, salt + 8))},
+                        {"fde_m", spread_json(spread(t.responsive_fde, config, salt + 9))}};
     json paired = json::object();
     for (const auto& [other, values] : t.ade_minus) {
       paired[other] = spread_json(spread(values, config, salt + 5));
@@ -432,6 +445,15 @@ std::string summary_markdown(const json& s, const std::vector<std::string>& mode
     }
   }
   md +=
+      "\n## Candidate branches where the plan changed the target's response\n\nThe target's true path differs "
+      "from its path under the driven motion by more than " +
+      fmt(kResponsive_m, "%.1f") + " m on average [m]:\n\n| model | ADE | FDE | branches |\n|---|---|---|---|\n";
+  for (const std::string& m : models) {
+    const json& r = s["models"][m]["responsive"];
+    md += "| " + m + " | " + cell(r["ade_m"]) + " | " + cell(r["fde_m"]) + " | " +
+          std::to_string(r["ade_m"]["n"].get<int>()) + " |\n";
+  }
+  md +=
       "\n## Paired ADE differences on the candidate branches (row − column) [m]\n\nMean over branches ± "
       "standard deviation [bootstrap 95 % interval over scenes]; negative: the row's model is closer to SUMO.\n\n"
       "| model |";
@@ -496,7 +518,7 @@ std::string branches_csv(const std::vector<json>& parts, const std::vector<std::
   std::string csv =
       "scene,kind,target_response,t_branch_s,plan,plan_kind,plan_description,model,status,ade_m,fde_m,true_ds_m,"
       "true_dd_m,true_mean_speed_mps,true_min_speed_mps,true_max_decel_mps2,true_lane_change,true_min_distance_m,"
-      "collision,av_tracking_rms_m\n";
+      "collision,av_tracking_rms_m,true_difference_to_driven_m\n";
   for (const json& scene : parts) {
     if (!scene.at("ok").get<bool>()) {
       continue;
@@ -517,9 +539,10 @@ std::string branches_csv(const std::vector<json>& parts, const std::vector<std::
                  fmt(t["min_speed_mps"].get<double>(), "%.4f") + "," + fmt(t["max_decel_mps2"].get<double>(), "%.4f") +
                  "," + (t["lane_change"].get<bool>() ? "1" : "0") + "," +
                  fmt(t["min_distance_m"].get<double>(), "%.4f") + "," + (t["collision"].get<bool>() ? "1" : "0") + "," +
-                 fmt(t["av_tracking_rms_m"].get<double>(), "%.4f");
+                 fmt(t["av_tracking_rms_m"].get<double>(), "%.4f") + "," +
+                 fmt(t["difference_to_driven_m"].get<double>(), "%.4f");
         } else {
-          csv += ",,,,,,,,,,,";
+          csv += ",,,,,,,,,,,,";
         }
         csv += "\n";
       }
