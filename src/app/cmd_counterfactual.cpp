@@ -16,7 +16,7 @@ namespace {
 struct CounterfactualArgs {
   std::string config;
   std::vector<std::string> models;
-  std::string scenes;
+  int scenes = 0;
   std::string out;
   std::string policy;
   int jobs = 1;
@@ -41,21 +41,6 @@ CLI::Validator model_spec_check() {
       "NAME=FILE");
 }
 
-/// --scenes as text, so that every bad value gets the same message naming the option.
-int parse_scenes(const std::string& text) {
-  std::size_t used = 0;
-  long long n = 0;
-  try {
-    n = std::stoll(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (text.empty() || used != text.size() || n < 1 || n > 1000000) {
-    throw InputError("--scenes: '" + text + "' is not a number of scenes in [1, 1000000]");
-  }
-  return static_cast<int>(n);
-}
-
 const CommandRegistration counterfactual_command{
     "counterfactual", [](CLI::App& app) {
       auto args = std::make_shared<CounterfactualArgs>();
@@ -70,12 +55,14 @@ const CommandRegistration counterfactual_command{
       cmd->add_option("--model", args->models,
                       "NAME=FILE, repeatable (the constant-velocity baseline `cv` is always scored)")
           ->check(model_spec_check());
-      cmd->add_option("--scenes", args->scenes, "number of scenes (episode indices 0 … N−1 of the config)")->required();
+      cmd->add_option("--scenes", args->scenes, "number of scenes (episode indices 0 … N−1 of the config)")
+          ->required()
+          ->check(checks::integer_in(1, 1000000, "a number of scenes in [1, 1000000]"));
       cmd->add_option("--out", args->out, "output directory (must not exist unless --overwrite)")
           ->required()
           ->check(checks::output_directory());
       cmd->add_option("--jobs", args->jobs, "worker processes")
-          ->check(checks::integer_in(1, 256, "a number of workers in [1, 256]"));
+          ->check(checks::integer_in(1, 256, "a number of worker processes in [1, 256]"));
       cmd->add_option_function<unsigned long long>(
              "--seed",
              [args](const unsigned long long& s) {
@@ -95,7 +82,7 @@ const CommandRegistration counterfactual_command{
       cmd->add_flag("--quiet", args->quiet, "no progress output");
       cmd->callback([args] {
         CounterfactualOptions options;
-        options.scenes = parse_scenes(args->scenes);
+        options.scenes = args->scenes;
         AppConfig config = load_app_config(args->config);
         if (args->seed_given) {
           config.sim.seed = args->seed;

@@ -316,7 +316,8 @@ std::vector<BranchPlan> candidate_plans(const BranchOutcome& reference, const Co
   const double asked_d = road.lane(spec.ego_start_s_m, spec.ego_target_lane).centre_d_m;
   const int asked = road.nearest_lane(origin, asked_d);
   if (asked != lane) {
-    in.target_lane_centres_d_m = {lanes[static_cast<std::size_t>(lane + (asked > lane ? 1 : -1))].centre_d_m};
+    const int next = lane + (asked > lane ? 1 : -1);  // between the two, so a lane of this stretch
+    in.target_lane_centres_d_m = {lanes[static_cast<std::size_t>(next)].centre_d_m};
   }
   in.speed_limit_mps = lanes[static_cast<std::size_t>(lane)].speed_limit_mps;
   in.desired_speed_mps = std::clamp(now.vs_mps, 0.0, in.speed_limit_mps);

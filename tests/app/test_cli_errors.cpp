@@ -95,9 +95,9 @@ TEST(CliErrors, MissingFilesAndUnknownValuesAreNamed) {
 TEST(CliErrors, UnknownCommandsOptionsAndRepeatsExitTwo) {
   expect_exit_2({
       {"frobnicate",
-       {"iaplan: error: unknown command 'frobnicate' (commands: calibrate, compare-predictors, coverage, dataset, "
-        "evaluate, experiment, generate,"}},
-      {"", {"iaplan: error: no command given (commands: calibrate, compare-predictors, coverage, dataset,"}},
+       {"iaplan: error: unknown command 'frobnicate' (commands: calibrate, compare-predictors, counterfactual, "
+        "coverage, dataset, evaluate, experiment, generate,"}},
+      {"", {"iaplan: error: no command given (commands: calibrate, compare-predictors, counterfactual, coverage,"}},
       // A misspelt option is reported, not the required option it was meant to be.
       {"generate --confg CONFIG --episodes 2 --out DIR/out",
        {"unknown option or unexpected argument: --confg ", "Run 'iaplan generate --help' for the options."}},
