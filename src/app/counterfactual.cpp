@@ -398,16 +398,21 @@ json summary_json(const Aggregate& a, const AppConfig& config, int requested) {
   return j;
 }
 
-std::string summary_markdown(const json& s, const std::vector<std::string>& models, const AppConfig& config,
-                             const CounterfactualOptions& options, const std::vector<std::string>& failures) {
-  auto cell = [](const json& spread) {
-    if (spread.at("n").get<int>() == 0) {
-      return std::string("–");
-    }
-    const json& ci = spread.at("scene_bootstrap_ci95");
-    auto num = [](const json& v) { return v.is_number() ? fmt(v.get<double>()) : std::string("–"); };
-    return num(spread.at("mean")) + " ± " + num(spread.at("std")) + " [" + num(ci.at(0)) + ", " + num(ci.at(1)) + "]";
-  };
+// "mean ± std [low, high]" of a spread_json() entry.
+std::string spread_cell(const json& spread) {
+  if (spread.at("n").get<int>() == 0) {
+    return "–";
+  }
+  auto num = [](const json& v) { return v.is_number() ? fmt(v.get<double>()) : std::string("–"); };
+  const json& ci = spread.at("scene_bootstrap_ci95");
+  return num(spread.at("mean")) + " ± " + num(spread.at("std")) + " [" + num(ci.at(0)) + ", " + num(ci.at(1)) + "]";
+}
+
+std::string number_cell(const json& v) { return v.is_number() ? fmt(v.get<double>()) : std::string("–"); }
+
+// Header, the ADE/FDE and sensitivity table, and why a sensitivity is undefined.
+std::string markdown_overview(const json& s, const std::vector<std::string>& models, const AppConfig& config,
+                              const CounterfactualOptions& options) {
   std::string md = "# Counterfactual evaluation\n\n";
   char head[512];
   std::snprintf(head, sizeof head,
@@ -427,15 +432,15 @@ std::string summary_markdown(const json& s, const std::vector<std::string>& mode
   md +=
       "| model | ADE candidates | FDE candidates | ADE driven | FDE driven | sensitivity r (pairs) | slope | mean "
       "predicted / true difference |\n|---|---|---|---|---|---|---|---|\n";
-  auto number = [](const json& v) { return v.is_number() ? fmt(v.get<double>()) : std::string("–"); };
   for (const std::string& m : models) {
     const json& mj = s["models"][m];
     const json& sens = mj["sensitivity"];
     const std::string r = sens["pearson_r"].is_number() ? fmt(sens["pearson_r"].get<double>()) : "undefined";
-    md += "| " + m + " | " + cell(mj["candidates"]["ade_m"]) + " | " + cell(mj["candidates"]["fde_m"]) + " | " +
-          cell(mj["driven"]["ade_m"]) + " | " + cell(mj["driven"]["fde_m"]) + " | " + r + " (" +
-          std::to_string(sens["pairs"].get<int>()) + ") | " + number(sens["slope"]) + " | " +
-          number(sens["mean_predicted_difference_m"]) + " / " + number(sens["mean_true_difference_m"]) + " |\n";
+    md += "| " + m + " | " + spread_cell(mj["candidates"]["ade_m"]) + " | " + spread_cell(mj["candidates"]["fde_m"]) +
+          " | " + spread_cell(mj["driven"]["ade_m"]) + " | " + spread_cell(mj["driven"]["fde_m"]) + " | " + r + " (" +
+          std::to_string(sens["pairs"].get<int>()) + ") | " + number_cell(sens["slope"]) + " | " +
+          number_cell(sens["mean_predicted_difference_m"]) + " / " + number_cell(sens["mean_true_difference_m"]) +
+          " |\n";
   }
   md += "\n";
   for (const std::string& m : models) {
@@ -444,34 +449,44 @@ std::string summary_markdown(const json& s, const std::vector<std::string>& mode
       md += "- `" + m + "`: sensitivity undefined: " + sens["undefined_reason"].get<std::string>() + ".\n";
     }
   }
-  md +=
+  return md;
+}
+
+// The responsive branches and the paired ADE differences between every two models.
+std::string markdown_comparisons(const json& s, const std::vector<std::string>& models) {
+  std::string md =
       "\n## Candidate branches where the plan changed the target's response\n\nThe target's true path differs "
       "from its path under the driven motion by more than " +
       fmt(kResponsive_m, "%.1f") + " m on average [m]:\n\n| model | ADE | FDE | branches |\n|---|---|---|---|\n";
   for (const std::string& m : models) {
     const json& r = s["models"][m]["responsive"];
-    md += "| " + m + " | " + cell(r["ade_m"]) + " | " + cell(r["fde_m"]) + " | " +
+    md += "| " + m + " | " + spread_cell(r["ade_m"]) + " | " + spread_cell(r["fde_m"]) + " | " +
           std::to_string(r["ade_m"]["n"].get<int>()) + " |\n";
   }
   md +=
       "\n## Paired ADE differences on the candidate branches (row − column) [m]\n\nMean over branches ± "
       "standard deviation [bootstrap 95 % interval over scenes]; negative: the row's model is closer to SUMO.\n\n"
       "| model |";
-  std::string paired_rule = "|---|";
+  std::string rule = "|---|";
   for (const std::string& m : models) {
     md += " " + m + " |";
-    paired_rule += "---|";
+    rule += "---|";
   }
-  md += "\n" + paired_rule + "\n";
+  md += "\n" + rule + "\n";
   for (const std::string& m : models) {
     md += "| " + m + " |";
     for (const std::string& other : models) {
       const json& paired = s["models"][m]["paired_ade_difference_m"];
-      md += " " + (paired.contains(other) ? cell(paired[other]) : std::string("–")) + " |";
+      md += " " + (paired.contains(other) ? spread_cell(paired[other]) : std::string("–")) + " |";
     }
     md += "\n";
   }
-  md += "\n## ADE by plan kind [m]\n\n| model |";
+  return md;
+}
+
+// ADE by plan kind and the worst plans.
+std::string markdown_plans(const json& s, const std::vector<std::string>& models) {
+  std::string md = "\n## ADE by plan kind [m]\n\n| model |";
   std::set<std::string> kinds;
   for (const std::string& m : models) {
     for (const auto& [kind, v] : s["models"][m]["by_kind"].items()) {
@@ -486,12 +501,13 @@ std::string summary_markdown(const json& s, const std::vector<std::string>& mode
   md += "\n" + rule + "\n";
   for (const std::string& m : models) {
     md += "| " + m + " |";
+    const json& by = s["models"][m]["by_kind"];
     for (const auto& k : kinds) {
-      const json& by = s["models"][m]["by_kind"];
-      md += " " +
-            (by.contains(k) ? cell(by[k]["ade_m"]) + " (n " + std::to_string(by[k]["ade_m"]["n"].get<int>()) + ")"
-                            : std::string("–")) +
-            " |";
+      md +=
+          " " +
+          (by.contains(k) ? spread_cell(by[k]["ade_m"]) + " (n " + std::to_string(by[k]["ade_m"]["n"].get<int>()) + ")"
+                          : std::string("–")) +
+          " |";
     }
     md += "\n";
   }
@@ -505,6 +521,13 @@ std::string summary_markdown(const json& s, const std::vector<std::string>& mode
     }
     md += "| " + m + " | " + list + " |\n";
   }
+  return md;
+}
+
+std::string summary_markdown(const json& s, const std::vector<std::string>& models, const AppConfig& config,
+                             const CounterfactualOptions& options, const std::vector<std::string>& failures) {
+  std::string md =
+      markdown_overview(s, models, config, options) + markdown_comparisons(s, models) + markdown_plans(s, models);
   if (!failures.empty()) {
     md += "\n## Failures\n\n";
     for (const auto& f : failures) {
@@ -578,74 +601,45 @@ std::vector<Model> load_models(const std::vector<predict::ModelSpec>& specs) {
   return models;
 }
 
-}  // namespace
-
-CounterfactualSummary run_counterfactual(const AppConfig& base, const CounterfactualOptions& options) {
-  const fs::path out(options.out_dir);
-  // 1. Inputs, all checked before any scene runs.
-  if (base.sim.encounter.mode != "av_hdv") {
-    throw InputError(base.source + ": encounter.mode '" + base.sim.encounter.mode +
+// Refuses a config or output directory the evaluation cannot use (InputError naming the key or the path).
+void check_inputs(const AppConfig& config, const CounterfactualOptions& options) {
+  if (config.sim.encounter.mode != "av_hdv") {
+    throw InputError(config.source + ": encounter.mode '" + config.sim.encounter.mode +
                      "': the counterfactual evaluation needs av_hdv (an AV driven through the plant)");
   }
-  if (base.policy == "sumo_driver") {
-    throw InputError(base.source +
+  if (config.policy == "sumo_driver") {
+    throw InputError(config.source +
                      ": policy 'sumo_driver': the counterfactual evaluation replays the AV's plant commands; use "
                      "pipeline or scripted (--policy)");
   }
-  if (fs::exists(out) && !options.overwrite) {
+  if (fs::exists(options.out_dir) && !options.overwrite) {
     throw InputError("--out '" + options.out_dir +
                      "' already exists: pass --overwrite to replace its results, or choose another --out");
   }
-  AppConfig config = base;
-  config.mpc.deadline_s = std::max(config.mpc.deadline_s, options.min_mpc_deadline_s);
-  const std::vector<Model> models = load_models(options.models);
-  sim::load_road(config.sim);  // validates the scenario (InputError naming it)
-  const std::unique_ptr<sim::AvPolicy> policy = make_policy(config);
-  fs::remove_all(out / ".parts");
-  fs::create_directories(out / ".parts");
+}
 
-  // 2. Scenes in worker processes, each writing its part file.
-  pipeline::CounterfactualOptions scene_options;
-  scene_options.branch_delay_s = options.branch_delay_s;
-  Progress progress(options.scenes, options.progress, "scenes");
-  PoolOptions pool;
-  pool.jobs = options.jobs;
-  pool.progress = &progress;
-  const auto run = [&](int k) {
-    const json part = score_scene(config, policy.get(), models, k, scene_options);
-    write_file_atomic(part_path(out, k), part.dump());
-    return part.at("ok").get<bool>();
-  };
-  const PoolResult result = run_in_workers(options.scenes, run, pool);
-  if (!result.task_errors.empty()) {
-    throw std::runtime_error("a worker process could not finish its scene (its message is above)");
-  }
-
-  // 3. Tables from the part files, in scene order.
+// The part file of every scene, in scene order; a scene without one is failed with the pool's reason.
+std::vector<json> read_parts(const fs::path& out, int scenes, const std::map<int, std::string>& lost) {
   std::vector<json> parts;
-  for (int k = 0; k < options.scenes; ++k) {
+  for (int k = 0; k < scenes; ++k) {
     const fs::path p = part_path(out, k);
     if (fs::exists(p)) {
       parts.push_back(json::parse(read_file(p)));
-    } else {
-      const auto lost = result.lost.find(k);
-      parts.push_back({{"scene", k},
-                       {"ok", false},
-                       {"reason", lost != result.lost.end() ? lost->second : std::string("no result written")},
-                       {"branches", json::array()},
-                       {"pairs", json::object()}});
+      continue;
     }
+    const auto why = lost.find(k);
+    parts.push_back({{"scene", k},
+                     {"ok", false},
+                     {"reason", why != lost.end() ? why->second : std::string("no result written")},
+                     {"branches", json::array()},
+                     {"pairs", json::object()}});
   }
-  std::vector<std::string> names;
-  for (const Model& m : models) {
-    names.push_back(m.name);
-  }
-  const Aggregate agg = aggregate(parts, names);
-  const json summary = summary_json(agg, config, options.scenes);
-  CounterfactualSummary s;
-  s.ok = agg.scenes_ok;
-  s.failed = agg.scenes_failed;
-  s.summary_markdown = summary_markdown(summary, names, config, options, agg.failures);
+  return parts;
+}
+
+json manifest_json(const AppConfig& config, const CounterfactualOptions& options,
+                   const pipeline::CounterfactualOptions& scene_options, const std::vector<Model>& models,
+                   const std::vector<json>& parts) {
   json manifest;
   manifest["format"] = "iaplan-counterfactual";
   manifest["version"] = 1;
@@ -683,10 +677,56 @@ CounterfactualSummary run_counterfactual(const AppConfig& base, const Counterfac
                                   {"branches_ok", ok},
                                   {"branches_failed", failed}});
   }
+  return manifest;
+}
+
+}  // namespace
+
+CounterfactualSummary run_counterfactual(const AppConfig& base, const CounterfactualOptions& options) {
+  const fs::path out(options.out_dir);
+  // 1. Inputs (config, models, scenario, policy), all checked before any scene runs.
+  check_inputs(base, options);
+  AppConfig config = base;
+  config.mpc.deadline_s = std::max(config.mpc.deadline_s, options.min_mpc_deadline_s);
+  const std::vector<Model> models = load_models(options.models);
+  sim::load_road(config.sim);  // validates the scenario (InputError naming it)
+  const std::unique_ptr<sim::AvPolicy> policy = make_policy(config);
+  fs::remove_all(out / ".parts");
+  fs::create_directories(out / ".parts");
+
+  // 2. Scenes in worker processes, each writing its part file.
+  pipeline::CounterfactualOptions scene_options;
+  scene_options.branch_delay_s = options.branch_delay_s;
+  Progress progress(options.scenes, options.progress, "scenes");
+  PoolOptions pool;
+  pool.jobs = options.jobs;
+  pool.progress = &progress;
+  const auto run = [&](int k) {
+    const json part = score_scene(config, policy.get(), models, k, scene_options);
+    write_file_atomic(part_path(out, k), part.dump());
+    return part.at("ok").get<bool>();
+  };
+  const PoolResult result = run_in_workers(options.scenes, run, pool);
+  if (!result.task_errors.empty()) {
+    throw std::runtime_error("a worker process could not finish its scene (its message is above)");
+  }
+
+  // 3. Tables from the part files, in scene order.
+  const std::vector<json> parts = read_parts(out, options.scenes, result.lost);
+  std::vector<std::string> names;
+  for (const Model& m : models) {
+    names.push_back(m.name);
+  }
+  const Aggregate agg = aggregate(parts, names);
+  const json summary = summary_json(agg, config, options.scenes);
+  CounterfactualSummary s;
+  s.ok = agg.scenes_ok;
+  s.failed = agg.scenes_failed;
+  s.summary_markdown = summary_markdown(summary, names, config, options, agg.failures);
   write_file_atomic(out / "branches.csv", branches_csv(parts, names));
   write_file_atomic(out / "summary.json", summary.dump(1) + "\n");
   write_file_atomic(out / "summary.md", s.summary_markdown);
-  write_file_atomic(out / "manifest.json", manifest.dump(1) + "\n");
+  write_file_atomic(out / "manifest.json", manifest_json(config, options, scene_options, models, parts).dump(1) + "\n");
   fs::remove_all(out / ".parts");
   s.wall_s = progress.elapsed_s();
   return s;
