@@ -67,6 +67,9 @@ json true_response(const pipeline::BranchOutcome& b) {
           {"av_tracking_rms_m", b.av_tracking_rms_m}};
 }
 
+// The kinds of a pair of plans, in name order: "lane_change+lane_keep", "braking+lane_change", ...
+std::string pair_class(const std::string& a, const std::string& b) { return a < b ? a + "+" + b : b + "+" + a; }
+
 // One scene in a worker: the branches (pipeline::run_scene), every model's what-if answer, the errors per
 // branch and the (true, predicted) differences of every pair of candidate branches.
 json score_scene(const AppConfig& config, sim::AvPolicy* policy, const std::vector<Model>& models, int index,
@@ -127,7 +130,7 @@ json score_scene(const AppConfig& config, sim::AvPolicy* policy, const std::vect
         const double truth =
             pipeline::path_distance(scene.branches[a].target_future, scene.branches[b].target_future).mean_m;
         const double predicted = pipeline::path_distance(p.paths[a], p.paths[b]).mean_m;
-        pairs.push_back({truth, predicted});
+        pairs.push_back({truth, predicted, pair_class(scene.plans[a].kind, scene.plans[b].kind)});
       }
     }
     j["pairs"][m.name] = pairs;
@@ -257,7 +260,8 @@ struct ModelTables {
   std::map<std::string, std::map<int, std::vector<double>>> ade_minus;  // candidate branches, minus another model's
   std::map<std::string, std::map<int, std::vector<double>>> ade_by_kind, fde_by_kind;
   std::map<std::string, std::map<int, std::vector<double>>> ade_by_plan, fde_by_plan;
-  std::vector<std::pair<double, double>> pairs;
+  std::vector<std::pair<double, double>> pairs;                                  // (true, predicted) difference
+  std::map<std::string, std::vector<std::pair<double, double>>> pairs_by_class;  // by pair_class()
 };
 
 struct Aggregate {
@@ -324,6 +328,8 @@ Aggregate aggregate(const std::vector<json>& parts, const std::vector<std::strin
       if (scene.at("pairs").contains(m)) {
         for (const json& p : scene["pairs"][m]) {
           a.tables[m].pairs.emplace_back(p.at(0).get<double>(), p.at(1).get<double>());
+          a.tables[m].pairs_by_class[p.at(2).get<std::string>()].emplace_back(p.at(0).get<double>(),
+                                                                              p.at(1).get<double>());
         }
       }
     }
@@ -341,6 +347,16 @@ std::vector<std::pair<std::string, Spread>> ranked(const std::map<std::string, s
   }
   std::stable_sort(out.begin(), out.end(), [](const auto& x, const auto& y) { return x.second.mean > y.second.mean; });
   return out;
+}
+
+json pearson_json(const Pearson& p) {
+  return {{"pairs", p.n},
+          {"pearson_r", number_or_null(p.r)},
+          {"undefined_reason", p.undefined_reason.empty() ? json(nullptr) : json(p.undefined_reason)},
+          {"mean_true_difference_m", number_or_null(p.mean_true)},
+          {"mean_predicted_difference_m", number_or_null(p.mean_predicted)},
+          {"slope", number_or_null(p.slope)},
+          {"max_predicted_difference_m", p.max_predicted}};
 }
 
 json summary_json(const Aggregate& a, const AppConfig& config, int requested) {
@@ -367,14 +383,12 @@ json summary_json(const Aggregate& a, const AppConfig& config, int requested) {
       paired[other] = spread_json(spread(values, config, salt + 5));
     }
     mj["paired_ade_difference_m"] = paired;
-    const Pearson p = pearson(t.pairs);
-    mj["sensitivity"] = {{"pairs", p.n},
-                         {"pearson_r", number_or_null(p.r)},
-                         {"undefined_reason", p.undefined_reason.empty() ? json(nullptr) : json(p.undefined_reason)},
-                         {"mean_true_difference_m", number_or_null(p.mean_true)},
-                         {"mean_predicted_difference_m", number_or_null(p.mean_predicted)},
-                         {"slope", number_or_null(p.slope)},
-                         {"max_predicted_difference_m", p.max_predicted}};
+    mj["sensitivity"] = pearson_json(pearson(t.pairs));
+    json by_class = json::object();
+    for (const auto& [name, xy] : t.pairs_by_class) {
+      by_class[name] = pearson_json(pearson(xy));
+    }
+    mj["sensitivity"]["by_pair_kind"] = by_class;
     json kinds = json::object();
     for (const auto& [kind, s] : ranked(t.ade_by_kind, config)) {
       kinds[kind] = {{"ade_m", spread_json(s)},
@@ -452,9 +466,45 @@ std::string markdown_overview(const json& s, const std::vector<std::string>& mod
   return md;
 }
 
+// Plan sensitivity by the kinds of the two plans: r (pairs), mean predicted / true difference.
+std::string markdown_sensitivity_by_kind(const json& s, const std::vector<std::string>& models) {
+  std::set<std::string> classes;
+  for (const std::string& m : models) {
+    for (const auto& [name, v] : s["models"][m]["sensitivity"]["by_pair_kind"].items()) {
+      classes.insert(name);
+    }
+  }
+  std::string md =
+      "\n## Plan sensitivity by the kinds of the two plans\n\nPearson r (pairs); mean predicted / true "
+      "difference of the target's responses [m].\n\n| model |";
+  std::string rule = "|---|";
+  for (const auto& c : classes) {
+    md += " " + c + " |";
+    rule += "---|";
+  }
+  md += "\n" + rule + "\n";
+  for (const std::string& m : models) {
+    md += "| " + m + " |";
+    const json& by = s["models"][m]["sensitivity"]["by_pair_kind"];
+    for (const auto& c : classes) {
+      if (!by.contains(c)) {
+        md += " – |";
+        continue;
+      }
+      const json& e = by[c];
+      md += " " + (e["pearson_r"].is_number() ? fmt(e["pearson_r"].get<double>()) : std::string("undefined")) + " (" +
+            std::to_string(e["pairs"].get<int>()) + "); " + number_cell(e["mean_predicted_difference_m"]) + " / " +
+            number_cell(e["mean_true_difference_m"]) + " |";
+    }
+    md += "\n";
+  }
+  return md;
+}
+
 // The responsive branches and the paired ADE differences between every two models.
 std::string markdown_comparisons(const json& s, const std::vector<std::string>& models) {
   std::string md =
+      markdown_sensitivity_by_kind(s, models) +
       "\n## Candidate branches where the plan changed the target's response\n\nThe target's true path differs "
       "from its path under the driven motion by more than " +
       fmt(kResponsive_m, "%.1f") + " m on average [m]:\n\n| model | ADE | FDE | branches |\n|---|---|---|---|\n";

@@ -92,6 +92,13 @@ TEST(CounterfactualCli, SmallRunWritesItsTablesAndWorkersDoNotChangeThem) {
   EXPECT_EQ(summary["models"]["cv"]["sensitivity"]["max_predicted_difference_m"].get<double>(), 0.0);
   EXPECT_TRUE(summary["models"]["teacher"]["sensitivity"]["pearson_r"].is_number());
   EXPECT_GT(summary["models"]["teacher"]["sensitivity"]["max_predicted_difference_m"].get<double>(), 0.0);
+  // The pairs by the kinds of their plans add up to all pairs.
+  int by_kind = 0;
+  for (const auto& [name, entry] : summary["models"]["teacher"]["sensitivity"]["by_pair_kind"].items()) {
+    by_kind += entry["pairs"].get<int>();
+  }
+  EXPECT_EQ(by_kind, summary["models"]["teacher"]["sensitivity"]["pairs"].get<int>());
+  EXPECT_TRUE(summary["models"]["teacher"]["sensitivity"]["by_pair_kind"].contains("lane_change+lane_keep"));
 
   const auto manifest = nlohmann::json::parse(a.at("manifest.json"));
   EXPECT_EQ(manifest["models"]["teacher"]["checksum"], iaplan::fnv1a_hex(slurp(kTeacher)));
