@@ -2,12 +2,15 @@
 // unbranched episode, and the what-if of a cut-in against lane keeping, predicted by the shipped teacher and
 // re-simulated by SUMO.
 //
-// The scene (one fixed encounter, not searched for): a swap on the 110 km/h highway with the target HDV 15 m
-// behind the AV in the lane the AV is asked to move into, both at 0.8 × the limit. The target's drivers want
-// 0.95–1.10 × the limit, so it closes in from behind; its own lane change is requested only after the window
-// (t = 15 s) and it has no scripted cut-in answer (yield/contest probabilities 0), so what it does in the
-// window is SUMO's car following (with the AV response profile) reacting to the AV. A lane change of the AV at
-// its request (t_b = 3.5 s) puts it in front of the target: a cut-in.
+// The scene (one fixed encounter, not searched for): a swap on the 110 km/h highway with the target HDV 12 m
+// behind the AV (7.5 m between the boxes) in the lane the AV is asked to move into, both at 0.8 × the limit,
+// and the target's driver wanting that same speed (speedFactor 0.8, sigma 0), so nothing happens unless the
+// AV moves. The target's own lane change is requested only after the window (t = 15 s) and it has no scripted
+// cut-in answer (yield/contest probabilities 0), so what it does in the window is SUMO's car following (with
+// the AV response profile) reacting to the AV. A lane change of the AV at its request (t_b = 3.5 s) puts it
+// in front of the target at well under the target's headway: a cut-in it must brake for, without a collision.
+// (A first version, with the target 35 m behind and 8 m/s faster, ended the cut-in in a collision in SUMO,
+// which is not a braking response; docs/results.md reports what the teacher predicted there.)
 #include "iaplan/data/episode_csv.hpp"
 #include "iaplan/pipeline/counterfactual.hpp"
 #include "iaplan/pipeline/pipeline_policy.hpp"
