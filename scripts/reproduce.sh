@@ -225,7 +225,7 @@ if "$iaplan" --help | grep -q '^  counterfactual'; then
   else
     "$iaplan" counterfactual --config "$config" --model teacher="$models/teacher.pt" \
       --model no_plan="$models/no_plan.pt" --model student="$models/student.pt" --scenes "$cf_scenes" \
-      --jobs "$jobs" --out "$out/counterfactual" --overwrite
+      --jobs "$jobs" --out "$out/counterfactual" --resume --quiet > /dev/null
   fi
 else
   echo "   this binary has no 'counterfactual' command: the report says so" >&2

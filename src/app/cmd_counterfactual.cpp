@@ -2,6 +2,8 @@
 #include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
 #include "app/counterfactual.hpp"
+#include "app/batch.hpp"
+#include "app/resume.hpp"
 #include "iaplan/common/error.hpp"
 
 #include <cstdio>
@@ -24,6 +26,7 @@ struct CounterfactualArgs {
   bool seed_given = false;
   double branch_delay_s = 0.0;
   bool overwrite = false;
+  bool resume = false;
   bool quiet = false;
 };
 
@@ -79,6 +82,9 @@ const CommandRegistration counterfactual_command{
                       "branching instant after the AV's lane-change request [s] (default 0)")
           ->check(checks::number_in(0.0, 10.0, "a delay in [0, 10] s"));
       cmd->add_flag("--overwrite", args->overwrite, "replace the results in an existing --out");
+      cmd->add_flag("--resume", args->resume,
+                    "continue the run in --out (interrupted): keep the scenes already scored; refuses another run")
+          ->excludes("--overwrite");
       cmd->add_flag("--quiet", args->quiet, "no progress output");
       cmd->callback([args] {
         CounterfactualOptions options;
@@ -96,9 +102,16 @@ const CommandRegistration counterfactual_command{
         options.out_dir = args->out;
         options.jobs = args->jobs;
         options.overwrite = args->overwrite;
+        options.resume = args->resume;
         options.progress = !args->quiet;
         options.branch_delay_s = args->branch_delay_s;
         const CounterfactualSummary s = run_counterfactual(config, options);
+        if (s.stop_signal != 0) {
+          throw ExitWith(128 + s.stop_signal, "interrupted by " + signal_name(s.stop_signal) + ": " +
+                                                  std::to_string(s.finished) + " of " + std::to_string(args->scenes) +
+                                                  " scenes are scored and recorded in " + args->out +
+                                                  "/.parts (no tables yet). " + resume_hint());
+        }
         std::cout << s.summary_markdown;
         std::fprintf(stderr, "[iaplan] counterfactual: %d scenes scored, %d failed in %.1f s -> %s/summary.md\n", s.ok,
                      s.failed, s.wall_s, args->out.c_str());

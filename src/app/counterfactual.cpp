@@ -1,5 +1,8 @@
 #include "app/counterfactual.hpp"
 
+#include "app/batch.hpp"
+#include "app/resume.hpp"
+
 #include "app/worker_pool.hpp"
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
@@ -662,10 +665,61 @@ void check_inputs(const AppConfig& config, const CounterfactualOptions& options)
                      ": policy 'sumo_driver': the counterfactual evaluation replays the AV's plant commands; use "
                      "pipeline or scripted (--policy)");
   }
-  if (fs::exists(options.out_dir) && !options.overwrite) {
+  if (fs::exists(options.out_dir) && !options.overwrite && !options.resume) {
     throw InputError("--out '" + options.out_dir +
-                     "' already exists: pass --overwrite to replace its results, or choose another --out");
+                     "' already exists: pass --resume to continue it, --overwrite to replace its results, or "
+                     "choose another --out");
   }
+}
+
+// The keys a resumed run must share with the run that wrote the directory.
+json run_identity_json(const AppConfig& config, const CounterfactualOptions& options,
+                       const std::vector<Model>& models) {
+  json m = json::object();
+  for (const Model& model : models) {
+    m[model.name] = model.checksum;
+  }
+  return {{"command", "counterfactual"},
+          {"config_hash", config.config_hash},
+          {"seed", config.sim.seed},
+          {"scenario", fs::path(config.sim.scenario.sumocfg).filename().string()},
+          {"policy", config.policy},
+          {"scenes", options.scenes},
+          {"branch_delay_s", options.branch_delay_s},
+          {"models", m},
+          {"sumo_version", sim::sumo_version()}};
+}
+
+// Readies DIR: a fresh run starts without part files; a resumed one (after refusing another run) keeps the
+// well-formed part files of its scenes and returns their indices.
+std::set<int> prepare_dir(const fs::path& out, const json& identity, const CounterfactualOptions& options) {
+  std::set<int> done;
+  if (options.resume && has_progress(out)) {
+    check_same_run(identity, read_progress(out), out / "progress.json", "--resume");
+    for (int k = 0; k < options.scenes; ++k) {
+      const fs::path p = part_path(out, k);
+      if (!fs::exists(p)) {
+        continue;
+      }
+      const json j = json::parse(read_file(p), nullptr, false);
+      if (j.is_object() && j.value("scene", -1) == k && j.contains("ok") && j.contains("branches")) {
+        done.insert(k);
+      } else {
+        fs::remove(p);
+      }
+    }
+  } else if (options.resume && fs::exists(out / "manifest.json")) {
+    const json m = json::parse(read_file(out / "manifest.json"), nullptr, false);
+    check_same_run(identity, m.is_object() && m.contains("run") ? m["run"] : json::object(), out / "manifest.json",
+                   "--resume");
+    // A finished run: scored again from scratch (its part files are gone), same results.
+  }
+  if (done.empty()) {
+    fs::remove_all(out / ".parts");
+  }
+  fs::create_directories(out / ".parts");
+  write_progress(out, identity);
+  return done;
 }
 
 // The part file of every scene, in scene order; a scene without one is failed with the pool's reason.
@@ -710,6 +764,7 @@ json manifest_json(const AppConfig& config, const CounterfactualOptions& options
                                {"lateral_1ps", scene_options.tracker.lateral_1ps},
                                {"heading_1ps", scene_options.tracker.heading_1ps}};
   manifest["scenes_requested"] = options.scenes;
+  manifest["run"] = run_identity_json(config, options, models);
   for (const Model& m : models) {
     manifest["models"][m.name] = {{"file", m.file.empty() ? json("constant_velocity") : json(m.file)},
                                   {"checksum", m.checksum}};
@@ -741,35 +796,55 @@ CounterfactualSummary run_counterfactual(const AppConfig& base, const Counterfac
   const std::vector<Model> models = load_models(options.models);
   sim::load_road(config.sim);  // validates the scenario (InputError naming it)
   const std::unique_ptr<sim::AvPolicy> policy = make_policy(config);
-  fs::remove_all(out / ".parts");
-  fs::create_directories(out / ".parts");
+  const std::set<int> done = prepare_dir(out, run_identity_json(config, options, models), options);
+  std::vector<int> todo;
+  for (int k = 0; k < options.scenes; ++k) {
+    if (done.count(k) == 0) {
+      todo.push_back(k);
+    }
+  }
+  if (!done.empty()) {
+    std::fprintf(stderr, "[iaplan] resuming: %zu of %d scenes scored and kept, %zu to run\n", done.size(),
+                 options.scenes, todo.size());
+  }
 
   // 2. Scenes in worker processes, each writing its part file.
   pipeline::CounterfactualOptions scene_options;
   scene_options.branch_delay_s = options.branch_delay_s;
-  Progress progress(options.scenes, options.progress, "scenes");
+  Progress progress(static_cast<int>(todo.size()), options.progress, "scenes");
   PoolOptions pool;
   pool.jobs = options.jobs;
   pool.progress = &progress;
-  const auto run = [&](int k) {
+  pool.stop_on_signal = true;
+  const auto run = [&](int t) {
+    const int k = todo[static_cast<std::size_t>(t)];
     const json part = score_scene(config, policy.get(), models, k, scene_options);
     write_file_atomic(part_path(out, k), part.dump());
     return part.at("ok").get<bool>();
   };
-  const PoolResult result = run_in_workers(options.scenes, run, pool);
-  if (!result.task_errors.empty()) {
-    throw std::runtime_error("a worker process could not finish its scene (its message is above)");
+  const PoolResult result = run_in_workers(static_cast<int>(todo.size()), run, pool);
+  throw_on_task_error(result.task_errors, options.out_dir);
+  CounterfactualSummary s;
+  if (result.stop_signal != 0 && (!result.not_started.empty() || !result.lost.empty())) {
+    s.stop_signal = result.stop_signal;
+    s.finished =
+        static_cast<int>(done.size()) + progress.ok() + progress.failed() - static_cast<int>(result.lost.size());
+    s.wall_s = progress.elapsed_s();
+    return s;
+  }
+  std::map<int, std::string> lost;  // by scene
+  for (const auto& [t, why] : result.lost) {
+    lost[todo[static_cast<std::size_t>(t)]] = why;
   }
 
   // 3. Tables from the part files, in scene order.
-  const std::vector<json> parts = read_parts(out, options.scenes, result.lost);
+  const std::vector<json> parts = read_parts(out, options.scenes, lost);
   std::vector<std::string> names;
   for (const Model& m : models) {
     names.push_back(m.name);
   }
   const Aggregate agg = aggregate(parts, names);
   const json summary = summary_json(agg, config, options.scenes);
-  CounterfactualSummary s;
   s.ok = agg.scenes_ok;
   s.failed = agg.scenes_failed;
   s.summary_markdown = summary_markdown(summary, names, config, options, agg.failures);
@@ -778,6 +853,7 @@ CounterfactualSummary run_counterfactual(const AppConfig& base, const Counterfac
   write_file_atomic(out / "summary.md", s.summary_markdown);
   write_file_atomic(out / "manifest.json", manifest_json(config, options, scene_options, models, parts).dump(1) + "\n");
   fs::remove_all(out / ".parts");
+  fs::remove(out / "progress.json");
   s.wall_s = progress.elapsed_s();
   return s;
 }

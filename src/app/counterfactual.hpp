@@ -22,6 +22,7 @@ struct CounterfactualOptions {
   int scenes = 1;
   int jobs = 1;
   bool overwrite = false;
+  bool resume = false;  ///< continue the run in out_dir: keep the scenes already scored (app/resume.hpp)
   bool progress = true;
   double branch_delay_s = 0.0;             ///< branching instant = the ego's lane-change request + this
   std::vector<predict::ModelSpec> models;  ///< besides the constant-velocity baseline `cv`
@@ -35,11 +36,15 @@ struct CounterfactualSummary {
   int failed = 0;  ///< scenes that failed (reasons in the manifest)
   double wall_s = 0.0;
   std::string summary_markdown;
+  int stop_signal = 0;  ///< the SIGINT/SIGTERM that interrupted the run (no tables written), else 0
+  int finished = 0;     ///< scenes scored when it was interrupted
 };
 
 /// Runs the scenes 0 … scenes − 1 and writes DIR (see the file comment). Throws InputError for a config that
 /// is not av_hdv with a plant-driven AV, a model name given twice or reserved (`cv`), unusable model files
-/// (named), and an existing DIR without `overwrite`.
+/// (named), and an existing DIR without `overwrite` or `resume` (or, with `resume`, a DIR of another run,
+/// naming the differing keys). On SIGINT/SIGTERM the workers stop, the scored scenes stay recorded and the
+/// summary says so (stop_signal).
 CounterfactualSummary run_counterfactual(const AppConfig& config, const CounterfactualOptions& options);
 
 }  // namespace iaplan::app

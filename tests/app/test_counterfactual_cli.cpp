@@ -115,3 +115,24 @@ TEST(CounterfactualCli, SmallRunWritesItsTablesAndWorkersDoNotChangeThem) {
   ASSERT_EQ(again.exit_code, 0) << again.output;
   EXPECT_NE(slurp(dir / "a/branches.csv"), csv);
 }
+
+TEST(CounterfactualCli, SigtermThenResumeGivesTheUninterruptedTables) {
+  ScratchDir dir;
+  ASSERT_EQ(run_iaplan(counterfactual("8", dir / "whole", "--jobs 2")).exit_code, 0);
+  const pid_t pid = start_iaplan(counterfactual("8", dir / "cut", "--jobs 2"), dir / "cut.log");
+  await_parts(dir / "cut", 2);
+  ::kill(pid, SIGTERM);
+  EXPECT_EQ(wait_exit_code(pid), 143) << slurp(dir / "cut.log");
+  EXPECT_NE(slurp(dir / "cut.log").find("--resume"), std::string::npos) << slurp(dir / "cut.log");
+  EXPECT_FALSE(std::filesystem::exists(dir / "cut/summary.json"));
+  EXPECT_LT(count_files(dir / "cut", "/.parts/"), 8) << "the run was not interrupted";
+  const auto other = run_iaplan(counterfactual("8", dir / "cut", "--resume --seed 9"));
+  EXPECT_EQ(other.exit_code, 2) << other.output;
+  EXPECT_NE(other.output.find("seed: 1 there, 9 in this run"), std::string::npos) << other.output;
+  const auto resumed = run_iaplan(counterfactual("8", dir / "cut", "--jobs 2 --resume"));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("scenes scored and kept"), std::string::npos) << resumed.output;
+  auto cut = tree(dir / "cut");
+  cut.erase("../cut.log");
+  EXPECT_EQ(cut, tree(dir / "whole"));
+}
