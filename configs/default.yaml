@@ -25,12 +25,15 @@ pipeline:                                 # the AV policy (predictor, planner, M
 predictors:                               # model files and their calibrations (iaplan calibrate); cv is built in
   teacher:
     model: ../models/teacher.pt           # [path] relative to this file
-    calibration: ../models/teacher.calibration.json  # [path]
+    calibration: ../models/teacher_closed_loop.calibration.json  # [path] fitted on closed-loop AV-HDV data (models/README.md)
   no_plan:                                # the non-interactive ablation (variant no_plan_input)
     model: ../models/no_plan.pt           # [path]
     calibration: ../models/no_plan.calibration.json  # [path]
   cv:
     calibration: ../models/cv.calibration.json       # [path] constant velocity's own calibration
+  student:                                # hint + bounded distillation on closed-loop AV-HDV data (variant student)
+    model: ../models/student.pt           # [path]
+    calibration: ../models/student.calibration.json  # [path]
 
 scenario:
   sumocfg: ../sumo_scenarios/highway3/highway_high.sumocfg  # [path] relative to this file

@@ -168,10 +168,13 @@ calibrate cv "$out/data/hdv_cal" "$models/cv.calibration.json"
 coverage "$out/coverage/teacher_hdv_test.md" "$models/teacher.pt" "$models/teacher.calibration.json" "$out/data/hdv_test"
 coverage "$out/coverage/cv_hdv_test.md" cv "$models/cv.calibration.json" "$out/data/hdv_test"
 
-# The config of every closed-loop step: configs/default.yaml with this run's models.
+# The config of the closed-loop data (step 4): configs/default.yaml with this run's teacher and its HDV–HDV
+# calibration (the closed-loop one is fitted on that data), without the student (trained in step 5).
 if [ ! -f "$config" ]; then
-  sed -e "s|\.\./models/|$models/|g" -e "s|\.\./sumo_scenarios/|$root/sumo_scenarios/|g" \
-    "$root/configs/default.yaml" > "$config.tmp"
+  sed -e "s|\.\./models/teacher_closed_loop\.calibration\.json|../models/teacher.calibration.json|" \
+    -e "s|\.\./models/|$models/|g" -e "s|\.\./sumo_scenarios/|$root/sumo_scenarios/|g" \
+    "$root/configs/default.yaml" | awk '/^  student:/ {skip=1; next} skip && /^    / {next} {skip=0; print}' \
+    > "$config.tmp"
   mv "$config.tmp" "$config"
 fi
 stop_after 3
@@ -204,17 +207,14 @@ student="$out/compare/models/student_size${largest_size}_seed1.pt"
 if [ ! -f "$models/student.pt" ]; then cp "$student" "$models/student.pt.tmp" && mv "$models/student.pt.tmp" "$models/student.pt"; fi
 calibrate "$models/student.pt" "$out/data/av_cal" "$models/student.calibration.json"
 coverage "$out/coverage/student_av_test.md" "$models/student.pt" "$models/student.calibration.json" "$out/data/av_test"
-if ! grep -q '^  student:' "$config"; then
-  {
-    echo "  student:                                # reproduce.sh: the student of step 5, calibrated on closed-loop data"
-    echo "    model: $models/student.pt"
-    echo "    calibration: $models/student.calibration.json"
-  } > "$config.student"
-  # Insert the entry into the predictors: section (after its cv: entry).
-  awk -v add="$config.student" '{print} /^  cv:/ {cv=1; next} cv && /calibration:/ {while ((getline l < add) > 0) print l; cv=0}' \
-    "$config" > "$config.tmp" && mv "$config.tmp" "$config" && rm -f "$config.student"
+# The config of steps 6 and 7: configs/default.yaml with every model of this run (the teacher with its
+# closed-loop calibration, the student).
+experiment_config="$out/config_closed_loop.yaml"
+if [ ! -f "$experiment_config" ]; then
+  sed -e "s|\.\./models/|$models/|g" -e "s|\.\./sumo_scenarios/|$root/sumo_scenarios/|g" \
+    "$root/configs/default.yaml" > "$experiment_config.tmp"
+  mv "$experiment_config.tmp" "$experiment_config"
 fi
-
 stop_after 5
 
 # ---- 6. counterfactual evaluation ----------------------------------------------------------------------------
@@ -223,7 +223,7 @@ if "$iaplan" --help | grep -q '^  counterfactual'; then
   if [ -f "$out/counterfactual/summary.json" ]; then
     skip "$out/counterfactual"
   else
-    "$iaplan" counterfactual --config "$config" --model teacher="$models/teacher.pt" \
+    "$iaplan" counterfactual --config "$experiment_config" --model teacher="$models/teacher.pt" \
       --model no_plan="$models/no_plan.pt" --model student="$models/student.pt" --scenes "$cf_scenes" \
       --jobs "$jobs" --out "$out/counterfactual" --resume --quiet > /dev/null
   fi
@@ -238,7 +238,7 @@ step "7. paired experiment: $exp_episodes encounters x ($variants)"
 if [ -f "$out/experiment/summary.md" ] && [ ! -f "$out/experiment/progress.json" ]; then
   skip "$out/experiment"
 else
-  "$iaplan" experiment --config "$config" --episodes "$exp_episodes" --variants "$variants" --jobs "$jobs" \
+  "$iaplan" experiment --config "$experiment_config" --episodes "$exp_episodes" --variants "$variants" --jobs "$jobs" \
     --out "$out/experiment" --resume --max-failed "$exp_episodes" --quiet > /dev/null
 fi
 

@@ -95,7 +95,7 @@ read -r _ episodes variants < <($repro --plan | grep '^experiment ')
 exp_tasks="$out/slurm/experiment.tasks"
 : > "$exp_tasks"
 for i in $(seq 1 "$shards"); do
-  echo "$iaplan experiment --config $out/config.yaml --episodes $episodes --variants $variants --shard $i/$shards --jobs $cpus --out $out/experiment_shards/$i --resume --max-failed $episodes --quiet > /dev/null" >> "$exp_tasks"
+  echo "$iaplan experiment --config $out/config_closed_loop.yaml --episodes $episodes --variants $variants --shard $i/$shards --jobs $cpus --out $out/experiment_shards/$i --resume --max-failed $episodes --quiet > /dev/null" >> "$exp_tasks"
 done
 g=$(submit "$f" experiment --array "1-$shards" -- "bash -c \"\$(sed -n \${SLURM_ARRAY_TASK_ID}p $exp_tasks)\"")
 h=$(submit "$g" report -- "[ -f $out/experiment/summary.md ] || $iaplan merge --out $out/experiment $(for i in $(seq 1 "$shards"); do printf '%s ' "$out/experiment_shards/$i"; done); $repro")
