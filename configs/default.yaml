@@ -1,5 +1,5 @@
 # iaplan default configuration: the default experiment. AV–HDV lane-exchange encounters on the 3-lane highway
-# at 60 and 110 km/h, the AV driven by the predictor–TOPSIS–MPC pipeline with the shipped teacher, paired with
+# at 60 and 110 km/h, the AV driven by the predictor–TOPSIS–MPC pipeline with the shipped student, paired with
 # and without the uncertainty constraint (iaplan experiment). `simulate`/`generate` run the same encounters.
 # Units in the trailing comment of every key. Intervals [min, max] are sampled uniformly per episode.
 seed: 1                                   # [-] run seed; episode seeds derive from (seed, episode index)
@@ -15,7 +15,7 @@ experiment:                               # iaplan experiment
   bootstrap_seed: 1                       # [-]
 
 pipeline:                                 # the AV policy (predictor, planner, MPC)
-  predictor: teacher                      # [-] entry of predictors: for the HDVs within the interaction range
+  predictor: student                      # [-] entry of predictors for the HDVs within the interaction range: the student (transferred to AV-HDV data, paper III-B)
   replan_period_s: 0.2                    # [s] planning cycle (the MPC runs every 0.1 s step)
   interaction_range_m: 60.0               # [m] HDVs within this arc-length distance get the learned predictor
   perception_range_m: 150.0               # [m] HDVs farther away are ignored; between the two: constant velocity

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The main job on the shipped default: install packages, build, then run the default experiment of
 # configs/default.yaml (20 paired encounters, alternating between the two speed classes, under
-# with_uncertainty and without_uncertainty, the shipped teacher and calibrations of models/) and print its
+# with_uncertainty and without_uncertainty, the shipped student and calibrations of models/) and print its
 # summary table. Extra arguments go to 'iaplan experiment' (e.g. --episodes 100, --jobs 4, --variants
 # with_uncertainty,cv_predictor).
 set -euo pipefail

@@ -8,8 +8,8 @@
 #   5. the student (hint + bounded distillation) and the HAI / CTF / fine-tune baselines over seeds and
 #      student-data sizes (iaplan compare-predictors), the student's calibration on closed-loop data;
 #   6. the counterfactual (what-if) evaluation against SUMO re-simulation, when the binary has it;
-#   7. the paired experiment: with / without uncertainty (teacher), the student, constant velocity and SUMO's
-#      own driver on the same encounters;
+#   7. the paired experiment: with / without uncertainty (the student plans, as in configs/default.yaml), the
+#      teacher, constant velocity and SUMO's own driver on the same encounters;
 #   8. the report: DIR/report.md (tables and figures in the paper's order) and DIR/summary.json.
 # Every step prints what it does and skips work whose output is complete; interrupted steps continue
 # (generate/experiment/train/compare-predictors --resume), so rerunning after Ctrl-C loses nothing.
@@ -131,7 +131,7 @@ av_runs=(
   "av_low_test $config $low 4412 ${av_low[2]} --policy pipeline"
   "scripted_high_train $config $high 11 ${av_high[0]} --policy scripted"
   "scripted_low_train $config $low 12 ${av_low[0]} --policy scripted")
-variants="with_uncertainty,without_uncertainty,student,cv_predictor,sumo_driver"
+variants="with_uncertainty,without_uncertainty,teacher,cv_predictor,sumo_driver"
 if [ "$plan" = 1 ]; then
   for r in "${hdv_runs[@]}" "${av_runs[@]}"; do echo "generate $r"; done
   echo "experiment $exp_episodes $variants"
@@ -168,10 +168,12 @@ calibrate cv "$out/data/hdv_cal" "$models/cv.calibration.json"
 coverage "$out/coverage/teacher_hdv_test.md" "$models/teacher.pt" "$models/teacher.calibration.json" "$out/data/hdv_test"
 coverage "$out/coverage/cv_hdv_test.md" cv "$models/cv.calibration.json" "$out/data/hdv_test"
 
-# The config of the closed-loop data (step 4): configs/default.yaml with this run's teacher and its HDV–HDV
-# calibration (the closed-loop one is fitted on that data), without the student (trained in step 5).
+# The config of the closed-loop data (step 4): configs/default.yaml with this run's teacher as the planner's
+# predictor and its HDV–HDV calibration (the closed-loop one is fitted on that data), without the student
+# (trained in step 5 on that data; configs/default.yaml plans with it).
 if [ ! -f "$config" ]; then
   sed -e "s|\.\./models/teacher_closed_loop\.calibration\.json|../models/teacher.calibration.json|" \
+    -e "s|^  predictor: student |  predictor: teacher |" \
     -e "s|\.\./models/|$models/|g" -e "s|\.\./sumo_scenarios/|$root/sumo_scenarios/|g" \
     "$root/configs/default.yaml" | awk '/^  student:/ {skip=1; next} skip && /^    / {next} {skip=0; print}' \
     > "$config.tmp"

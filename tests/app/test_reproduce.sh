@@ -54,7 +54,7 @@ for net in ("teacher", "student", "hai", "cv"):
 for name in ("teacher_hdv_test", "teacher_av_test", "student_av_test"):
     for pred, c in s["coverage"][name].items():
         assert 0.0 <= c["per_step_min"] <= c["per_step_max"] <= 1.0, (name, c)
-for variant in ("with_uncertainty", "without_uncertainty", "student", "cv_predictor", "sumo_driver"):
+for variant in ("with_uncertainty", "without_uncertainty", "teacher", "cv_predictor", "sumo_driver"):
     e = s["experiment"]["all"][variant]
     assert e["runs"] == 4 and 0.0 <= e["collision_rate"] <= 1.0, (variant, e)
 PY
