@@ -86,7 +86,7 @@ train_teacher() {  # NAME CONFIG → prints the model path
   local name=$1 cfg=$2 dir="$work/$1"
   if [ ! -f "$dir/teacher.pt" ]; then
     [ -f "$dir/runs/manifest.json" ] || { step "generate $name ($cfg, $episodes episodes)";
-      "$iaplan" generate --config "$cfg" --episodes "$episodes" --jobs 1 --out "$dir/runs" >&2; }
+      "$iaplan" generate --config "$cfg" --episodes "$episodes" --jobs "$jobs" --out "$dir/runs" --resume --max-failed "$episodes" --quiet >&2; }
     [ -f "$dir/ds/meta.json" ] || "$iaplan" dataset --logs "$dir/runs" --out "$dir/ds" >&2
     step "train the $name teacher"
     "$iaplan" train --stage teacher --data "$dir/ds" --out "$dir/teacher.pt" --seed 1 --threads 1 --resume \
