@@ -1,0 +1,22 @@
+#pragma once
+// summary.md of `iaplan counterfactual` (app/counterfactual.hpp) from its summary.json: the ADE/FDE and plan
+// sensitivity table per model, sensitivity by the kinds of the two plans, the branches where the plan changed
+// the target's response, paired differences between the models, errors by plan kind and the worst plans.
+
+#include "app/app_config.hpp"
+#include "app/counterfactual.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+namespace iaplan::app {
+
+/// The Markdown summary of `summary` (the summary.json object) for `models` (besides cv), with the scenes
+/// that failed (`failures`, one line each) at the end.
+std::string counterfactual_markdown(const nlohmann::json& summary, const std::vector<std::string>& models,
+                                    const AppConfig& config, const CounterfactualOptions& options,
+                                    const std::vector<std::string>& failures);
+
+}  // namespace iaplan::app
