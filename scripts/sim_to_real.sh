@@ -10,7 +10,9 @@
 #      (HAI: the real train part only), real_finetune, real_student (hint + bounded distillation), real_ctf;
 #   5. the same transfer from a teacher trained on SUMO encounters that imitate the data's speeds, gaps and
 #      lane widths (configs/ngsim_like_hdv.yaml; --like-teacher FILE, or generated and trained; --no-like skips);
-#   6. the merged table (WORK/sim_to_real.md, .json), its figure, the domain-gap and road-check figures.
+#   6. the merged table (WORK/sim_to_real.md, .json), its figure, the domain-gap and road-check figures;
+#   7. the 95 % regions calibrated on the real validation vehicles, per-step coverage on the real test vehicles,
+#      and the SUMO-calibrated regions of the teacher on the same vehicles (WORK/calibration, coverage_real.png).
 # Every step whose output exists is skipped (compare-predictors resumes), so an interrupted run continues.
 #
 # Usage: scripts/sim_to_real.sh --work DIR [--build DIR] [--ngsim FILE.csv.gz] [--teacher FILE]
@@ -130,4 +132,28 @@ if [ ${#gap_runs[@]} -gt 0 ]; then
   "$py" "$root/scripts/domain_gap.py" "$work/domain_gap.png" "$csv" "${gap_runs[@]}" > "$work/domain_gap.md"
 fi
 "$py" "$root/scripts/ngsim_road_check.py" "$csv" "$work/ngsim_road_check.png" > "$work/ngsim_road_check.txt"
+
+# 7. Calibration on real data: the 95 % regions fitted on the real validation vehicles, per-step coverage on
+#    the real test vehicles; and the SUMO-fitted regions of the teacher applied to the real test vehicles.
+real_validation="$work/ngsim/ds_all_validation"
+cal="$work/calibration"
+mkdir -p "$cal"
+calibrate_real() {  # NAME MODEL
+  [ -f "$cal/$1.calibration.json" ] || "$iaplan" calibrate --model "$2" --data "$real_validation" \
+    --out "$cal/$1.calibration.json" > /dev/null
+  [ -f "$cal/$1_real_test.md.json" ] || "$iaplan" coverage --model "$2" --calibration "$cal/$1.calibration.json" \
+    --data "$real_test" --out "$cal/$1_real_test.md" > /dev/null
+}
+step "calibration on the real validation vehicles, coverage on the real test vehicles"
+calibrate_real sumo_zero_shot "$teacher"
+calibrate_real real_student "$work/compare_sumo/models/student_sizeall_seed1.pt"
+calibrate_real real_finetune "$work/compare_sumo/models/finetune_sizeall_seed1.pt"
+calibrate_real cv cv
+sumo_cal="${teacher%.pt}.calibration.json"
+if [ -f "$sumo_cal" ] && [ ! -f "$cal/sumo_calibrated_real_test.md.json" ]; then
+  "$iaplan" coverage --model "$teacher" --calibration "$sumo_cal" --data "$real_test" \
+    --out "$cal/sumo_calibrated_real_test.md" > /dev/null
+fi
+reports=("$cal"/*_real_test.md.json)
+"$py" "$root/scripts/plot_coverage.py" "${reports[@]}" --out "$work/coverage_real.png" >&2
 step "done: $work/sim_to_real.md"
