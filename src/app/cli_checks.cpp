@@ -193,4 +193,17 @@ CLI::Validator output_directory() {
       "DIR");
 }
 
+CLI::Validator model_spec() {
+  return CLI::Validator(
+      [](std::string& value) -> std::string {
+        const auto eq = value.find('=');
+        if (eq == std::string::npos || eq == 0 || eq + 1 == value.size()) {
+          return "'" + value + "' is not NAME=FILE";
+        }
+        std::string file = value.substr(eq + 1);
+        return existing_file()(file);
+      },
+      "NAME=FILE");
+}
+
 }  // namespace iaplan::app::checks

@@ -31,4 +31,8 @@ CLI::Validator output_file();
 /// A path where a directory can be written: not an existing regular file.
 CLI::Validator output_directory();
 
+/// NAME=FILE with an existing FILE (--model of evaluate and counterfactual; the name rules are
+/// predict::parse_model_spec's, checked when the specs are parsed).
+CLI::Validator model_spec();
+
 }  // namespace iaplan::app::checks

@@ -30,20 +30,6 @@ struct CounterfactualArgs {
   bool quiet = false;
 };
 
-/// NAME=FILE with an existing FILE.
-CLI::Validator model_spec_check() {
-  return CLI::Validator(
-      [](std::string& value) -> std::string {
-        const auto eq = value.find('=');
-        if (eq == std::string::npos || eq == 0 || eq + 1 == value.size()) {
-          return "'" + value + "' is not NAME=FILE";
-        }
-        std::string file = value.substr(eq + 1);
-        return checks::existing_file()(file);
-      },
-      "NAME=FILE");
-}
-
 const CommandRegistration counterfactual_command{
     "counterfactual", [](CLI::App& app) {
       auto args = std::make_shared<CounterfactualArgs>();
@@ -57,7 +43,7 @@ const CommandRegistration counterfactual_command{
           ->check(checks::existing_file());
       cmd->add_option("--model", args->models,
                       "NAME=FILE, repeatable (the constant-velocity baseline `cv` is always scored)")
-          ->check(model_spec_check());
+          ->check(checks::model_spec());
       cmd->add_option("--scenes", args->scenes, "number of scenes (episode indices 0 … N−1 of the config)")
           ->required()
           ->check(checks::integer_in(1, 1000000, "a number of scenes in [1, 1000000]"));

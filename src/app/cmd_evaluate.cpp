@@ -20,26 +20,12 @@ struct EvaluateArgs {
   int threads = 1;
 };
 
-/// NAME=FILE with an existing FILE (the name rules are parse_model_spec's, checked in the callback).
-CLI::Validator model_spec_check() {
-  return CLI::Validator(
-      [](std::string& value) -> std::string {
-        const auto eq = value.find('=');
-        if (eq == std::string::npos || eq == 0 || eq + 1 == value.size()) {
-          return "'" + value + "' is not NAME=FILE";
-        }
-        std::string file = value.substr(eq + 1);
-        return checks::existing_file()(file);
-      },
-      "NAME=FILE");
-}
-
 CommandRegistration reg{
     "evaluate", [](CLI::App& app) {
       auto args = std::make_shared<EvaluateArgs>();
       auto* cmd = app.add_subcommand("evaluate", "Evaluate predictors and baselines (ADE/FDE/RMSE)");
       cmd->add_option("--model", args->models, "NAME=FILE, repeatable (baselines are always included)")
-          ->check(model_spec_check());
+          ->check(checks::model_spec());
       cmd->add_option("--data", args->data, "Dataset directory")->required()->check(checks::existing_directory());
       cmd->add_option("--json", args->json, "JSON output file")->required()->check(checks::output_file());
       cmd->add_option("--threads", args->threads, "Torch threads")

@@ -248,14 +248,7 @@ json spread_json(const Spread& s) {
           {"scenes", s.scene_ci.n}};
 }
 
-std::string fmt(double v, const char* format = "%.3f") {
-  if (!std::isfinite(v)) {
-    return "–";
-  }
-  char text[64];
-  std::snprintf(text, sizeof text, format, v);
-  return text;
-}
+std::string fmt(double v, const char* format = "%.3f") { return format_number(v, format); }
 
 struct ModelTables {
   std::map<int, std::vector<double>> ade, fde;                          // candidate branches, by scene

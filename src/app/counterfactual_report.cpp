@@ -9,14 +9,7 @@ namespace {
 
 using nlohmann::json;
 
-std::string fmt(double v, const char* format = "%.3f") {
-  if (!std::isfinite(v)) {
-    return "–";
-  }
-  char text[64];
-  std::snprintf(text, sizeof text, format, v);
-  return text;
-}
+std::string fmt(double v, const char* format = "%.3f") { return format_number(v, format); }
 
 std::string spread_cell(const json& spread) {
   if (spread.at("n").get<int>() == 0) {
@@ -193,6 +186,15 @@ std::string counterfactual_markdown(const json& s, const std::vector<std::string
     }
   }
   return md;
+}
+
+std::string format_number(double v, const char* format) {
+  if (!std::isfinite(v)) {
+    return "–";
+  }
+  char text[64];
+  std::snprintf(text, sizeof text, format, v);
+  return text;
 }
 
 }  // namespace iaplan::app

@@ -13,6 +13,9 @@
 
 namespace iaplan::app {
 
+/// `v` printed with `format` ("%.3f" by default); "–" when it is not finite (tables and branches.csv).
+std::string format_number(double v, const char* format = "%.3f");
+
 /// The Markdown summary of `summary` (the summary.json object) for `models` (besides cv), with the scenes
 /// that failed (`failures`, one line each) at the end.
 std::string counterfactual_markdown(const nlohmann::json& summary, const std::vector<std::string>& models,
