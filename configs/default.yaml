@@ -54,6 +54,11 @@ encounter:
   lane_change_request_s: 10.0             # [s] how long SUMO holds the target's lane-change request
   ego_lane_change_probability: 1.0        # [-] the ego's first decision is a lane change
   follow_probability: 0.0                 # [-] share of "follow" encounters (teacher data only)
+  follow_cut_out_probability: 1.0         # [-] follow: the ego's first decision leaves the target's lane
+  cut_in_probability: 0.0                 # [-] share of "cut-in" encounters among the non-follow ones (teacher data)
+  cut_in_gap_m: [2.0, 25.0]               # [m] cut-in: gap from the target's front to the ego's rear
+  cut_in_speed_ratio: [0.95, 1.1]         # [-] cut-in: the target's initial speed over the ego's
+  target_starts_at_desired_speed: false   # [-] the target starts at its own desired speed (cut-in: the ego at its speed / ratio)
   ego_actions:                            # later decisions of the ego (none in the experiment: one lane change)
     rate_per_s: 0.0                       # [1/s]
   target_response:                        # the target's answer to a cut-in by an HDV ego (hdv_hdv mode)

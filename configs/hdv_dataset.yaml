@@ -11,9 +11,16 @@ encounter:
   mode: hdv_hdv                           # [-] two SUMO-driven HDVs; the one with id "ego" plays the AV's part
   kind: random                            # [-] swap, merge or random
   merge_probability: 0.5                  # [-]
-  follow_probability: 0.3                 # [-] share of "follow" encounters (target behind the ego, same lane)
-  follow_headway_s: [0.3, 1.2]            # [s] follow: the target's headway behind the ego beyond its own tau
-  follow_speed_ratio: [0.95, 1.05]        # [-] follow: target's initial speed over the ego's
+  # The population is chosen so that the target's future depends on what the ego does inside the window's
+  # future (issue 8; docs/scenario.md "What makes the encounter interactive", docs/results.md for the
+  # measurements): half follow encounters, three in ten cut-ins, two in ten swaps/merges.
+  follow_probability: 0.5                 # [-] share of "follow" encounters (target behind the ego, same lane)
+  follow_cut_out_probability: 0.1         # [-] follow: the ego's first decision leaves the lane (else it stays ahead)
+  follow_headway_s: [0.2, 0.8]            # [s] follow: the target's headway behind the ego beyond its own tau
+  follow_speed_ratio: [0.93, 1.0]         # [-] follow: target's initial speed over the ego's
+  cut_in_probability: 0.6                 # [-] share of "cut-in" encounters among the non-follow ones
+  cut_in_gap_m: [2.0, 20.0]               # [m] cut-in: gap from the target's front to the ego's rear
+  cut_in_speed_ratio: [0.95, 1.1]         # [-] cut-in: the target's initial speed over the ego's
   start_s_m: [80.0, 120.0]                # [m]
   gap_m: [-20.0, 20.0]                    # [m]
   speed_factor: [0.7, 0.95]               # [-] fraction of the speed limit
@@ -21,14 +28,14 @@ encounter:
   target_trigger_s: [3.0, 12.0]           # [s]
   ego_lane_change_probability: 0.8        # [-] the first decision is a lane change (else the ego keeps its lane)
   ego_actions:                            # later decisions of the ego, at random times (exponential gaps)
-    rate_per_s: 0.15                      # [1/s] expected decisions per second
-    lane_change_probability: 0.4          # [-] a decision is a lane change (else a speed change)
-    accel_mps2: [0.8, 2.5]                # [m/s^2] speed change: acceleration magnitude (either sign)
+    rate_per_s: 0.35                      # [1/s] expected decisions per second
+    lane_change_probability: 0.15         # [-] a decision is a lane change (else a speed change)
+    accel_mps2: [1.0, 3.0]                # [m/s^2] speed change: acceleration magnitude (either sign)
     duration_s: [1.0, 3.0]                # [s] speed change: how long it is held
     min_gap_s: 1.5                        # [s] at least this long between decisions
   target_response:                        # the target's answer to a cut-in by the ego HDV
     yield_probability: 0.35               # [-] opens a gap (SUMO openGap)
-    contest_probability: 0.25             # [-] accelerates to close the gap, lcCooperative 0
+    contest_probability: 0.15             # [-] accelerates to close the gap, lcCooperative 0
     range_m: 30.0                         # [m] the ego counts when at most this far ahead
     lateral_speed_mps: 0.25               # [m/s] the ego's lateral speed towards the lane that counts
     reaction_s: [0.3, 1.0]                # [s]
@@ -39,7 +46,7 @@ encounter:
 
 driver:
   speed_factor: [0.9, 1.15]               # [-]
-  sigma: [0.1, 0.6]                       # [-]
+  sigma: [0.0, 0.3]                       # [-] Krauss dawdling: noise no predictor can explain
   tau_s: [0.7, 1.8]                       # [s]
   lc_assertive: [0.7, 2.0]                # [-]
   lc_cooperative: [0.3, 1.0]              # [-]

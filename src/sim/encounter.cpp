@@ -69,6 +69,10 @@ EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, in
   spec.lane_change_duration_s = draw(rng, config.driver.lane_change_duration_s);
   spec.ego_driver = draw_driver(rng, config.driver);
   spec.target_driver = draw_driver(rng, config.driver);
+  const double target_limit_mps = road.lanes[static_cast<std::size_t>(spec.target_lane)].speed_limit_mps;
+  if (en.target_starts_at_desired_speed) {
+    spec.target_speed_mps = spec.target_driver.speed_factor * target_limit_mps;
+  }
   // A "follow" encounter instead (its own stream, so the other draws stay as they are): the target behind
   // the ego in the ego's lane, answering the ego's decisions by car following; the ego's first decision is a
   // lane change to a neighbour lane (a cut-out), the target keeps its lane.
@@ -86,6 +90,30 @@ EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, in
     const double gap_m = config.vehicle.length_m + 2.5 + headway_s * spec.target_speed_mps;
     spec.target_start_s_m = std::max(5.0, spec.ego_start_s_m - gap_m);
     spec.target_trigger_s = std::numeric_limits<double>::infinity();  // the target is never asked to change
+  }
+  // A "cut-in" encounter instead (again its own stream): the ego ahead of the target in the adjacent lane,
+  // its first decision a lane change into the target's lane; the target keeps its lane and answers by car
+  // following and its response profile. Where and how fast the ego ends up in front of the target is what
+  // decides the target's future, and it is decided inside the window's future.
+  EpisodeRng cut_in_rng(config.seed ^ 0xD1B54A32D192ED03ULL, static_cast<std::uint64_t>(index));
+  bool cut_in = false;
+  if (spec.kind != "follow" && en.cut_in_probability > 0.0 && cut_in_rng.unit() < en.cut_in_probability) {
+    cut_in = true;
+    spec.kind = "cut_in";
+    if (std::abs(spec.ego_lane - spec.target_lane) != 1) {
+      spec.ego_lane = (spec.ego_lane + spec.target_lane) / 2;  // a merge's lanes are two apart
+    }
+    spec.ego_target_lane = spec.target_lane;
+    spec.target_target_lane = spec.target_lane;
+    const double ratio = draw(cut_in_rng, en.cut_in_speed_ratio);
+    if (en.target_starts_at_desired_speed) {
+      spec.ego_speed_mps = spec.target_speed_mps / ratio;
+    } else {
+      spec.target_speed_mps = spec.ego_speed_mps * ratio;
+    }
+    spec.target_start_s_m =
+        std::max(5.0, spec.ego_start_s_m - config.vehicle.length_m - draw(cut_in_rng, en.cut_in_gap_m));
+    spec.target_trigger_s = std::numeric_limits<double>::infinity();
   }
 
   const double road_length = road.reference.length_m();
@@ -126,6 +154,12 @@ EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, in
   // The ego's decisions and the target's disposition, each from a stream of its own: switching one of these
   // options off leaves the rest of the episode as it was (the counterfactual "what if the ego had not").
   spec.ego_changes_lane = rng.unit() < en.ego_lane_change_probability;
+  if (spec.kind == "follow" && follow_rng.unit() >= en.follow_cut_out_probability) {
+    spec.ego_changes_lane = false;  // the ego stays ahead of the target
+  }
+  if (cut_in) {
+    spec.ego_changes_lane = true;
+  }
   const EgoActionConfig& ea = en.ego_actions;
   EpisodeRng action_rng(config.seed ^ 0x5DEECE66DULL, static_cast<std::uint64_t>(index));
   if (ea.rate_per_s > 0.0) {

@@ -61,6 +61,11 @@ void load(config::Section root, SimConfig& c, const std::string& config_dir) {
   en.read("follow_probability", c.encounter.follow_probability, Range::unit());
   read(en, "follow_headway_s", c.encounter.follow_headway_s, Range::closed(0.0, 10.0));
   read(en, "follow_speed_ratio", c.encounter.follow_speed_ratio, Range::closed(0.1, 2.0));
+  en.read("follow_cut_out_probability", c.encounter.follow_cut_out_probability, Range::unit());
+  en.read("cut_in_probability", c.encounter.cut_in_probability, Range::unit());
+  read(en, "cut_in_gap_m", c.encounter.cut_in_gap_m, Range::closed(0.0, 200.0));
+  read(en, "cut_in_speed_ratio", c.encounter.cut_in_speed_ratio, Range::closed(0.1, 2.0));
+  en.read("target_starts_at_desired_speed", c.encounter.target_starts_at_desired_speed);
   read(en, "start_s_m", c.encounter.start_s_m, Range::non_negative());
   read(en, "gap_m", c.encounter.gap_m, Range::closed(-200.0, 200.0));
   read(en, "speed_factor", c.encounter.speed_factor, Range::closed(0.0, 1.5));

@@ -30,6 +30,52 @@ check_png() {
 
 "$iaplan" synthetic-dataset --out ds --episodes 20 --seed 3 >/dev/null
 "$iaplan" calibrate --model cv --data ds --out cv.calibration.json >/dev/null
+
+# interaction_probe.py on two data sets with ds's layout and known answers: the target's future deviation
+# from constant velocity is a copy of the ego's (the plan explains everything the histories do not), or
+# independent of it (the plan explains nothing).
+"$python" - "$scratch" <<'PY'
+import json, shutil, sys, numpy as np
+from pathlib import Path
+root = Path(sys.argv[1])
+meta = json.loads((root / "ds/meta.json").read_text())
+n, width = 4000, meta["record_floats"]
+off = {f["name"]: f["offset"] for f in meta["fields"]}
+rng = np.random.default_rng(1)
+for name, coupled in (("probe_coupled", True), ("probe_independent", False)):
+    rec = np.zeros((n, width), dtype="<f4")
+    t = 0.2 * np.arange(1, 26)
+    for i in range(n):
+        v = 25.0 + rng.normal()
+        hist = np.stack([v * (0.2 * np.arange(-15, 1)), np.full(16, 5.0), np.full(16, v), np.zeros(16)], 1)
+        rec[i, off["ego_history"]:off["ego_history"] + 64] = hist.ravel()
+        rec[i, off["target_history"]:off["target_history"] + 64] = (hist - [20.0, 0, 0, 0]).ravel()
+        ego_dev = rng.normal() * t ** 2
+        own_dev = rng.normal() * t ** 2
+        ef = np.stack([v * t + ego_dev, np.full(25, 5.0)], 1)
+        tf = np.stack([v * t - 20.0 + (ego_dev if coupled else own_dev), np.full(25, 5.0)], 1)
+        rec[i, off["ego_future"]:off["ego_future"] + 50] = ef.ravel()
+        rec[i, off["target_future"]:off["target_future"] + 50] = tf.ravel()
+        rec[i, off["meta"]] = i // 40
+    d = root / name
+    d.mkdir()
+    m = dict(meta, samples=n, episodes=[{"name": f"ep{e:06d}", "first_sample": 40 * e, "samples": 40,
+                                         "kind": "hdv_hdv"} for e in range(n // 40)])
+    (d / "meta.json").write_text(json.dumps(m))
+    rec.tofile(d / "samples.f32")
+PY
+"$python" "$scripts/interaction_probe.py" probe_coupled --json coupled.json >/dev/null
+"$python" "$scripts/interaction_probe.py" probe_independent --json independent.json >/dev/null
+"$python" - <<'PY' || fail "interaction_probe.py: wrong answer on the known data sets"
+import json
+c = json.load(open("coupled.json"))["longitudinal"]
+i = json.load(open("independent.json"))["longitudinal"]
+print("probe coupled", c, "independent", i)
+assert c["r2_added_by_plan"] > 0.95, c
+assert abs(i["r2_added_by_plan"]) < 0.02 and abs(i["r2_with_ego_future"]) < 0.02, i
+PY
+if "$python" "$scripts/interaction_probe.py" ds_missing 2>probe_err.txt; then fail "probe accepted a missing data set"; fi
+grep -q "ds_missing/meta.json" probe_err.txt || fail "probe error does not name the file: $(cat probe_err.txt)"
 cat >experiment.yaml <<EOF
 seed: 5
 scenario:

@@ -21,7 +21,7 @@ struct EpisodeSpec {
   int index = 0;
   std::string name;  ///< "ep000042"
   std::uint32_t sumo_seed = 0;
-  std::string kind;  ///< swap or merge
+  std::string kind;  ///< swap, merge, follow or cut_in
   int ego_lane = 0;
   int ego_target_lane = 0;
   int target_lane = 0;

@@ -77,7 +77,22 @@ struct EncounterConfig {
   /// follow: the target's time headway behind the ego beyond its own desired headway tau (SUMO inserts a
   /// vehicle only at a safe gap)
   Interval follow_headway_s{0.3, 1.2};
-  Interval follow_speed_ratio{0.95, 1.05};   ///< follow: the target's initial speed over the ego's
+  Interval follow_speed_ratio{0.95, 1.05};  ///< follow: the target's initial speed over the ego's
+  /// follow: the chance that the ego's first decision is a lane change out of the target's lane (a cut-out);
+  /// otherwise the ego stays ahead of the target and only its later decisions act on it
+  double follow_cut_out_probability = 1.0;
+  /// Share of "cut-in" encounters among the episodes that are not follow encounters (own random stream): the
+  /// ego starts ahead of the target in the adjacent lane and its first decision, at ego_trigger_s, is a lane
+  /// change into the target's lane; the target keeps its lane and answers by car following and its
+  /// target_response. For the teacher's data.
+  double cut_in_probability = 0.0;
+  Interval cut_in_gap_m{2.0, 25.0};        ///< cut-in: bumper-to-bumper gap from the target ahead to the ego
+  Interval cut_in_speed_ratio{0.95, 1.1};  ///< cut-in: the target's initial speed over the ego's
+  /// The target starts at its own desired speed (its driver's speed factor × the lane's limit) instead of
+  /// speed_factor × the limit, so that its future is cruising unless something makes it change; in a cut-in
+  /// the ego's initial speed is then the target's over cut_in_speed_ratio. Follow encounters keep
+  /// follow_speed_ratio.
+  bool target_starts_at_desired_speed = false;
   double merge_probability = 0.5;            ///< with kind random: chance of a merge (needs >= 3 lanes)
   Interval start_s_m{80.0, 120.0};           ///< ego's initial arc length along the route
   Interval gap_m{-20.0, 20.0};               ///< target's initial arc length minus the ego's

@@ -1,0 +1,148 @@
+// The encounter population of the teacher's data (docs/scenario.md): what sample_episode draws for follow and
+// cut-in encounters, and, in real SUMO, that the target's future depends on the ego's decision.
+#include "iaplan/sim/episode.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+using namespace iaplan;
+using namespace iaplan::sim;
+
+namespace {
+
+SimConfig reactive_config() {
+  SimConfig c;
+  c.scenario.sumocfg = std::string(IAPLAN_SCENARIO_DIR) + "/highway3/highway_high.sumocfg";
+  c.scenario.duration_s = 20.0;
+  c.encounter.mode = "hdv_hdv";
+  c.encounter.kind = "random";
+  c.encounter.follow_probability = 0.4;
+  c.encounter.follow_cut_out_probability = 0.25;
+  c.encounter.cut_in_probability = 0.5;
+  c.encounter.cut_in_gap_m = {3.0, 18.0};
+  c.encounter.cut_in_speed_ratio = {1.0, 1.1};
+  c.encounter.target_starts_at_desired_speed = true;
+  c.encounter.ego_trigger_s = {3.0, 12.0};
+  return c;
+}
+
+std::vector<VehicleRecord> rows_of(const EpisodeResult& r, const std::string& id) {
+  std::vector<VehicleRecord> out;
+  std::copy_if(r.rows.begin(), r.rows.end(), std::back_inserter(out),
+               [&](const VehicleRecord& v) { return v.vehicle_id == id; });
+  return out;
+}
+
+}  // namespace
+
+TEST(Encounters, KindsComeInTheConfiguredSharesWithTheirGeometry) {
+  const SimConfig c = reactive_config();
+  const RoadGeometry road = load_road(c);
+  std::map<std::string, int> count;
+  int follow_staying = 0;
+  constexpr int kEpisodes = 2000;
+  for (int i = 0; i < kEpisodes; ++i) {
+    const EpisodeSpec s = sample_episode(c, road, i);
+    ++count[s.kind];
+    const double limit = road.lanes[static_cast<std::size_t>(s.target_lane)].speed_limit_mps;
+    if (s.kind == "cut_in") {
+      EXPECT_EQ(std::abs(s.ego_lane - s.target_lane), 1) << i;
+      EXPECT_EQ(s.ego_target_lane, s.target_lane) << i;
+      EXPECT_EQ(s.target_target_lane, s.target_lane) << i;
+      EXPECT_TRUE(s.ego_changes_lane) << i;
+      EXPECT_TRUE(std::isinf(s.target_trigger_s)) << i;
+      const double gap = s.ego_start_s_m - s.target_start_s_m - c.vehicle.length_m;  // centres one length apart
+      EXPECT_GE(gap, 3.0 - 1e-9) << i;
+      EXPECT_LE(gap, 18.0 + 1e-9) << i;
+      EXPECT_NEAR(s.target_speed_mps, s.target_driver.speed_factor * limit, 1e-9) << i;
+      EXPECT_GE(s.target_speed_mps / s.ego_speed_mps, 1.0 - 1e-9) << i;
+      EXPECT_LE(s.target_speed_mps / s.ego_speed_mps, 1.1 + 1e-9) << i;
+    } else if (s.kind == "follow") {
+      EXPECT_EQ(s.target_lane, s.ego_lane) << i;
+      EXPECT_LT(s.target_start_s_m, s.ego_start_s_m) << i;
+      follow_staying += s.ego_changes_lane ? 0 : 1;
+    } else {
+      EXPECT_NEAR(s.target_speed_mps, s.target_driver.speed_factor * limit, 1e-9) << i;
+    }
+  }
+  // follow 0.4; cut-in half of the rest; binomial 3-sigma bands over 2000 draws.
+  EXPECT_NEAR(count["follow"] / double(kEpisodes), 0.4, 0.035);
+  EXPECT_NEAR(count["cut_in"] / double(kEpisodes), 0.3, 0.035);
+  EXPECT_NEAR(count["swap"] + count["merge"], 0.3 * kEpisodes, 0.035 * kEpisodes);
+  // The ego stays in the target's lane in 1 − 0.25 of follow encounters (its first decision is the cut-out,
+  // drawn with ego_lane_change_probability 1).
+  EXPECT_NEAR(follow_staying / double(count["follow"]), 0.75, 0.06);
+}
+
+TEST(Encounters, NewKindsLeaveTheOtherEpisodesAsTheyWere) {
+  // Switching the cut-in share on changes only the episodes that become cut-ins: the others are drawn from
+  // the same streams as before (the data of existing configs stays byte-identical).
+  SimConfig before = reactive_config();
+  before.encounter.cut_in_probability = 0.0;
+  before.encounter.target_starts_at_desired_speed = false;
+  SimConfig after = before;
+  after.encounter.cut_in_probability = 0.5;
+  const RoadGeometry road = load_road(before);
+  int compared = 0;
+  for (int i = 0; i < 300; ++i) {
+    const EpisodeSpec a = sample_episode(before, road, i), b = sample_episode(after, road, i);
+    if (b.kind == "cut_in") {
+      continue;
+    }
+    ++compared;
+    EXPECT_EQ(a.kind, b.kind) << i;
+    EXPECT_EQ(a.ego_start_s_m, b.ego_start_s_m) << i;
+    EXPECT_EQ(a.target_start_s_m, b.target_start_s_m) << i;
+    EXPECT_EQ(a.target_speed_mps, b.target_speed_mps) << i;
+    EXPECT_EQ(a.ego_actions.size(), b.ego_actions.size()) << i;
+    EXPECT_EQ(a.background.size(), b.background.size()) << i;
+  }
+  EXPECT_GT(compared, 150);
+}
+
+TEST(Encounters, InASumoCutInTheTargetsFutureDependsOnWhenTheEgoCutsIn) {
+  // One cut-in scene, run twice in SUMO: the ego moves in front of the target at 4 s, or never (trigger past
+  // the end). Deterministic drivers; the target keeps its lane in both. Behind the cut-in it brakes and
+  // covers less road over the 5 s after the trigger; without it, it cruises.
+  SimConfig c = reactive_config();
+  c.encounter.follow_probability = 0.0;
+  c.encounter.cut_in_probability = 1.0;
+  c.encounter.cut_in_gap_m = {6.0, 6.0};
+  c.encounter.cut_in_speed_ratio = {1.08, 1.08};
+  c.encounter.ego_trigger_s = {4.0, 4.0};
+  c.encounter.target_response.yield_probability = 0.0;
+  c.encounter.target_response.contest_probability = 0.0;
+  c.driver.sigma = {0.0, 0.0};
+  c.scenario.duration_s = 12.0;
+  SimConfig never = c;
+  never.encounter.ego_trigger_s = {1000.0, 1000.0};
+  const EpisodeResult cut = run_episode(c, 3, nullptr);
+  const EpisodeResult keep = run_episode(never, 3, nullptr);
+  ASSERT_EQ(cut.status, EpisodeStatus::kOk) << cut.reason;
+  ASSERT_EQ(keep.status, EpisodeStatus::kOk) << keep.reason;
+  ASSERT_EQ(cut.spec.kind, "cut_in");
+  EXPECT_TRUE(cut.ego_lane_change_done);
+  EXPECT_FALSE(keep.ego_lane_change_done);
+  const auto travelled = [](const EpisodeResult& r, double from_s, double to_s) {
+    double metres = 0.0, min_ax = 0.0;
+    const auto rows = rows_of(r, kTargetId);
+    for (std::size_t k = 1; k < rows.size(); ++k) {
+      if (rows[k].time_s > from_s + 1e-6 && rows[k].time_s <= to_s + 1e-6) {
+        metres += std::hypot(rows[k].x_m - rows[k - 1].x_m, rows[k].y_m - rows[k - 1].y_m);
+        min_ax = std::min(min_ax, rows[k].ax_mps2);
+      }
+    }
+    return std::make_pair(metres, min_ax);
+  };
+  const auto [cut_m, cut_ax] = travelled(cut, 4.0, 9.0);
+  const auto [keep_m, keep_ax] = travelled(keep, 4.0, 9.0);
+  ASSERT_GT(keep_m, 50.0);
+  RecordProperty("travelled_m", std::to_string(cut_m) + " vs " + std::to_string(keep_m) + ", min ax " +
+                                    std::to_string(cut_ax) + " vs " + std::to_string(keep_ax));
+  EXPECT_LT(cut_m, keep_m - 2.0) << "cut-in " << cut_m << " m, none " << keep_m << " m";
+  EXPECT_LT(cut_ax, -1.0);
+  EXPECT_GT(keep_ax, -0.5);
+}
