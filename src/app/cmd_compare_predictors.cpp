@@ -42,6 +42,7 @@ struct CompareArgs {
   std::string out;
   std::string config;
   std::string teacher;
+  std::string counterfactual;  // an `iaplan counterfactual` run (or its branches/ data set); empty: none
   int seeds = 3;
   std::string sizes = "0.01,0.05,0.2";
   std::string networks = "student,hai,ctf,finetune";
@@ -218,13 +219,25 @@ bool finished(const ModelJob& job, const AppConfig& config, const CompareArgs& a
   return true;
 }
 
-/// The scores of every compared model. Extension point: further per-model scores (the counterfactual
-/// branches of `iaplan counterfactual`, DESIGN.md §12) are added to this list as predict::ModelScorer
-/// implementations; their columns appear in table.md and table.json.
-std::vector<std::unique_ptr<predict::ModelScorer>> make_scorers(const predict::Dataset& test) {
+/// The scores of every compared model: the test-set metrics, and the what-if scores on the branches of an
+/// `iaplan counterfactual` run when one is given (DESIGN.md §12). Their columns appear in table.md and
+/// table.json.
+std::vector<std::unique_ptr<predict::ModelScorer>> make_scorers(const predict::Dataset& test,
+                                                                const predict::Dataset* branches) {
   std::vector<std::unique_ptr<predict::ModelScorer>> scorers;
   scorers.push_back(std::make_unique<predict::TestSetScorer>(test));
+  if (branches != nullptr) scorers.push_back(std::make_unique<predict::CounterfactualScorer>(*branches));
   return scorers;
+}
+
+/// The branches data set of --counterfactual: DIR/branches of a counterfactual run, or DIR itself.
+fs::path branches_dir(const std::string& option) {
+  const fs::path run = fs::path(option) / "branches";
+  if (fs::exists(run / "meta.json")) return run;
+  if (fs::exists(fs::path(option) / "meta.json")) return option;
+  throw InputError("--counterfactual " + option +
+                   ": neither a finished `iaplan counterfactual` run (no branches/meta.json) nor its branches data "
+                   "set (no meta.json)");
 }
 
 json manifest_json(const CompareArgs& a, const json& settings, const std::vector<predict::StudentSize>& sizes,
@@ -259,6 +272,7 @@ json manifest_json(const CompareArgs& a, const json& settings, const std::vector
                 {"student_data", a.student_data},
                 {"test", a.test},
                 {"teacher_model", a.teacher},
+                {"counterfactual", a.counterfactual},
                 {"config", a.config}}},
               {"settings", settings},
               {"sizes", size_list},
@@ -350,13 +364,13 @@ std::vector<predict::StudentSize> make_subsets(const CompareArgs& a, const Sourc
 /// Scores the teacher, every trained model and the baselines on the test set and writes table.md/json.
 void write_tables(const CompareArgs& a, const std::vector<ModelJob>& jobs, std::size_t first_student,
                   const fs::path& teacher, const std::vector<predict::StudentSize>& sizes,
-                  const std::vector<std::string>& networks, const Source& test) {
+                  const std::vector<std::string>& networks, const Source& test, const predict::Dataset* branches) {
   std::vector<predict::ComparedModel> models;
   models.push_back({"teacher", "", a.teacher.empty() ? 1 : 0, teacher});
   for (std::size_t i = first_student; i < jobs.size(); ++i) models.push_back(jobs[i].model);
   models.push_back({"cv", "", 0, {}});
   models.push_back({"ca", "", 0, {}});
-  const auto scorers = make_scorers(test.data);
+  const auto scorers = make_scorers(test.data, branches);
   std::vector<const predict::ModelScorer*> scorer_list;
   predict::CompareTable table;
   for (const auto& s : scorers) {
@@ -396,6 +410,11 @@ void run(const CompareArgs& a) {
   if (!a.teacher_data.empty()) teacher_data = std::make_unique<Source>(read_source(a.teacher_data));
   const Source student = read_source(a.student_data);
   const Source test = read_source(a.test);
+  std::unique_ptr<predict::Dataset> branches;  // scoring only: not part of the run's identity
+  if (!a.counterfactual.empty()) {
+    branches = std::make_unique<predict::Dataset>(predict::read_dataset(branches_dir(a.counterfactual)));
+    predict::CounterfactualScorer check(*branches);  // refuses a data set without candidate branches now
+  }
   const std::string teacher_checksum = a.teacher.empty() ? std::string() : fnv1a_hex(read_file(a.teacher));
   const json settings = run_settings(a, config, teacher_data.get(), student, test, teacher_checksum);
   check_output_directory(a, settings);
@@ -434,7 +453,7 @@ void run(const CompareArgs& a) {
   train_missing(first_student, jobs.size(), a.jobs);
 
   // 5. Scores on the one test set, the tables, the final manifest.
-  write_tables(a, jobs, first_student, teacher, sizes, networks, test);
+  write_tables(a, jobs, first_student, teacher, sizes, networks, test, branches.get());
   write_file_atomic(fs::path(a.out) / "manifest.json", manifest_json(a, settings, sizes, jobs, "complete").dump(1));
   std::fprintf(stderr,
                "compare-predictors: wrote %s/table.md and table.json; figures: /usr/bin/python3 "
@@ -459,6 +478,10 @@ CommandRegistration reg{
           ->check(checks::existing_directory());
       cmd->add_option("--test", args->test, "Dataset every model is scored on")
           ->required()
+          ->check(checks::existing_directory());
+      cmd->add_option("--counterfactual", args->counterfactual,
+                      "An `iaplan counterfactual` run: also score every model on its branches (what-if ADE/FDE "
+                      "over the candidate plans, plan sensitivity r and slope)")
           ->check(checks::existing_directory());
       cmd->add_option("--seeds", args->seeds, "Seeds 1..N per network and size")
           ->check(checks::integer_in(1, 1000, "a seed count in [1, 1000]"));

@@ -8,9 +8,11 @@
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
 #include "iaplan/common/statistics.hpp"
+#include "iaplan/data/record.hpp"
 #include "iaplan/pipeline/counterfactual.hpp"
 #include "iaplan/pipeline/predictors.hpp"
 #include "iaplan/plan/constant_velocity_predictor.hpp"
+#include "iaplan/predict/dataset.hpp"
 #include "iaplan/sim/episode.hpp"
 
 #include <nlohmann/json.hpp>
@@ -18,6 +20,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -49,6 +52,34 @@ fs::path part_path(const fs::path& out, int scene) {
   return out / ".parts" / ("scene" + std::to_string(scene) + ".json");
 }
 
+// The scene's branches as predictor records (written before the part file; empty for a failed scene).
+fs::path records_path(const fs::path& out, int scene) {
+  return out / ".parts" / ("scene" + std::to_string(scene) + ".f32");
+}
+
+// One record per completed branch, the driven motion first (a scene whose driven replay failed gives none):
+// the scene at the branch, the plan as the ego future, SUMO's target response as the target future.
+std::string branch_records(const pipeline::CounterfactualScene& scene) {
+  std::string bytes;
+  if (!scene.ok || scene.branches.empty() || !scene.branches.front().ok) {
+    return bytes;
+  }
+  std::vector<float> record(data::layout::kRecordFloats);
+  for (std::size_t k = 0; k < scene.plans.size(); ++k) {
+    const pipeline::BranchOutcome& b = scene.branches[k];
+    if (!b.ok) {
+      continue;
+    }
+    const PlanPath& plan = scene.plans[k].candidate ? scene.plans[k].candidate->path : scene.reference.av_future;
+    data::write_record(
+        scene.reference.scene, plan, b.target_future,
+        {static_cast<float>(scene.index), static_cast<float>(scene.t_branch_s), static_cast<float>(k), -1.0f},
+        record.data());
+    bytes.append(reinterpret_cast<const char*>(record.data()), record.size() * sizeof(float));
+  }
+  return bytes;
+}
+
 const char* response_name(const sim::EpisodeSpec& spec) {
   using Kind = sim::EpisodeSpec::TargetResponse::Kind;
   switch (spec.target_response.kind) {
@@ -76,9 +107,7 @@ std::string pair_class(const std::string& a, const std::string& b) { return a < 
 
 // One scene in a worker: the branches (pipeline::run_scene), every model's what-if answer, the errors per
 // branch and the (true, predicted) differences of every pair of candidate branches.
-json score_scene(const AppConfig& config, sim::AvPolicy* policy, const std::vector<Model>& models, int index,
-                 const pipeline::CounterfactualOptions& options) {
-  const pipeline::CounterfactualScene scene = pipeline::run_scene(config.sim, index, policy, config.planner, options);
+json score_scene(const pipeline::CounterfactualScene& scene, const std::vector<Model>& models, int index) {
   json j;
   j["scene"] = index;
   j["ok"] = scene.ok;
@@ -518,7 +547,7 @@ std::set<int> prepare_dir(const fs::path& out, const json& identity, const Count
     check_same_run(identity, read_progress(out), out / "progress.json", "--resume");
     for (int k = 0; k < options.scenes; ++k) {
       const fs::path p = part_path(out, k);
-      if (!fs::exists(p)) {
+      if (!fs::exists(p) || !fs::exists(records_path(out, k))) {
         continue;
       }
       const json j = json::parse(read_file(p), nullptr, false);
@@ -559,6 +588,34 @@ std::vector<json> read_parts(const fs::path& out, int scenes, const std::map<int
                      {"pairs", json::object()}});
   }
   return parts;
+}
+
+// OUT/branches: every scene's branch records as a predictor data set (one episode per scene), which
+// `iaplan compare-predictors --counterfactual` and `iaplan evaluate` read.
+void write_branch_dataset(const fs::path& out, int scenes, const std::string& config_source) {
+  predict::Dataset data;
+  data.source = config_source;  // the scenes' config (the run folder's name would make two runs differ)
+  for (int k = 0; k < scenes; ++k) {
+    const fs::path p = records_path(out, k);
+    if (!fs::exists(p)) {
+      continue;
+    }
+    const std::string bytes = read_file(p);
+    const auto n = static_cast<std::int64_t>(bytes.size() / (sizeof(float) * data::layout::kRecordFloats));
+    if (n == 0) {
+      continue;
+    }
+    char name[32];
+    std::snprintf(name, sizeof name, "scene%06d", k);
+    data.episodes.push_back({name, data.samples(), n, "av_hdv", {}});
+    const std::size_t at = data.records.size();
+    data.records.resize(at + static_cast<std::size_t>(n) * data::layout::kRecordFloats);
+    std::memcpy(data.records.data() + at, bytes.data(),
+                static_cast<std::size_t>(n) * data::layout::kRecordFloats * sizeof(float));
+  }
+  fs::create_directories(out / "branches");
+  predict::write_dataset(out / "branches", data,
+                         "iaplan counterfactual (per scene: the driven motion, then every completed candidate branch)");
 }
 
 json manifest_json(const AppConfig& config, const CounterfactualOptions& options,
@@ -638,7 +695,10 @@ CounterfactualSummary run_counterfactual(const AppConfig& base, const Counterfac
   pool.stop_on_signal = true;
   const auto run = [&](int t) {
     const int k = todo[static_cast<std::size_t>(t)];
-    const json part = score_scene(config, policy.get(), models, k, scene_options);
+    const pipeline::CounterfactualScene scene =
+        pipeline::run_scene(config.sim, k, policy.get(), config.planner, scene_options);
+    write_file_atomic(records_path(out, k), branch_records(scene));
+    const json part = score_scene(scene, models, k);
     write_file_atomic(part_path(out, k), part.dump());
     return part.at("ok").get<bool>();
   };
@@ -669,6 +729,7 @@ CounterfactualSummary run_counterfactual(const AppConfig& base, const Counterfac
   s.failed = agg.scenes_failed;
   s.summary_markdown = counterfactual_markdown(summary, names, config, options, agg.failures);
   write_file_atomic(out / "branches.csv", branches_csv(parts, names));
+  write_branch_dataset(out, options.scenes, config.source);
   write_file_atomic(out / "summary.json", summary.dump(1) + "\n");
   write_file_atomic(out / "summary.md", s.summary_markdown);
   write_file_atomic(out / "manifest.json", manifest_json(config, options, scene_options, models, parts).dump(1) + "\n");

@@ -3,6 +3,7 @@
 #include "iaplan/common/error.hpp"
 #include "iaplan/predict/evaluation.hpp"
 #include "iaplan/predict/metrics.hpp"
+#include "iaplan/predict/transformer_predictor.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -100,6 +101,104 @@ std::map<std::string, double> TestSetScorer::score(const ComparedModel& model) c
   return metric_columns(evaluate_model(test_, model.file, 1));
 }
 
+namespace {
+
+constexpr double kNoSensitivity_m = 1e-3;  // predicted pair differences below this: no plan dependence [m]
+
+double mean_distance(const PredictedPath& a, const PredictedPath& b) {
+  double sum = 0.0;
+  for (std::size_t t = 0; t < a.size(); ++t) sum += std::hypot(a[t].s_m - b[t].s_m, a[t].d_m - b[t].d_m);
+  return sum / static_cast<double>(a.size());
+}
+
+/// Every record's predicted target path for `model` (cv, ca or a model file), in record order.
+std::vector<PredictedPath> predictions_of(const Dataset& data, const ComparedModel& model) {
+  std::vector<PredictedPath> out;
+  out.reserve(static_cast<std::size_t>(data.samples()));
+  if (model.network == "cv" || model.network == "ca") {
+    for (std::int64_t i = 0; i < data.samples(); ++i) {
+      const PredictionScene scene = scene_of(data, i);
+      out.push_back(model.network == "cv" ? constant_velocity_prediction(scene)
+                                          : constant_acceleration_prediction(scene));
+    }
+    return out;
+  }
+  const auto predictor = TransformerPredictor::load(model.file, nullptr, 1);
+  constexpr std::int64_t kBatch = 256;
+  for (std::int64_t first = 0; first < data.samples(); first += kBatch) {
+    const auto count = std::min(kBatch, data.samples() - first);
+    const PredictionResult r = predictor->predict_records(data, first, count);
+    if (!r.ok()) {
+      throw std::runtime_error("model '" + model.file.string() + "' failed on counterfactual branches " +
+                               std::to_string(first) + ".." + std::to_string(first + count - 1) + ": " +
+                               to_string(r.status) + ": " + r.message);
+    }
+    out.insert(out.end(), r.hdv.begin(), r.hdv.end());
+  }
+  return out;
+}
+
+}  // namespace
+
+CounterfactualScorer::CounterfactualScorer(const Dataset& branches) : branches_(branches) {
+  std::int64_t candidates = 0;
+  for (const auto& e : branches_.episodes) candidates += std::max<std::int64_t>(0, e.samples - 1);
+  if (candidates == 0) {
+    throw InputError("counterfactual branches '" + branches_.source +
+                     "': no scene has a candidate branch besides the driven motion (expected the branches/ data "
+                     "set of an `iaplan counterfactual` run)");
+  }
+}
+
+std::vector<std::string> CounterfactualScorer::columns() const {
+  return {"cf_ade_m", "cf_fde_m", "cf_sensitivity_r", "cf_sensitivity_slope"};
+}
+
+std::map<std::string, double> CounterfactualScorer::score(const ComparedModel& model) const {
+  const std::vector<PredictedPath> predicted = predictions_of(branches_, model);
+  double ade = 0.0, fde = 0.0, max_predicted = 0.0;
+  int branches = 0;
+  std::vector<std::pair<double, double>> pairs;  // (true, predicted) differences
+  std::vector<PredictedPath> truth;
+  for (const auto& e : branches_.episodes) {
+    truth.clear();
+    for (std::int64_t i = e.first_sample; i < e.first_sample + e.samples; ++i)
+      truth.push_back(target_future_of(branches_, i));
+    for (std::int64_t a = 1; a < e.samples; ++a) {  // record 0 of a scene is the driven motion
+      const PredictedPath& p = predicted[static_cast<std::size_t>(e.first_sample + a)];
+      const PredictedPath& t = truth[static_cast<std::size_t>(a)];
+      ade += mean_distance(p, t);
+      fde += std::hypot(p.back().s_m - t.back().s_m, p.back().d_m - t.back().d_m);
+      ++branches;
+      for (std::int64_t b = a + 1; b < e.samples; ++b) {
+        const double d_pred = mean_distance(p, predicted[static_cast<std::size_t>(e.first_sample + b)]);
+        pairs.emplace_back(mean_distance(t, truth[static_cast<std::size_t>(b)]), d_pred);
+        max_predicted = std::max(max_predicted, d_pred);
+      }
+    }
+  }
+  std::map<std::string, double> out{{"cf_ade_m", ade / branches}, {"cf_fde_m", fde / branches}};
+  if (max_predicted < kNoSensitivity_m || pairs.size() < 3) return out;
+  double mt = 0.0, mp = 0.0;
+  for (const auto& [t, p] : pairs) {
+    mt += t;
+    mp += p;
+  }
+  mt /= static_cast<double>(pairs.size());
+  mp /= static_cast<double>(pairs.size());
+  double stt = 0.0, spp = 0.0, stp = 0.0;
+  for (const auto& [t, p] : pairs) {
+    stt += (t - mt) * (t - mt);
+    spp += (p - mp) * (p - mp);
+    stp += (t - mt) * (p - mp);
+  }
+  if (stt > 0.0 && spp > 0.0) {
+    out["cf_sensitivity_r"] = stp / std::sqrt(stt * spp);
+    out["cf_sensitivity_slope"] = stp / stt;
+  }
+  return out;
+}
+
 std::vector<ModelScores> score_models(const std::vector<ComparedModel>& models,
                                       const std::vector<const ModelScorer*>& scorers) {
   std::vector<ModelScores> out;
@@ -177,6 +276,10 @@ std::string column_title(const std::string& c) {
   if (c == "ade_m") return "ADE [m]";
   if (c == "fde_m") return "FDE [m]";
   if (c.rfind("rmse_", 0) == 0) return "RMSE " + c.substr(5, c.find('s', 5) - 5) + " s [m]";
+  if (c == "cf_ade_m") return "what-if ADE [m]";
+  if (c == "cf_fde_m") return "what-if FDE [m]";
+  if (c == "cf_sensitivity_r") return "plan sensitivity r";
+  if (c == "cf_sensitivity_slope") return "sensitivity slope";
   return c;
 }
 

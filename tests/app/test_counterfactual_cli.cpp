@@ -5,6 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <map>
+
 using namespace iaplan::test;
 
 namespace {
@@ -71,7 +73,8 @@ TEST(CounterfactualCli, SmallRunWritesItsTablesAndWorkersDoNotChangeThem) {
   ASSERT_EQ(two.exit_code, 0) << two.output;
   const auto a = tree(dir / "a");
   EXPECT_EQ(a, tree(dir / "b"));
-  ASSERT_EQ(a.size(), 4u);  // branches.csv, summary.md, summary.json, manifest.json (no part files left)
+  // branches.csv, summary.md, summary.json, manifest.json, branches/{meta.json,samples.f32}; no part files left
+  ASSERT_EQ(a.size(), 6u);
 
   const auto summary = nlohmann::json::parse(a.at("summary.json"));
   EXPECT_EQ(summary["scenes"]["ok"], 2);
@@ -135,4 +138,38 @@ TEST(CounterfactualCli, SigtermThenResumeGivesTheUninterruptedTables) {
   auto cut = tree(dir / "cut");
   cut.erase("../cut.log");
   EXPECT_EQ(cut, tree(dir / "whole"));
+}
+
+TEST(CounterfactualCli, CompareScoresModelsOnTheBranchesAsTheCounterfactualRunDid) {
+  // The branches/ data set of a counterfactual run, scored by compare-predictors --counterfactual: the what-if
+  // ADE/FDE and plan sensitivity of the teacher and of constant velocity are the ones the counterfactual run
+  // computed itself (two implementations, one from SUMO's paths, one from the written records).
+  ScratchDir dir;
+  const auto cf = run_iaplan(counterfactual("2", dir / "cf", "--jobs 1 --model no_plan=" + kNoPlan));
+  ASSERT_EQ(cf.exit_code, 0) << cf.output;
+  const auto summary = nlohmann::json::parse(slurp(dir / "cf/summary.json"));
+  const std::string branches = dir / "cf/branches";
+  const auto cmp = run_iaplan("compare-predictors --teacher " + kTeacher + " --student-data " + branches + " --test " +
+                              branches + " --student-sizes all --networks hai --seeds 1 --epochs 1" +
+                              " --counterfactual " + (dir / "cf") + " --out " + (dir / "cmp"));
+  ASSERT_EQ(cmp.exit_code, 0) << cmp.output;
+  const auto table = nlohmann::json::parse(slurp(dir / "cmp/table.json"));
+  std::map<std::string, nlohmann::json> scores;
+  for (const auto& m : table["models"]) scores[m["network"].get<std::string>()] = m["scores"];
+  for (const char* model : {"teacher", "cv"}) {
+    const auto& c = summary["models"][model]["candidates"];
+    EXPECT_NEAR(scores[model]["cf_ade_m"].get<double>(), c["ade_m"]["mean"].get<double>(), 1e-3) << model;
+    EXPECT_NEAR(scores[model]["cf_fde_m"].get<double>(), c["fde_m"]["mean"].get<double>(), 1e-3) << model;
+  }
+  EXPECT_NEAR(scores["teacher"]["cf_sensitivity_r"].get<double>(),
+              summary["models"]["teacher"]["sensitivity"]["pearson_r"].get<double>(), 1e-3);
+  EXPECT_FALSE(scores["cv"].contains("cf_sensitivity_r"));  // constant velocity ignores the plan
+  EXPECT_TRUE(scores["hai"].contains("cf_ade_m"));
+  EXPECT_NE(slurp(dir / "cmp/table.md").find("plan sensitivity r"), std::string::npos);
+  // A folder that is neither a counterfactual run nor a data set is refused, naming it.
+  const auto bad = run_iaplan("compare-predictors --teacher " + kTeacher + " --student-data " + branches + " --test " +
+                              branches + " --student-sizes all --networks hai --seeds 1 --epochs 1" +
+                              " --counterfactual " + (dir / "cmp/logs") + " --out " + (dir / "cmp2"));
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--counterfactual " + (dir / "cmp/logs")), std::string::npos) << bad.output;
 }

@@ -31,6 +31,7 @@ for heading in "## 1. Predictors" "## 2. Counterfactual" "## 3. Coverage" "## 4.
   prev=$line
 done
 grep -q "| student |" "$report" || fail "report.md: no student row in the predictor table"
+grep -q "### The plan input" "$report" || fail "report.md: no plan-input section"
 grep -q "with_uncertainty" "$report" || fail "report.md: no experiment variant"
 # Every embedded figure exists and is a PNG.
 n=0
@@ -45,8 +46,13 @@ done < <(grep -o '](\([^)]*\.png\))' "$report" | sed 's/^](\(.*\))$/\1/')
 /usr/bin/python3 - "$out/summary.json" <<'PY' || fail "summary.json lacks its keys"
 import json, math, sys
 s = json.load(open(sys.argv[1]))
-for key in ("scale", "wall_s", "git_revision", "predictors", "reductions", "coverage", "experiment", "counterfactual"):
+for key in ("scale", "wall_s", "git_revision", "plan_input", "predictors", "reductions", "coverage", "experiment",
+            "counterfactual"):
     assert key in s, key
+p = s["plan_input"]
+assert p["seeds"] == ["1"], p
+assert p["teacher"]["fde_m"] > 0 and p["no_plan"]["fde_m"] > 0, p
+assert abs(p["fde_ratio_teacher_to_no_plan"]["mean"] - p["teacher"]["fde_m"] / p["no_plan"]["fde_m"]) < 1e-9, p
 assert s["scale"] == "quick"
 for net in ("teacher", "student", "hai", "cv"):
     for size, v in s["predictors"][net].items():

@@ -1,6 +1,7 @@
-// compare-predictors' parts without training: sizes, subsamples by episode, spreads and reductions.
+// compare-predictors' parts without training: sizes, subsamples by episode, spreads, reductions, what-if scores.
 #include "iaplan/common/error.hpp"
 #include "iaplan/predict/compare.hpp"
+#include "iaplan/predict/metrics.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -106,4 +107,51 @@ TEST(Compare, SpreadsAndReductionsOverSeeds) {
       << md;
   EXPECT_NE(md.find("| teacher | -40.0 % | -35.0 % | -50.0 % | -57.5 % |"), std::string::npos) << md;
   EXPECT_NE(md.find("| cv | 1 | 3.000 | – |"), std::string::npos) << md;
+}
+
+namespace {
+
+/// One scene three times (the driven motion, then two candidates), with target futures at known offsets from
+/// constant velocity: driven +10 m (must not count), candidates +1 m along s and +3 m along d.
+Dataset branches_with_known_errors() {
+  SyntheticOptions o;
+  o.episodes = 1;
+  o.duration_s = 12.0;
+  const Dataset synthetic = make_synthetic_dataset(o);
+  const PredictedPath cv = constant_velocity_prediction(scene_of(synthetic, 0));
+  Dataset d;
+  d.source = "test branches";
+  const std::array<std::pair<double, double>, 3> offsets{{{10.0, 0.0}, {1.0, 0.0}, {0.0, 3.0}}};
+  for (const auto& [ds, dd] : offsets) {
+    d.records.insert(d.records.end(), synthetic.record(0), synthetic.record(0) + layout::kRecordFloats);
+    float* target = d.records.data() + d.records.size() - layout::kRecordFloats + layout::kTargetFuture;
+    for (int t = 0; t < kHorizonPoints; ++t) {
+      target[2 * t] = static_cast<float>(cv[t].s_m + ds);
+      target[2 * t + 1] = static_cast<float>(cv[t].d_m + dd);
+    }
+  }
+  d.episodes.push_back({"scene000000", 0, 3, "av_hdv", {}});
+  return d;
+}
+
+}  // namespace
+
+TEST(Compare, CounterfactualScoresCountOnlyTheCandidateBranches) {
+  const Dataset branches = branches_with_known_errors();
+  const CounterfactualScorer scorer(branches);
+  const auto cv = scorer.score({"cv", "", 0, {}});
+  EXPECT_NEAR(cv.at("cf_ade_m"), 2.0, 1e-4);  // (1 + 3) / 2; the driven record's 10 m is not a candidate
+  EXPECT_NEAR(cv.at("cf_fde_m"), 2.0, 1e-4);
+  // Constant velocity answers every plan alike: it has no plan sensitivity, so no such columns.
+  EXPECT_EQ(cv.count("cf_sensitivity_r"), 0u);
+  EXPECT_EQ(cv.count("cf_sensitivity_slope"), 0u);
+  // A data set without candidates (only driven records) is refused, naming it.
+  Dataset driven_only = branches;
+  driven_only.episodes = {{"scene000000", 0, 1, "av_hdv", {}}, {"scene000001", 1, 1, "av_hdv", {}}};
+  try {
+    CounterfactualScorer refused(driven_only);
+    ADD_FAILURE() << "accepted a data set without candidate branches";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("test branches"), std::string::npos) << e.what();
+  }
 }

@@ -42,9 +42,9 @@ struct ComparedModel {
   std::filesystem::path file;  ///< model file; empty for cv, ca
 };
 
-/// Extension point for per-model scores: every scorer adds columns to table.md / table.json (mean and
-/// spread over seeds like the test-set metrics). The planned counterfactual-branch scores of DESIGN.md §12
-/// (`iaplan counterfactual`) plug in here as one more scorer; cmd_compare_predictors.cpp assembles the list.
+/// Per-model scores: every scorer adds columns to table.md / table.json (mean and spread over seeds like the
+/// test-set metrics): the test-set metrics, and with `--counterfactual` the branch scores of DESIGN.md §12;
+/// cmd_compare_predictors.cpp assembles the list.
 class ModelScorer {
  public:
   virtual ~ModelScorer() = default;
@@ -66,6 +66,26 @@ class TestSetScorer final : public ModelScorer {
 
  private:
   const Dataset& test_;
+};
+
+/// Scores on the branches of an `iaplan counterfactual` run (its `branches/` data set: one episode per scene,
+/// the motion actually driven first, then every candidate plan SUMO completed, each record's ego future the
+/// plan and its target future SUMO's response to it). Columns:
+///   cf_ade_m, cf_fde_m     mean over the candidate branches (not the driven one);
+///   cf_sensitivity_r       Pearson r, over every pair of candidates of a scene, between the predicted and the
+///                          true mean distance of the target's responses to the two plans;
+///   cf_sensitivity_slope   least-squares slope of predicted on true difference (1: the right magnitude).
+/// The sensitivity columns are missing for a predictor whose answer does not depend on the plan (largest
+/// predicted difference below 1 mm: cv, ca, a no-plan model). Throws InputError for a data set that has no
+/// candidate branches.
+class CounterfactualScorer final : public ModelScorer {
+ public:
+  explicit CounterfactualScorer(const Dataset& branches);
+  std::vector<std::string> columns() const override;
+  std::map<std::string, double> score(const ComparedModel& model) const override;
+
+ private:
+  const Dataset& branches_;
 };
 
 /// A scored model.
