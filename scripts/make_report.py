@@ -4,12 +4,16 @@
 Usage: /usr/bin/python3 scripts/make_report.py DIR [--scale NAME] [--wall-s S] [--command TEXT]
 
 DIR is the output folder of reproduce.sh, or of one `iaplan experiment` (scripts/main.sh): then report.md holds
-its summary.md and the figures of DIR/figures, and summary.json its per-variant rates. report.md holds, in the paper's order, the predictor table (from
+its summary.md and the figures of DIR/figures, and summary.json its per-variant rates. report.md holds the
+teacher against its no-plan ablation over training seeds on the HDV-HDV test split (plan_input/seed*.json,
+issue 8) after the predictor table; in the paper's order: the predictor table (from
 compare/table.md: ADE/FDE and RMSE at 1-5 s per network, mean and spread over seeds, reductions beside the
 paper's), the counterfactual table (counterfactual/summary.md, when the step ran), the per-step coverage
 (coverage/*.md), the experiment's summary per variant and speed class (experiment/summary.md) and the figures
 (PNG, each with its caption). summary.json carries the headline numbers under stable keys:
   scale, wall_s, git_revision, command,
+  plan_input = {seeds, teacher/no_plan/constant_velocity: {ade_m, ade_std_m, fde_m, fde_std_m},
+                fde_ratio_teacher_to_no_plan: {mean, std, per_seed}, fde_ratio_teacher_to_cv}, or null,
   predictors[network][size] = {ade_m, ade_std_m, fde_m, fde_std_m, models},
   reductions = [{size, student_vs, ade_percent, fde_percent, paper_simulator_ade_percent, ...}],
   coverage[report][predictor] = {per_step_min, per_step_max, whole_trajectory, mean_area_m2, samples},
@@ -74,6 +78,53 @@ def predictor_summary(table, path):
         return result, table.get("reductions", [])
     except (KeyError, TypeError) as e:
         raise InputError(f"{path}: key {e} missing or malformed (expected the table.json of compare-predictors)")
+
+
+def plan_input_summary(d):
+    """Teacher vs no-plan ablation over training seeds (plan_input/seed*.json, `iaplan evaluate` output)."""
+    folder = os.path.join(d, "plan_input")
+    files = sorted(f for f in os.listdir(folder) if f.startswith("seed") and f.endswith(".json")) \
+        if os.path.isdir(folder) else []
+    if not files:
+        return None, []
+    per = {"teacher": [], "no_plan": [], "constant_velocity": []}
+    seeds = []
+    for name in files:
+        path = os.path.join(folder, name)
+        models = read_json(path).get("models")
+        try:
+            for k in per:
+                per[k].append((models[k]["ade_m"], models[k]["fde_m"]))
+        except (KeyError, TypeError) as e:
+            raise InputError(f"{path}: key {e} missing (expected `iaplan evaluate` output with teacher and no_plan)")
+        seeds.append(name[len("seed"):-len(".json")])
+
+    def mean_std(xs):
+        m = sum(xs) / len(xs)
+        sd = (sum((x - m) ** 2 for x in xs) / (len(xs) - 1)) ** 0.5 if len(xs) > 1 else 0.0
+        return m, sd
+
+    summary = {"seeds": seeds}
+    for k, rows in per.items():
+        (a, a_sd), (f, f_sd) = mean_std([r[0] for r in rows]), mean_std([r[1] for r in rows])
+        summary[k] = {"ade_m": a, "ade_std_m": a_sd, "fde_m": f, "fde_std_m": f_sd}
+    ratios = [t[1] / n[1] for t, n in zip(per["teacher"], per["no_plan"])]
+    r, r_sd = mean_std(ratios)
+    summary["fde_ratio_teacher_to_no_plan"] = {"mean": r, "std": r_sd, "per_seed": ratios}
+    cv_ratios = [t[1] / c[1] for t, c in zip(per["teacher"], per["constant_velocity"])]
+    c, c_sd = mean_std(cv_ratios)
+    summary["fde_ratio_teacher_to_cv"] = {"mean": c, "std": c_sd, "per_seed": cv_ratios}
+    md = ["### The plan input: the teacher against its no-plan ablation over training seeds\n",
+          f"Held-out HDV-HDV test split; the same recipe and data, training seeds {', '.join(seeds)} "
+          "(`plan_input/seed*.json`). Mean ± standard deviation over the seeds. Issue 8's targets: teacher FDE "
+          "≤ 0.80× the ablation's, and ≤ 0.5× constant velocity.\n",
+          "| model | ADE [m] | FDE [m] |", "|---|---:|---:|"]
+    for k in per:
+        v = summary[k]
+        md.append(f"| {k} | {v['ade_m']:.3f} ± {v['ade_std_m']:.3f} | {v['fde_m']:.3f} ± {v['fde_std_m']:.3f} |")
+    md.append(f"\nFDE teacher / no-plan: **{r:.3f} ± {r_sd:.3f}** (per seed "
+              + ", ".join(f"{x:.3f}" for x in ratios) + f"); teacher / constant velocity: {c:.3f} ± {c_sd:.3f}.\n")
+    return summary, md
 
 
 def coverage_summary(path):
@@ -177,7 +228,7 @@ def main():
           + (f" in {a.wall_s / 60:.1f} min" if a.wall_s else "") + ". Every number below is read from the files "
           "of this folder; the commands of each step are in `scripts/reproduce.sh`.\n"]
 
-    # 1. Predictors (paper Table II / Figs. 9, 11).
+    # 1. Predictors (paper Table II / Figs. 9, 11), then the plan input over seeds (issue 8).
     table_json = os.path.join(d, "compare", "table.json")
     predictors, reductions = predictor_summary(read_json(table_json), table_json)
     md.append("## 1. Predictors: teacher, student and baselines on closed-loop AV-HDV test data\n")
@@ -189,6 +240,8 @@ def main():
         png = os.path.join(d, "compare", name)
         if os.path.exists(png):
             figure(md, png, caption=caption, base=d)
+    plan_input, plan_md = plan_input_summary(d)
+    md.extend(plan_md)
 
     # 2. Counterfactual.
     md.append("## 2. Counterfactual (what-if) evaluation against SUMO re-simulation\n")
@@ -240,7 +293,7 @@ def main():
                 figure(md, path, caption_file=os.path.splitext(path)[0] + ".txt", base=d)
 
     summary = {"scale": a.scale, "wall_s": a.wall_s, "git_revision": git_revision(root), "command": a.command,
-               "predictors": predictors, "reductions": reductions, "coverage": coverage,
+               "plan_input": plan_input, "predictors": predictors, "reductions": reductions, "coverage": coverage,
                "experiment": experiment, "counterfactual": counterfactual}
     write_outputs(d, md, summary)
 
