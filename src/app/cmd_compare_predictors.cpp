@@ -232,7 +232,7 @@ std::vector<std::unique_ptr<predict::ModelScorer>> make_scorers(const predict::D
 
 /// The branches data set of --counterfactual: DIR/branches of a counterfactual run, or DIR itself.
 fs::path branches_dir(const std::string& option) {
-  const fs::path run = fs::path(option) / "branches";
+  fs::path run = fs::path(option) / "branches";
   if (fs::exists(run / "meta.json")) return run;
   if (fs::exists(fs::path(option) / "meta.json")) return option;
   throw InputError("--counterfactual " + option +
