@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # The whole method in one run, from an empty folder to DIR/report.md (issue 10):
 #   1. HDV–HDV encounters on both speed classes (configs/hdv_dataset.yaml) -> train / calibration / test sets;
-#   2. the interaction-aware teacher and the no-plan ablation (configs/teacher_training.yaml);
+#   2. the interaction-aware teacher and the no-plan ablation (configs/teacher_training.yaml), over 3 training
+#      seeds (seed 1 is the run's model), both scored on the held-out HDV–HDV test split;
 #   3. calibration of their per-step 95 % regions and of constant velocity;
 #   4. AV–HDV data from the closed loop: the pipeline with that teacher drives the AV (and, for comparison,
 #      the scripted policy), HDVs apply the response profile;
 #   5. the student (hint + bounded distillation) and the HAI / CTF / fine-tune baselines over seeds and
 #      student-data sizes (iaplan compare-predictors), the student's calibration on closed-loop data;
-#   6. the counterfactual (what-if) evaluation against SUMO re-simulation, when the binary has it;
+#   6. the counterfactual (what-if) evaluation against SUMO re-simulation, when the binary has it, and the
+#      models of step 5 scored on its branches (compare-predictors --counterfactual);
 #   7. the paired experiment: with / without uncertainty (the student plans, as in configs/default.yaml), the
 #      teacher, constant velocity and SUMO's own driver on the same encounters;
 #   8. the report: DIR/report.md (tables and figures in the paper's order) and DIR/summary.json.
@@ -57,7 +59,7 @@ if [ "$quick" = 1 ]; then
   scale=quick
   hdv_high=(48 12 12); hdv_low=(24 8 8)    # train / calibration / test episodes per speed class
   av_high=(16 8 8); av_low=(8 4 4)
-  teacher_epochs=3; student_epochs=2; seeds=1; sizes="0.2"; networks="student,hai"
+  teacher_epochs=3; student_epochs=2; seeds=1; sizes="0.2"; networks="student,hai"; plan_seeds=1
   cf_scenes=2; exp_episodes=4
 else
   scale=default
@@ -65,6 +67,7 @@ else
   hdv_high=(700 150 150); hdv_low=(350 75 75)
   av_high=(160 60 60); av_low=(80 30 30)
   teacher_epochs=30; student_epochs=15; seeds=3; sizes="0.01,0.05"; networks="student,hai,ctf,finetune"
+  plan_seeds=3
   cf_scenes=30; exp_episodes=60
 fi
 largest_size="${sizes##*,}"
@@ -158,6 +161,29 @@ else
   train "$models/teacher.pt" "$models/teacher.log" "${teacher_args[@]}"
   train "$models/no_plan.pt" "$models/no_plan.log" "${teacher_args[@]}" --no-plan-input
 fi
+# The question of issue 8 (does the plan input help?) over training seeds: more teacher / ablation pairs of
+# the same recipe, two at a time, and every pair scored on the held-out HDV–HDV test split.
+mkdir -p "$models/seeds" "$out/plan_input"
+for ((s = 2; s <= plan_seeds; s++)); do
+  seed_args=(--stage teacher --data "$out/data/hdv_train" --config "$root/configs/teacher_training.yaml"
+    --seed "$s" --epochs "$teacher_epochs")
+  if [ "$jobs" -ge 2 ]; then
+    train "$models/seeds/teacher_seed$s.pt" "$models/seeds/teacher_seed$s.log" "${seed_args[@]}" &
+    t_pid=$!
+    train "$models/seeds/no_plan_seed$s.pt" "$models/seeds/no_plan_seed$s.log" "${seed_args[@]}" --no-plan-input
+    wait "$t_pid"
+  else
+    train "$models/seeds/teacher_seed$s.pt" "$models/seeds/teacher_seed$s.log" "${seed_args[@]}"
+    train "$models/seeds/no_plan_seed$s.pt" "$models/seeds/no_plan_seed$s.log" "${seed_args[@]}" --no-plan-input
+  fi
+done
+for ((s = 1; s <= plan_seeds; s++)); do
+  result="$out/plan_input/seed$s.json"
+  if [ -f "$result" ]; then skip "$result"; continue; fi
+  if [ "$s" = 1 ]; then t="$models/teacher.pt" n="$models/no_plan.pt"
+  else t="$models/seeds/teacher_seed$s.pt" n="$models/seeds/no_plan_seed$s.pt"; fi
+  "$iaplan" evaluate --model teacher="$t" --model no_plan="$n" --data "$out/data/hdv_test" --json "$result" > /dev/null
+done
 stop_after 2
 
 # ---- 3. calibration ----------------------------------------------------------------------------------------
@@ -195,15 +221,16 @@ stop_after 4
 
 # ---- 5. transfer: student and baselines over seeds -----------------------------------------------------------
 step "5. student (hint + distillation), HAI, CTF, fine-tuning: $seeds seed(s), sizes $sizes of the teacher set"
+compare_args=(--teacher "$models/teacher.pt" --teacher-data "$out/data/hdv_train"
+  --student-data "$out/data/av_train" --test "$out/data/av_test" --seeds "$seeds" --student-sizes "$sizes"
+  --networks "$networks" --epochs "$student_epochs" --config "$root/configs/teacher_training.yaml"
+  --jobs "$jobs" --out "$out/compare")
 if [ -f "$out/compare/table.json" ]; then
   skip "$out/compare"
 else
   resume=()
   [ -f "$out/compare/manifest.json" ] && resume=(--resume)
-  "$iaplan" compare-predictors --teacher "$models/teacher.pt" --teacher-data "$out/data/hdv_train" \
-    --student-data "$out/data/av_train" --test "$out/data/av_test" --seeds "$seeds" --student-sizes "$sizes" \
-    --networks "$networks" --epochs "$student_epochs" --config "$root/configs/teacher_training.yaml" \
-    --jobs "$jobs" --out "$out/compare" "${resume[@]}"
+  "$iaplan" compare-predictors "${compare_args[@]}" "${resume[@]}"
 fi
 student="$out/compare/models/student_size${largest_size}_seed1.pt"
 if [ ! -f "$models/student.pt" ]; then cp "$student" "$models/student.pt.tmp" && mv "$models/student.pt.tmp" "$models/student.pt"; fi
@@ -228,6 +255,11 @@ if "$iaplan" --help | grep -q '^  counterfactual'; then
     "$iaplan" counterfactual --config "$experiment_config" --model teacher="$models/teacher.pt" \
       --model no_plan="$models/no_plan.pt" --model student="$models/student.pt" --scenes "$cf_scenes" \
       --jobs "$jobs" --out "$out/counterfactual" --resume --quiet > /dev/null
+  fi
+  # Every network and seed of step 5 scored on the branches too (no retraining: the models are kept).
+  if [ -f "$out/counterfactual/branches/meta.json" ] && ! grep -q '"cf_ade_m"' "$out/compare/table.json"; then
+    step "6b. the compared predictors on the counterfactual branches"
+    "$iaplan" compare-predictors "${compare_args[@]}" --resume --counterfactual "$out/counterfactual" > /dev/null
   fi
 else
   echo "   this binary has no 'counterfactual' command: the report says so" >&2
