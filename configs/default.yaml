@@ -212,4 +212,7 @@ training:
   student_validation_fraction: 0.1  # [-] the same for the student stages hint and distill (90/10 by episode)
   distill_weight: 0.4           # [-] nu of Eq. (4): weight of the bounded teacher loss L_T
   distill_margin_m2: 0.0        # [m^2] n of Eq. (3), compared with per-sample mean squared errors
+  whatif_weight: 0.0            # [-] what-if distillation (not in the paper; 0: off): teacher answers to perturbed plans
+  whatif_accel_mps2: 2.0        # [m/s^2] what-if plans: speed change of up to this, held over the horizon
+  whatif_lateral_m: 3.5         # [m] what-if plans: lane change of this size (in 2 of 3 plans)
   threads: 1                    # [-] torch + BLAS intra-op threads; 1 for a deterministic run (--threads)

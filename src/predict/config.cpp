@@ -41,6 +41,9 @@ void read_training_config(config::Section s, TrainingConfig& c) {
   s.read("student_validation_fraction", c.student_validation_fraction, {0.0, 1.0, true, true});
   s.read("distill_weight", c.distill_weight, Range::non_negative());
   s.read("distill_margin_m2", c.distill_margin_m2, Range::non_negative());
+  s.read("whatif_weight", c.whatif_weight, Range::non_negative());
+  s.read("whatif_accel_mps2", c.whatif_accel_mps2, Range::closed(0.0, 10.0));
+  s.read("whatif_lateral_m", c.whatif_lateral_m, Range::closed(0.0, 20.0));
   s.read("threads", c.threads, Range::closed(1, 256));
 }
 

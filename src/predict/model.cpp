@@ -262,6 +262,18 @@ torch::Tensor hint_loss(const torch::Tensor& student_h0, const torch::Tensor& te
   return 0.5 * (student_h0 - teacher_h0.detach()).pow(2).sum(1).mean();  // Eq. (6)
 }
 
+torch::Tensor whatif_plans(const torch::Tensor& plan, double accel_mps2, double lateral_m) {
+  const auto b = plan.size(0);
+  const auto opts = plan.options();
+  auto t = torch::arange(1, kHorizonPoints + 1, opts).mul(kPredictorStep_s).unsqueeze(0);  // (1, 25)
+  auto accel = (torch::rand({b, 1}, opts) * 2.0 - 1.0) * accel_mps2;
+  auto side = torch::randint(-1, 2, {b, 1}, opts);  // −1, 0, +1: right, none, left
+  auto start = torch::rand({b, 1}, opts) * 2.0;
+  auto x = ((t - start) / 3.0).clamp(0.0, 1.0);  // a 3 s lane change
+  auto shape = x.pow(3) * (10.0 - 15.0 * x + 6.0 * x.pow(2));
+  return plan + torch::stack({0.5 * accel * t.pow(2), side * lateral_m * shape}, 2);
+}
+
 torch::Tensor distillation_loss(const torch::Tensor& student, const torch::Tensor& teacher, const torch::Tensor& truth,
                                 double weight, double margin_m2) {
   return torch::smooth_l1_loss(student, truth) + weight * bounded_teacher_loss(student, teacher, truth, margin_m2);

@@ -130,6 +130,11 @@ torch::Tensor bounded_teacher_loss(const torch::Tensor& student, const torch::Te
 torch::Tensor hint_loss(const torch::Tensor& student_h0, const torch::Tensor& teacher_h0);
 
 /// The student's regression loss of Eq. (4): SmoothL1(X̂_S, X_R) (β = 1 m, mean over the elements) +
+/// What-if distillation's plans (TrainingConfig::whatif_weight): each plan (B, 25, 2) plus a speed change held
+/// over the horizon, acceleration uniform in ±accel_mps2 (Δs = ½·a·t²), and with probability 2/3 a 3 s lane
+/// change of ±lateral_m (quintic profile) starting uniformly within the first 2 s. Draws from torch's generator.
+torch::Tensor whatif_plans(const torch::Tensor& plan, double accel_mps2, double lateral_m);
+
 /// `weight` · L_T (bounded_teacher_loss with `margin_m2`).
 torch::Tensor distillation_loss(const torch::Tensor& student, const torch::Tensor& teacher, const torch::Tensor& truth,
                                 double weight, double margin_m2);

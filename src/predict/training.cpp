@@ -165,17 +165,23 @@ RecipePlan plan_recipe(const TrainingRequest& req, const fs::path& out) {
 }
 
 json training_settings(const TrainingConfig& c) {
-  return json{{"epochs", c.epochs},
-              {"batch_size", c.batch_size},
-              {"learning_rate", c.learning_rate},
-              {"lr_decay_per_epoch", c.lr_decay_per_epoch},
-              {"weight_decay", c.weight_decay},
-              {"grad_clip_norm", c.grad_clip_norm},
-              {"early_stopping_patience", c.early_stopping_patience},
-              {"validation_fraction", c.validation_fraction},
-              {"student_validation_fraction", c.student_validation_fraction},
-              {"distill_weight", c.distill_weight},
-              {"distill_margin_m2", c.distill_margin_m2}};
+  json j{{"epochs", c.epochs},
+         {"batch_size", c.batch_size},
+         {"learning_rate", c.learning_rate},
+         {"lr_decay_per_epoch", c.lr_decay_per_epoch},
+         {"weight_decay", c.weight_decay},
+         {"grad_clip_norm", c.grad_clip_norm},
+         {"early_stopping_patience", c.early_stopping_patience},
+         {"validation_fraction", c.validation_fraction},
+         {"student_validation_fraction", c.student_validation_fraction},
+         {"distill_weight", c.distill_weight},
+         {"distill_margin_m2", c.distill_margin_m2}};
+  if (c.whatif_weight > 0.0) {  // only when on: the run keys of models trained before the option stay valid
+    j["whatif_weight"] = c.whatif_weight;
+    j["whatif_accel_mps2"] = c.whatif_accel_mps2;
+    j["whatif_lateral_m"] = c.whatif_lateral_m;
+  }
+  return j;
 }
 
 std::string file_checksum(const fs::path& path) { return path.empty() ? std::string() : fnv1a_hex(read_file(path)); }
@@ -252,8 +258,19 @@ torch::Tensor phase_loss(PhaseLoss loss, InteractionPredictor& model, Interactio
         torch::NoGradGuard no_grad;
         teacher_prediction = (*teacher)->forward(b);
       }
-      return distillation_loss(model->forward(b), teacher_prediction, b.target_future, tc.distill_weight,
-                               tc.distill_margin_m2);  // Eqs. (3)-(4)
+      auto loss = distillation_loss(model->forward(b), teacher_prediction, b.target_future, tc.distill_weight,
+                                    tc.distill_margin_m2);  // Eqs. (3)-(4)
+      if (tc.whatif_weight > 0.0) {
+        Batch alternative = b;
+        alternative.plan = whatif_plans(b.plan, tc.whatif_accel_mps2, tc.whatif_lateral_m);
+        torch::Tensor teacher_answer;
+        {
+          torch::NoGradGuard no_grad;
+          teacher_answer = (*teacher)->forward(alternative);
+        }
+        loss = loss + tc.whatif_weight * torch::smooth_l1_loss(model->forward(alternative), teacher_answer);
+      }
+      return loss;
     }
   }
   throw std::logic_error("unhandled training phase");

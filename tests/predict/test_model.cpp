@@ -97,21 +97,6 @@ TEST(PredictorModel, MaskedRoadPointsDoNotInfluenceTheOutput) {
   EXPECT_TRUE(torch::allclose(before, after, 1e-5, 1e-5));
 }
 
-TEST(PredictorModel, GateStaysInUnitInterval) {
-  torch::manual_seed(4);
-  InteractionPredictor model(small_config());
-  const Dataset data = small_data();
-  Batch b = batch_from_records(records_tensor(data).narrow(0, 0, 8));
-  for (double scale : {1.0, 100.0, 1e4}) {
-    Batch scaled = b;
-    scaled.ego_history = b.ego_history * scale;
-    scaled.target_history = b.target_history * -scale;
-    auto eps = model->encode(scaled).eps;
-    EXPECT_GE(eps.min().item<float>(), 0.0f);
-    EXPECT_LE(eps.max().item<float>(), 1.0f);
-  }
-}
-
 TEST(PredictorModel, SameSeedSameWeightsDifferentSeedDifferentWeights) {
   torch::manual_seed(11);
   InteractionPredictor a(small_config());

@@ -510,3 +510,70 @@ TEST(Training, RunKeysCompareArchitecturesAsTheLoaderReadsThem) {
   EXPECT_EQ(run_key_differences(key.dump(), training_run_key(data, req), true).size(), 1u);  // epochs ignored
   EXPECT_EQ(run_key_differences(key.dump(), training_run_key(data, req), false).size(), 2u);
 }
+
+TEST(Training, WhatIfPlansAreTheDrivenPlanPlusASpeedChangeAndALaneChange) {
+  torch::manual_seed(11);
+  constexpr int kPlans = 3000;
+  const auto plan = torch::zeros({kPlans, kHorizonPoints, 2});
+  const auto alt = whatif_plans(plan, 2.0, 3.5);
+  ASSERT_EQ(alt.sizes(), plan.sizes());
+  // At 5 s every lane change is over (it starts within 2 s and lasts 3 s): the lateral offset is −3.5, 0 or
+  // +3.5 m, each in about a third of the plans (3-sigma binomial band).
+  const auto d_end = alt.select(2, 1).select(1, kHorizonPoints - 1);
+  int counts[3] = {0, 0, 0};
+  for (int i = 0; i < kPlans; ++i) {
+    const float d = d_end[i].item<float>();
+    const int k = std::lround(d / 3.5f) + 1;
+    ASSERT_TRUE(k >= 0 && k <= 2) << d;
+    EXPECT_NEAR(d, 3.5f * static_cast<float>(k - 1), 1e-4f);
+    ++counts[k];
+  }
+  for (int c : counts) EXPECT_NEAR(c / double(kPlans), 1.0 / 3.0, 0.026);
+  // Along the road: ½·a·t² with a uniform in ±2 m/s², so at 5 s within ±25 m and spread over it (variance of a
+  // uniform on ±25 m: 25²/3).
+  const auto s_end = alt.select(2, 0).select(1, kHorizonPoints - 1);
+  EXPECT_LE(s_end.abs().max().item<float>(), 25.0f + 1e-4f);
+  EXPECT_NEAR(s_end.mean().item<double>(), 0.0, 1.0);
+  EXPECT_NEAR(s_end.pow(2).mean().item<double>(), 625.0 / 3.0, 15.0);
+  // A speed change is a parabola in t: the offset at 2.5 s is a quarter of the one at 5 s.
+  const auto s_mid = alt.select(2, 0).select(1, 11);  // t = 2.4 s
+  EXPECT_TRUE(torch::allclose(s_mid, s_end * (2.4 * 2.4 / 25.0), 1e-4, 1e-4));
+}
+
+TEST(Training, WhatIfDistillationMakesTheStudentAnswerOtherPlansLikeTheTeacher) {
+  // The same distillation with and without the what-if term: with it, the student's answers to plans that are
+  // not in the data are closer to the teacher's answers to them.
+  const Dataset data = tiny_data(6, 3);
+  const fs::path teacher = temp_file("wi_teacher.pt"), plain = temp_file("wi_plain.pt"), whatif = temp_file("wi.pt");
+  TrainingRequest t;
+  t.model = small_config();
+  t.training.epochs = 4;
+  t.seed = 1;
+  train_model(data, t, teacher);
+  TrainingRequest d;
+  d.recipe = TrainingRecipe::kDistill;
+  d.model = small_config();
+  d.teacher_model = teacher;
+  d.training.epochs = 8;
+  d.training.early_stopping_patience = 1000;
+  d.seed = 3;
+  train_model(data, d, plain);
+  d.training.whatif_weight = 1.0;
+  train_model(data, d, whatif);
+  EXPECT_EQ(
+      nlohmann::json::parse(load_model_file(whatif).metadata.training_json)["run_key"]["training"]["whatif_weight"],
+      1.0);
+  EXPECT_FALSE(nlohmann::json::parse(load_model_file(plain).metadata.training_json)["run_key"]["training"].contains(
+      "whatif_weight"));  // run keys of models from before the option are unchanged
+  torch::NoGradGuard no_grad;
+  LoadedModel tm = load_model_file(teacher), pm = load_model_file(plain), wm = load_model_file(whatif);
+  for (auto* m : {&tm, &pm, &wm}) m->model->eval();
+  Batch b = batch_from_records(records_tensor(data));
+  torch::manual_seed(99);
+  b.plan = whatif_plans(b.plan, 2.0, 3.5);
+  const auto answer = tm.model->forward(b);
+  const double plain_gap = (pm.model->forward(b) - answer).norm(2, 2).mean().item<double>();
+  const double whatif_gap = (wm.model->forward(b) - answer).norm(2, 2).mean().item<double>();
+  EXPECT_LT(whatif_gap, 0.8 * plain_gap) << plain_gap << " -> " << whatif_gap;
+  for (const auto& p : {teacher, plain, whatif}) fs::remove(p);
+}

@@ -48,7 +48,15 @@ struct TrainingConfig {
   double student_validation_fraction = 0.1;  ///< the same for the hint and distill stages (90/10)
   double distill_weight = 0.4;               ///< ν of Eq. (4), weight of the bounded teacher loss L_T
   double distill_margin_m2 = 0.0;            ///< n of Eq. (3) [m²], on the per-sample mean squared error
-  int threads = 1;                           ///< intra-op threads (1 for a deterministic run)
+  /// What-if distillation (not in the paper; 0: off, Algorithm 1 as printed). The distill phase also feeds
+  /// every sample with a perturbed plan (a speed change of up to ±whatif_accel_mps2 held over the horizon, and
+  /// with probability 2/3 a lane change of ±whatif_lateral_m starting within 2 s) and adds
+  /// whatif_weight · SmoothL1(student, teacher) on it: a data set of driven plans has one plan per scene, so
+  /// the teacher's answers to other plans are the only supervision of the student's plan sensitivity.
+  double whatif_weight = 0.0;
+  double whatif_accel_mps2 = 2.0;
+  double whatif_lateral_m = 3.5;
+  int threads = 1;  ///< intra-op threads (1 for a deterministic run)
 };
 
 /// Reads the `predictor:` keys of `section` into `config` (errors are collected in the section's document).
