@@ -150,32 +150,26 @@ stop_after 1
 
 # ---- 2. teacher and no-plan ablation (in parallel when there are two cores) ----------------------------------
 step "2. teacher and no-plan ablation (at most $teacher_epochs epochs, seed 1)"
-teacher_args=(--stage teacher --data "$out/data/hdv_train" --config "$root/configs/teacher_training.yaml"
-  --seed 1 --epochs "$teacher_epochs")
-if [ "$jobs" -ge 2 ]; then
-  train "$models/teacher.pt" "$models/teacher.log" "${teacher_args[@]}" &
-  t_pid=$!
-  train "$models/no_plan.pt" "$models/no_plan.log" "${teacher_args[@]}" --no-plan-input
-  wait "$t_pid"
-else
-  train "$models/teacher.pt" "$models/teacher.log" "${teacher_args[@]}"
-  train "$models/no_plan.pt" "$models/no_plan.log" "${teacher_args[@]}" --no-plan-input
-fi
-# The question of issue 8 (does the plan input help?) over training seeds: more teacher / ablation pairs of
-# the same recipe, two at a time, and every pair scored on the held-out HDV–HDV test split.
-mkdir -p "$models/seeds" "$out/plan_input"
-for ((s = 2; s <= plan_seeds; s++)); do
-  seed_args=(--stage teacher --data "$out/data/hdv_train" --config "$root/configs/teacher_training.yaml"
-    --seed "$s" --epochs "$teacher_epochs")
+# One teacher / no-plan pair of the recipe: TEACHER_OUT NO_PLAN_OUT SEED (side by side with two cores).
+train_pair() {
+  local args=(--stage teacher --data "$out/data/hdv_train" --config "$root/configs/teacher_training.yaml"
+    --seed "$3" --epochs "$teacher_epochs")
   if [ "$jobs" -ge 2 ]; then
-    train "$models/seeds/teacher_seed$s.pt" "$models/seeds/teacher_seed$s.log" "${seed_args[@]}" &
-    t_pid=$!
-    train "$models/seeds/no_plan_seed$s.pt" "$models/seeds/no_plan_seed$s.log" "${seed_args[@]}" --no-plan-input
+    train "$1" "${1%.pt}.log" "${args[@]}" &
+    local t_pid=$!
+    train "$2" "${2%.pt}.log" "${args[@]}" --no-plan-input
     wait "$t_pid"
   else
-    train "$models/seeds/teacher_seed$s.pt" "$models/seeds/teacher_seed$s.log" "${seed_args[@]}"
-    train "$models/seeds/no_plan_seed$s.pt" "$models/seeds/no_plan_seed$s.log" "${seed_args[@]}" --no-plan-input
+    train "$1" "${1%.pt}.log" "${args[@]}"
+    train "$2" "${2%.pt}.log" "${args[@]}" --no-plan-input
   fi
+}
+train_pair "$models/teacher.pt" "$models/no_plan.pt" 1
+# The question of issue 8 (does the plan input help?) over training seeds: more teacher / ablation pairs of
+# the same recipe, and every pair scored on the held-out HDV–HDV test split.
+mkdir -p "$models/seeds" "$out/plan_input"
+for ((s = 2; s <= plan_seeds; s++)); do
+  train_pair "$models/seeds/teacher_seed$s.pt" "$models/seeds/no_plan_seed$s.pt" "$s"
 done
 for ((s = 1; s <= plan_seeds; s++)); do
   result="$out/plan_input/seed$s.json"
