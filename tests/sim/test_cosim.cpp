@@ -2,6 +2,7 @@
 #include "iaplan/common/error.hpp"
 #include "iaplan/data/episode_csv.hpp"
 #include "iaplan/sim/episode.hpp"
+#include "sim/sim_test_helpers.hpp"
 
 #include <gtest/gtest.h>
 
@@ -11,6 +12,7 @@
 
 using namespace iaplan;
 using namespace iaplan::sim;
+using iaplan::sim::test::rows_of;
 
 namespace {
 
@@ -20,13 +22,6 @@ SimConfig highway_config() {
   c.scenario.duration_s = 15.0;
   c.encounter.kind = "swap";
   return c;
-}
-
-std::vector<VehicleRecord> rows_of(const EpisodeResult& r, const std::string& id) {
-  std::vector<VehicleRecord> out;
-  std::copy_if(r.rows.begin(), r.rows.end(), std::back_inserter(out),
-               [&](const VehicleRecord& v) { return v.vehicle_id == id; });
-  return out;
 }
 
 /// A cut-in: the AV starts `gap` ahead of the target in the adjacent lane and moves into its lane early;

@@ -1,6 +1,7 @@
 // The encounter population of the teacher's data (docs/scenario.md): what sample_episode draws for follow and
 // cut-in encounters, and, in real SUMO, that the target's future depends on the ego's decision.
 #include "iaplan/sim/episode.hpp"
+#include "sim/sim_test_helpers.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,6 +11,7 @@
 
 using namespace iaplan;
 using namespace iaplan::sim;
+using iaplan::sim::test::rows_of;
 
 namespace {
 
@@ -27,13 +29,6 @@ SimConfig reactive_config() {
   c.encounter.target_starts_at_desired_speed = true;
   c.encounter.ego_trigger_s = {3.0, 12.0};
   return c;
-}
-
-std::vector<VehicleRecord> rows_of(const EpisodeResult& r, const std::string& id) {
-  std::vector<VehicleRecord> out;
-  std::copy_if(r.rows.begin(), r.rows.end(), std::back_inserter(out),
-               [&](const VehicleRecord& v) { return v.vehicle_id == id; });
-  return out;
 }
 
 }  // namespace
