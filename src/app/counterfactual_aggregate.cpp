@@ -5,6 +5,7 @@
 
 #include "app/counterfactual_report.hpp"
 #include "iaplan/common/statistics.hpp"
+#include "iaplan/predict/compare.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -19,9 +20,6 @@ namespace {
 using nlohmann::json;
 
 constexpr int kWorstPlans = 3;
-// Predicted plan differences below this are float rounding of a prediction that does not depend on the plan
-// (the no-plan model's are ~1e-5 m), not sensitivity [m].
-constexpr double kNoSensitivity_m = 1e-3;
 // A candidate branch is "responsive" when the target's true path differs from its path under the driven motion
 // by more than this on average [m]: the plan changed what the target did.
 constexpr double kResponsive_m = 0.5;
@@ -71,7 +69,7 @@ Pearson pearson(const std::vector<std::pair<double, double>>& xy) {
   }
   if (p.max_predicted == 0.0) {
     p.undefined_reason = "the predicted difference is exactly 0 for every pair (the prediction ignores the plan)";
-  } else if (p.max_predicted < kNoSensitivity_m) {
+  } else if (p.max_predicted < predict::kNoPlanSensitivity_m) {
     char why[160];
     std::snprintf(why, sizeof why,
                   "the predicted differences are float rounding (at most %.1e m for any pair): the prediction does "

@@ -103,8 +103,6 @@ std::map<std::string, double> TestSetScorer::score(const ComparedModel& model) c
 
 namespace {
 
-constexpr double kNoSensitivity_m = 1e-3;  // predicted pair differences below this: no plan dependence [m]
-
 double mean_distance(const PredictedPath& a, const PredictedPath& b) {
   double sum = 0.0;
   for (std::size_t t = 0; t < a.size(); ++t) sum += std::hypot(a[t].s_m - b[t].s_m, a[t].d_m - b[t].d_m);
@@ -178,7 +176,7 @@ std::map<std::string, double> CounterfactualScorer::score(const ComparedModel& m
     }
   }
   std::map<std::string, double> out{{"cf_ade_m", ade / branches}, {"cf_fde_m", fde / branches}};
-  if (max_predicted < kNoSensitivity_m || pairs.size() < 3) return out;
+  if (max_predicted < kNoPlanSensitivity_m || pairs.size() < 3) return out;
   double mt = 0.0, mp = 0.0;
   for (const auto& [t, p] : pairs) {
     mt += t;

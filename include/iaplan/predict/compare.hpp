@@ -78,6 +78,11 @@ class TestSetScorer final : public ModelScorer {
 /// The sensitivity columns are missing for a predictor whose answer does not depend on the plan (largest
 /// predicted difference below 1 mm: cv, ca, a no-plan model). Throws InputError for a data set that has no
 /// candidate branches.
+/// Predicted differences between the answers to two plans below this are float rounding of a prediction that
+/// does not depend on the plan (a no-plan model's are ~1e-5 m), not plan sensitivity [m]. Shared by the
+/// counterfactual run's own tables and CounterfactualScorer.
+inline constexpr double kNoPlanSensitivity_m = 1e-3;
+
 class CounterfactualScorer final : public ModelScorer {
  public:
   explicit CounterfactualScorer(const Dataset& branches);
