@@ -5,7 +5,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <chrono>
 #include <map>
+#include <thread>
 
 using namespace iaplan::test;
 
@@ -123,12 +125,25 @@ TEST(CounterfactualCli, SigtermThenResumeGivesTheUninterruptedTables) {
   ScratchDir dir;
   ASSERT_EQ(run_iaplan(counterfactual("8", dir / "whole", "--jobs 2")).exit_code, 0);
   const pid_t pid = start_iaplan(counterfactual("8", dir / "cut", "--jobs 2"), dir / "cut.log");
-  await_parts(dir / "cut", 2);
+  // A scene is finished when its part record (.parts/sceneK.json) is there; its branch records (.f32) come
+  // first, so the part files are not all finished scenes.
+  const auto finished_scenes = [&] {
+    int n = 0;
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(dir / "cut/.parts", ec)) {
+      n += e.path().extension() == ".json" ? 1 : 0;
+    }
+    return n;
+  };
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (finished_scenes() < 2 && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
   ::kill(pid, SIGTERM);
   EXPECT_EQ(wait_exit_code(pid), 143) << slurp(dir / "cut.log");
   EXPECT_NE(slurp(dir / "cut.log").find("--resume"), std::string::npos) << slurp(dir / "cut.log");
   EXPECT_FALSE(std::filesystem::exists(dir / "cut/summary.json"));
-  EXPECT_LT(count_files(dir / "cut", "/.parts/"), 8) << "the run was not interrupted";
+  EXPECT_LT(finished_scenes(), 8) << "the run was not interrupted";
   const auto other = run_iaplan(counterfactual("8", dir / "cut", "--resume --seed 9"));
   EXPECT_EQ(other.exit_code, 2) << other.output;
   EXPECT_NE(other.output.find("seed: 1 there, 9 in this run"), std::string::npos) << other.output;
