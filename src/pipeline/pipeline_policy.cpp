@@ -118,7 +118,9 @@ void PipelinePolicy::replan(const sim::AvObservation& obs, sim::AvDiagnostics& d
   // rest, or after a delay that has not begun yet).
   const plan::Candidate& chosen = plan_.candidates[plan_.chosen];
   const bool moving = std::abs(chosen.target_d_m - in.av.d_m) > 0.05 || std::abs(in.av.vd_mps) > 0.05;
-  if (!moving || chosen.start_delay_s > 0.0 || chosen.kind == plan::CandidateKind::kBraking) {
+  // Braking counts: its return to the lane centre keeps its end time too, rather than restarting (and never
+  // ending) at every replan.
+  if (!moving || chosen.start_delay_s > 0.0) {
     manoeuvre_ = manoeuvre_ && moving && std::abs(chosen.target_d_m - manoeuvre_target_d_m_) < 1e-6;
   } else if (!manoeuvre_ || std::abs(chosen.target_d_m - manoeuvre_target_d_m_) > 1e-6) {
     manoeuvre_ = true;

@@ -52,6 +52,11 @@ Candidate make_candidate(CandidateKind kind, const PlannerInput& in, double targ
   return c;
 }
 
+// The braking candidate's lateral motion takes at most this share of the time to a standstill, and at least
+// kMinBrakingLateral_s.
+constexpr double kBrakingLateralShare = 0.7;
+constexpr double kMinBrakingLateral_s = 1.0;
+
 // Step 1: the candidate set, in a fixed order (lane keeping per speed, then lane changes per target lane,
 // speed, lateral time and delay; braking last; speeds by increasing |offset|). Ties in TOPSIS go to the
 // earliest.
@@ -99,7 +104,14 @@ std::vector<Candidate> generate(const PlannerInput& in, const PlannerConfig& cfg
       }
     }
   }
-  out.push_back(make_candidate(CandidateKind::kBraking, in, in.current_lane_centre_d_m, 0.0, 0.0, keep_time,
+  // Braking brings the AV back to its lane centre before it stops: a car cannot move sideways at a
+  // standstill, and a lateral profile that outlasts the stop keeps the reference drifting the way the AV is
+  // already moving while its speed falls (docs/results.md, the road departure of episode 87).
+  const double stop_s = SpeedProfile(std::max(0.0, in.av.vs_mps), in.av_accel_s_mps2, 0.0, cfg.braking_decel_mps2,
+                                     cfg.braking_jerk_mps3)
+                            .settle_time_s();
+  const double brake_time = std::min(keep_time, std::max(kMinBrakingLateral_s, kBrakingLateralShare * stop_s));
+  out.push_back(make_candidate(CandidateKind::kBraking, in, in.current_lane_centre_d_m, 0.0, 0.0, brake_time,
                                cfg.braking_decel_mps2, cfg.braking_jerk_mps3));
   return out;
 }

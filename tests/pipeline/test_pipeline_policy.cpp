@@ -99,6 +99,8 @@ struct Loop {
   double t = 0.0;
   int max_lane = 0;
   int failed_mpc_steps = 0;
+  double min_d_m = 1e9;
+  double max_d_m = -1e9;
 
   explicit Loop(double d_m, double v_mps) {
     av.x_m = 100.0;
@@ -117,6 +119,8 @@ struct Loop {
       const double v = std::hypot(av.vx_mps, av.vy_mps);
       history.push_back({av.x_m, av.y_m, v * std::cos(course), v * std::sin(course)});
       max_lane = std::max(max_lane, road.lane_at(av.y_m));
+      min_d_m = std::min(min_d_m, av.y_m);
+      max_d_m = std::max(max_d_m, av.y_m);
     }
   }
 };
@@ -178,6 +182,28 @@ TEST(PipelinePolicy, NoFeasibleCandidateBrakesAndIsCounted) {
   EXPECT_EQ(policy.statistics().planner_fallbacks, 1);
   loop.run(policy, 1.0, 1, hdvs);  // the MPC tracks the braking reference
   EXPECT_LT(loop.av.vx_mps, 18.0);
+}
+
+TEST(PipelinePolicy, BrakingWhileDriftingAcrossTheLaneStaysInTheLane) {
+  // The closed-loop failure of docs/results.md (teacher, 110 km/h, episode 87): the AV has just entered the
+  // right lane at 29 m/s, still moving right at 1.3 m/s, when nothing is feasible any more. The braking
+  // reference must bring it back to the lane centre before it stops, not drift on while the speed falls.
+  PipelinePolicy policy = make_policy(plan::PlannerConfig{}, generous_mpc());
+  policy.reset();
+  Loop loop(kLane - 0.3, 29.0);
+  loop.av.yaw_rad = -0.045;
+  loop.history.clear();
+  for (int k = 40; k >= 0; --k) {  // the last 4 s of the same straight drift
+    const double back = k * kDt;
+    loop.history.push_back({loop.av.x_m - 29.0 * back, loop.av.y_m + 1.3 * back, 29.0, -1.3});
+  }
+  const std::vector<Hdv> hdvs = {{"ahead", 145.0, 0.5 * kLane, 12.0}, {"left", 95.0, 1.5 * kLane, 29.0}};
+  loop.run(policy, 8.0, 0, hdvs);
+  EXPECT_GT(policy.statistics().planner_fallbacks, 10);  // it did brake for most of the time
+  EXPECT_LT(loop.av.vx_mps, 15.0);
+  EXPECT_GT(loop.min_d_m, 0.5 * kLane - 0.6) << "drifted towards the road edge";
+  EXPECT_LT(loop.max_d_m, kLane);
+  EXPECT_NEAR(loop.av.y_m, 0.5 * kLane, 0.3);
 }
 
 TEST(PipelinePolicy, MpcDeadlineFallsBackAndIsCounted) {

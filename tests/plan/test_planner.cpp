@@ -224,6 +224,34 @@ TEST(Planner, BrakingFallbackWhenNothingIsFeasible) {
   EXPECT_EQ(total, static_cast<int>(r.candidates.size()));
 }
 
+TEST(Planner, BrakingReachesTheLaneCentreBeforeTheStandstill) {
+  // Off-centre and moving sideways at 10 m/s: the braking reference settles laterally while the AV still
+  // moves forward (a car cannot move sideways at a standstill), and then stays put.
+  PlannerInput in = base_input(10.0);
+  in.av.d_m = 0.5 * kLane + 0.8;
+  in.av.vd_mps = 0.6;  // still moving away from the centre
+  const PlannerConfig cfg = no_uncertainty();
+  const ConstantVelocityPredictor cv;
+  const PlannerResult r = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+  const Candidate& brake = r.candidates.back();
+  ASSERT_EQ(brake.kind, CandidateKind::kBraking);
+  // Stop from 10 m/s at 4 m/s^2 with the jerk ramp: about 3.1 s; the lateral motion takes 0.7 of it.
+  const double stop_s = SpeedProfile(10.0, 0.0, 0.0, cfg.braking_decel_mps2, cfg.braking_jerk_mps3).settle_time_s();
+  EXPECT_NEAR(brake.lateral_time_s, 0.7 * stop_s, 1e-9);
+  EXPECT_LT(brake.lateral_time_s, cfg.lane_change_times_s.front());
+  for (int k = 0; k < kHorizonPoints; ++k) {
+    const double t = (k + 1) * kPredictorStep_s;
+    if (t >= brake.lateral_time_s) {
+      EXPECT_NEAR(brake.path[k].d_m, 0.5 * kLane, 1e-9) << "t = " << t;
+    }
+  }
+  // At 30 m/s the stop takes longer than the configured lateral time, which is kept.
+  PlannerInput fast = base_input(30.0);
+  fast.av.d_m = 0.5 * kLane + 0.8;
+  const PlannerResult rf = plan_cycle(fast, cv, straight(), cfg, vehicle::VehicleParams{});
+  EXPECT_DOUBLE_EQ(rf.candidates.back().lateral_time_s, cfg.lane_change_times_s.front());
+}
+
 class FailingPredictor final : public HdvPredictor {
  public:
   PredictionResult predict(const PredictionScene&, const std::vector<PlanPath>&) const override {
