@@ -83,6 +83,12 @@ plan::PlannerInput PipelinePolicy::planner_input(const sim::AvObservation& obs) 
     const int next = lane + (obs.target_lane > lane ? 1 : -1);
     in.target_lane_centres_d_m = {lanes[static_cast<std::size_t>(next)].centre_d_m};
   }
+  // The braking fallback may also move into the lanes on either side (e.g. back into the lane it is leaving).
+  for (int side : {lane - 1, lane + 1}) {
+    if (side >= 0 && side < static_cast<int>(lanes.size())) {
+      in.escape_lane_centres_d_m.push_back(lanes[static_cast<std::size_t>(side)].centre_d_m);
+    }
+  }
   in.speed_limit_mps = lanes[static_cast<std::size_t>(lane)].speed_limit_mps;
   in.desired_speed_mps = std::clamp(desired_speed_mps_ + obs.speed_change_mps, 0.0, in.speed_limit_mps);
   in.origin_arc_length_m = obs.av_frenet.s_m;

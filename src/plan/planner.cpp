@@ -56,6 +56,8 @@ Candidate make_candidate(CandidateKind kind, const PlannerInput& in, double targ
 // kMinBrakingLateral_s.
 constexpr double kBrakingLateralShare = 0.7;
 constexpr double kMinBrakingLateral_s = 1.0;
+// Extra clearance margin another lane's braking candidate needs to replace the incumbent one.
+constexpr double kBrakingSwitchMargin_m = 1.0;
 
 // Step 1: the candidate set, in a fixed order (lane keeping per speed, then lane changes per target lane,
 // speed, lateral time and delay; braking last; speeds by increasing |offset|). Ties in TOPSIS go to the
@@ -78,7 +80,7 @@ std::vector<Candidate> generate(const PlannerInput& in, const PlannerConfig& cfg
   std::vector<Candidate> out;
   out.reserve(speeds.size() *
                   (1 + in.target_lane_centres_d_m.size() * cfg.lane_change_times_s.size() * cfg.start_delays_s.size()) +
-              1);
+              1 + in.target_lane_centres_d_m.size() + in.escape_lane_centres_d_m.size());
   // A manoeuvre in progress keeps its end time for the candidates that continue it.
   auto lateral_times = [&](double target) {
     if (in.manoeuvre_time_s > 0.0 && std::abs(target - in.manoeuvre_target_d_m) < 1e-6) {
@@ -107,12 +109,25 @@ std::vector<Candidate> generate(const PlannerInput& in, const PlannerConfig& cfg
   // Braking brings the AV back to its lane centre before it stops: a car cannot move sideways at a
   // standstill, and a lateral profile that outlasts the stop keeps the reference drifting the way the AV is
   // already moving while its speed falls (docs/results.md, the road departure of episode 87).
-  const double stop_s = SpeedProfile(std::max(0.0, in.av.vs_mps), in.av_accel_s_mps2, 0.0, cfg.braking_decel_mps2,
-                                     cfg.braking_jerk_mps3)
-                            .settle_time_s();
-  const double brake_time = std::min(keep_time, std::max(kMinBrakingLateral_s, kBrakingLateralShare * stop_s));
-  out.push_back(make_candidate(CandidateKind::kBraking, in, in.current_lane_centre_d_m, 0.0, 0.0, brake_time,
-                               cfg.braking_decel_mps2, cfg.braking_jerk_mps3));
+  const double stop_s =
+      SpeedProfile(std::max(0.0, in.av.vs_mps), in.av_accel_s_mps2, 0.0, cfg.braking_decel_mps2, cfg.braking_jerk_mps3)
+          .settle_time_s();
+  // One braking candidate per lane: the current one first, then each target and escape lane (the fallback
+  // brakes in the lane with the most room, see choose_braking).
+  const double stop_limit_s = std::max(kMinBrakingLateral_s, kBrakingLateralShare * stop_s);
+  out.push_back(make_candidate(CandidateKind::kBraking, in, in.current_lane_centre_d_m, 0.0, 0.0,
+                               std::min(keep_time, stop_limit_s), cfg.braking_decel_mps2, cfg.braking_jerk_mps3));
+  std::vector<double> lanes = {in.current_lane_centre_d_m};
+  for (const auto* list : {&in.target_lane_centres_d_m, &in.escape_lane_centres_d_m}) {
+    for (double target : *list) {
+      if (std::none_of(lanes.begin(), lanes.end(), [target](double d) { return std::abs(d - target) < 1e-6; })) {
+        lanes.push_back(target);
+        out.push_back(make_candidate(CandidateKind::kBraking, in, target, 0.0, 0.0,
+                                     std::min(lateral_times(target).front(), stop_limit_s), cfg.braking_decel_mps2,
+                                     cfg.braking_jerk_mps3));
+      }
+    }
+  }
   return out;
 }
 
@@ -327,6 +342,12 @@ bool input_valid(const PlannerInput& in, std::string& why) {
       return false;
     }
   }
+  for (double d : in.escape_lane_centres_d_m) {
+    if (!std::isfinite(d)) {
+      why = "non-finite escape lane";
+      return false;
+    }
+  }
   for (const HdvInput& h : in.hdvs) {
     if (!(h.length_m > 0.0) || !(h.width_m > 0.0)) {
       why = "HDV footprint must be positive";
@@ -334,6 +355,30 @@ bool input_valid(const PlannerInput& in, std::string& why) {
     }
   }
   return true;
+}
+
+// The fallback when no regular candidate is feasible: the braking candidate (from index `first` on) with the
+// largest clearance margin among those within the side-slip limit. The one that continues the manoeuvre in
+// progress (else the current lane's) is kept unless another has kBrakingSwitchMargin_m more room, so that
+// replanning does not swing between lanes.
+int choose_braking(const std::vector<Candidate>& candidates, int first, const PlannerInput& in) {
+  int incumbent = first;
+  for (int i = first; i < static_cast<int>(candidates.size()); ++i) {
+    if (in.manoeuvre_time_s > 0.0 && std::abs(candidates[i].target_d_m - in.manoeuvre_target_d_m) < 1e-6) {
+      incumbent = i;
+    }
+  }
+  int best = incumbent;
+  double best_margin = candidates[incumbent].min_distance_margin_m + kBrakingSwitchMargin_m;
+  for (int i = first; i < static_cast<int>(candidates.size()); ++i) {
+    const Candidate& c = candidates[i];
+    if (i == incumbent || c.rejection == RejectionReason::kSideSlip) continue;
+    if (c.min_distance_margin_m > best_margin) {
+      best = i;
+      best_margin = c.min_distance_margin_m;
+    }
+  }
+  return best;
 }
 
 }  // namespace
@@ -414,9 +459,12 @@ PlannerResult plan_cycle(const PlannerInput& input, const PlannerPredictors& pre
     return result;
   }
 
-  // 1. Candidates.
+  // 1. Candidates (the braking ones last, the current lane's first among them).
   result.candidates = generate(input, config);
-  const int braking = static_cast<int>(result.candidates.size()) - 1;
+  const int braking =
+      static_cast<int>(std::find_if(result.candidates.begin(), result.candidates.end(),
+                                    [](const Candidate& c) { return c.kind == CandidateKind::kBraking; }) -
+                       result.candidates.begin());
   const double beta_limit =
       std::abs(std::atan(config.side_slip_coefficient * vehicle.friction_mu * vehicle::kGravity_mps2));
   const double theta0 = reference_line.evaluate(input.origin_arc_length_m + input.av.s_m).heading_rad +
@@ -500,7 +548,7 @@ PlannerResult plan_cycle(const PlannerInput& input, const PlannerPredictors& pre
   if (feasible.empty()) {
     result.status = PlannerStatus::kFallbackBraking;
     result.message += (result.message.empty() ? "" : "; ") + std::string("no feasible candidate; braking");
-    result.chosen = braking;
+    result.chosen = choose_braking(result.candidates, braking, input);
   } else {
     const TopsisResult ranking =
         topsis(matrix, {config.weight_safety, config.weight_stability, config.weight_comfort, config.weight_efficiency},

@@ -197,7 +197,9 @@ TEST(PipelinePolicy, BrakingWhileDriftingAcrossTheLaneStaysInTheLane) {
     const double back = k * kDt;
     loop.history.push_back({loop.av.x_m - 29.0 * back, loop.av.y_m + 1.3 * back, 29.0, -1.3});
   }
-  const std::vector<Hdv> hdvs = {{"ahead", 145.0, 0.5 * kLane, 12.0}, {"left", 95.0, 1.5 * kLane, 29.0}};
+  // Slow traffic ahead in both lanes, and a car alongside in the lane the AV is leaving.
+  const std::vector<Hdv> hdvs = {
+      {"ahead", 145.0, 0.5 * kLane, 12.0}, {"left", 95.0, 1.5 * kLane, 29.0}, {"left_ahead", 140.0, 1.5 * kLane, 12.0}};
   loop.run(policy, 8.0, 0, hdvs);
   EXPECT_GT(policy.statistics().planner_fallbacks, 10);  // it did brake for most of the time
   EXPECT_LT(loop.av.vx_mps, 15.0);

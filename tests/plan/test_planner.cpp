@@ -64,8 +64,10 @@ TEST(Planner, GeneratesTheCandidateGrid) {
   const PlannerResult r = plan_cycle(base_input(), cv, straight(), cfg, vehicle::VehicleParams{});
   EXPECT_EQ(count_kind(r, CandidateKind::kLaneKeep), 5);
   EXPECT_EQ(count_kind(r, CandidateKind::kLaneChange), 10);
-  EXPECT_EQ(count_kind(r, CandidateKind::kBraking), 1);
-  EXPECT_EQ(r.candidates.back().kind, CandidateKind::kBraking);
+  EXPECT_EQ(count_kind(r, CandidateKind::kBraking), 2);  // in the current lane, and into the target lane
+  EXPECT_EQ(r.candidates[15].kind, CandidateKind::kBraking);
+  EXPECT_DOUBLE_EQ(r.candidates[15].target_d_m, 0.5 * kLane);
+  EXPECT_DOUBLE_EQ(r.candidates[16].target_d_m, 1.5 * kLane);
   EXPECT_EQ(r.status, PlannerStatus::kOk);
   EXPECT_EQ(r.feasible_count, 15);
   // MPC reference: 0 … 5 s at 0.1 s, starting at the AV (world x = 100 on the straight line).
@@ -143,13 +145,15 @@ TEST(Planner, AggressiveCandidateRejectedForSideSlip) {
   cfg.target_speed_offsets_mps = {0.0};
   const ConstantVelocityPredictor cv;
   const PlannerResult r = plan_cycle(base_input(10.0), cv, straight(), cfg, vehicle::VehicleParams{});
-  ASSERT_EQ(r.candidates.size(), 3u);  // keep, change, brake
+  ASSERT_EQ(r.candidates.size(), 4u);  // keep, change, brake in the lane, brake into the target lane
   EXPECT_EQ(r.candidates[1].kind, CandidateKind::kLaneChange);
   EXPECT_EQ(r.candidates[1].rejection, RejectionReason::kSideSlip);
   EXPECT_GT(r.candidates[1].max_abs_side_slip_rad, std::atan(0.02 * 0.85 * 9.81));
   EXPECT_TRUE(r.candidates[0].feasible());
   EXPECT_EQ(r.chosen, 0);
-  EXPECT_EQ(r.rejection_counts[static_cast<int>(RejectionReason::kSideSlip)], 1);
+  // The lane change, and braking into the target lane in the 1 s the manoeuvre grid gives it.
+  EXPECT_EQ(r.rejection_counts[static_cast<int>(RejectionReason::kSideSlip)], 2);
+  EXPECT_EQ(r.candidates[3].rejection, RejectionReason::kSideSlip);
   // The standard 4.5 s lane change at the same speed is well inside the limit.
   cfg.lane_change_times_s = {4.5};
   const PlannerResult ok = plan_cycle(base_input(10.0), cv, straight(), cfg, vehicle::VehicleParams{});
@@ -233,8 +237,9 @@ TEST(Planner, BrakingReachesTheLaneCentreBeforeTheStandstill) {
   const PlannerConfig cfg = no_uncertainty();
   const ConstantVelocityPredictor cv;
   const PlannerResult r = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
-  const Candidate& brake = r.candidates.back();
+  const Candidate& brake = r.candidates[r.candidates.size() - 2];  // the current lane's
   ASSERT_EQ(brake.kind, CandidateKind::kBraking);
+  ASSERT_DOUBLE_EQ(brake.target_d_m, 0.5 * kLane);
   // Stop from 10 m/s at 4 m/s^2 with the jerk ramp: about 3.1 s; the lateral motion takes 0.7 of it.
   const double stop_s = SpeedProfile(10.0, 0.0, 0.0, cfg.braking_decel_mps2, cfg.braking_jerk_mps3).settle_time_s();
   EXPECT_NEAR(brake.lateral_time_s, 0.7 * stop_s, 1e-9);
@@ -249,7 +254,37 @@ TEST(Planner, BrakingReachesTheLaneCentreBeforeTheStandstill) {
   PlannerInput fast = base_input(30.0);
   fast.av.d_m = 0.5 * kLane + 0.8;
   const PlannerResult rf = plan_cycle(fast, cv, straight(), cfg, vehicle::VehicleParams{});
-  EXPECT_DOUBLE_EQ(rf.candidates.back().lateral_time_s, cfg.lane_change_times_s.front());
+  EXPECT_DOUBLE_EQ(rf.candidates[rf.candidates.size() - 2].lateral_time_s, cfg.lane_change_times_s.front());
+}
+
+TEST(Planner, BrakingFallbackBrakesInTheLaneWithMoreRoom) {
+  // Nothing is feasible: a fast car closes in from behind in the AV's lane and slower cars are ahead in both
+  // lanes. Braking in the own lane leaves the AV in the fast car's way; braking into the target lane does not.
+  PlannerInput in = base_input(20.0);
+  in.hdvs.push_back({scene_with_hdv(-50.0, 0.5 * kLane, 30.0)});
+  in.hdvs.push_back({scene_with_hdv(40.0, 0.5 * kLane, 14.0)});
+  in.hdvs.push_back({scene_with_hdv(40.0, 1.5 * kLane, 10.0)});
+  const PlannerConfig cfg = no_uncertainty();
+  const ConstantVelocityPredictor cv;
+  const PlannerResult r = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+  ASSERT_EQ(r.status, PlannerStatus::kFallbackBraking) << r.message;
+  const std::size_t own = r.candidates.size() - 2;
+  const std::size_t into = r.candidates.size() - 1;
+  ASSERT_EQ(r.candidates[own].kind, CandidateKind::kBraking);
+  ASSERT_EQ(r.candidates[into].kind, CandidateKind::kBraking);
+  EXPECT_LT(r.candidates[own].min_distance_margin_m, 0.0);
+  EXPECT_GT(r.candidates[into].min_distance_margin_m, r.candidates[own].min_distance_margin_m + 1.0);
+  EXPECT_EQ(r.chosen, static_cast<int>(into));
+  // The same when the other lane is not a target but an escape lane (e.g. the lane the AV is leaving); an
+  // escape lane equal to the current one adds nothing.
+  PlannerInput escape = in;
+  escape.target_lane_centres_d_m.clear();
+  escape.escape_lane_centres_d_m = {0.5 * kLane, 1.5 * kLane};
+  const PlannerResult e = plan_cycle(escape, cv, straight(), cfg, vehicle::VehicleParams{});
+  ASSERT_EQ(e.status, PlannerStatus::kFallbackBraking) << e.message;
+  EXPECT_EQ(count_kind(e, CandidateKind::kBraking), 2);
+  EXPECT_EQ(e.candidates[e.chosen].kind, CandidateKind::kBraking);
+  EXPECT_DOUBLE_EQ(e.candidates[e.chosen].target_d_m, 1.5 * kLane);
 }
 
 class FailingPredictor final : public HdvPredictor {

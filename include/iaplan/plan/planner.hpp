@@ -5,7 +5,8 @@
 //   2. predict each HDV's response to every candidate (one batched predictor call per HDV);
 //   3. check the constraints (side slip, Eq. 9 in the brief's numbering; distance with error ellipse, Eq. 10);
 //   4. evaluate the indicators (O_saf, O_sta, O_com), all costs;
-//   5. rank the feasible candidates by TOPSIS; fall back to braking when none is feasible;
+//   5. rank the feasible candidates by TOPSIS; fall back to braking when none is feasible (in the lane, current
+//      or target, whose braking candidate keeps the largest clearance margin);
 //   6. map the chosen candidate to the world frame as the MPC reference.
 // Everything before step 6 is in the predictor frame (s along the road from the AV, d left of the reference
 // line); only step 6 uses the ReferenceLine.
@@ -87,9 +88,13 @@ struct PlannerInput {
   double av_accel_d_mps2 = 0.0;                 ///< d²d/dt²
   double current_lane_centre_d_m = 0.0;         ///< lane-keeping target
   std::vector<double> target_lane_centres_d_m;  ///< lanes the AV may change to (empty: keep lane only)
-  double speed_limit_mps = 30.0;                ///< upper bound of the target-speed grid
-  double desired_speed_mps = 30.0;              ///< speed O_eff measures against
-  double origin_arc_length_m = 0.0;             ///< reference-line arc length of the predictor frame's origin
+  /// Further lanes the braking fallback may move into (e.g. the lane the AV is leaving: when nothing is
+  /// feasible it brakes in the lane, current, target or one of these, whose braking candidate keeps the most
+  /// room). Centres equal to the current or a target lane's are ignored.
+  std::vector<double> escape_lane_centres_d_m;
+  double speed_limit_mps = 30.0;     ///< upper bound of the target-speed grid
+  double desired_speed_mps = 30.0;   ///< speed O_eff measures against
+  double origin_arc_length_m = 0.0;  ///< reference-line arc length of the predictor frame's origin
   std::vector<HdvInput> hdvs;
   /// A lateral manoeuvre in progress (replanning must not restart it): candidates that end at
   /// `manoeuvre_target_d_m` take `manoeuvre_time_s` for their lateral motion instead of the config's grid.
@@ -153,7 +158,7 @@ struct ReferencePoint {
 
 enum class PlannerStatus {
   kOk,                ///< a feasible candidate was chosen by TOPSIS
-  kFallbackBraking,   ///< no regular candidate was feasible: the braking candidate is the reference
+  kFallbackBraking,   ///< no regular candidate was feasible: the braking candidate with the most room
   kPredictionFailed,  ///< a prediction failed or was malformed: braking, unchecked
   kInvalidInput,      ///< non-finite or inconsistent input: braking from the given state, unchecked
 };
@@ -162,7 +167,8 @@ const char* to_string(PlannerStatus status);
 struct PlannerResult {
   PlannerStatus status = PlannerStatus::kOk;
   std::string message;
-  std::vector<Candidate> candidates;  ///< in generation order; the braking fallback is last
+  std::vector<Candidate> candidates;  ///< in generation order; the braking fallbacks last (current lane first,
+                                      ///< then one per target lane)
   int chosen = -1;
   int feasible_count = 0;                                     ///< feasible regular (non-braking) candidates
   std::array<int, kRejectionReasonCount> rejection_counts{};  ///< indexed by RejectionReason
