@@ -58,6 +58,9 @@ constexpr double kBrakingLateralShare = 0.7;
 constexpr double kMinBrakingLateral_s = 1.0;
 // Extra clearance margin another lane's braking candidate needs to replace the incumbent one.
 constexpr double kBrakingSwitchMargin_m = 1.0;
+// Largest heading against the road an escape into another lane may need (a 4.5 s lane change needs 0.09 rad at
+// 60 km/h).
+constexpr double kMaxEscapeHeading_rad = 0.1;
 
 // Step 1: the candidate set, in a fixed order (lane keeping per speed, then lane changes per target lane,
 // speed, lateral time and delay; braking last; speeds by increasing |offset|). Ties in TOPSIS go to the
@@ -357,8 +360,20 @@ bool input_valid(const PlannerInput& in, std::string& why) {
   return true;
 }
 
+// The largest angle between the direction of travel and the road over a braking candidate's lateral motion.
+double escape_heading_rad(const Candidate& c) {
+  double worst = 0.0;
+  for (double t = 0.0; t <= c.start_delay_s + c.lateral_time_s + 1e-9; t += 0.1) {
+    const CandidateState st = sample(c, t);
+    worst = std::max(worst, std::atan2(std::abs(st.vd_mps), std::max(st.vs_mps, 0.5)));
+  }
+  return worst;
+}
+
 // The fallback when no regular candidate is feasible: the braking candidate (from index `first` on) with the
-// largest clearance margin among those within the side-slip limit. The one that continues the manoeuvre in
+// largest clearance margin among those within the side-slip limit whose direction of travel stays within
+// kMaxEscapeHeading_rad of the road (a lane change squeezed into the stopping time at low speed is a swerve
+// the MPC cannot arrest in the next lane). The one that continues the manoeuvre in
 // progress (else the current lane's) is kept unless another has kBrakingSwitchMargin_m more room, so that
 // replanning does not swing between lanes.
 int choose_braking(const std::vector<Candidate>& candidates, int first, const PlannerInput& in) {
@@ -372,7 +387,9 @@ int choose_braking(const std::vector<Candidate>& candidates, int first, const Pl
   double best_margin = candidates[incumbent].min_distance_margin_m + kBrakingSwitchMargin_m;
   for (int i = first; i < static_cast<int>(candidates.size()); ++i) {
     const Candidate& c = candidates[i];
-    if (i == incumbent || c.rejection == RejectionReason::kSideSlip) continue;
+    if (i == incumbent || c.rejection == RejectionReason::kSideSlip || escape_heading_rad(c) > kMaxEscapeHeading_rad) {
+      continue;
+    }
     if (c.min_distance_margin_m > best_margin) {
       best = i;
       best_margin = c.min_distance_margin_m;

@@ -260,10 +260,10 @@ TEST(Planner, BrakingReachesTheLaneCentreBeforeTheStandstill) {
 TEST(Planner, BrakingFallbackBrakesInTheLaneWithMoreRoom) {
   // Nothing is feasible: a fast car closes in from behind in the AV's lane and slower cars are ahead in both
   // lanes. Braking in the own lane leaves the AV in the fast car's way; braking into the target lane does not.
-  PlannerInput in = base_input(20.0);
-  in.hdvs.push_back({scene_with_hdv(-50.0, 0.5 * kLane, 30.0)});
-  in.hdvs.push_back({scene_with_hdv(40.0, 0.5 * kLane, 14.0)});
-  in.hdvs.push_back({scene_with_hdv(40.0, 1.5 * kLane, 10.0)});
+  PlannerInput in = base_input(30.0);
+  in.hdvs.push_back({scene_with_hdv(-60.0, 0.5 * kLane, 42.0)});
+  in.hdvs.push_back({scene_with_hdv(50.0, 0.5 * kLane, 22.0)});
+  in.hdvs.push_back({scene_with_hdv(55.0, 1.5 * kLane, 15.0)});
   const PlannerConfig cfg = no_uncertainty();
   const ConstantVelocityPredictor cv;
   const PlannerResult r = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
@@ -285,6 +285,18 @@ TEST(Planner, BrakingFallbackBrakesInTheLaneWithMoreRoom) {
   EXPECT_EQ(count_kind(e, CandidateKind::kBraking), 2);
   EXPECT_EQ(e.candidates[e.chosen].kind, CandidateKind::kBraking);
   EXPECT_DOUBLE_EQ(e.candidates[e.chosen].target_d_m, 1.5 * kLane);
+  // At 20 m/s the stop (5.3 s at 4 m/s^2) leaves 3.7 s for the lateral motion, which would need more than
+  // 0.1 rad against the road as the speed falls: a swerve, not an escape. The AV brakes in its lane.
+  PlannerInput slow = base_input(20.0);
+  slow.hdvs.push_back({scene_with_hdv(-50.0, 0.5 * kLane, 30.0)});
+  slow.hdvs.push_back({scene_with_hdv(40.0, 0.5 * kLane, 14.0)});
+  slow.hdvs.push_back({scene_with_hdv(40.0, 1.5 * kLane, 10.0)});
+  const PlannerResult sr = plan_cycle(slow, cv, straight(), cfg, vehicle::VehicleParams{});
+  ASSERT_EQ(sr.status, PlannerStatus::kFallbackBraking) << sr.message;
+  const Candidate& slow_into = sr.candidates.back();
+  ASSERT_DOUBLE_EQ(slow_into.target_d_m, 1.5 * kLane);
+  EXPECT_GT(slow_into.min_distance_margin_m, sr.candidates[sr.candidates.size() - 2].min_distance_margin_m + 1.0);
+  EXPECT_EQ(sr.chosen, static_cast<int>(sr.candidates.size()) - 2);
 }
 
 class FailingPredictor final : public HdvPredictor {
