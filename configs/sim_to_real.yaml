@@ -5,3 +5,5 @@
 training:
   epochs: 40                   # [-] maximum per phase
   early_stopping_patience: 6   # [-] epochs without a better validation ADE (hint: validation hint loss)
+predictor:
+  step_offset: current_velocity  # [-] as the SUMO teachers (configs/teacher_training.yaml): deviations from constant velocity

@@ -5,12 +5,14 @@
 #   2. import-ngsim --mode all and --mode lane-change, split by vehicle (--split, --split-seed), and the
 #      predictor datasets of every part (train windows every --train-stride s; validation and test every 0.2 s;
 #      the validation part is kept for calibration and is not used here);
-#   3. the SUMO teacher: --teacher FILE, or generated (configs/hdv_dataset.yaml, --episodes) and trained;
+#   3. the SUMO teacher: --teacher FILE, or generated (configs/hdv_dataset.yaml, --episodes) and trained
+#      (configs/teacher_training.yaml, as the shipped teacher);
 #   4. compare-predictors on the real split with that teacher: sumo_zero_shot (the teacher as is), real_scratch
 #      (HAI: the real train part only), real_finetune, real_student (hint + bounded distillation), real_ctf;
 #   5. the same transfer from a teacher trained on SUMO encounters that imitate the data's speeds, gaps and
 #      lane widths (configs/ngsim_like_hdv.yaml; --like-teacher FILE, or generated and trained; --no-like skips);
-#   6. the merged table (WORK/sim_to_real.md, .json), its figure, the domain-gap and road-check figures;
+#   6. the merged table (WORK/sim_to_real.md, .json), its figure, the domain-gap and road-check figures, and
+#      every model per partner relation of the test windows (WORK/by_relation.md: leader, target lane, ...);
 #   7. the 95 % regions calibrated on the real validation vehicles, per-step coverage on the real test vehicles,
 #      and the SUMO-calibrated regions of the teacher on the same vehicles (WORK/calibration, coverage_real.png).
 # Every step whose output exists is skipped (compare-predictors resumes), so an interrupted run continues.
@@ -92,6 +94,7 @@ train_teacher() {  # NAME CONFIG → prints the model path
     [ -f "$dir/ds/meta.json" ] || "$iaplan" dataset --logs "$dir/runs" --out "$dir/ds" >&2
     step "train the $name teacher"
     "$iaplan" train --stage teacher --data "$dir/ds" --out "$dir/teacher.pt" --seed 1 --threads 1 --resume \
+      --config "$root/configs/teacher_training.yaml" \
       2> "$dir/teacher.log" || { tail -n 5 "$dir/teacher.log" >&2; exit 1; }
     tail -n 1 "$dir/teacher.log" >&2
   fi
@@ -123,8 +126,17 @@ if [ "$like" = 1 ]; then
   tables+=("$work/compare_like")
 fi
 
-# 6. The merged table and the figures.
+# 6. The merged table and the figures; the same models per partner relation of the test windows.
 "$py" "$root/scripts/sim_to_real_table.py" "$work/sim_to_real" "${tables[@]}"
+rel_data=()
+for rel in leader target_lane adjacent follower; do
+  ds="$work/ngsim/ds_all_test_$rel"
+  [ -f "$ds/meta.json" ] || "$iaplan" dataset --logs "$work/ngsim/all/test" --out "$ds" --stride-s 0.2 \
+    --where "relation=$rel" >&2
+  rel_data+=(--data "$rel=$ds")
+done
+"$py" "$root/scripts/sim_to_real_by_relation.py" --iaplan "$iaplan" --out "$work/by_relation" "${rel_data[@]}" \
+  "${tables[@]}" > /dev/null
 gap_runs=()
 [ -d "$work/sumo_teacher/runs" ] && gap_runs+=("SUMO highway (hdv_dataset.yaml)=$work/sumo_teacher/runs")
 [ -d "$work/like_teacher/runs" ] && gap_runs+=("SUMO NGSIM-like (ngsim_like_hdv.yaml)=$work/like_teacher/runs")

@@ -38,6 +38,7 @@ const CommandRegistration merge_command{
 
 struct DatasetArgs {
   std::vector<std::string> logs;
+  std::vector<std::string> where;
   std::string out;
   data::DatasetOptions options;
 };
@@ -57,11 +58,16 @@ const CommandRegistration dataset_command{
       cmd->add_option("--stride-s", args->options.stride_s, "time between windows [s]")
           ->check(checks::number_in(0.1, 60.0, "a time in [0.1, 60] s"));
       cmd->add_flag("--include-failed", args->options.include_failed, "also use failed episodes");
+      cmd->add_option("--where", args->where,
+                      "KEY=VALUE: only the episodes whose manifest summary has this value (repeatable, all must "
+                      "hold), e.g. --where relation=leader on import-ngsim --mode all, --where kind=cut_in");
       cmd->callback([args] {
+        for (const auto& w : args->where) args->options.where.push_back(data::parse_where(w, "--where"));
         const std::vector<std::filesystem::path> runs(args->logs.begin(), args->logs.end());
         const auto stats = data::build_dataset(runs, args->out, args->options);
-        std::fprintf(stderr, "[iaplan] dataset: %lld samples from %d episodes (%d skipped) -> %s\n", stats.samples,
-                     stats.episodes_used, stats.episodes_skipped, args->out.c_str());
+        std::fprintf(
+            stderr, "[iaplan] dataset: %lld samples from %d episodes (%d skipped, %d not matching --where) -> %s\n",
+            stats.samples, stats.episodes_used, stats.episodes_skipped, stats.episodes_filtered, args->out.c_str());
       });
     }};
 

@@ -133,6 +133,24 @@ long long append_episode_windows(const std::vector<VehicleRecord>& rows, const R
   return count;
 }
 
+std::pair<std::string, std::string> parse_where(const std::string& text, const std::string& option) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0 || eq + 1 == text.size()) {
+    throw InputError(option + ": '" + text + "': expected KEY=VALUE (an episode summary key of the run's " +
+                     "manifest.json and its value, e.g. relation=leader)");
+  }
+  return {text.substr(0, eq), text.substr(eq + 1)};
+}
+
+bool summary_matches(const nlohmann::json& summary, const std::vector<std::pair<std::string, std::string>>& where) {
+  for (const auto& [key, value] : where) {
+    if (!summary.is_object() || !summary.contains(key)) return false;
+    const nlohmann::json& v = summary[key];
+    if ((v.is_string() ? v.get<std::string>() : v.dump()) != value) return false;
+  }
+  return true;
+}
+
 DatasetStats build_dataset(const fs::path& logs, const fs::path& out, const DatasetOptions& options) {
   return build_dataset(std::vector<fs::path>{logs}, out, options);
 }
@@ -159,6 +177,10 @@ DatasetStats build_dataset(const std::vector<fs::path>& runs, const fs::path& ou
     for (const auto& e : manifest.episodes) {
       if (e.status != "ok" && !options.include_failed) {
         ++stats.episodes_skipped;
+        continue;
+      }
+      if (!summary_matches(e.summary, options.where)) {
+        ++stats.episodes_filtered;
         continue;
       }
       const fs::path csv = episode_csv_path(logs, e.name);
@@ -192,6 +214,14 @@ DatasetStats build_dataset(const std::vector<fs::path>& runs, const fs::path& ou
       ++ordinal;
     }
   }
+  if (!options.where.empty() && stats.episodes_used == 0) {
+    std::string filter;
+    for (const auto& [key, value] : options.where) filter += (filter.empty() ? "" : ", ") + key + "=" + value;
+    throw InputError("dataset: no usable episode of " +
+                     std::to_string(stats.episodes_filtered + stats.episodes_used + stats.episodes_skipped) + " in " +
+                     (runs.front() / "manifest.json").string() + (runs.size() > 1 ? " and the other runs" : "") +
+                     " matches --where " + filter);
+  }
   std::string blob(records.size() * sizeof(float), '\0');
   std::memcpy(blob.data(), records.data(), blob.size());
 
@@ -223,6 +253,11 @@ DatasetStats build_dataset(const std::vector<fs::path>& runs, const fs::path& ou
                          {"seed", manifests[k].info.seed}});
     }
     meta["source_logs"] = sources;
+  }
+  if (!options.where.empty()) {
+    nlohmann::json w = nlohmann::json::object();
+    for (const auto& [key, value] : options.where) w[key] = value;
+    meta["where"] = w;
   }
   meta["created_by"] = "iaplan dataset";
   // Samples first, meta last: a directory with meta.json is complete.

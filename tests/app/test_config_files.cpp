@@ -33,6 +33,8 @@ TEST(ShippedConfigs, NgsimLikeHdvAndSimToRealLoad) {
   EXPECT_EQ(like.sim.encounter.mode, "hdv_hdv");
   EXPECT_NE(like.sim.scenario.sumocfg.find("us101like.sumocfg"), std::string::npos);
   const app::AppConfig s2r = app::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/sim_to_real.yaml");
-  EXPECT_EQ(s2r.predictor, predict::PredictorConfig{});  // the hint stage needs the teacher's architecture
+  predict::PredictorConfig teacher_like;  // the hint stage needs the teacher's architecture and step reference
+  teacher_like.step_offset = "current_velocity";
+  EXPECT_EQ(s2r.predictor, teacher_like);
   EXPECT_LT(s2r.training.epochs, predict::TrainingConfig{}.epochs);
 }

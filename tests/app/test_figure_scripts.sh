@@ -127,4 +127,43 @@ check_png coverage.png
   fail "replay_in_sumo.py --check exited with $?: $(cat replay.log)"
 grep -q "check passed" replay.log || fail "replay_in_sumo.py reported no check: $(cat replay.log)"
 
+# sim_to_real_by_relation.py: every model of a compare table scored on the subsets of one run that
+# `dataset --where` builds (here by encounter kind of a small SUMO run). The subsets partition the windows, so
+# their sample counts add up and their sample-weighted FDE is the whole set's.
+"$iaplan" generate --config "$source_dir/configs/hdv_dataset.yaml" --episodes 6 --out gen --quiet >/dev/null 2>&1
+"$iaplan" dataset --logs gen --out gen_all >/dev/null 2>&1
+"$iaplan" train --stage teacher --data gen_all --out m.pt --epochs 1 --seed 1 --threads 1 >/dev/null 2>&1
+kinds=$("$python" -c 'import json,sys; print(" ".join(sorted({e["summary"]["kind"] for e in json.load(open(sys.argv[1]))["episodes"] if e["status"] == "ok"})))' gen/manifest.json)
+[ "$(echo "$kinds" | wc -w)" -ge 2 ] || fail "the 6-episode run has fewer than two encounter kinds: $kinds"
+rel_args=()
+for k in $kinds; do
+  "$iaplan" dataset --logs gen --out "gen_$k" --where "kind=$k" >/dev/null 2>&1 || fail "dataset --where kind=$k"
+  rel_args+=(--data "$k=gen_$k")
+done
+mkdir -p table
+cat >table/table.json <<JSON
+{"test": {"samples": 0, "source": "gen_all"}, "models": [
+ {"network": "hai", "label": "one", "seed": 1, "file": "$scratch/m.pt"},
+ {"network": "cv", "label": "cv", "seed": 0, "file": ""}]}
+JSON
+"$python" "$scripts/sim_to_real_by_relation.py" --iaplan "$iaplan" --out byrel "${rel_args[@]}" table >/dev/null ||
+  fail "sim_to_real_by_relation.py exited with $?"
+"$iaplan" evaluate --model one=m.pt --data gen_all --json whole.json --threads 1 >/dev/null 2>&1
+"$python" - byrel.json whole.json <<'PY' || fail "per-kind scores do not add up to the whole set's"
+import json, sys
+parts, whole = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))["models"]
+n = sum(p["samples"] for p in parts.values())
+assert n == whole["one"]["samples"], (n, whole["one"]["samples"])
+for label, key in (("one", "one"), ("cv", "constant_velocity")):
+    fde = sum(p["samples"] * p["models"][label]["fde_m"]["mean"] for p in parts.values()) / n
+    assert abs(fde - whole[key]["fde_m"]) < 1e-6 * whole[key]["fde_m"], (label, fde, whole[key]["fde_m"])
+PY
+grep -q "^### " byrel.md || fail "byrel.md has no per-relation section"
+set +e
+message="$("$python" "$scripts/sim_to_real_by_relation.py" --iaplan "$iaplan" --out bad --data x=nowhere table 2>&1)"
+status=$?
+set -e
+[ "$status" -ne 0 ] || fail "sim_to_real_by_relation.py accepted a missing dataset"
+echo "$message" | grep -q "nowhere" || fail "unexpected message: $message"
+
 echo "figure scripts: ok"

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <set>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -276,6 +277,48 @@ TEST_F(Ngsim, ModeAllPairsEveryVehicleWithItsMostRelevantNeighbour) {
   for (const auto& e : meta["episodes"]) {
     if (e["name"].get<std::string>().rfind("ngsim_v2_", 0) == 0) EXPECT_EQ(e["samples"], 60);
     EXPECT_EQ(e["group"], "v" + e["name"].get<std::string>().substr(7, 1));
+  }
+}
+
+TEST_F(Ngsim, DatasetWhereKeepsTheEpisodesOfOneRelation) {
+  write_file_atomic(dir_ / "all.txt", whitespace_form(all_mode_scenario()));
+  NgsimImportOptions options;
+  options.mode = "all";
+  import_ngsim(dir_ / "all.txt", dir_ / "all", options);
+  const DatasetStats every = build_dataset(dir_ / "all", dir_ / "every", DatasetOptions{});
+  // Exactly the episodes whose summary says "leader" (A behind B, and A behind C after its lane change).
+  std::set<std::string> leaders;
+  for (const auto& e : Manifest::read(dir_ / "all").episodes) {
+    if (e.summary["relation"] == "leader") leaders.insert(e.name);
+  }
+  ASSERT_GE(leaders.size(), 1u);
+  ASSERT_LT(leaders.size(), static_cast<std::size_t>(every.episodes_used));
+  DatasetOptions leader;
+  leader.where = {parse_where("relation=leader", "--where")};
+  const DatasetStats stats = build_dataset(dir_ / "all", dir_ / "leader", leader);
+  EXPECT_EQ(stats.episodes_used, static_cast<int>(leaders.size()));
+  EXPECT_EQ(stats.episodes_filtered, every.episodes_used - static_cast<int>(leaders.size()));
+  const auto meta = nlohmann::json::parse(read_file(dir_ / "leader" / "meta.json"));
+  ASSERT_EQ(meta["episodes"].size(), leaders.size());
+  for (const auto& e : meta["episodes"]) EXPECT_EQ(leaders.count(e["name"].get<std::string>()), 1u) << e;
+  EXPECT_EQ(meta["where"]["relation"], "leader");
+  // Numbers match their JSON text; several conditions must all hold.
+  DatasetOptions by_id;
+  by_id.where = {{"target_vehicle_id", "3"}, {"relation", "adjacent"}};
+  EXPECT_EQ(build_dataset(dir_ / "all", dir_ / "v3", by_id).episodes_used, 1);
+  // Nothing matching is an error naming the filter and the manifest; malformed filters name the option.
+  DatasetOptions none;
+  none.where = {{"relation", "behind"}};
+  try {
+    build_dataset(dir_ / "all", dir_ / "none", none);
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("relation=behind"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("manifest.json"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "none" / "meta.json"));
+  for (const char* bad : {"relation", "=leader", "relation="}) {
+    EXPECT_THROW(parse_where(bad, "--where"), InputError) << bad;
   }
 }
 

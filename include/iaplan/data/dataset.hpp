@@ -4,8 +4,11 @@
 #include "iaplan/common/episode_log.hpp"
 #include "iaplan/common/road.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace iaplan::data {
@@ -13,13 +16,24 @@ namespace iaplan::data {
 struct DatasetOptions {
   double stride_s = 0.2;        ///< time between consecutive windows of one episode
   bool include_failed = false;  ///< also use episodes whose status is "failed"
+  /// Only the episodes whose manifest summary has every one of these (key, value) pairs (`--where KEY=VALUE`,
+  /// e.g. relation=leader of import-ngsim --mode all, kind=cut_in of a SUMO run). A string entry matches
+  /// its text, a number or boolean its JSON text ("1", "true"). Empty: every episode.
+  std::vector<std::pair<std::string, std::string>> where;
 };
 
 struct DatasetStats {
   int episodes_used = 0;
-  int episodes_skipped = 0;  ///< failed, or too short for one window
+  int episodes_skipped = 0;   ///< failed, or too short for one window
+  int episodes_filtered = 0;  ///< left out by `where`
   long long samples = 0;
 };
+
+/// Parses "KEY=VALUE" (both non-empty). Throws InputError naming `option` and the text otherwise.
+std::pair<std::string, std::string> parse_where(const std::string& text, const std::string& option);
+
+/// Whether an episode summary has every (key, value) pair of `where` (see DatasetOptions::where).
+bool summary_matches(const nlohmann::json& summary, const std::vector<std::pair<std::string, std::string>>& where);
 
 /// Reads every episode of the run directory `logs` (manifest.json, road.json, episodes/*.csv) and writes
 /// `out/meta.json` and `out/samples.f32`. The ego is the vehicle with id "ego" (else the one AV-role
