@@ -98,7 +98,7 @@ def main(argv=None):
 def draw(series, target, band, out, dpi):
     steps = np.arange(1, HORIZON_POINTS + 1)
     horizon = steps * PREDICTOR_STEP_S
-    fig, (ax, ax_area) = plt.subplots(1, 2, figsize=(11.0, 4.2), layout="constrained",
+    fig, (ax, ax_area) = plt.subplots(1, 2, figsize=(11.0, 5.0), layout="constrained",
                                       gridspec_kw={"width_ratios": [1.6, 1.0]})
     ax.axhspan(band[0], band[1], color="0.85", label=f"band {band[0]:g}–{band[1]:g}")
     ax.axhline(target, color="k", lw=1, ls="--", label=f"target {target:g}")
@@ -127,7 +127,8 @@ def draw(series, target, band, out, dpi):
     ax.set_ylabel("fraction of true positions inside the region")
     ax.set_title("Per-step coverage (shaded: Wilson 95 % interval)", fontsize=10)
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower left", fontsize=7, framealpha=0.9)
+    # Below the axes: inside, it hid the first steps of a curve far under the band.
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, fontsize=7, framealpha=0.9)
     ax_area.set_yscale("log")
     ax_area.set_xlabel("prediction horizon [s]")
     ax_area.set_ylabel("region area [m²] (log)")
