@@ -354,6 +354,9 @@ std::vector<BranchPlan> candidate_plans(const BranchOutcome& reference, const Co
         }
       }
     }
+    if (c.kind == plan::CandidateKind::kBraking && std::abs(c.target_d_m - in.current_lane_centre_d_m) > 1e-6) {
+      p.description += " into_target_lane";  // the planner's braking escape (docs/planning_control.md)
+    }
     if (c.kind == plan::CandidateKind::kLaneChange) {
       char delay[32];
       std::snprintf(delay, sizeof delay, " delay%.1f", c.start_delay_s);

@@ -7,7 +7,11 @@
 
 #include <chrono>
 #include <map>
+#include <set>
+#include <sstream>
+#include <string>
 #include <thread>
+#include <vector>
 
 using namespace iaplan::test;
 
@@ -113,6 +117,16 @@ TEST(CounterfactualCli, SmallRunWritesItsTablesAndWorkersDoNotChangeThem) {
   const std::string& csv = a.at("branches.csv");
   const long rows = std::count(csv.begin(), csv.end(), '\n') - 1;
   EXPECT_EQ(rows, 3 * summary["branches"]["ok"].get<int>());
+  // Every plan of a scene has its own description (the tables group by it): e.g. the two braking plans.
+  std::set<std::string> keys;
+  std::istringstream lines(csv.substr(csv.find('\n') + 1));
+  for (std::string line; std::getline(lines, line);) {
+    std::vector<std::string> cells;
+    std::istringstream cols(line);
+    for (std::string cell; std::getline(cols, cell, ',');) cells.push_back(cell);
+    ASSERT_GE(cells.size(), 8u) << line;
+    EXPECT_TRUE(keys.insert(cells[0] + "|" + cells[6] + "|" + cells[7]).second) << "duplicate plan: " << line;
+  }
   EXPECT_NE(a.at("summary.md").find("| teacher |"), std::string::npos);
 
   // --overwrite replaces the results; a different seed gives different scenes.
