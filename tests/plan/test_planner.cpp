@@ -299,6 +299,36 @@ TEST(Planner, BrakingFallbackBrakesInTheLaneWithMoreRoom) {
   EXPECT_EQ(sr.chosen, static_cast<int>(sr.candidates.size()) - 2);
 }
 
+TEST(Planner, BrakingFallbackKeepsTheManoeuvreInProgressUnlessAnotherLaneHasMuchMoreRoom) {
+  // Nothing is feasible (slow cars 40 m ahead in both lanes at 30 m/s), and hard braking clears both.
+  PlannerConfig cfg = no_uncertainty();
+  cfg.braking_decel_mps2 = 8.0;
+  PlannerInput in = base_input(30.0);
+  in.av.d_m = 0.5 * kLane + 0.5;
+  in.hdvs.push_back({scene_with_hdv(40.0, 0.5 * kLane, 15.0)});
+  in.hdvs.push_back({scene_with_hdv(40.0, 1.5 * kLane, 15.0)});
+  const ConstantVelocityPredictor cv;
+  const int own = 15;
+  const int into = 16;
+  PlannerResult r = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+  ASSERT_EQ(r.status, PlannerStatus::kFallbackBraking) << r.message;
+  ASSERT_EQ(static_cast<int>(r.candidates.size()), into + 1);
+  ASSERT_NEAR(r.candidates[own].min_distance_margin_m, r.candidates[into].min_distance_margin_m, 1.0);
+  EXPECT_EQ(r.chosen, own);  // no manoeuvre in progress: the current lane
+  // The same room in both lanes, a lane change into the target lane in progress: it continues.
+  in.manoeuvre_target_d_m = 1.5 * kLane;
+  in.manoeuvre_time_s = 4.0;
+  r = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+  ASSERT_EQ(r.status, PlannerStatus::kFallbackBraking) << r.message;
+  EXPECT_EQ(r.chosen, into);
+  // A car much closer in the target lane: the current lane has more than 1 m more room and wins.
+  in.hdvs[1] = {scene_with_hdv(22.0, 1.5 * kLane, 15.0)};
+  r = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+  ASSERT_EQ(r.status, PlannerStatus::kFallbackBraking) << r.message;
+  EXPECT_GT(r.candidates[own].min_distance_margin_m, r.candidates[into].min_distance_margin_m + 1.0);
+  EXPECT_EQ(r.chosen, own);
+}
+
 class FailingPredictor final : public HdvPredictor {
  public:
   PredictionResult predict(const PredictionScene&, const std::vector<PlanPath>&) const override {
