@@ -163,6 +163,10 @@ planner:                                  # candidate planner (paper Section IV-
   max_jerk_mps3: 2.0                      # [m/s^3] G_max of the speed profiles
   braking_decel_mps2: 6.0                 # [m/s^2] braking fallback (the AV's actuator limit: HDVs brake at up to 5.5)
   braking_jerk_mps3: 8.0                  # [m/s^3] braking fallback
+  braking_lateral_share: 0.7              # [-] braking's lateral motion ends within this share of the time to the stop
+  braking_min_lateral_s: 1.0              # [s] ... and takes at least this long
+  braking_switch_margin_m: 1.0            # [m] more clearance another lane's braking needs to replace the incumbent's
+  braking_max_escape_heading_rad: 0.1     # [rad] largest heading against the road of braking into another lane
   reference_step_s: 0.1                   # [s] MPC reference sampling (divides 0.2 s)
   side_slip_coefficient: 0.02             # [s^2/m] c in |beta| <= atan(c mu g) (Eq. 9)
   safe_distance_m: 1.0                    # [m] S_saf, clearance between the vehicle boxes

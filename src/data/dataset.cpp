@@ -17,6 +17,16 @@
 namespace iaplan::data {
 namespace {
 
+// Whether an episode summary has every (key, value) pair of `where` (see DatasetOptions::where).
+bool summary_matches(const nlohmann::json& summary, const std::vector<std::pair<std::string, std::string>>& where) {
+  for (const auto& [key, value] : where) {
+    if (!summary.is_object() || !summary.contains(key)) return false;
+    const nlohmann::json& v = summary[key];
+    if ((v.is_string() ? v.get<std::string>() : v.dump()) != value) return false;
+  }
+  return true;
+}
+
 namespace fs = std::filesystem;
 
 /// One vehicle's track indexed by step number (time / 0.1 s, rounded).
@@ -140,15 +150,6 @@ std::pair<std::string, std::string> parse_where(const std::string& text, const s
                      "manifest.json and its value, e.g. relation=leader)");
   }
   return {text.substr(0, eq), text.substr(eq + 1)};
-}
-
-bool summary_matches(const nlohmann::json& summary, const std::vector<std::pair<std::string, std::string>>& where) {
-  for (const auto& [key, value] : where) {
-    if (!summary.is_object() || !summary.contains(key)) return false;
-    const nlohmann::json& v = summary[key];
-    if ((v.is_string() ? v.get<std::string>() : v.dump()) != value) return false;
-  }
-  return true;
 }
 
 DatasetStats build_dataset(const fs::path& logs, const fs::path& out, const DatasetOptions& options) {

@@ -1,5 +1,7 @@
 #include "iaplan/plan/planner.hpp"
 
+#include "braking.hpp"
+
 #include "iaplan/config/reader.hpp"
 #include "iaplan/plan/topsis.hpp"
 #include "iaplan/uq/ellipse.hpp"
@@ -11,7 +13,29 @@
 #include <sstream>
 
 namespace iaplan::plan {
+
+namespace detail {
+
+Candidate make_candidate(CandidateKind kind, const PlannerInput& in, double target_d, double target_speed, double delay,
+                         double lateral_time, double accel, double jerk) {
+  Candidate c;
+  c.kind = kind;
+  c.target_d_m = target_d;
+  c.target_speed_mps = target_speed;
+  c.start_delay_s = delay;
+  c.lateral_time_s = lateral_time;
+  c.longitudinal = SpeedProfile(std::max(0.0, in.av.vs_mps), in.av_accel_s_mps2, target_speed, accel, jerk);
+  c.lateral = QuinticLateral(in.av.d_m, in.av.vd_mps, in.av_accel_d_mps2, target_d, lateral_time, delay);
+  return c;
+}
+
+}  // namespace detail
+
 namespace {
+
+using detail::braking_candidates;
+using detail::choose_braking;
+using detail::make_candidate;
 
 constexpr double kHorizon_s = kHorizonPoints * kPredictorStep_s;
 constexpr double kAtRestLateral = 0.05;  // |ḋ| [m/s] and |d̈| [m/s²] below which a start delay is allowed
@@ -38,29 +62,6 @@ double path_curvature_1pm(const CandidateState& k, double road_curvature_1pm) {
   }
   return road_curvature_1pm + (k.vs_mps * k.ad_mps2 - k.vd_mps * k.as_mps2) / (v2 * std::sqrt(v2));
 }
-
-Candidate make_candidate(CandidateKind kind, const PlannerInput& in, double target_d, double target_speed, double delay,
-                         double lateral_time, double accel, double jerk) {
-  Candidate c;
-  c.kind = kind;
-  c.target_d_m = target_d;
-  c.target_speed_mps = target_speed;
-  c.start_delay_s = delay;
-  c.lateral_time_s = lateral_time;
-  c.longitudinal = SpeedProfile(std::max(0.0, in.av.vs_mps), in.av_accel_s_mps2, target_speed, accel, jerk);
-  c.lateral = QuinticLateral(in.av.d_m, in.av.vd_mps, in.av_accel_d_mps2, target_d, lateral_time, delay);
-  return c;
-}
-
-// The braking candidate's lateral motion takes at most this share of the time to a standstill, and at least
-// kMinBrakingLateral_s.
-constexpr double kBrakingLateralShare = 0.7;
-constexpr double kMinBrakingLateral_s = 1.0;
-// Extra clearance margin another lane's braking candidate needs to replace the incumbent one.
-constexpr double kBrakingSwitchMargin_m = 1.0;
-// Largest heading against the road an escape into another lane may need (a 4.5 s lane change needs 0.09 rad at
-// 60 km/h).
-constexpr double kMaxEscapeHeading_rad = 0.1;
 
 // Step 1: the candidate set, in a fixed order (lane keeping per speed, then lane changes per target lane,
 // speed, lateral time and delay; braking last; speeds by increasing |offset|). Ties in TOPSIS go to the
@@ -109,28 +110,8 @@ std::vector<Candidate> generate(const PlannerInput& in, const PlannerConfig& cfg
       }
     }
   }
-  // Braking brings the AV back to its lane centre before it stops: a car cannot move sideways at a
-  // standstill, and a lateral profile that outlasts the stop keeps the reference drifting the way the AV is
-  // already moving while its speed falls (docs/results.md, the road departure of episode 87).
-  const double stop_s =
-      SpeedProfile(std::max(0.0, in.av.vs_mps), in.av_accel_s_mps2, 0.0, cfg.braking_decel_mps2, cfg.braking_jerk_mps3)
-          .settle_time_s();
-  // One braking candidate per lane: the current one first, then each target and escape lane (the fallback
-  // brakes in the lane with the most room, see choose_braking).
-  const double stop_limit_s = std::max(kMinBrakingLateral_s, kBrakingLateralShare * stop_s);
-  out.push_back(make_candidate(CandidateKind::kBraking, in, in.current_lane_centre_d_m, 0.0, 0.0,
-                               std::min(keep_time, stop_limit_s), cfg.braking_decel_mps2, cfg.braking_jerk_mps3));
-  std::vector<double> lanes = {in.current_lane_centre_d_m};
-  for (const auto* list : {&in.target_lane_centres_d_m, &in.escape_lane_centres_d_m}) {
-    for (double target : *list) {
-      if (std::none_of(lanes.begin(), lanes.end(), [target](double d) { return std::abs(d - target) < 1e-6; })) {
-        lanes.push_back(target);
-        out.push_back(make_candidate(CandidateKind::kBraking, in, target, 0.0, 0.0,
-                                     std::min(lateral_times(target).front(), stop_limit_s), cfg.braking_decel_mps2,
-                                     cfg.braking_jerk_mps3));
-      }
-    }
-  }
+  const auto braking = braking_candidates(in, cfg, [&](double target) { return lateral_times(target).front(); });
+  out.insert(out.end(), braking.begin(), braking.end());
   return out;
 }
 
@@ -360,44 +341,6 @@ bool input_valid(const PlannerInput& in, std::string& why) {
   return true;
 }
 
-// The largest angle between the direction of travel and the road over a braking candidate's lateral motion.
-double escape_heading_rad(const Candidate& c) {
-  double worst = 0.0;
-  for (double t = 0.0; t <= c.start_delay_s + c.lateral_time_s + 1e-9; t += 0.1) {
-    const CandidateState st = sample(c, t);
-    worst = std::max(worst, std::atan2(std::abs(st.vd_mps), std::max(st.vs_mps, 0.5)));
-  }
-  return worst;
-}
-
-// The fallback when no regular candidate is feasible: the braking candidate (from index `first` on) with the
-// largest clearance margin among those within the side-slip limit whose direction of travel stays within
-// kMaxEscapeHeading_rad of the road (a lane change squeezed into the stopping time at low speed is a swerve
-// the MPC cannot arrest in the next lane). The one that continues the manoeuvre in
-// progress (else the current lane's) is kept unless another has kBrakingSwitchMargin_m more room, so that
-// replanning does not swing between lanes.
-int choose_braking(const std::vector<Candidate>& candidates, int first, const PlannerInput& in) {
-  int incumbent = first;
-  for (int i = first; i < static_cast<int>(candidates.size()); ++i) {
-    if (in.manoeuvre_time_s > 0.0 && std::abs(candidates[i].target_d_m - in.manoeuvre_target_d_m) < 1e-6) {
-      incumbent = i;
-    }
-  }
-  int best = incumbent;
-  double best_margin = candidates[incumbent].min_distance_margin_m + kBrakingSwitchMargin_m;
-  for (int i = first; i < static_cast<int>(candidates.size()); ++i) {
-    const Candidate& c = candidates[i];
-    if (i == incumbent || c.rejection == RejectionReason::kSideSlip || escape_heading_rad(c) > kMaxEscapeHeading_rad) {
-      continue;
-    }
-    if (c.min_distance_margin_m > best_margin) {
-      best = i;
-      best_margin = c.min_distance_margin_m;
-    }
-  }
-  return best;
-}
-
 }  // namespace
 
 const char* to_string(RejectionReason reason) {
@@ -565,7 +508,7 @@ PlannerResult plan_cycle(const PlannerInput& input, const PlannerPredictors& pre
   if (feasible.empty()) {
     result.status = PlannerStatus::kFallbackBraking;
     result.message += (result.message.empty() ? "" : "; ") + std::string("no feasible candidate; braking");
-    result.chosen = choose_braking(result.candidates, braking, input);
+    result.chosen = choose_braking(result.candidates, braking, input, config);
   } else {
     const TopsisResult ranking =
         topsis(matrix, {config.weight_safety, config.weight_stability, config.weight_comfort, config.weight_efficiency},
@@ -590,6 +533,10 @@ void load(config::Section section, PlannerConfig& c) {
   section.read("max_jerk_mps3", c.max_jerk_mps3, Range::positive());
   section.read("braking_decel_mps2", c.braking_decel_mps2, Range::positive());
   section.read("braking_jerk_mps3", c.braking_jerk_mps3, Range::positive());
+  section.read("braking_lateral_share", c.braking_lateral_share, Range{0.0, 1.0, true, false});
+  section.read("braking_min_lateral_s", c.braking_min_lateral_s, Range::positive());
+  section.read("braking_switch_margin_m", c.braking_switch_margin_m, Range::non_negative());
+  section.read("braking_max_escape_heading_rad", c.braking_max_escape_heading_rad, Range{0.0, 1.5, true, false});
   section.read("reference_step_s", c.reference_step_s, Range{0.0, kPredictorStep_s, true, false});
   section.read("side_slip_coefficient", c.side_slip_coefficient, Range::positive());
   section.read("safe_distance_m", c.safe_distance_m, Range::non_negative());

@@ -532,7 +532,9 @@ TEST(Planner, DistanceConstraintUsesTheClearanceBetweenTheBoxes) {
 
 TEST(Planner, ConfigLoadNamesBadKeys) {
   auto doc = config::Document::from_string(
-      "planner:\n  reference_step_s: 0.07\n  weight_safety: -1\n  lane_change_time_s: 4\n", "p.yaml");
+      "planner:\n  reference_step_s: 0.07\n  weight_safety: -1\n  lane_change_time_s: 4\n"
+      "  braking_lateral_share: 0\n",
+      "p.yaml");
   PlannerConfig cfg;
   load(doc.root().section("planner"), cfg);
   try {
@@ -543,6 +545,7 @@ TEST(Planner, ConfigLoadNamesBadKeys) {
     EXPECT_NE(m.find("planner.reference_step_s"), std::string::npos) << m;
     EXPECT_NE(m.find("planner.weight_safety"), std::string::npos) << m;
     EXPECT_NE(m.find("planner.lane_change_time_s"), std::string::npos) << m;
+    EXPECT_NE(m.find("planner.braking_lateral_share"), std::string::npos) << m;
   }
 }
 

@@ -4,8 +4,6 @@
 #include "iaplan/common/episode_log.hpp"
 #include "iaplan/common/road.hpp"
 
-#include <nlohmann/json.hpp>
-
 #include <filesystem>
 #include <string>
 #include <utility>
@@ -31,9 +29,6 @@ struct DatasetStats {
 
 /// Parses "KEY=VALUE" (both non-empty). Throws InputError naming `option` and the text otherwise.
 std::pair<std::string, std::string> parse_where(const std::string& text, const std::string& option);
-
-/// Whether an episode summary has every (key, value) pair of `where` (see DatasetOptions::where).
-bool summary_matches(const nlohmann::json& summary, const std::vector<std::pair<std::string, std::string>>& where);
 
 /// Reads every episode of the run directory `logs` (manifest.json, road.json, episodes/*.csv) and writes
 /// `out/meta.json` and `out/samples.f32`. The ego is the vehicle with id "ego" (else the one AV-role

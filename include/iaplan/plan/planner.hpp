@@ -5,8 +5,8 @@
 //   2. predict each HDV's response to every candidate (one batched predictor call per HDV);
 //   3. check the constraints (side slip, Eq. 9 in the brief's numbering; distance with error ellipse, Eq. 10);
 //   4. evaluate the indicators (O_saf, O_sta, O_com), all costs;
-//   5. rank the feasible candidates by TOPSIS; fall back to braking when none is feasible (in the lane, current
-//      or target, whose braking candidate keeps the largest clearance margin);
+//   5. rank the feasible candidates by TOPSIS; fall back to braking when none is feasible (in the lane, current,
+//      target or beside, whose braking candidate keeps the largest clearance margin; src/plan/braking.cpp);
 //   6. map the chosen candidate to the world frame as the MPC reference.
 // Everything before step 6 is in the predictor frame (s along the road from the AV, d left of the reference
 // line); only step 6 uses the ReferenceLine.
@@ -34,6 +34,15 @@ struct PlannerConfig {
   double max_jerk_mps3 = 2.0;                                     ///< G_max of the speed profiles
   double braking_decel_mps2 = 4.0;                                ///< braking fallback deceleration
   double braking_jerk_mps3 = 8.0;                                 ///< braking fallback jerk
+  /// A braking candidate's lateral motion takes at most this share of the time to a standstill (a car cannot
+  /// move sideways while stopped), and at least braking_min_lateral_s.
+  double braking_lateral_share = 0.7;
+  double braking_min_lateral_s = 1.0;
+  /// Extra clearance margin another lane's braking candidate needs to replace the one that continues the
+  /// manoeuvre in progress (else the current lane's).
+  double braking_switch_margin_m = 1.0;
+  /// Largest angle between the direction of travel and the road that braking into another lane may need.
+  double braking_max_escape_heading_rad = 0.1;
   double reference_step_s = 0.1;        ///< MPC reference sampling; must divide the predictor step 0.2 s
   double side_slip_coefficient = 0.02;  ///< c in |β| ≤ |atan(c μ g)| (paper: 0.02)
   double safe_distance_m = 1.0;         ///< S_saf: clearance between the vehicle boxes beyond L_ell
@@ -168,7 +177,7 @@ struct PlannerResult {
   PlannerStatus status = PlannerStatus::kOk;
   std::string message;
   std::vector<Candidate> candidates;  ///< in generation order; the braking fallbacks last (current lane first,
-                                      ///< then one per target lane)
+                                      ///< then one per target and escape lane)
   int chosen = -1;
   int feasible_count = 0;                                     ///< feasible regular (non-braking) candidates
   std::array<int, kRejectionReasonCount> rejection_counts{};  ///< indexed by RejectionReason

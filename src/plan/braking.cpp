@@ -1,0 +1,75 @@
+#include "braking.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace iaplan::plan::detail {
+
+namespace {
+
+// The largest angle between the direction of travel and the road over a candidate's lateral motion.
+double largest_heading_rad(const Candidate& c) {
+  double worst = 0.0;
+  for (double t = 0.0; t <= c.start_delay_s + c.lateral_time_s + 1e-9; t += 0.1) {
+    const CandidateState st = sample(c, t);
+    worst = std::max(worst, std::atan2(std::abs(st.vd_mps), std::max(st.vs_mps, 0.5)));
+  }
+  return worst;
+}
+
+}  // namespace
+
+std::vector<Candidate> braking_candidates(const PlannerInput& in, const PlannerConfig& cfg,
+                                          const std::function<double(double)>& lateral_time_s) {
+  // The lateral motion ends before the stop: a car cannot move sideways at a standstill, and a lateral
+  // profile that outlasts the stop keeps the reference drifting the way the AV is already moving while its
+  // speed falls (docs/results.md, the road departure of episode 87).
+  const double stop_s =
+      SpeedProfile(std::max(0.0, in.av.vs_mps), in.av_accel_s_mps2, 0.0, cfg.braking_decel_mps2, cfg.braking_jerk_mps3)
+          .settle_time_s();
+  const double stop_limit_s = std::max(cfg.braking_min_lateral_s, cfg.braking_lateral_share * stop_s);
+  std::vector<double> lanes = {in.current_lane_centre_d_m};
+  for (const auto* list : {&in.target_lane_centres_d_m, &in.escape_lane_centres_d_m}) {
+    for (double target : *list) {
+      if (std::none_of(lanes.begin(), lanes.end(), [target](double d) { return std::abs(d - target) < 1e-6; })) {
+        lanes.push_back(target);
+      }
+    }
+  }
+  std::vector<Candidate> out;
+  out.reserve(lanes.size());
+  for (double target : lanes) {
+    out.push_back(make_candidate(CandidateKind::kBraking, in, target, 0.0, 0.0,
+                                 std::min(lateral_time_s(target), stop_limit_s), cfg.braking_decel_mps2,
+                                 cfg.braking_jerk_mps3));
+  }
+  return out;
+}
+
+int choose_braking(const std::vector<Candidate>& candidates, int first, const PlannerInput& in,
+                   const PlannerConfig& cfg) {
+  int incumbent = first;
+  for (int i = first; i < static_cast<int>(candidates.size()); ++i) {
+    if (in.manoeuvre_time_s > 0.0 && std::abs(candidates[i].target_d_m - in.manoeuvre_target_d_m) < 1e-6) {
+      incumbent = i;
+    }
+  }
+  // An escape into another lane must stay within the heading limit: at low speed a lane change squeezed
+  // into the stopping time is a swerve the MPC cannot arrest in the next lane.
+  int best = incumbent;
+  double best_margin = candidates[incumbent].min_distance_margin_m + cfg.braking_switch_margin_m;
+  for (int i = first; i < static_cast<int>(candidates.size()); ++i) {
+    const Candidate& c = candidates[i];
+    if (i == incumbent || c.rejection == RejectionReason::kSideSlip ||
+        largest_heading_rad(c) > cfg.braking_max_escape_heading_rad) {
+      continue;
+    }
+    if (c.min_distance_margin_m > best_margin) {
+      best = i;
+      best_margin = c.min_distance_margin_m;
+    }
+  }
+  return best;
+}
+
+}  // namespace iaplan::plan::detail

@@ -1,0 +1,30 @@
+#pragma once
+// The planner's braking fallback (docs/planning_control.md, "Candidate set" and "TOPSIS"): the braking
+// candidates of a planning cycle and the choice among them when no regular candidate is feasible. Internal to
+// src/plan (planner.cpp is the only user).
+
+#include "iaplan/plan/planner.hpp"
+
+#include <functional>
+#include <vector>
+
+namespace iaplan::plan::detail {
+
+/// A candidate from the AV's state in `in` (defined in planner.cpp).
+Candidate make_candidate(CandidateKind kind, const PlannerInput& in, double target_d, double target_speed, double delay,
+                         double lateral_time, double accel, double jerk);
+
+/// One braking candidate per lane, in order: the current lane, then each target and escape lane (duplicates
+/// dropped). Each brakes at braking_decel with braking_jerk to a stop; its lateral motion takes the lane's
+/// manoeuvre time (`lateral_time_s(target_d)`: the grid's, or what remains of the manoeuvre in progress), at
+/// most braking_lateral_share of the time to the standstill and at least braking_min_lateral_s.
+std::vector<Candidate> braking_candidates(const PlannerInput& in, const PlannerConfig& cfg,
+                                          const std::function<double(double)>& lateral_time_s);
+
+/// The braking candidate (indices `first` … end) to follow when nothing regular is feasible: the one that
+/// continues the manoeuvre in progress (else the current lane's, at `first`), unless another within the
+/// side-slip limit and braking_max_escape_heading_rad has braking_switch_margin_m more clearance margin.
+int choose_braking(const std::vector<Candidate>& candidates, int first, const PlannerInput& in,
+                   const PlannerConfig& cfg);
+
+}  // namespace iaplan::plan::detail
