@@ -1,16 +1,17 @@
 // Closed-loop benchmark: whole AV–HDV episodes in SUMO with the AV driven by the predictor–TOPSIS–MPC pipeline,
 // everything as configs/default.yaml sets it for `iaplan simulate` (highway_high, 20 s episodes of 0.1 s,
 // swap or merge drawn per episode; the shipped teacher with its calibration within the interaction range,
-// constant velocity beyond; the default planner and the MPC with its 20 ms deadline, so late solves fall back
-// as they would in an experiment). One iteration is one episode (SUMO load, insertion, 200 steps, close);
+// constant velocity beyond; the default planner and MPC, no wall clock in any decision). One iteration is one
+// episode (SUMO load, insertion, 200 steps, close);
 // episode indices 0–9 of the config's seed, the same in every variant. Torch on one thread.
 //
 // Counters: real_time_factor = simulated time / wall time over the run's episodes (target ≥ 50);
 // real_time_factor_cpu = simulated time / the process's CPU time (what a machine without competing load would
 // give; on a loaded machine the wall time includes waiting for a core); the policy's share of the wall time
 // and its mean time per step; per episode the MPC fallbacks and the mean MPC solve time; collisions.
-// BM_ClosedLoopEpisode uses the config's linearisation (along the reference), BM_ClosedLoopEpisodeCurrent linearises
-// about the current state.
+// BM_ClosedLoopEpisode uses the config's linearisation (along the reference) and QP backend (dense),
+// BM_ClosedLoopEpisodeCurrent linearises about the current state, BM_ClosedLoopEpisodeIpopt solves with Ipopt
+// (the baseline in the same run).
 #include "iaplan/common/error.hpp"
 #include "iaplan/config/reader.hpp"
 #include "iaplan/control/mpc.hpp"
@@ -93,7 +94,8 @@ class TimedPolicy final : public iaplan::sim::AvPolicy {
   iaplan::sim::AvPolicy& inner_;
 };
 
-void run(benchmark::State& state, std::optional<Linearization> linearization) {
+void run(benchmark::State& state, std::optional<Linearization> linearization,
+         std::optional<iaplan::control::MpcSolver> solver = std::nullopt) {
   using namespace iaplan;
   std::string what;
   std::optional<ClosedLoopConfig> c;
@@ -108,6 +110,9 @@ void run(benchmark::State& state, std::optional<Linearization> linearization) {
   }
   if (linearization) {
     c->mpc.linearization = *linearization;
+  }
+  if (solver) {
+    c->mpc.solver = *solver;
   }
   std::unique_ptr<pipeline::PipelinePolicy> policy;
   try {
@@ -138,7 +143,7 @@ void run(benchmark::State& state, std::optional<Linearization> linearization) {
       break;
     }
     simulated_s += r.simulated_s;
-    solve_time_sum_s += r.metrics.mean_solve_time_s;
+    solve_time_sum_s += r.timing.mpc_solves > 0 ? r.timing.mpc_solve_s / r.timing.mpc_solves : 0.0;
     mpc_fallbacks += r.metrics.mpc_fallbacks;
     collisions += r.metrics.collision ? 1 : 0;
   }
@@ -154,8 +159,12 @@ void run(benchmark::State& state, std::optional<Linearization> linearization) {
 
 void BM_ClosedLoopEpisode(benchmark::State& state) { run(state, std::nullopt); }
 void BM_ClosedLoopEpisodeCurrent(benchmark::State& state) { run(state, Linearization::kCurrent); }
+void BM_ClosedLoopEpisodeIpopt(benchmark::State& state) {
+  run(state, std::nullopt, iaplan::control::MpcSolver::kIpopt);
+}
 
 BENCHMARK(BM_ClosedLoopEpisode)->Unit(benchmark::kMillisecond)->Iterations(10);
 BENCHMARK(BM_ClosedLoopEpisodeCurrent)->Unit(benchmark::kMillisecond)->Iterations(10);
+BENCHMARK(BM_ClosedLoopEpisodeIpopt)->Unit(benchmark::kMillisecond)->Iterations(10);
 
 }  // namespace

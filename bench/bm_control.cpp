@@ -3,9 +3,11 @@
 // (BM_MpcSolve...), the curved road of sumo_scenarios/curved2 (90° left, R = 500 m) at 22 m/s from 2 s
 // before the curve (BM_MpcCurve...), and a tight left arc (R = 150 m at 25 m/s, 4.2 m/s² lateral, from a
 // straight start; BM_MpcArc...), where half the soft constraints sit near their bounds. Each with the default
-// linearisation along the reference and, in the ...Current variants, about the current state. Reports the
-// median, p99 and max of the individual solve times, the mean Ipopt iteration count, and the recorded closed
-// loop's RMS distance to the reference point of the same time (episode_rms_mm) as counters.
+// linearisation along the reference and, in the ...Current variants, about the current state. The default
+// backend is the dense interior point; the ...Ipopt variants are the same runs with `mpc.solver: ipopt`, the
+// baseline of the same binary and run. Reports the median, p99 and max of the individual solve times, the
+// mean solver iteration count (`iters`; dense: 0 when the unconstrained minimiser is feasible), and the
+// recorded closed loop's RMS distance to the reference point of the same time (episode_rms_mm) as counters.
 #include "iaplan/control/mpc.hpp"
 
 #include <benchmark/benchmark.h>
@@ -14,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -23,6 +26,7 @@ using iaplan::control::Linearization;
 using iaplan::control::MpcConfig;
 using iaplan::control::MpcController;
 using iaplan::control::MpcResult;
+using iaplan::control::MpcSolver;
 using iaplan::control::ReferenceSample;
 using iaplan::vehicle::State;
 using iaplan::vehicle::VehicleParams;
@@ -92,14 +96,14 @@ struct Episode {
 };
 
 // The closed loop of the controller being measured (same road, same linearisation), recorded once.
-const Episode& episode(Road road, Linearization linearization) {
-  static std::map<std::pair<Road, Linearization>, Episode> episodes;
-  Episode& out = episodes[{road, linearization}];
+const Episode& episode(Road road, Linearization linearization, MpcSolver solver) {
+  static std::map<std::tuple<Road, Linearization, MpcSolver>, Episode> episodes;
+  Episode& out = episodes[{road, linearization, solver}];
   if (!out.states.empty()) {
     return out;
   }
   MpcConfig cfg;
-  cfg.deadline_s = 5.0;
+  cfg.solver = solver;
   cfg.linearization = linearization;
   const VehicleParams p;
   MpcController mpc(cfg, p);
@@ -142,16 +146,17 @@ void report(benchmark::State& state, std::vector<double>& times_s, double iterat
   state.counters["median_us"] = pick(0.5) * 1e6;
   state.counters["p99_us"] = pick(0.99) * 1e6;
   state.counters["max_us"] = times_s.back() * 1e6;
-  state.counters["ipopt_iters"] = iterations / times_s.size();
+  state.counters["iters"] = iterations / times_s.size();
 }
 
-void run(benchmark::State& state, Road road, bool warm, Linearization linearization) {
+void run(benchmark::State& state, Road road, bool warm, Linearization linearization,
+         MpcSolver solver = MpcSolver::kDense) {
   MpcConfig cfg;
   cfg.horizon_steps = static_cast<int>(state.range(0));
   cfg.warm_start = warm;
-  cfg.deadline_s = 1.0;
+  cfg.solver = solver;
   cfg.linearization = linearization;
-  const Episode& ep = episode(road, linearization);
+  const Episode& ep = episode(road, linearization, solver);
   MpcController mpc(cfg, VehicleParams{});
   std::vector<double> times;
   double iterations = 0.0;
@@ -193,6 +198,11 @@ void BM_MpcCurveCold(benchmark::State& state) { run(state, kCurve, false, kRefer
 void BM_MpcCurveWarmCurrent(benchmark::State& state) { run(state, kCurve, true, kCurrent); }
 void BM_MpcArcWarm(benchmark::State& state) { run(state, kArc, true, kReference); }
 void BM_MpcArcWarmCurrent(benchmark::State& state) { run(state, kArc, true, kCurrent); }
+constexpr MpcSolver kIpopt = MpcSolver::kIpopt;
+void BM_MpcSolveWarmIpopt(benchmark::State& state) { run(state, kStraight, true, kReference, kIpopt); }
+void BM_MpcSolveColdIpopt(benchmark::State& state) { run(state, kStraight, false, kReference, kIpopt); }
+void BM_MpcCurveWarmIpopt(benchmark::State& state) { run(state, kCurve, true, kReference, kIpopt); }
+void BM_MpcArcWarmIpopt(benchmark::State& state) { run(state, kArc, true, kReference, kIpopt); }
 
 BENCHMARK(BM_MpcSolveWarm)->Arg(10)->Arg(20)->Arg(40)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
 BENCHMARK(BM_MpcSolveCold)->Arg(10)->Arg(20)->Arg(40)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
@@ -202,5 +212,9 @@ BENCHMARK(BM_MpcCurveCold)->Arg(20)->Unit(benchmark::kMicrosecond)->MinTime(2.0)
 BENCHMARK(BM_MpcCurveWarmCurrent)->Arg(10)->Arg(20)->Arg(40)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
 BENCHMARK(BM_MpcArcWarm)->Arg(20)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
 BENCHMARK(BM_MpcArcWarmCurrent)->Arg(20)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
+BENCHMARK(BM_MpcSolveWarmIpopt)->Arg(20)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
+BENCHMARK(BM_MpcSolveColdIpopt)->Arg(20)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
+BENCHMARK(BM_MpcCurveWarmIpopt)->Arg(20)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
+BENCHMARK(BM_MpcArcWarmIpopt)->Arg(20)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
 
 }  // namespace

@@ -147,11 +147,14 @@ mpc:                                      # trajectory-tracking MPC (paper Eq. 1
   weight_steer: 0.1                       # [1/rad^2] R2
   slack_weight_linear: 10000.0            # [1/rad] linear penalty of soft-constraint slacks
   slack_weight_quadratic: 100000.0        # [1/rad^2] quadratic penalty of soft-constraint slacks
-  deadline_s: 0.02                        # [s] wall-clock budget per solve, then fallback
-  max_iterations: 60                      # [-] Ipopt max_iter
-  tolerance: 1.0e-6                       # [-] Ipopt tol
+  solver: dense                           # [-] QP backend: dense (interior point on Eigen) or ipopt
+  real_time: false                        # [-] true: also stop each solve at deadline_s of wall clock (results then depend on the machine)
+  deadline_s: 0.02                        # [s] wall-clock budget per solve in the real-time mode, then fallback
+  max_iterations: 60                      # [-] iteration budget per solve (the only budget outside the real-time mode)
+  tolerance: 1.0e-6                       # [-] convergence tolerance (Ipopt tol; dense: relative duality gap)
   warm_start: true                        # [-] start from the shifted previous solution
   screening_fraction: 0.5                 # [-] soft constraints enter the QP above this fraction of their bound
+  screening_max_rounds: 4                 # [-] ipopt: re-solves adding violated left-out constraints (dense: until none)
   fallback_decel_mps2: 6.0                # [m/s^2] MPC braking fallback deceleration (= planner.braking_decel_mps2)
   linearization: reference                # [-] stage k about the reference at k*step_s (reference) or all about the current state (current)
 

@@ -2,9 +2,19 @@
 
 #include "iaplan/common/error.hpp"
 
+#include <cstdio>
 #include <filesystem>
 
 namespace iaplan::app {
+namespace {
+
+std::string format_g(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+}  // namespace
 
 AppConfig load_app_config(const std::string& path) {
   auto doc = path.empty() ? config::Document::empty() : config::Document::from_file(path);
@@ -27,6 +37,18 @@ AppConfig load_app_config(config::Document& doc, const std::string& config_dir) 
   load_experiment(root, out.experiment, config_dir);
   if (out.policy == "pipeline" && out.predictors.count(out.pipeline.predictor) == 0) {
     root.section("pipeline").error("predictor", "the name of an entry of predictors: (or cv)");
+  }
+  // Keys that describe one quantity in two sections: they must agree (a default lives in one place).
+  if (out.mpc.fallback_decel_mps2 != out.planner.braking_decel_mps2) {
+    root.section("mpc").error("fallback_decel_mps2", "the same deceleration as planner.braking_decel_mps2 (" +
+                                                         format_g(out.planner.braking_decel_mps2) +
+                                                         "): both are the AV's braking fallback");
+  }
+  if (out.pipeline.interaction_range_m != out.sim.av_response.range_m) {
+    root.section("pipeline")
+        .error("interaction_range_m", "the same range as av_response.range_m (" +
+                                          format_g(out.sim.av_response.range_m) +
+                                          "): the HDVs that respond to the AV are the ones predicted as responding");
   }
   doc.finish();
   out.source = doc.name();

@@ -1,5 +1,7 @@
 #include "app/batch.hpp"
 
+#include "app/metric_fields.hpp"
+
 #include "app/resume.hpp"
 #include "app/worker_pool.hpp"
 #include "iaplan/common/error.hpp"
@@ -24,61 +26,20 @@ namespace fs = std::filesystem;
 
 fs::path part_path(const fs::path& out, const std::string& name) { return out / ".parts" / (name + ".json"); }
 
-// NaN as JSON null (nlohmann writes NaN as null anyway; this makes the intent explicit).
-nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
-
-double number_or_nan(const nlohmann::json& j, const char* key) {
-  return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::numeric_limits<double>::quiet_NaN();
-}
-
 }  // namespace
+
+nlohmann::json timing_json(const sim::EpisodeTiming& t) {
+  return {{"wall_s", t.wall_s},
+          {"policy_s", t.policy_s},
+          {"mpc_solves", t.mpc_solves},
+          {"mpc_solve_s", t.mpc_solve_s},
+          {"mpc_max_solve_s", t.mpc_max_solve_s}};
+}
 
 std::string episode_name(int index) {
   char name[32];
   std::snprintf(name, sizeof name, "ep%06d", index);
   return name;
-}
-
-nlohmann::json metrics_json(const sim::EpisodeMetrics& m) {
-  return {{"collision", m.collision},
-          {"at_fault_collision", m.at_fault_collision},
-          {"safety_violation", m.safety_violation},
-          {"min_distance_m", m.min_distance_m},
-          {"min_ttc_s", m.min_ttc_s},
-          {"max_abs_beta_rad", m.max_abs_beta_rad},
-          {"max_abs_yaw_rate_radps", m.max_abs_yaw_rate_radps},
-          {"comfort_heading_rate_sq", m.comfort_heading_rate_sq},
-          {"max_abs_lat_accel_mps2", m.max_abs_lat_accel_mps2},
-          {"max_abs_lat_jerk_mps3", m.max_abs_lat_jerk_mps3},
-          {"rms_tracking_error_m", number_or_null(m.rms_tracking_error_m)},
-          {"lane_change_completed", m.lane_change_completed},
-          {"lane_change_time_s", number_or_null(m.lane_change_time_s)},
-          {"mpc_fallbacks", m.mpc_fallbacks},
-          {"planner_fallbacks", m.planner_fallbacks},
-          {"prediction_fallbacks", m.prediction_fallbacks},
-          {"mean_solve_time_s", number_or_null(m.mean_solve_time_s)}};
-}
-
-sim::EpisodeMetrics metrics_from_json(const nlohmann::json& j) {
-  sim::EpisodeMetrics m;
-  m.collision = j.value("collision", false);
-  m.at_fault_collision = j.value("at_fault_collision", false);
-  m.safety_violation = j.value("safety_violation", false);
-  m.min_distance_m = number_or_nan(j, "min_distance_m");
-  m.min_ttc_s = number_or_nan(j, "min_ttc_s");
-  m.max_abs_beta_rad = number_or_nan(j, "max_abs_beta_rad");
-  m.max_abs_yaw_rate_radps = number_or_nan(j, "max_abs_yaw_rate_radps");
-  m.comfort_heading_rate_sq = number_or_nan(j, "comfort_heading_rate_sq");
-  m.max_abs_lat_accel_mps2 = number_or_nan(j, "max_abs_lat_accel_mps2");
-  m.max_abs_lat_jerk_mps3 = number_or_nan(j, "max_abs_lat_jerk_mps3");
-  m.rms_tracking_error_m = number_or_nan(j, "rms_tracking_error_m");
-  m.lane_change_completed = j.value("lane_change_completed", false);
-  m.lane_change_time_s = number_or_nan(j, "lane_change_time_s");
-  m.mpc_fallbacks = j.value("mpc_fallbacks", 0);
-  m.planner_fallbacks = j.value("planner_fallbacks", 0);
-  m.prediction_fallbacks = j.value("prediction_fallbacks", 0);
-  m.mean_solve_time_s = number_or_nan(j, "mean_solve_time_s");
-  return m;
 }
 
 nlohmann::json summarize(const sim::EpisodeResult& r, bool av_metrics) {
@@ -140,6 +101,8 @@ sim::EpisodeResult run_and_write(const AppConfig& config, sim::AvPolicy* policy,
   if (!r.predictions.empty()) {
     write_file_atomic(data::prediction_log_path(out, name), data::prediction_log_csv(r.predictions, r.road));
   }
+  // Wall times in their own file: machine-dependent, outside the checksum, the manifest and the tables.
+  write_file_atomic(out / "timing" / (name + ".json"), timing_json(r.timing).dump() + "\n");
   if (!fcd.empty() && fs::exists(fcd)) {
     fs::rename(fcd, out / "fcd" / (name + ".xml"));
   }

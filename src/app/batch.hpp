@@ -48,15 +48,15 @@ std::vector<int> shard_indices(int episodes, int shard_index, int shard_count);
 /// The manifest's summary of one episode (with the AV's metrics when `av_metrics`).
 nlohmann::json summarize(const sim::EpisodeResult& result, bool av_metrics);
 
-/// The metrics as the manifest stores them, and back (missing or null entries stay at their defaults).
-nlohmann::json metrics_json(const sim::EpisodeMetrics& metrics);
-sim::EpisodeMetrics metrics_from_json(const nlohmann::json& j);
-
 /// The run manifest of `indices` from the part files that run_and_write left in `out` (and removes them);
 /// `lost[k]` is why task k (indices[k]) has no part file.
 data::Manifest assemble_manifest(const data::RunInfo& info, const std::vector<int>& indices,
                                  const std::filesystem::path& out, const std::map<int, std::string>& lost,
                                  BatchSummary& summary);
+
+/// An episode's wall times as OUT/timing/<episode>.json stores them (machine-dependent; never read back by a
+/// run, and left out of checksums, manifests and tables).
+nlohmann::json timing_json(const sim::EpisodeTiming& timing);
 
 /// The episode's file name stem, "ep000042".
 std::string episode_name(int index);

@@ -322,7 +322,7 @@ json manifest_json(const AppConfig& config, const CounterfactualOptions& options
   manifest["policy_before_branch"] = config.policy;
   if (config.policy == "pipeline") {
     manifest["pipeline_predictor"] = config.pipeline.predictor;
-    manifest["mpc_deadline_s"] = config.mpc.deadline_s;
+    manifest["mpc_solver"] = control::to_string(config.mpc.solver);
   }
   manifest["branch"] = {{"instant", "ego lane-change request + delay"}, {"delay_s", options.branch_delay_s}};
   manifest["tracker_gains"] = {{"position_1ps2", scene_options.tracker.position_1ps2},
@@ -358,7 +358,8 @@ CounterfactualSummary run_counterfactual(const AppConfig& base, const Counterfac
   // 1. Inputs (config, models, scenario, policy), all checked before any scene runs.
   check_inputs(base, options);
   AppConfig config = base;
-  config.mpc.deadline_s = std::max(config.mpc.deadline_s, options.min_mpc_deadline_s);
+  // The branches replay the reference run up to the branching instant: no wall clock may decide anything.
+  config.mpc.real_time = false;
   const std::vector<Model> models = load_models(options.models);
   sim::load_road(config.sim);  // validates the scenario (InputError naming it)
   const std::unique_ptr<sim::AvPolicy> policy = make_policy(config);

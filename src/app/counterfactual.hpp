@@ -26,9 +26,6 @@ struct CounterfactualOptions {
   bool progress = true;
   double branch_delay_s = 0.0;             ///< branching instant = the ego's lane-change request + this
   std::vector<predict::ModelSpec> models;  ///< besides the constant-velocity baseline `cv`
-  /// The reference run's MPC deadline is raised to at least this [s], so that the scenes do not depend on the
-  /// machine's load (docs/experiments.md, "Determinism and timing").
-  double min_mpc_deadline_s = 1.0;
 };
 
 struct CounterfactualSummary {

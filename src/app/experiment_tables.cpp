@@ -4,6 +4,7 @@
 #include "iaplan/common/files.hpp"
 #include "iaplan/common/statistics.hpp"
 #include "app/batch.hpp"
+#include "app/metric_fields.hpp"
 #include "iaplan/data/run_output.hpp"
 
 #include <algorithm>
@@ -28,36 +29,6 @@ struct MetricRow {
   sim::EpisodeMetrics m;
 };
 
-struct MetricColumn {
-  const char* name;
-  bool rate;  // a 0/1 outcome (Wilson interval) rather than a quantity (bootstrap interval)
-  std::function<double(const sim::EpisodeMetrics&)> get;
-};
-
-const std::vector<MetricColumn>& metric_columns() {
-  using M = sim::EpisodeMetrics;
-  static const std::vector<MetricColumn> columns = {
-      {"collision", true, [](const M& m) { return m.collision ? 1.0 : 0.0; }},
-      {"at_fault_collision", true, [](const M& m) { return m.at_fault_collision ? 1.0 : 0.0; }},
-      {"safety_violation", true, [](const M& m) { return m.safety_violation ? 1.0 : 0.0; }},
-      {"min_distance_m", false, [](const M& m) { return m.min_distance_m; }},
-      {"min_ttc_s", false, [](const M& m) { return m.min_ttc_s; }},
-      {"max_abs_beta_rad", false, [](const M& m) { return m.max_abs_beta_rad; }},
-      {"max_abs_yaw_rate_radps", false, [](const M& m) { return m.max_abs_yaw_rate_radps; }},
-      {"comfort_heading_rate_sq", false, [](const M& m) { return m.comfort_heading_rate_sq; }},
-      {"max_abs_lat_accel_mps2", false, [](const M& m) { return m.max_abs_lat_accel_mps2; }},
-      {"max_abs_lat_jerk_mps3", false, [](const M& m) { return m.max_abs_lat_jerk_mps3; }},
-      {"rms_tracking_error_m", false, [](const M& m) { return m.rms_tracking_error_m; }},
-      {"lane_change_completed", true, [](const M& m) { return m.lane_change_completed ? 1.0 : 0.0; }},
-      {"lane_change_time_s", false, [](const M& m) { return m.lane_change_time_s; }},
-      {"mpc_fallbacks", false, [](const M& m) { return m.mpc_fallbacks; }},
-      {"planner_fallbacks", false, [](const M& m) { return m.planner_fallbacks; }},
-      {"prediction_fallbacks", false, [](const M& m) { return m.prediction_fallbacks; }},
-      {"mean_solve_time_s", false, [](const M& m) { return m.mean_solve_time_s; }},
-  };
-  return columns;
-}
-
 std::string format_value(double v, const char* fmt) {
   if (!std::isfinite(v)) {
     return "";
@@ -69,17 +40,17 @@ std::string format_value(double v, const char* fmt) {
 
 std::string metrics_csv(const std::vector<MetricRow>& rows) {
   std::string csv = "episode,variant,speed_class,status";
-  for (const auto& c : metric_columns()) {
+  for (const MetricField& c : metric_fields()) {
     csv += std::string(",") + c.name;
   }
   csv += "\n";
   for (const MetricRow& r : rows) {
     csv += std::to_string(r.episode) + "," + r.variant + "," + r.speed_class + "," + r.status;
-    for (const auto& c : metric_columns()) {
+    for (const MetricField& c : metric_fields()) {
       const double v = c.get(r.m);
       csv += ",";
       if (r.status == "ok") {
-        csv += c.rate ? format_value(v, "%.0f") : format_value(v, "%.6g");
+        csv += c.kind == MetricField::Kind::kQuantity ? format_value(v, "%.6g") : format_value(v, "%.0f");
       }
     }
     csv += "\n";
@@ -102,103 +73,147 @@ std::string cell(const Estimate& e, bool rate) {
   return buf;
 }
 
+// One row per summarised metric, one column per variant: rates with Wilson intervals, means with bootstrap
+// intervals, over the group's successful runs.
+std::string variant_table(const std::vector<const MetricRow*>& rows, const std::vector<std::string>& variants,
+                          int resamples, unsigned long long seed) {
+  std::string md = "| metric |";
+  std::string rule = "|---|";
+  for (const auto& v : variants) {
+    md += " " + v + " |";
+    rule += "---|";
+  }
+  md += "\n" + rule + "\n| episodes (ok / failed) |";
+  for (const auto& v : variants) {
+    int ok = 0;
+    int failed = 0;
+    for (const MetricRow* r : rows) {
+      if (r->variant == v) {
+        (r->status == "ok" ? ok : failed)++;
+      }
+    }
+    md += " " + std::to_string(ok) + " / " + std::to_string(failed) + " |";
+  }
+  md += "\n";
+  const auto& columns = metric_fields();
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    if (!columns[c].in_summary) {
+      continue;
+    }
+    md += std::string("| ") + columns[c].name + " |";
+    for (std::size_t vi = 0; vi < variants.size(); ++vi) {
+      std::vector<double> values;
+      for (const MetricRow* r : rows) {
+        if (r->variant == variants[vi] && r->status == "ok") {
+          values.push_back(columns[c].get(r->m));
+        }
+      }
+      Estimate e;
+      if (columns[c].rate()) {
+        const auto successes = std::count_if(values.begin(), values.end(), [](double x) { return x > 0.5; });
+        e = wilson_interval(static_cast<int>(successes), static_cast<int>(values.size()));
+      } else {
+        e = bootstrap_mean(values, resamples, seed + 1000 * c + vi);
+      }
+      md += " " + cell(e, columns[c].rate()) + " |";
+    }
+    md += "\n";
+  }
+  return md;
+}
+
+// Paired differences (variant − reference) of every summarised metric over the episodes both ran
+// successfully; empty without the reference or another variant.
+std::string paired_differences(const std::vector<const MetricRow*>& rows, const std::vector<std::string>& variants,
+                               const std::string& reference, int resamples, unsigned long long seed) {
+  std::vector<std::string> others;
+  std::copy_if(variants.begin(), variants.end(), std::back_inserter(others),
+               [&](const std::string& v) { return v != reference; });
+  if (std::find(variants.begin(), variants.end(), reference) == variants.end() || others.empty()) {
+    return "";
+  }
+  std::string md =
+      "\nPaired differences against `" + reference + "` (mean of per-episode differences, bootstrap 95 %):\n\n";
+  md += "| metric |";
+  std::string rule = "|---|";
+  for (const auto& v : others) {
+    md += " " + v + " − " + reference + " |";
+    rule += "---|";
+  }
+  md += "\n" + rule + "\n";
+  std::map<std::pair<std::string, int>, const MetricRow*> by_key;
+  for (const MetricRow* r : rows) {
+    if (r->status == "ok") {
+      by_key[{r->variant, r->episode}] = r;
+    }
+  }
+  const auto& columns = metric_fields();
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    if (!columns[c].in_summary) {
+      continue;
+    }
+    md += std::string("| ") + columns[c].name + " |";
+    for (std::size_t vi = 0; vi < others.size(); ++vi) {
+      std::vector<double> diffs;
+      for (const auto& [key, row] : by_key) {
+        const auto ref = by_key.find({reference, key.second});
+        if (key.first == others[vi] && ref != by_key.end()) {
+          diffs.push_back(columns[c].get(row->m) - columns[c].get(ref->second->m));
+        }
+      }
+      const Estimate e = bootstrap_mean(diffs, resamples, seed + 7919 * (c + 1) + vi);
+      md += " " +
+            (columns[c].rate() && e.n > 0 && std::isfinite(e.value)
+                 ? format_value(100.0 * e.value, "%+.1f") + " pp [" + format_value(100.0 * e.low, "%+.1f") + ", " +
+                       format_value(100.0 * e.high, "%+.1f") + "]"
+                 : cell(e, false)) +
+            " (n " + std::to_string(e.n) + ") |";
+    }
+    md += "\n";
+  }
+  return md;
+}
+
+// Every road departure of the group: which run, when and where (they count as crashes in the tables above).
+std::string road_departures(const std::vector<const MetricRow*>& rows) {
+  std::string md;
+  for (const MetricRow* r : rows) {
+    if (r->status != "ok" || !r->m.road_departure) {
+      continue;
+    }
+    char line[200];
+    std::snprintf(line, sizeof line, "| %d | %s | %.1f | %.2f | %.2f | %.2f |\n", r->episode, r->variant.c_str(),
+                  r->m.road_departure_time_s, r->m.road_departure_x_m, r->m.road_departure_y_m,
+                  r->m.road_departure_d_m);
+    md += line;
+  }
+  if (md.empty()) {
+    return "";
+  }
+  return "\nRoad departures (the AV's centre left the road; counted in `crash`):\n\n"
+         "| episode | variant | t [s] | x [m] | y [m] | d [m] |\n|---|---|---|---|---|---|\n" +
+         md;
+}
+
 std::string summary_markdown(const std::vector<MetricRow>& rows, const std::vector<std::string>& variants,
                              const std::vector<std::string>& classes, const std::string& reference, int resamples,
                              unsigned long long seed) {
-  std::string md;
   std::vector<std::string> groups = classes;
   if (classes.size() > 1) {
     groups.emplace_back("all");
   }
-  const auto& columns = metric_columns();
+  std::string md;
   for (const std::string& group : groups) {
-    auto in_group = [&](const MetricRow& r) { return group == "all" || r.speed_class == group; };
+    std::vector<const MetricRow*> in_group;
+    for (const MetricRow& r : rows) {
+      if (group == "all" || r.speed_class == group) {
+        in_group.push_back(&r);
+      }
+    }
     md += "## Speed class: " + group + "\n\n";
-    // Per variant: rates with Wilson intervals, means with bootstrap intervals.
-    md += "| metric |";
-    std::string rule = "|---|";
-    for (const auto& v : variants) {
-      md += " " + v + " |";
-      rule += "---|";
-    }
-    md += "\n" + rule + "\n| episodes (ok / failed) |";
-    for (const auto& v : variants) {
-      int ok = 0;
-      int failed = 0;
-      for (const auto& r : rows) {
-        if (r.variant == v && in_group(r)) {
-          (r.status == "ok" ? ok : failed)++;
-        }
-      }
-      md += " " + std::to_string(ok) + " / " + std::to_string(failed) + " |";
-    }
-    md += "\n";
-    for (std::size_t c = 0; c < columns.size(); ++c) {
-      md += std::string("| ") + columns[c].name + " |";
-      for (std::size_t vi = 0; vi < variants.size(); ++vi) {
-        std::vector<double> values;
-        for (const auto& r : rows) {
-          if (r.variant == variants[vi] && in_group(r) && r.status == "ok") {
-            values.push_back(columns[c].get(r.m));
-          }
-        }
-        Estimate e;
-        if (columns[c].rate) {
-          int successes = 0;
-          for (double x : values) {
-            successes += x > 0.5 ? 1 : 0;
-          }
-          e = wilson_interval(successes, static_cast<int>(values.size()));
-        } else {
-          e = bootstrap_mean(values, resamples, seed + 1000 * c + vi);
-        }
-        md += " " + cell(e, columns[c].rate) + " |";
-      }
-      md += "\n";
-    }
-    // Paired differences (variant − reference) over the episodes both ran successfully.
-    std::vector<std::string> others;
-    std::copy_if(variants.begin(), variants.end(), std::back_inserter(others),
-                 [&](const std::string& v) { return v != reference; });
-    if (std::find(variants.begin(), variants.end(), reference) != variants.end() && !others.empty()) {
-      md += "\nPaired differences against `" + reference + "` (mean of per-episode differences, bootstrap 95 %):\n\n";
-      md += "| metric |";
-      std::string diff_rule = "|---|";
-      for (const auto& v : others) {
-        md += " " + v + " − " + reference + " |";
-        diff_rule += "---|";
-      }
-      md += "\n" + diff_rule + "\n";
-      std::map<std::pair<std::string, int>, const MetricRow*> by_key;
-      for (const auto& r : rows) {
-        if (in_group(r) && r.status == "ok") {
-          by_key[{r.variant, r.episode}] = &r;
-        }
-      }
-      for (std::size_t c = 0; c < columns.size(); ++c) {
-        md += std::string("| ") + columns[c].name + " |";
-        for (std::size_t vi = 0; vi < others.size(); ++vi) {
-          std::vector<double> diffs;
-          for (const auto& [key, row] : by_key) {
-            if (key.first != others[vi]) {
-              continue;
-            }
-            const auto ref = by_key.find({reference, key.second});
-            if (ref != by_key.end()) {
-              diffs.push_back(columns[c].get(row->m) - columns[c].get(ref->second->m));
-            }
-          }
-          Estimate e = bootstrap_mean(diffs, resamples, seed + 7919 * (c + 1) + vi);
-          md += " " +
-                (columns[c].rate && e.n > 0 && std::isfinite(e.value)
-                     ? format_value(100.0 * e.value, "%+.1f") + " pp [" + format_value(100.0 * e.low, "%+.1f") + ", " +
-                           format_value(100.0 * e.high, "%+.1f") + "]"
-                     : cell(e, false)) +
-                " (n " + std::to_string(e.n) + ") |";
-        }
-        md += "\n";
-      }
-    }
+    md += variant_table(in_group, variants, resamples, seed);
+    md += paired_differences(in_group, variants, reference, resamples, seed);
+    md += road_departures(in_group);
     md += "\n";
   }
   return md;
@@ -301,6 +316,30 @@ ExperimentInfo read_experiment_info(const fs::path& dir) {
   return info;
 }
 
+// DIR/timing.csv from the runs' timing files: the wall times of every (episode, variant), machine-dependent and
+// apart from the results (DESIGN.md §14).
+void write_timing_table(const fs::path& out, const std::vector<MetricRow>& rows) {
+  std::string csv = "episode,variant,speed_class,wall_s,policy_s,mpc_solves,mpc_mean_solve_ms,mpc_max_solve_ms\n";
+  for (const MetricRow& r : rows) {
+    const fs::path file =
+        experiment_run_dir(out, r.speed_class, r.variant) / "timing" / (episode_name(r.episode) + ".json");
+    if (!fs::exists(file)) {
+      continue;
+    }
+    const json t = json::parse(read_file(file), nullptr, false);
+    if (!t.is_object()) {
+      continue;
+    }
+    const int solves = t.value("mpc_solves", 0);
+    char line[256];
+    std::snprintf(line, sizeof line, "%d,%s,%s,%.4f,%.4f,%d,%.4f,%.4f\n", r.episode, r.variant.c_str(),
+                  r.speed_class.c_str(), t.value("wall_s", 0.0), t.value("policy_s", 0.0), solves,
+                  solves > 0 ? 1e3 * t.value("mpc_solve_s", 0.0) / solves : 0.0, 1e3 * t.value("mpc_max_solve_s", 0.0));
+    csv += line;
+  }
+  write_file_atomic(out / "timing.csv", csv);
+}
+
 // metrics.csv, summary.md and the experiment manifest from the run directories. Returns the summary.
 std::string write_experiment_tables(const fs::path& out, const ExperimentInfo& info) {
   const std::vector<MetricRow> rows = collect_rows(out, info);
@@ -322,6 +361,7 @@ std::string write_experiment_tables(const fs::path& out, const ExperimentInfo& i
                    summary_markdown(rows, info.variants, classes, info.reference_variant, info.bootstrap_resamples,
                                     info.bootstrap_seed);
   write_file_atomic(out / "metrics.csv", metrics_csv(rows));
+  write_timing_table(out, rows);
   write_file_atomic(out / "summary.md", md);
   write_file_atomic(out / "manifest.json", info_json(info, rows).dump(1) + "\n");
   return md;

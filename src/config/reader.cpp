@@ -19,12 +19,14 @@ struct SectionState {
   std::set<std::string> used;
   std::vector<std::string>* errors = nullptr;
   std::vector<std::shared_ptr<SectionState>>* all = nullptr;
+  std::vector<std::string>* overrides = nullptr;
 };
 
 struct Document::State {
   std::string name;
   std::string text;
   std::vector<std::string> errors;
+  std::vector<std::string> overrides;
   std::vector<std::shared_ptr<SectionState>> sections;
   std::shared_ptr<SectionState> root;
 };
@@ -88,7 +90,27 @@ std::string line_of(const YAML::Node& n) {
   return ":" + std::to_string(mark.line + 1);
 }
 
+std::string value_text(double v) { return format_number(v); }
+std::string value_text(int v) { return std::to_string(v); }
+std::string value_text(unsigned long long v) { return std::to_string(v); }
+std::string value_text(bool v) { return v ? "true" : "false"; }
+std::string value_text(const std::string& v) { return "'" + v + "'"; }
+template <typename T>
+std::string value_text(const std::vector<T>& v) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    out += (i > 0 ? ", " : "") + value_text(v[i]);
+  }
+  return out + "]";
+}
+
 }  // namespace
+
+void Section::note_override(const std::string& key, const std::string& before, const std::string& after) {
+  if (state_->overrides != nullptr && before != after) {
+    state_->overrides->push_back(path(key) + ": " + before + " -> " + after);
+  }
+}
 
 std::string Section::path(const std::string& key) const {
   return state_->prefix.empty() ? key : state_->prefix + "." + key;
@@ -122,6 +144,7 @@ void Section::read(const std::string& key, double& value, Range range) {
     error(key, "a number " + describe_range(range));
     return;
   }
+  note_override(key, value_text(value), value_text(v));
   value = v;
 }
 
@@ -141,6 +164,7 @@ void Section::read(const std::string& key, int& value, Range range) {
     error(key, "an integer " + describe_range(range));
     return;
   }
+  note_override(key, value_text(value), value_text(static_cast<int>(v)));
   value = static_cast<int>(v);
 }
 
@@ -155,6 +179,7 @@ void Section::read(const std::string& key, unsigned long long& value) {
     error(key, "a non-negative integer");
     return;
   }
+  note_override(key, value_text(value), value_text(v));
   value = v;
 }
 
@@ -169,6 +194,7 @@ void Section::read(const std::string& key, bool& value) {
     error(key, "true or false");
     return;
   }
+  note_override(key, value_text(value), value_text(v));
   value = v;
 }
 
@@ -195,6 +221,7 @@ void Section::read(const std::string& key, std::string& value, const std::vector
       return;
     }
   }
+  note_override(key, value_text(value), value_text(v));
   value = v;
 }
 
@@ -226,6 +253,7 @@ void Section::read(const std::string& key, std::vector<std::string>& value, cons
     }
     out.push_back(n[i].Scalar());
   }
+  note_override(key, value_text(value), value_text(out));
   value = std::move(out);
 }
 
@@ -259,6 +287,7 @@ void Section::read(const std::string& key, std::vector<double>& value, Range ran
     }
     out.push_back(v);
   }
+  note_override(key, value_text(value), value_text(out));
   value = std::move(out);
 }
 
@@ -266,7 +295,7 @@ void Section::read_interval(const std::string& key, double& min_value, double& m
   if (!has(key)) {
     return;
   }
-  std::vector<double> pair;
+  std::vector<double> pair{min_value, max_value};  // so that read() records a changed pair as an override
   const std::size_t errors_before = state_->errors->size();
   read(key, pair, range);
   if (state_->errors->size() != errors_before) {
@@ -286,6 +315,7 @@ Section Section::section(const std::string& key) {
   child->file = state_->file;
   child->errors = state_->errors;
   child->all = state_->all;
+  child->overrides = state_->overrides;
   if (has(key)) {
     state_->used.insert(key);
     const YAML::Node n = state_->node[key];
@@ -312,6 +342,7 @@ Document Document::from_string(const std::string& text, const std::string& name)
   state->root->file = name;
   state->root->errors = &state->errors;
   state->root->all = &state->sections;
+  state->root->overrides = &state->overrides;
   YAML::Node node;
   try {
     node = YAML::Load(text);
@@ -372,6 +403,8 @@ void Document::finish() {
     throw InputError(message);
   }
 }
+
+std::vector<std::string> Document::overrides() const { return state_->overrides; }
 
 std::vector<std::string> Document::errors() const { return state_->errors; }
 

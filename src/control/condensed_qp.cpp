@@ -179,6 +179,59 @@ std::vector<vehicle::State> operating_points(const vehicle::State& state, const 
   return ops;
 }
 
+namespace {
+
+vehicle::AffineModel zero_yaw_discretisation(double vx, double vy, double yaw_rate, double step_s,
+                                             const vehicle::VehicleParams& p) {
+  vehicle::State zero_yaw;
+  zero_yaw.vx_mps = vx;
+  zero_yaw.vy_mps = vy;
+  zero_yaw.yaw_rate_radps = yaw_rate;
+  return vehicle::discretize_zoh(vehicle::linearize(zero_yaw, vehicle::Input{}, p), step_s);
+}
+
+// The zero-yaw model `rotated` in the world frame at op's yaw: with ξ' = M ξ + m, M = diag(R(−ψ), I₄),
+// m = −ψ e_ψ, the continuous models agree (f(ξ) = M⁻¹ f(M ξ + m)), hence so do their ZOH discretisations:
+// A = M⁻¹ A' M, B = M⁻¹ B', c = M⁻¹ (c' + A' m − m).
+vehicle::AffineModel rotate_model(const vehicle::AffineModel& rotated, double yaw_rad) {
+  constexpr int kYaw = 4;
+  Eigen::Matrix<double, kStateSize, kStateSize> m_inv = Eigen::Matrix<double, kStateSize, kStateSize>::Identity();
+  const double c = std::cos(yaw_rad);
+  const double s = std::sin(yaw_rad);
+  m_inv.topLeftCorner<2, 2>() << c, -s, s, c;
+  vehicle::StateVector shift = vehicle::StateVector::Zero();
+  shift(kYaw) = -yaw_rad;
+  vehicle::AffineModel out;
+  out.A.noalias() = m_inv * rotated.A * m_inv.transpose();
+  out.B.noalias() = m_inv * rotated.B;
+  out.c.noalias() = m_inv * (rotated.c + rotated.A * shift - shift);
+  return out;
+}
+
+}  // namespace
+
+vehicle::AffineModel StageModelCache::zero_yaw_model(const vehicle::State& op, double step_s,
+                                                     const vehicle::VehicleParams& p) {
+  if (op.vy_mps != 0.0 || op.yaw_rate_radps != 0.0 || !(bin_mps_ > 0.0)) {
+    return zero_yaw_discretisation(op.vx_mps, op.vy_mps, op.yaw_rate_radps, step_s, p);
+  }
+  const auto bin = static_cast<long long>(std::llround(op.vx_mps / bin_mps_));
+  const auto it = std::lower_bound(models_.begin(), models_.end(), bin,
+                                   [](const auto& entry, long long key) { return entry.first < key; });
+  if (it != models_.end() && it->first == bin) {
+    return it->second;
+  }
+  constexpr std::size_t kCapacity = 8192;  // ~80 m/s of speeds at 0.01 m/s; beyond it, start afresh
+  if (models_.size() >= kCapacity) {
+    models_.clear();
+  }
+  const vehicle::AffineModel model = zero_yaw_discretisation(static_cast<double>(bin) * bin_mps_, 0.0, 0.0, step_s, p);
+  models_.insert(std::lower_bound(models_.begin(), models_.end(), bin,
+                                  [](const auto& entry, long long key) { return entry.first < key; }),
+                 {bin, model});
+  return model;
+}
+
 vehicle::AffineModel stage_model(const vehicle::State& op, double step_s, const vehicle::VehicleParams& p,
                                  std::vector<std::pair<vehicle::State, vehicle::AffineModel>>& cache) {
   // The model at zero yaw (position does not enter A, B or c) ...
@@ -194,29 +247,16 @@ vehicle::AffineModel stage_model(const vehicle::State& op, double step_s, const 
     zero_yaw.vx_mps = op.vx_mps;
     zero_yaw.vy_mps = op.vy_mps;
     zero_yaw.yaw_rate_radps = op.yaw_rate_radps;
-    cache.emplace_back(zero_yaw, vehicle::discretize_zoh(vehicle::linearize(zero_yaw, vehicle::Input{}, p), step_s));
+    cache.emplace_back(zero_yaw, zero_yaw_discretisation(op.vx_mps, op.vy_mps, op.yaw_rate_radps, step_s, p));
     rotated = &cache.back().second;
   }
-  // ... in the world frame: with ξ' = M ξ + m, M = diag(R(−ψ), I₄), m = −ψ e_ψ, the continuous models agree
-  // (f(ξ) = M⁻¹ f(M ξ + m)), hence so do their ZOH discretisations: A = M⁻¹ A' M, B = M⁻¹ B',
-  // c = M⁻¹ (c' + A' m − m).
-  constexpr int kYaw = 4;
-  Eigen::Matrix<double, kStateSize, kStateSize> m_inv = Eigen::Matrix<double, kStateSize, kStateSize>::Identity();
-  const double c = std::cos(op.yaw_rad);
-  const double s = std::sin(op.yaw_rad);
-  m_inv.topLeftCorner<2, 2>() << c, -s, s, c;
-  vehicle::StateVector shift = vehicle::StateVector::Zero();
-  shift(kYaw) = -op.yaw_rad;
-  vehicle::AffineModel out;
-  out.A.noalias() = m_inv * rotated->A * m_inv.transpose();
-  out.B.noalias() = m_inv * rotated->B;
-  out.c.noalias() = m_inv * (rotated->c + rotated->A * shift - shift);
-  return out;
+  // ... in the world frame.
+  return rotate_model(*rotated, op.yaw_rad);
 }
 
 CondensedQp build_condensed_qp(const vehicle::State& state, const Eigen::MatrixXd& reference,
                                const std::vector<vehicle::State>& ops, const MpcConfig& cfg,
-                               const vehicle::VehicleParams& p) {
+                               const vehicle::VehicleParams& p, StageModelCache* models) {
   const int n = cfg.horizon_steps;
   assert(reference.rows() == n && static_cast<int>(ops.size()) == n + 1);
   CondensedQp qp;
@@ -235,7 +275,10 @@ CondensedQp build_condensed_qp(const vehicle::State& state, const Eigen::MatrixX
   std::vector<std::pair<vehicle::State, vehicle::AffineModel>> cache;
   Eigen::Matrix<double, kStateSize, 1> xf = x0;
   for (int k = 0; k < n; ++k) {
-    const vehicle::AffineModel model = stage_model(ops[static_cast<std::size_t>(k)], cfg.step_s, p, cache);
+    const vehicle::State& op = ops[static_cast<std::size_t>(k)];
+    const bool binned = models != nullptr && op.vy_mps == 0.0 && op.yaw_rate_radps == 0.0;
+    const vehicle::AffineModel model = binned ? rotate_model(models->zero_yaw_model(op, cfg.step_s, p), op.yaw_rad)
+                                              : stage_model(op, cfg.step_s, p, cache);
     xf = model.A * xf + model.c;
     qp.free_response.segment<kStateSize>(kStateSize * k) = xf;
     for (int j = 0; j < k; ++j) {
@@ -252,16 +295,23 @@ CondensedQp build_condensed_qp(const vehicle::State& state, const Eigen::MatrixX
   qp.f = Eigen::VectorXd::Zero(qp.n_u);
   qp.c0 = 0.0;
   for (int k = 0; k < n; ++k) {
+    const Eigen::Index cols = kInputSize * (k + 1);
     for (int o = 0; o < 3; ++o) {
       const int row = kStateSize * k + idx[o];
-      const auto g = qp.Gamma.row(row).head(kInputSize * (k + 1));
+      const auto g = qp.Gamma.row(row).head(cols);
       const double e0 = qp.free_response(row) - reference(k, o);
-      qp.H.topLeftCorner(kInputSize * (k + 1), kInputSize * (k + 1)).noalias() += 2.0 * q[o] * g.transpose() * g;
-      qp.f.head(kInputSize * (k + 1)) += 2.0 * q[o] * e0 * g.transpose();
+      // Lower triangle only (half the work); mirrored below.
+      qp.H.topLeftCorner(cols, cols).selfadjointView<Eigen::Lower>().rankUpdate(g.transpose(), 2.0 * q[o]);
+      qp.f.head(cols) += 2.0 * q[o] * e0 * g.transpose();
       qp.c0 += q[o] * e0 * e0;
     }
     qp.H(kInputSize * k, kInputSize * k) += 2.0 * cfg.weight_ax;
     qp.H(kInputSize * k + 1, kInputSize * k + 1) += 2.0 * cfg.weight_steer;
+  }
+  for (Eigen::Index j = 1; j < qp.n_u; ++j) {
+    for (Eigen::Index i = 0; i < j; ++i) {
+      qp.H(i, j) = qp.H(j, i);
+    }
   }
 
   // Soft constraints (Eqs. 19c–e), linear in the states with vx frozen at the linearisation speed of the

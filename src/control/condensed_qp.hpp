@@ -85,10 +85,28 @@ std::vector<vehicle::State> operating_points(const vehicle::State& state, const 
 vehicle::AffineModel stage_model(const vehicle::State& op, double step_s, const vehicle::VehicleParams& vehicle,
                                  std::vector<std::pair<vehicle::State, vehicle::AffineModel>>& cache);
 
+/// Zero-yaw stage models kept across solves (one cache per controller: one step_s and vehicle). The
+/// reference's operating points (vy = γ = 0) are keyed by their speed rounded to `speed_bin_mps`, and the
+/// model is the one at the bin's centre speed: a function of the bin alone, so a solve does not depend on what
+/// earlier solves cached. A reference whose speed changes along the horizon would otherwise need a matrix
+/// exponential per stage (≈ 8 µs each, most of a solve). Other operating points are not kept.
+class StageModelCache {
+ public:
+  explicit StageModelCache(double speed_bin_mps = 0.01) : bin_mps_(speed_bin_mps) {}
+  /// The model of `op` rotated to zero yaw; binned when op.vy = op.γ = 0, else exact (computed each call).
+  vehicle::AffineModel zero_yaw_model(const vehicle::State& op, double step_s, const vehicle::VehicleParams& vehicle);
+  std::size_t size() const { return models_.size(); }
+
+ private:
+  double bin_mps_;
+  std::vector<std::pair<long long, vehicle::AffineModel>> models_;  // sorted by bin
+};
+
 /// Builds the QP for one MPC step. `tracking` holds N rows [vx, x, y] for ξ_1 … ξ_N; `operating_points`
-/// holds N + 1 points (see operating_points()).
+/// holds N + 1 points (see operating_points()). With `models`, the stage models of the reference's operating
+/// points come from it (speed-binned); without, every stage is discretised at its exact operating point.
 CondensedQp build_condensed_qp(const vehicle::State& state, const Eigen::MatrixXd& tracking,
                                const std::vector<vehicle::State>& operating_points, const MpcConfig& config,
-                               const vehicle::VehicleParams& vehicle);
+                               const vehicle::VehicleParams& vehicle, StageModelCache* models = nullptr);
 
 }  // namespace iaplan::control

@@ -26,8 +26,9 @@ std::mutex& ipopt_mutex() {
 
 class CondensedTnlp : public Ipopt::TNLP {
  public:
-  CondensedTnlp(const CondensedQp& qp, const QpIterate& start, std::chrono::steady_clock::time_point deadline)
-      : qp_(qp), start_(start), deadline_(deadline) {
+  CondensedTnlp(const CondensedQp& qp, const QpIterate& start, bool timed,
+                std::chrono::steady_clock::time_point deadline)
+      : qp_(qp), start_(start), timed_(timed), deadline_(deadline) {
     qp_.row_bounds(row_lower_, row_upper_);
     nnz_jac_ = 0;
     for (int i = 0; i < qp_.n_s; ++i) {
@@ -159,7 +160,7 @@ class CondensedTnlp : public Ipopt::TNLP {
   bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number, Number, Number, Number, Number, Number, Number,
                              Number, Index, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
     iterations_ = iter;
-    if (std::chrono::steady_clock::now() >= deadline_) {
+    if (timed_ && std::chrono::steady_clock::now() >= deadline_) {
       deadline_hit_ = true;
       return false;
     }
@@ -184,6 +185,7 @@ class CondensedTnlp : public Ipopt::TNLP {
  private:
   const CondensedQp& qp_;
   const QpIterate& start_;
+  bool timed_ = false;
   std::chrono::steady_clock::time_point deadline_;
   Eigen::VectorXd row_lower_;
   Eigen::VectorXd row_upper_;
@@ -243,15 +245,19 @@ void prepare_ipopt() {
 }
 
 QpSolution solve_qp_ipopt(const CondensedQp& qp, const QpIterate& start, const QpSolverOptions& options) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const auto deadline = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                 std::chrono::duration<double>(options.deadline_s > 0.0 ? options.deadline_s : 0.0));
   std::lock_guard<std::mutex> lock(ipopt_mutex());
+  // The real-time deadline runs from when this solve holds the solver, not while it waits for another's.
+  std::chrono::steady_clock::time_point deadline{};
+  if (options.timed) {
+    deadline = std::chrono::steady_clock::now() +
+               std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                   std::chrono::duration<double>(options.deadline_s > 0.0 ? options.deadline_s : 0.0));
+  }
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = start.has_duals() ? applications().warm : applications().cold;
   app->Options()->SetIntegerValue("max_iter", options.max_iterations);
   app->Options()->SetNumericValue("tol", options.tolerance);
 
-  Ipopt::SmartPtr<CondensedTnlp> tnlp = new CondensedTnlp(qp, start, deadline);
+  Ipopt::SmartPtr<CondensedTnlp> tnlp = new CondensedTnlp(qp, start, options.timed, deadline);
   const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(tnlp)));
   QpSolution out;
   out.raw_status = static_cast<int>(status);

@@ -8,7 +8,8 @@
 namespace iaplan::control {
 
 struct QpSolverOptions {
-  double deadline_s = 0.02;  // wall-clock budget; ≤ 0 stops at the first iteration callback
+  bool timed = false;       // real-time mode: also stop at the wall-clock deadline
+  double deadline_s = 0.0;  // wall-clock budget from when the solver lock is held; ≤ 0 stops at the first callback
   int max_iterations = 60;
   double tolerance = 1e-6;
 };

@@ -1,6 +1,7 @@
 #include "iaplan/control/mpc.hpp"
 
 #include "condensed_qp.hpp"
+#include "dense_qp_solver.hpp"
 #include "ipopt_qp_solver.hpp"
 
 #include "iaplan/config/reader.hpp"
@@ -33,6 +34,85 @@ vehicle::Input clamp_input(vehicle::Input u, const vehicle::VehicleParams& p) {
   return u;
 }
 
+// How one QP solve ended, whichever backend ran it.
+enum class Outcome { kSolved, kAcceptable, kMaxIterations, kDeadline, kError };
+
+// One solve of the condensed QP by a backend: the final point in the full layout (every soft constraint has
+// a slot), with duals when the backend gives them.
+struct Attempt {
+  Outcome outcome = Outcome::kError;
+  int raw_status = 0;
+  int iterations = 0;
+  int rounds = 0;
+  double objective = 0.0;
+  QpIterate solution;             // full layout; z empty when the backend returned no point
+  std::vector<char> included;     // the soft constraints of the last QP solved
+  int unchecked_constraints = 0;  // left-out soft constraints the solution violates
+  std::string message;
+};
+
+// Soft constraints left out (included[i] == 0) that inputs u violate.
+int left_out_violations(const CondensedQp& qp, const std::vector<char>& included, const Eigen::VectorXd& u) {
+  const Eigen::VectorXd values = soft_constraint_values(qp, u);
+  int n = 0;
+  for (int i = 0; i < qp.n_s; ++i) {
+    n += included[static_cast<std::size_t>(i)] == 0 && std::abs(values(i)) > qp.bound(i) ? 1 : 0;
+  }
+  return n;
+}
+
+// The warm start of a screened QP (rows: its soft constraints) from the full-layout start.
+QpIterate reduced_start(const CondensedQp& qp, const CondensedQp& reduced, const std::vector<int>& rows,
+                        const QpIterate& full) {
+  QpIterate start;
+  start.z.resize(reduced.n_z());
+  start.z.head(qp.n_u) = full.z.head(qp.n_u);
+  const bool duals = full.has_duals();
+  if (duals) {
+    start.z_lower.resize(reduced.n_z());
+    start.z_upper.resize(reduced.n_z());
+    start.lambda.resize(reduced.n_rows());
+    start.z_lower.head(qp.n_u) = full.z_lower.head(qp.n_u);
+    start.z_upper.head(qp.n_u) = full.z_upper.head(qp.n_u);
+  }
+  for (Eigen::Index j = 0; j < reduced.n_s; ++j) {
+    const Eigen::Index i = rows[static_cast<std::size_t>(j)];
+    start.z(qp.n_u + j) = full.z(qp.n_u + i);
+    if (duals) {
+      start.z_lower(qp.n_u + j) = full.z_lower(qp.n_u + i);
+      start.z_upper(qp.n_u + j) = full.z_upper(qp.n_u + i);
+      start.lambda(2 * j) = full.lambda(2 * i);
+      start.lambda(2 * j + 1) = full.lambda(2 * i + 1);
+    }
+  }
+  return start;
+}
+
+// A screened QP's solution in the full layout. A left-out constraint is inactive: zero slack and row
+// multipliers, and the slack's bound multiplier ρ1 (stationarity in the slack: ρ1 + 2ρ2 s − λ_u + λ_l = z_l),
+// so a constraint that enters a later QP starts dual-consistent (with zero, every entering row costs the warm
+// start several Ipopt iterations: measured on a steady arc, 9 instead of 4 per solve).
+QpIterate full_layout(const CondensedQp& qp, const CondensedQp& reduced, const std::vector<int>& rows,
+                      const QpIterate& red) {
+  QpIterate full;
+  full.z = Eigen::VectorXd::Zero(qp.n_z());
+  full.z_lower = Eigen::VectorXd::Zero(qp.n_z());
+  full.z_lower.tail(qp.n_s).setConstant(qp.rho1);
+  full.z_upper = Eigen::VectorXd::Zero(qp.n_z());
+  full.lambda = Eigen::VectorXd::Zero(qp.n_rows());
+  full.z.head(qp.n_u) = red.z.head(qp.n_u);
+  full.z_lower.head(qp.n_u) = red.z_lower.head(qp.n_u);
+  full.z_upper.head(qp.n_u) = red.z_upper.head(qp.n_u);
+  for (Eigen::Index j = 0; j < reduced.n_s; ++j) {
+    const Eigen::Index i = rows[static_cast<std::size_t>(j)];
+    full.z(qp.n_u + i) = red.z(qp.n_u + j);
+    full.z_lower(qp.n_u + i) = red.z_lower(qp.n_u + j);
+    full.lambda(2 * i) = red.lambda(2 * j);
+    full.lambda(2 * i + 1) = red.lambda(2 * j + 1);
+  }
+  return full;
+}
+
 }  // namespace
 
 const char* to_string(MpcStatus status) {
@@ -49,6 +129,16 @@ const char* to_string(MpcStatus status) {
       return "solver_error";
     case MpcStatus::kInvalidInput:
       return "invalid_input";
+  }
+  return "unknown";
+}
+
+const char* to_string(MpcSolver solver) {
+  switch (solver) {
+    case MpcSolver::kDense:
+      return "dense";
+    case MpcSolver::kIpopt:
+      return "ipopt";
   }
   return "unknown";
 }
@@ -87,6 +177,7 @@ struct MpcController::Impl {
   std::vector<char> previous_included;  // soft constraints of the previous successful QP (full indexing)
   int cycles_since_previous = 0;
   vehicle::Input last_command;
+  StageModelCache models;  // the reference's stage models, speed-binned (condensed_qp.hpp)
 
   // The soft constraint of the previous QP that row i of this one is warm-started from: same kind, stage
   // advanced by the cycles since the previous solution, the last stage repeated (as in warm_start()).
@@ -95,39 +186,23 @@ struct MpcController::Impl {
     return kSoftPerStage * stage + i % kSoftPerStage;
   }
 
-  QpIterate warm_start(const CondensedQp& qp) const {
-    QpIterate start;
-    start.z = Eigen::VectorXd::Zero(qp.n_z());
-    if (!have_previous || !config.warm_start || previous.z.size() != qp.n_z()) {
-      return start;
-    }
-    const int n = qp.horizon;
-    const int shift = std::min(cycles_since_previous, n - 1);
-    // Shift by whole stages; repeat the last stage.
-    auto shift_blocks = [n, shift](const Eigen::VectorXd& v, int offset, int block, Eigen::VectorXd& out) {
-      for (int k = 0; k < n; ++k) {
-        const int src = std::min(k + shift, n - 1);
-        out.segment(offset + block * k, block) = v.segment(offset + block * src, block);
+  // The previous solution's constraint set shifted to this QP (empty without one).
+  std::vector<char> shifted_included(const CondensedQp& qp) const {
+    std::vector<char> out;
+    if (config.warm_start && have_previous && previous_included.size() == static_cast<std::size_t>(qp.n_s)) {
+      out.resize(previous_included.size());
+      for (int i = 0; i < qp.n_s; ++i) {
+        out[static_cast<std::size_t>(i)] = previous_included[static_cast<std::size_t>(shifted_row(i, qp.horizon))];
       }
-    };
-    shift_blocks(previous.z, 0, kInputSize, start.z);
-    shift_blocks(previous.z, qp.n_u, kSoftPerStage, start.z);
-    if (previous.has_duals()) {
-      start.z_lower.resize(qp.n_z());
-      start.z_upper.resize(qp.n_z());
-      start.lambda.resize(qp.n_rows());
-      shift_blocks(previous.z_lower, 0, kInputSize, start.z_lower);
-      shift_blocks(previous.z_lower, qp.n_u, kSoftPerStage, start.z_lower);
-      shift_blocks(previous.z_upper, 0, kInputSize, start.z_upper);
-      shift_blocks(previous.z_upper, qp.n_u, kSoftPerStage, start.z_upper);
-      shift_blocks(previous.lambda, 0, 2 * kSoftPerStage, start.lambda);
     }
-    // Keep the primal start inside the bounds of this problem.
-    for (int i = 0; i < qp.n_u; ++i) {
-      start.z(i) = std::clamp(start.z(i), qp.u_lower(i), qp.u_upper(i));
-    }
-    return start;
+    return out;
   }
+
+  QpIterate warm_start(const CondensedQp& qp) const;
+  Attempt solve_dense(const CondensedQp& qp, const QpIterate& start) const;
+  Attempt solve_ipopt(const CondensedQp& qp, const QpIterate& start) const;
+  void finish(const CondensedQp& qp, const Attempt& attempt, MpcResult& r);
+  void use_inputs(const CondensedQp& qp, const Eigen::VectorXd& u, MpcResult& r) const;
 
   void fill_prediction(const CondensedQp& qp, const Eigen::VectorXd& u, MpcResult& r) const {
     const Eigen::VectorXd xs = qp.free_response + qp.Gamma * u;
@@ -170,11 +245,234 @@ struct MpcController::Impl {
   }
 };
 
+QpIterate MpcController::Impl::warm_start(const CondensedQp& qp) const {
+  QpIterate start;
+  start.z = Eigen::VectorXd::Zero(qp.n_z());
+  if (!have_previous || !config.warm_start || previous.z.size() != qp.n_z()) {
+    return start;
+  }
+  const int n = qp.horizon;
+  const int shift = std::min(cycles_since_previous, n - 1);
+  // Shift by whole stages; repeat the last stage.
+  auto shift_blocks = [n, shift](const Eigen::VectorXd& v, int offset, int block, Eigen::VectorXd& out) {
+    for (int k = 0; k < n; ++k) {
+      const int src = std::min(k + shift, n - 1);
+      out.segment(offset + block * k, block) = v.segment(offset + block * src, block);
+    }
+  };
+  shift_blocks(previous.z, 0, kInputSize, start.z);
+  shift_blocks(previous.z, qp.n_u, kSoftPerStage, start.z);
+  if (previous.has_duals()) {
+    start.z_lower.resize(qp.n_z());
+    start.z_upper.resize(qp.n_z());
+    start.lambda.resize(qp.n_rows());
+    shift_blocks(previous.z_lower, 0, kInputSize, start.z_lower);
+    shift_blocks(previous.z_lower, qp.n_u, kSoftPerStage, start.z_lower);
+    shift_blocks(previous.z_upper, 0, kInputSize, start.z_upper);
+    shift_blocks(previous.z_upper, qp.n_u, kSoftPerStage, start.z_upper);
+    shift_blocks(previous.lambda, 0, 2 * kSoftPerStage, start.lambda);
+  }
+  // Keep the primal start inside the bounds of this problem.
+  for (int i = 0; i < qp.n_u; ++i) {
+    start.z(i) = std::clamp(start.z(i), qp.u_lower(i), qp.u_upper(i));
+  }
+  return start;
+}
+
+// The dense interior point (dense_qp_solver.hpp): screening with the previous set as a hint, rounds until no
+// left-out constraint is violated.
+Attempt MpcController::Impl::solve_dense(const CondensedQp& qp, const QpIterate& start) const {
+  DenseQpOptions options;
+  options.max_iterations = config.max_iterations;
+  options.tolerance = config.tolerance;
+  options.screening_fraction = config.screening_fraction;
+  options.deadline_s = config.real_time ? std::max(config.deadline_s, 1e-9) : 0.0;
+  const DenseQpResult d = solve_qp_dense(qp, start.z.head(qp.n_u), shifted_included(qp), options);
+  Attempt a;
+  a.raw_status = static_cast<int>(d.status);
+  a.iterations = d.iterations;
+  a.rounds = d.rounds;
+  a.objective = d.objective;
+  a.included = d.included;
+  a.unchecked_constraints = d.unchecked_violations;
+  a.solution.z.resize(qp.n_z());
+  a.solution.z << d.u, d.slacks;
+  switch (d.status) {
+    case DenseQpStatus::kSolved:
+      a.outcome = Outcome::kSolved;
+      break;
+    case DenseQpStatus::kMaxIterations:
+      a.outcome = Outcome::kMaxIterations;
+      break;
+    case DenseQpStatus::kDeadline:
+      a.outcome = Outcome::kDeadline;
+      break;
+    case DenseQpStatus::kNumericalError:
+      a.outcome = Outcome::kError;
+      a.message = "dense QP solver: a Newton system could not be factorised";
+      break;
+  }
+  return a;
+}
+
+// Ipopt on the screened QP: the soft constraints near their bounds at the start (hysteresis for the previous
+// set), then up to four rounds adding the left-out ones the solution violates.
+Attempt MpcController::Impl::solve_ipopt(const CondensedQp& qp, const QpIterate& full_start) const {
+  std::vector<char> included(qp.n_s, 0);
+  {
+    const Eigen::VectorXd values = soft_constraint_values(qp, full_start.z.head(qp.n_u));
+    // Hysteresis: a constraint of the previous QP (shifted by the elapsed stages) stays in down to 5 % of the
+    // threshold. A constraint entering with a zero multiplier costs the warm start several Ipopt iterations,
+    // so the set must not flicker from cycle to cycle (measured on a steady arc: 9–12 iterations per solve
+    // without the hysteresis, 4 with it).
+    const std::vector<char> was = shifted_included(qp);
+    for (int i = 0; i < qp.n_s; ++i) {
+      const bool was_in = !was.empty() && was[static_cast<std::size_t>(i)] != 0;
+      const double level = std::abs(values(i)) / qp.bound(i);
+      included[i] = level >= config.screening_fraction || (was_in && level >= 0.05 * config.screening_fraction);
+    }
+  }
+  Attempt a;
+  QpSolution sol;
+  for (;;) {
+    ++a.rounds;
+    a.included = included;
+    std::vector<int> rows;
+    for (int i = 0; i < qp.n_s; ++i) {
+      if (included[i]) rows.push_back(i);
+    }
+    const CondensedQp reduced = select_rows(qp, rows);
+    QpSolverOptions options;
+    options.timed = config.real_time;
+    options.deadline_s = config.deadline_s;
+    options.max_iterations = config.max_iterations;
+    options.tolerance = config.tolerance;
+    sol = solve_qp_ipopt(reduced, reduced_start(qp, reduced, rows, full_start), options);
+    a.iterations += sol.iterations;
+    if (sol.iterate.z.size() != reduced.n_z()) {
+      break;
+    }
+    a.solution = full_layout(qp, reduced, rows, sol.iterate);
+    if (sol.raw_status != kSolveSucceeded && sol.raw_status != kSolvedToAcceptableLevel) {
+      break;
+    }
+    const Eigen::VectorXd values = soft_constraint_values(qp, sol.iterate.z.head(qp.n_u));
+    bool added = false;
+    for (int i = 0; i < qp.n_s; ++i) {
+      if (!included[i] && std::abs(values(i)) > config.screening_fraction * qp.bound(i)) {
+        included[i] = 1;
+        added = added || std::abs(values(i)) > qp.bound(i);
+      }
+    }
+    if (!added || a.rounds >= config.screening_max_rounds) {
+      break;
+    }
+  }
+  a.raw_status = sol.raw_status;
+  a.objective = sol.objective;
+  if (a.solution.z.size() == qp.n_z()) {
+    a.unchecked_constraints = left_out_violations(qp, a.included, a.solution.z.head(qp.n_u));
+  }
+  if (sol.raw_status == kSolveSucceeded) {
+    a.outcome = Outcome::kSolved;
+  } else if (sol.raw_status == kSolvedToAcceptableLevel) {
+    a.outcome = Outcome::kAcceptable;
+  } else if (sol.deadline_hit || sol.raw_status == kMaximumCpuTimeExceeded) {
+    a.outcome = Outcome::kDeadline;
+  } else if (sol.raw_status == kMaximumIterationsExceeded) {
+    a.outcome = Outcome::kMaxIterations;
+  } else {
+    a.outcome = Outcome::kError;
+    a.message = "Ipopt returned status " + std::to_string(sol.raw_status);
+  }
+  return a;
+}
+
+// The command and plan from inputs u (clamped into the actuator limits).
+void MpcController::Impl::use_inputs(const CondensedQp& qp, const Eigen::VectorXd& u, MpcResult& r) const {
+  r.inputs.resize(qp.horizon);
+  for (int k = 0; k < qp.horizon; ++k) {
+    r.inputs[k] = clamp_input({u(kInputSize * k), u(kInputSize * k + 1)}, vehicle);
+  }
+  r.command = r.inputs.front();
+  fill_prediction(qp, u, r);
+}
+
+// Maps a backend's attempt to the result: a converged (or acceptable) solution is used; one stopped by the
+// budget after some progress gives its last iterate; anything else falls back (shifted previous, braking).
+void MpcController::Impl::finish(const CondensedQp& qp, const Attempt& a, MpcResult& r) {
+  r.raw_status = a.raw_status;
+  r.iterations = a.iterations;
+  r.screening_rounds = a.rounds;
+  r.message = a.message;
+  switch (a.outcome) {
+    case Outcome::kSolved:
+      r.status = MpcStatus::kSolved;
+      break;
+    case Outcome::kAcceptable:
+      r.status = MpcStatus::kSolvedAcceptable;
+      ++stats.acceptable;
+      break;
+    case Outcome::kDeadline:
+      r.status = MpcStatus::kDeadline;
+      r.message = "wall-clock deadline reached (real-time mode)";
+      break;
+    case Outcome::kMaxIterations:
+      r.status = MpcStatus::kMaxIterations;
+      r.message = "iteration limit reached";
+      break;
+    case Outcome::kError:
+      r.status = MpcStatus::kSolverError;
+      break;
+  }
+  const bool have_point = a.solution.z.size() == qp.n_z() && a.solution.z.allFinite();
+  bool usable = r.status == MpcStatus::kSolved || r.status == MpcStatus::kSolvedAcceptable;
+  if (usable && !have_point) {
+    usable = false;
+    r.status = MpcStatus::kSolverError;
+    r.message = "solver returned a non-finite solution";
+  }
+  // A solve stopped by the budget after some progress: its iterate (within the input bounds, the soft
+  // constraints carried by slacks) is the freshest plan there is.
+  const bool stopped_early = r.status == MpcStatus::kDeadline || r.status == MpcStatus::kMaxIterations;
+  if (!usable && stopped_early && r.iterations > 0 && have_point) {
+    ++stats.failures;
+    ++stats.fallback_last_iterate;
+    r.fallback = FallbackKind::kLastIterate;
+    use_inputs(qp, a.solution.z.head(qp.n_u), r);
+    r.unchecked_constraints = a.unchecked_constraints;
+    // Without any earlier solution it also starts the next solve: restarting cold would stop again. An
+    // earlier converged solution stays the start: chaining unconverged iterates drifts.
+    if (!have_previous) {
+      previous = a.solution;
+      previous_included = a.included;
+      have_previous = true;
+      cycles_since_previous = 1;
+    } else {
+      ++cycles_since_previous;
+    }
+  } else if (usable) {
+    use_inputs(qp, a.solution.z.head(qp.n_u), r);
+    r.cost = a.objective;
+    r.max_slack = qp.n_s > 0 ? a.solution.z.tail(qp.n_s).maxCoeff() : 0.0;
+    r.unchecked_constraints = a.unchecked_constraints;
+    previous = a.solution;
+    previous_included = a.included;
+    have_previous = true;
+    cycles_since_previous = 1;
+  } else {
+    fallback(r, &qp);
+  }
+  stats.unchecked_solves += r.unchecked_constraints > 0 ? 1 : 0;
+}
+
 MpcController::MpcController(const MpcConfig& config, const vehicle::VehicleParams& vehicle)
     : impl_(std::make_unique<Impl>()) {
   impl_->config = config;
   impl_->vehicle = vehicle;
-  prepare_ipopt();
+  if (config.solver == MpcSolver::kIpopt) {
+    prepare_ipopt();
+  }
 }
 
 MpcController::~MpcController() = default;
@@ -192,11 +490,17 @@ void MpcController::reset() {
 
 const MpcStatistics& MpcController::statistics() const { return impl_->stats; }
 const MpcConfig& MpcController::config() const { return impl_->config; }
-void MpcController::set_deadline_s(double deadline_s) { impl_->config.deadline_s = deadline_s; }
+void MpcController::set_deadline_s(double deadline_s) {
+  impl_->config.real_time = true;
+  impl_->config.deadline_s = deadline_s;
+  if (impl_->config.solver == MpcSolver::kIpopt) {
+    prepare_ipopt();
+  }
+}
 
 MpcResult MpcController::solve(const vehicle::State& state, const std::vector<ReferenceSample>& reference) {
   Impl& m = *impl_;
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = std::chrono::steady_clock::now();  // measured for the report only
   ++m.stats.solves;
   MpcResult r;
   Eigen::MatrixXd ref;
@@ -204,183 +508,16 @@ MpcResult MpcController::solve(const vehicle::State& state, const std::vector<Re
     r.status = MpcStatus::kInvalidInput;
     r.message = "non-finite state, or reference with fewer than two finite samples at increasing times";
     m.fallback(r, nullptr);
-    m.last_command = r.command;
-    r.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return r;
-  }
-
-  // 1. Condensed QP, linearised along the reference or about the current state.
-  const CondensedQp qp = build_condensed_qp(state, ref.bottomRows(m.config.horizon_steps).leftCols(3),
-                                            operating_points(state, ref, m.config.linearization), m.config, m.vehicle);
-  // 2. Warm start from the shifted previous solution (full size: every soft constraint has a slot).
-  const QpIterate full_start = m.warm_start(qp);
-  // 3. Constraint screening: keep the soft constraints that are near their bounds at the starting point; after
-  //    the solve, add any left-out constraint the solution violates and solve again.
-  std::vector<char> included(qp.n_s, 0);
-  {
-    const Eigen::VectorXd values = soft_constraint_values(qp, full_start.z.head(qp.n_u));
-    // Hysteresis: a constraint of the previous QP (shifted by the elapsed stages) stays in down to 5 % of the
-    // threshold. A constraint entering with a zero multiplier costs the warm start several Ipopt iterations,
-    // so the set must not flicker from cycle to cycle (measured on a steady arc: 9–12 iterations per solve
-    // without the hysteresis, 4 with it).
-    const bool have_set = m.config.warm_start && m.have_previous && m.previous_included.size() == included.size();
-    for (int i = 0; i < qp.n_s; ++i) {
-      const bool was_in = have_set && m.previous_included[m.shifted_row(i, qp.horizon)];
-      const double level = std::abs(values(i)) / qp.bound(i);
-      included[i] = level >= m.config.screening_fraction || (was_in && level >= 0.05 * m.config.screening_fraction);
-    }
-  }
-  QpSolution sol;
-  QpIterate full_solution;
-  std::vector<char> solved_included;  // the constraints of the last QP actually solved
-  for (int round = 0;; ++round) {
-    solved_included = included;
-    std::vector<int> rows;
-    for (int i = 0; i < qp.n_s; ++i) {
-      if (included[i]) {
-        rows.push_back(i);
-      }
-    }
-    const CondensedQp reduced = select_rows(qp, rows);
-    QpIterate start;
-    start.z.resize(reduced.n_z());
-    start.z.head(qp.n_u) = full_start.z.head(qp.n_u);
-    const bool duals = full_start.has_duals();
-    if (duals) {
-      start.z_lower.resize(reduced.n_z());
-      start.z_upper.resize(reduced.n_z());
-      start.lambda.resize(reduced.n_rows());
-      start.z_lower.head(qp.n_u) = full_start.z_lower.head(qp.n_u);
-      start.z_upper.head(qp.n_u) = full_start.z_upper.head(qp.n_u);
-    }
-    for (Eigen::Index j = 0; j < reduced.n_s; ++j) {
-      const Eigen::Index i = rows[j];
-      start.z(qp.n_u + j) = full_start.z(qp.n_u + i);
-      if (duals) {
-        start.z_lower(qp.n_u + j) = full_start.z_lower(qp.n_u + i);
-        start.z_upper(qp.n_u + j) = full_start.z_upper(qp.n_u + i);
-        start.lambda(2 * j) = full_start.lambda(2 * i);
-        start.lambda(2 * j + 1) = full_start.lambda(2 * i + 1);
-      }
-    }
-    QpSolverOptions options;
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    options.deadline_s = m.config.deadline_s - elapsed;
-    options.max_iterations = m.config.max_iterations;
-    options.tolerance = m.config.tolerance;
-    sol = solve_qp_ipopt(reduced, start, options);
-    r.iterations += sol.iterations;
-    // Map the reduced solution back to the full layout. A left-out constraint is inactive: zero slack and row
-    // multipliers, and the slack's bound multiplier ρ1 (stationarity in the slack: ρ1 + 2ρ2 s − λ_u + λ_l =
-    // z_l). So a constraint that enters a later QP starts dual-consistent; with zero, every entering row costs
-    // the warm start several Ipopt iterations (measured on a steady arc: 9 instead of 4 per solve).
-    const QpIterate& red = sol.iterate;
-    if (red.z.size() != reduced.n_z()) {
-      break;
-    }
-    full_solution.z = Eigen::VectorXd::Zero(qp.n_z());
-    full_solution.z_lower = Eigen::VectorXd::Zero(qp.n_z());
-    full_solution.z_lower.tail(qp.n_s).setConstant(qp.rho1);
-    full_solution.z_upper = Eigen::VectorXd::Zero(qp.n_z());
-    full_solution.lambda = Eigen::VectorXd::Zero(qp.n_rows());
-    full_solution.z.head(qp.n_u) = red.z.head(qp.n_u);
-    full_solution.z_lower.head(qp.n_u) = red.z_lower.head(qp.n_u);
-    full_solution.z_upper.head(qp.n_u) = red.z_upper.head(qp.n_u);
-    for (Eigen::Index j = 0; j < reduced.n_s; ++j) {
-      const Eigen::Index i = rows[j];
-      full_solution.z(qp.n_u + i) = red.z(qp.n_u + j);
-      full_solution.z_lower(qp.n_u + i) = red.z_lower(qp.n_u + j);
-      full_solution.lambda(2 * i) = red.lambda(2 * j);
-      full_solution.lambda(2 * i + 1) = red.lambda(2 * j + 1);
-    }
-    if (sol.raw_status != kSolveSucceeded && sol.raw_status != kSolvedToAcceptableLevel) {
-      break;
-    }
-    const Eigen::VectorXd values = soft_constraint_values(qp, red.z.head(qp.n_u));
-    bool added = false;
-    for (int i = 0; i < qp.n_s; ++i) {
-      if (!included[i] && std::abs(values(i)) > m.config.screening_fraction * qp.bound(i)) {
-        included[i] = 1;
-        added = added || std::abs(values(i)) > qp.bound(i);
-      }
-    }
-    if (!added || round >= 3) {
-      break;
-    }
-  }
-  sol.iterate = full_solution;
-  r.raw_status = sol.raw_status;
-
-  // 4. Map the status: Solve_Succeeded and Solved_To_Acceptable_Level are used, everything else falls back.
-  bool usable = false;
-  if (sol.raw_status == kSolveSucceeded) {
-    r.status = MpcStatus::kSolved;
-    usable = true;
-  } else if (sol.raw_status == kSolvedToAcceptableLevel) {
-    r.status = MpcStatus::kSolvedAcceptable;
-    ++m.stats.acceptable;
-    usable = true;
-  } else if (sol.deadline_hit || sol.raw_status == kMaximumCpuTimeExceeded) {
-    r.status = MpcStatus::kDeadline;
-    r.message = "wall-clock deadline reached";
-  } else if (sol.raw_status == kMaximumIterationsExceeded) {
-    r.status = MpcStatus::kMaxIterations;
-    r.message = "iteration limit reached";
   } else {
-    r.status = MpcStatus::kSolverError;
-    r.message = "Ipopt returned status " + std::to_string(sol.raw_status);
-  }
-  if (usable && (sol.iterate.z.size() != qp.n_z() || !sol.iterate.z.allFinite())) {
-    usable = false;
-    r.status = MpcStatus::kSolverError;
-    r.message = "solver returned a non-finite solution";
-  }
-
-  // A solve stopped by the deadline or the iteration limit after some progress: its iterate (within the input
-  // bounds, the soft constraints carried by slacks) is the freshest plan there is.
-  const bool stopped_early = r.status == MpcStatus::kDeadline || r.status == MpcStatus::kMaxIterations;
-  const bool last_iterate =
-      !usable && stopped_early && r.iterations > 0 && sol.iterate.z.size() == qp.n_z() && sol.iterate.z.allFinite();
-  if (last_iterate) {
-    ++m.stats.failures;
-    ++m.stats.fallback_last_iterate;
-    r.fallback = FallbackKind::kLastIterate;
-    const Eigen::VectorXd u = sol.iterate.z.head(qp.n_u);
-    r.inputs.resize(qp.horizon);
-    for (int k = 0; k < qp.horizon; ++k) {
-      r.inputs[k] = clamp_input({u(kInputSize * k), u(kInputSize * k + 1)}, m.vehicle);
-    }
-    r.command = r.inputs.front();
-    m.fill_prediction(qp, u, r);
-    // Without any earlier solution it also starts the next solve: after a cold start stopped by the deadline,
-    // restarting cold would stop again (a lateral-velocity kick on a loaded machine: 5–6 of 30 solves late,
-    // 1 with this). An earlier converged solution stays the start: when every solve is late
-    // (a tight arc with a deadline of a third of the solve time), chaining unconverged iterates drifted off by
-    // metres in 7 of 36 runs, restarting from the converged solution in 2.
-    if (!m.have_previous) {
-      m.previous = sol.iterate;
-      m.previous_included = solved_included;
-      m.have_previous = true;
-      m.cycles_since_previous = 1;
-    } else {
-      ++m.cycles_since_previous;
-    }
-  } else if (usable) {
-    const Eigen::VectorXd u = sol.iterate.z.head(qp.n_u);
-    r.inputs.resize(qp.horizon);
-    for (int k = 0; k < qp.horizon; ++k) {
-      r.inputs[k] = clamp_input({u(kInputSize * k), u(kInputSize * k + 1)}, m.vehicle);
-    }
-    r.command = r.inputs.front();
-    r.cost = sol.objective;
-    r.max_slack = sol.iterate.z.tail(qp.n_s).maxCoeff();
-    m.fill_prediction(qp, u, r);
-    m.previous = sol.iterate;
-    m.previous_included = solved_included;
-    m.have_previous = true;
-    m.cycles_since_previous = 1;
-  } else {
-    m.fallback(r, &qp);
+    // 1. Condensed QP, linearised along the reference or about the current state.
+    const CondensedQp qp =
+        build_condensed_qp(state, ref.bottomRows(m.config.horizon_steps).leftCols(3),
+                           operating_points(state, ref, m.config.linearization), m.config, m.vehicle, &m.models);
+    // 2. Warm start from the shifted previous solution (full size: every soft constraint has a slot).
+    const QpIterate start = m.warm_start(qp);
+    // 3. Solve (with constraint screening), 4. map the outcome to the command or a fallback.
+    const Attempt attempt = m.config.solver == MpcSolver::kDense ? m.solve_dense(qp, start) : m.solve_ipopt(qp, start);
+    m.finish(qp, attempt, r);
   }
   m.last_command = r.command;
   r.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -398,11 +535,16 @@ void load(config::Section section, MpcConfig& c) {
   section.read("weight_steer", c.weight_steer, Range::positive());
   section.read("slack_weight_linear", c.slack_weight_linear, Range::non_negative());
   section.read("slack_weight_quadratic", c.slack_weight_quadratic, Range::positive());
+  std::string solver = to_string(c.solver);
+  section.read("solver", solver, {"dense", "ipopt"});
+  c.solver = solver == "ipopt" ? MpcSolver::kIpopt : MpcSolver::kDense;
+  section.read("real_time", c.real_time);
   section.read("deadline_s", c.deadline_s, Range::non_negative());
   section.read("max_iterations", c.max_iterations, Range::closed(1, 10000));
   section.read("tolerance", c.tolerance, Range::positive());
   section.read("warm_start", c.warm_start);
   section.read("screening_fraction", c.screening_fraction, Range::unit());
+  section.read("screening_max_rounds", c.screening_max_rounds, Range::closed(1, 100));
   section.read("fallback_decel_mps2", c.fallback_decel_mps2, Range::positive());
   std::string linearization = to_string(c.linearization);
   section.read("linearization", linearization, {"reference", "current"});

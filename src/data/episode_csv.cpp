@@ -10,17 +10,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
+#include <map>
+#include <set>
 #include <sstream>
 
 namespace iaplan::data {
-
-const std::string& episode_csv_header() {
-  static const std::string header =
-      "time_s,vehicle_id,role,x_m,y_m,vx_mps,vy_mps,ax_mps2,heading_rad,yaw_rate_radps,lane_index,length_m,"
-      "width_m,selected_candidate,feasible_candidates,mpc_status,solve_time_s,candidates,closeness,rejected_side_slip,"
-      "rejected_safety_distance,rejected_no_prediction,planner_status,tracking_error_m,prediction_fallbacks";
-  return header;
-}
 
 namespace {
 
@@ -34,69 +28,56 @@ std::string optional_number(double v, const char* format) {
   return buf;
 }
 
-}  // namespace
-
-std::string episode_csv(const std::vector<VehicleRecord>& rows) {
-  std::string out = episode_csv_header() + "\n";
-  out.reserve(out.size() + rows.size() * 140);
-  char line[768];
-  for (const auto& r : rows) {
-    std::snprintf(line, sizeof line,
-                  "%.2f,%s,%s,%.4f,%.4f,%.4f,%.4f,%.4f,%.6f,%.6f,%d,%.2f,%.2f,%d,%d,%s,%.6f,%d,%s,%d,%d,%d,%s,%s,%d\n",
-                  r.time_s, r.vehicle_id.c_str(), to_string(r.role), r.x_m, r.y_m, r.vx_mps, r.vy_mps, r.ax_mps2,
-                  r.heading_rad, r.yaw_rate_radps, r.lane_index, r.length_m, r.width_m, r.selected_candidate,
-                  r.feasible_candidates, r.mpc_status.c_str(), r.solve_time_s, r.candidates,
-                  optional_number(r.closeness, "%.6f").c_str(), r.rejected_side_slip, r.rejected_safety_distance,
-                  r.rejected_no_prediction, r.planner_status.c_str(),
-                  optional_number(r.tracking_error_m, "%.4f").c_str(), r.prediction_fallbacks);
-    out += line;
-  }
-  return out;
+std::string fixed(double v, const char* format) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, v);
+  return buf;
 }
 
-namespace {
-
-constexpr std::size_t kRequiredColumns = 13;  // vehicle columns; the planner columns are optional (older imports)
-constexpr std::size_t kPlannerColumns = 17;   // planner columns without the closed-loop columns 18–25
-constexpr double kMaxTime_s = 1e6;            // far beyond any episode; keeps step indices far from overflow
-constexpr long kMinInteger = -1;              // -1: "none" (off any lane, no candidate)
+constexpr double kMaxTime_s = 1e6;  // far beyond any episode; keeps step indices far from overflow
+constexpr long kMinInteger = -1;    // -1: "none" (off any lane, no candidate)
 constexpr long kMaxInteger = 1000000;
 
-std::vector<std::string> split(const std::string& line) { return split_csv_line(line); }
-
-/// The cells of one data line, with messages that name the file, the line and the column.
+/// The cells of one data line, addressed by column name, with messages that name the file, the line and the
+/// column.
 class Row {
  public:
-  Row(const std::string& name, std::size_t line_no, const std::vector<std::string>& columns,
+  Row(const std::string& name, std::size_t line_no, const std::map<std::string, std::size_t>& index,
       std::vector<std::string> cells)
-      : name_(name), line_no_(line_no), columns_(columns), cells_(std::move(cells)) {}
+      : name_(name), line_no_(line_no), index_(index), cells_(std::move(cells)) {}
 
-  std::string where(std::size_t col) const {
-    return name_ + ":" + std::to_string(line_no_) + ": column '" + columns_[col] + "'";
+  bool has(const char* column) const { return index_.count(column) != 0; }
+  std::string where(const char* column) const {
+    return name_ + ":" + std::to_string(line_no_) + ": column '" + column + "'";
   }
-  const std::string& text(std::size_t col) const { return cells_[col]; }
+  const std::string& text(const char* column) const { return cells_[index_.at(column)]; }
 
-  double number(std::size_t col) const {
-    const std::string& cell = cells_[col];
+  double number(const char* column) const {
+    const std::string& cell = text(column);
     char* end = nullptr;
     errno = 0;
     const double v = std::strtod(cell.c_str(), &end);
     if (cell.empty() || end != cell.c_str() + cell.size() || errno == ERANGE) {
-      throw InputError(where(col) + ": '" + cell + "' is not a number");
+      throw InputError(where(column) + ": '" + cell + "' is not a number");
     }
     if (!std::isfinite(v)) {
-      throw InputError(where(col) + ": '" + cell + "' is not a finite number");
+      throw InputError(where(column) + ": '" + cell + "' is not a finite number");
     }
     return v;
   }
 
-  int integer(std::size_t col) const {
-    const std::string& cell = cells_[col];
+  /// Empty cells stand for "not applicable" (NaN).
+  double optional_number(const char* column) const {
+    return text(column).empty() ? std::numeric_limits<double>::quiet_NaN() : number(column);
+  }
+
+  int integer(const char* column) const {
+    const std::string& cell = text(column);
     char* end = nullptr;
     errno = 0;
     const long v = std::strtol(cell.c_str(), &end, 10);
     if (cell.empty() || end != cell.c_str() + cell.size() || errno == ERANGE || v < kMinInteger || v > kMaxInteger) {
-      throw InputError(where(col) + ": '" + cell + "' is not an integer in [" + std::to_string(kMinInteger) + ", " +
+      throw InputError(where(column) + ": '" + cell + "' is not an integer in [" + std::to_string(kMinInteger) + ", " +
                        std::to_string(kMaxInteger) + "]");
     }
     return static_cast<int>(v);
@@ -105,15 +86,156 @@ class Row {
  private:
   const std::string& name_;
   std::size_t line_no_;
-  const std::vector<std::string>& columns_;
+  const std::map<std::string, std::size_t>& index_;
   std::vector<std::string> cells_;
 };
 
+/// One column of the episode CSV: its name, whether every file has it, how a record's value is written and
+/// read. Columns are addressed by name: the writer, the reader and the tests use this one table.
+struct Column {
+  const char* name;
+  bool required;
+  std::string (*write)(const VehicleRecord&);
+  void (*read)(const Row&, VehicleRecord&);
+};
+
+const std::vector<Column>& columns() {
+  using R = VehicleRecord;
+  static const std::vector<Column> table = {
+      {"time_s", true, [](const R& r) { return fixed(r.time_s, "%.2f"); },
+       [](const Row& row, R& r) {
+         r.time_s = row.number("time_s");
+         if (r.time_s < 0.0 || r.time_s > kMaxTime_s) {
+           throw InputError(row.where("time_s") + ": '" + row.text("time_s") + "' is not a time in [0, 1e6] s");
+         }
+       }},
+      {"vehicle_id", true, [](const R& r) { return r.vehicle_id; },
+       [](const Row& row, R& r) {
+         r.vehicle_id = row.text("vehicle_id");
+         if (r.vehicle_id.empty()) {
+           throw InputError(row.where("vehicle_id") + ": empty vehicle id");
+         }
+       }},
+      {"role", true, [](const R& r) { return std::string(to_string(r.role)); },
+       [](const Row& row, R& r) {
+         if (!role_from_string(row.text("role"), r.role)) {
+           throw InputError(row.where("role") + ": '" + row.text("role") + "' is not one of AV, HDV, BG");
+         }
+       }},
+      {"x_m", true, [](const R& r) { return fixed(r.x_m, "%.4f"); },
+       [](const Row& row, R& r) { r.x_m = row.number("x_m"); }},
+      {"y_m", true, [](const R& r) { return fixed(r.y_m, "%.4f"); },
+       [](const Row& row, R& r) { r.y_m = row.number("y_m"); }},
+      {"vx_mps", true, [](const R& r) { return fixed(r.vx_mps, "%.4f"); },
+       [](const Row& row, R& r) { r.vx_mps = row.number("vx_mps"); }},
+      {"vy_mps", true, [](const R& r) { return fixed(r.vy_mps, "%.4f"); },
+       [](const Row& row, R& r) { r.vy_mps = row.number("vy_mps"); }},
+      {"ax_mps2", true, [](const R& r) { return fixed(r.ax_mps2, "%.4f"); },
+       [](const Row& row, R& r) { r.ax_mps2 = row.number("ax_mps2"); }},
+      {"heading_rad", true, [](const R& r) { return fixed(r.heading_rad, "%.6f"); },
+       [](const Row& row, R& r) { r.heading_rad = row.number("heading_rad"); }},
+      {"yaw_rate_radps", true, [](const R& r) { return fixed(r.yaw_rate_radps, "%.6f"); },
+       [](const Row& row, R& r) { r.yaw_rate_radps = row.number("yaw_rate_radps"); }},
+      {"lane_index", true, [](const R& r) { return std::to_string(r.lane_index); },
+       [](const Row& row, R& r) { r.lane_index = row.integer("lane_index"); }},
+      {"length_m", true, [](const R& r) { return fixed(r.length_m, "%.2f"); },
+       [](const Row& row, R& r) { r.length_m = row.number("length_m"); }},
+      {"width_m", true, [](const R& r) { return fixed(r.width_m, "%.2f"); },
+       [](const Row& row, R& r) { r.width_m = row.number("width_m"); }},
+      // The AV's planner and controller state (DESIGN.md §10): optional, absent from imported logs.
+      {"selected_candidate", false, [](const R& r) { return std::to_string(r.selected_candidate); },
+       [](const Row& row, R& r) { r.selected_candidate = row.integer("selected_candidate"); }},
+      {"feasible_candidates", false, [](const R& r) { return std::to_string(r.feasible_candidates); },
+       [](const Row& row, R& r) { r.feasible_candidates = row.integer("feasible_candidates"); }},
+      {"mpc_status", false, [](const R& r) { return r.mpc_status; },
+       [](const Row& row, R& r) { r.mpc_status = row.text("mpc_status"); }},
+      {"mpc_iterations", false, [](const R& r) { return std::to_string(r.mpc_iterations); },
+       [](const Row& row, R& r) { r.mpc_iterations = row.integer("mpc_iterations"); }},
+      {"candidates", false, [](const R& r) { return std::to_string(r.candidates); },
+       [](const Row& row, R& r) { r.candidates = row.integer("candidates"); }},
+      {"closeness", false, [](const R& r) { return optional_number(r.closeness, "%.6f"); },
+       [](const Row& row, R& r) { r.closeness = row.optional_number("closeness"); }},
+      {"rejected_side_slip", false, [](const R& r) { return std::to_string(r.rejected_side_slip); },
+       [](const Row& row, R& r) { r.rejected_side_slip = row.integer("rejected_side_slip"); }},
+      {"rejected_safety_distance", false, [](const R& r) { return std::to_string(r.rejected_safety_distance); },
+       [](const Row& row, R& r) { r.rejected_safety_distance = row.integer("rejected_safety_distance"); }},
+      {"rejected_no_prediction", false, [](const R& r) { return std::to_string(r.rejected_no_prediction); },
+       [](const Row& row, R& r) { r.rejected_no_prediction = row.integer("rejected_no_prediction"); }},
+      {"planner_status", false, [](const R& r) { return r.planner_status; },
+       [](const Row& row, R& r) { r.planner_status = row.text("planner_status"); }},
+      {"tracking_error_m", false, [](const R& r) { return optional_number(r.tracking_error_m, "%.4f"); },
+       [](const Row& row, R& r) { r.tracking_error_m = row.optional_number("tracking_error_m"); }},
+      {"prediction_fallbacks", false, [](const R& r) { return std::to_string(r.prediction_fallbacks); },
+       [](const Row& row, R& r) { r.prediction_fallbacks = row.integer("prediction_fallbacks"); }},
+  };
+  return table;
+}
+
+// Columns of logs written by earlier versions that are accepted and not read (the MPC's wall-clock solve time
+// moved to timing/: DESIGN.md §14).
+const std::set<std::string>& legacy_columns() {
+  static const std::set<std::string> legacy = {"solve_time_s"};
+  return legacy;
+}
+
 }  // namespace
+
+const std::string& episode_csv_header() {
+  static const std::string header = [] {
+    std::string h;
+    for (const Column& c : columns()) {
+      h += (h.empty() ? "" : ",") + std::string(c.name);
+    }
+    return h;
+  }();
+  return header;
+}
+
+std::string episode_csv(const std::vector<VehicleRecord>& rows) {
+  std::string out = episode_csv_header() + "\n";
+  out.reserve(out.size() + rows.size() * 140);
+  for (const auto& r : rows) {
+    bool first = true;
+    for (const Column& c : columns()) {
+      if (!first) out += ',';
+      out += c.write(r);
+      first = false;
+    }
+    out += '\n';
+  }
+  return out;
+}
 
 std::vector<VehicleRecord> read_episode_csv(const std::filesystem::path& path) {
   return parse_episode_csv(read_file(path), path.string());
 }
+
+namespace {
+
+// The header's column names and their positions; every name known, none twice, the required ones present.
+std::map<std::string, std::size_t> header_index(const std::vector<std::string>& header, const std::string& name) {
+  std::map<std::string, std::size_t> index;
+  std::set<std::string> known = legacy_columns();
+  for (const Column& c : columns()) known.insert(c.name);
+  for (std::size_t i = 0; i < header.size(); ++i) {
+    if (known.count(header[i]) == 0) {
+      throw InputError(name + ":1: column " + std::to_string(i + 1) + " '" + header[i] +
+                       "' is not an episode-log column (expected the columns of '" + episode_csv_header() + "')");
+    }
+    if (!index.emplace(header[i], i).second) {
+      throw InputError(name + ":1: column '" + header[i] + "' appears twice");
+    }
+  }
+  for (const Column& c : columns()) {
+    if (c.required && index.count(c.name) == 0) {
+      throw InputError(name + ":1: missing column '" + std::string(c.name) + "' (expected the columns of '" +
+                       episode_csv_header() + "')");
+    }
+  }
+  return index;
+}
+
+}  // namespace
 
 std::vector<VehicleRecord> parse_episode_csv(const std::string& text, const std::string& name) {
   std::istringstream in(text);
@@ -124,21 +246,8 @@ std::vector<VehicleRecord> parse_episode_csv(const std::string& text, const std:
   if (!line.empty() && line.back() == '\r') {
     line.pop_back();
   }
-  const auto header = split(line);
-  const auto expected = split(episode_csv_header());
-  for (std::size_t i = 0; i < std::max(kRequiredColumns, std::min(header.size(), expected.size())); ++i) {
-    if (i >= header.size() || header[i] != expected[i]) {
-      throw InputError(name + ":1: column " + std::to_string(i + 1) + " should be '" + expected[i] + "', found '" +
-                       (i < header.size() ? header[i] : std::string("<missing>")) + "'");
-    }
-  }
-  if (header.size() != kRequiredColumns && header.size() != kPlannerColumns && header.size() != expected.size()) {
-    throw InputError(name + ":1: expected " + std::to_string(kRequiredColumns) + ", " +
-                     std::to_string(kPlannerColumns) + " or " + std::to_string(expected.size()) +
-                     " columns in the header, found " + std::to_string(header.size()));
-  }
-  const bool planner_columns = header.size() >= kPlannerColumns;
-  const bool closed_loop_columns = header.size() == expected.size();
+  const std::vector<std::string> header = split_csv_line(line);
+  const std::map<std::string, std::size_t> index = header_index(header, name);
   std::vector<VehicleRecord> rows;
   std::size_t line_no = 1;
   while (std::getline(in, line)) {
@@ -149,54 +258,18 @@ std::vector<VehicleRecord> parse_episode_csv(const std::string& text, const std:
     if (line.empty()) {
       continue;
     }
-    auto cells = split(line);
+    auto cells = split_csv_line(line);
     if (cells.size() != header.size()) {
       throw InputError(name + ":" + std::to_string(line_no) + ": expected " + std::to_string(header.size()) +
                        " columns as in the header, found " + std::to_string(cells.size()) +
                        (cells.size() < header.size() ? " (truncated line?)" : ""));
     }
-    const Row row(name, line_no, expected, std::move(cells));
+    const Row row(name, line_no, index, std::move(cells));
     VehicleRecord r;
-    r.time_s = row.number(0);
-    if (r.time_s < 0.0 || r.time_s > kMaxTime_s) {
-      throw InputError(row.where(0) + ": '" + row.text(0) + "' is not a time in [0, 1e6] s");
-    }
-    r.vehicle_id = row.text(1);
-    if (r.vehicle_id.empty()) {
-      throw InputError(row.where(1) + ": empty vehicle id");
-    }
-    if (!role_from_string(row.text(2), r.role)) {
-      throw InputError(row.where(2) + ": '" + row.text(2) + "' is not one of AV, HDV, BG");
-    }
-    r.x_m = row.number(3);
-    r.y_m = row.number(4);
-    r.vx_mps = row.number(5);
-    r.vy_mps = row.number(6);
-    r.ax_mps2 = row.number(7);
-    r.heading_rad = row.number(8);
-    r.yaw_rate_radps = row.number(9);
-    r.lane_index = row.integer(10);
-    r.length_m = row.number(11);
-    r.width_m = row.number(12);
-    if (planner_columns) {
-      r.selected_candidate = row.integer(13);
-      r.feasible_candidates = row.integer(14);
-      r.mpc_status = row.text(15);
-      r.solve_time_s = row.number(16);
-    }
-    if (closed_loop_columns) {
-      // Empty optional cells stand for "not applicable" (NaN).
-      auto optional = [&](std::size_t col) {
-        return row.text(col).empty() ? std::numeric_limits<double>::quiet_NaN() : row.number(col);
-      };
-      r.candidates = row.integer(17);
-      r.closeness = optional(18);
-      r.rejected_side_slip = row.integer(19);
-      r.rejected_safety_distance = row.integer(20);
-      r.rejected_no_prediction = row.integer(21);
-      r.planner_status = row.text(22);
-      r.tracking_error_m = optional(23);
-      r.prediction_fallbacks = row.integer(24);
+    for (const Column& c : columns()) {
+      if (row.has(c.name)) {
+        c.read(row, r);
+      }
     }
     rows.push_back(std::move(r));
   }

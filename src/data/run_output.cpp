@@ -196,6 +196,10 @@ void merge_runs(const std::vector<fs::path>& inputs, const fs::path& out) {
     if (fs::exists(predictions)) {
       write_file_atomic(out / "predictions" / (e.name + ".csv"), read_file(predictions));
     }
+    const fs::path timing = dir / "timing" / (e.name + ".json");
+    if (fs::exists(timing)) {
+      write_file_atomic(out / "timing" / (e.name + ".json"), read_file(timing));
+    }
     const fs::path fcd = dir / "fcd" / (e.name + ".xml");
     if (fs::exists(fcd)) {
       write_file_atomic(out / "fcd" / (e.name + ".xml"), read_file(fcd));

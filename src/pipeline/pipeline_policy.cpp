@@ -100,6 +100,7 @@ plan::PlannerInput PipelinePolicy::planner_input(const sim::AvObservation& obs) 
     const sim::OtherVehicle& other = obs.others[i];
     const double ds = std::abs(other.frenet.s_m - obs.av_frenet.s_m);
     if (ds > config_.perception_range_m) {
+      ++in.hdvs_beyond_perception;
       continue;
     }
     plan::HdvInput h;
@@ -133,11 +134,12 @@ void PipelinePolicy::replan(const sim::AvObservation& obs, sim::AvDiagnostics& d
     manoeuvre_target_d_m_ = chosen.target_d_m;
     manoeuvre_end_s_ = obs.time_s + chosen.lateral_time_s;
   }
-  const bool fallback = plan_.status != plan::PlannerStatus::kOk;
+  const bool fallback = plan::is_braking(plan_.status);
   stats_.planner_fallbacks += fallback ? 1 : 0;
   stats_.prediction_fallbacks += plan_.prediction_fallbacks;
   d.replanned = true;
   d.prediction_fallbacks = plan_.prediction_fallbacks;
+  d.hdvs_beyond_perception = in.hdvs_beyond_perception;
 
   // The prediction for the HDV nearest to the AV now, for the chosen plan (logged for figures and the
   // closed-loop coverage).
@@ -198,7 +200,9 @@ sim::AvCommand PipelinePolicy::step(const sim::AvObservation& obs) {
   d.planner_status = plan::to_string(plan_.status);
   d.mpc_status = control::to_string(mpc.status);
   d.solve_time_s = mpc.solve_time_s;
-  d.planner_fallback = plan_.status != plan::PlannerStatus::kOk;
+  d.mpc_iterations = mpc.iterations;
+  d.mpc_unchecked_constraints = mpc.unchecked_constraints;
+  d.planner_fallback = plan::is_braking(plan_.status);
   d.mpc_fallback = !mpc.ok();
   d.fallback = d.planner_fallback || d.mpc_fallback;
   return cmd;

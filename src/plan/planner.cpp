@@ -371,6 +371,8 @@ const char* to_string(CandidateKind kind) {
 
 const char* to_string(PlannerStatus status) {
   switch (status) {
+    case PlannerStatus::kPredictionFallback:
+      return "prediction_fallback";
     case PlannerStatus::kOk:
       return "ok";
     case PlannerStatus::kFallbackBraking:
@@ -394,37 +396,37 @@ PlannerResult plan_cycle(const PlannerInput& input, const HdvPredictor& predicto
   return plan_cycle(input, PlannerPredictors{predictor, predictor}, reference_line, config, vehicle);
 }
 
-PlannerResult plan_cycle(const PlannerInput& input, const PlannerPredictors& predictors,
-                         const ReferenceLine& reference_line, const PlannerConfig& config,
-                         const vehicle::VehicleParams& vehicle) {
-  PlannerResult result;
-  std::string why;
-  if (!input_valid(input, why)) {
-    // Brake from a sanitised state so the caller still gets a usable reference.
-    PlannerInput safe;
-    safe.av.d_m = std::isfinite(input.av.d_m) ? input.av.d_m : 0.0;
-    safe.av.vs_mps = std::isfinite(input.av.vs_mps) ? std::max(0.0, input.av.vs_mps) : 0.0;
-    safe.current_lane_centre_d_m = safe.av.d_m;
-    safe.origin_arc_length_m = std::isfinite(input.origin_arc_length_m) ? input.origin_arc_length_m : 0.0;
-    Candidate brake =
-        make_candidate(CandidateKind::kBraking, safe, safe.av.d_m, 0.0, 0.0, config.lane_change_times_s.front(),
-                       config.braking_decel_mps2, config.braking_jerk_mps3);
-    brake.rejection = RejectionReason::kNoPrediction;
-    result.status = PlannerStatus::kInvalidInput;
-    result.message = why;
-    result.candidates.push_back(brake);
-    result.chosen = 0;
-    result.rejection_counts[static_cast<int>(RejectionReason::kNoPrediction)] = 1;
-    result.reference = world_reference(brake, safe, reference_line, config);
-    return result;
-  }
+namespace {
 
-  // 1. Candidates (the braking ones last, the current lane's first among them).
+// Invalid input: brake from a sanitised state so the caller still gets a usable reference.
+PlannerResult braking_for_invalid_input(const PlannerInput& input, const std::string& why,
+                                        const ReferenceLine& reference_line, const PlannerConfig& config) {
+  PlannerResult result;
+  PlannerInput safe;
+  safe.av.d_m = std::isfinite(input.av.d_m) ? input.av.d_m : 0.0;
+  safe.av.vs_mps = std::isfinite(input.av.vs_mps) ? std::max(0.0, input.av.vs_mps) : 0.0;
+  safe.current_lane_centre_d_m = safe.av.d_m;
+  safe.origin_arc_length_m = std::isfinite(input.origin_arc_length_m) ? input.origin_arc_length_m : 0.0;
+  Candidate brake =
+      make_candidate(CandidateKind::kBraking, safe, safe.av.d_m, 0.0, 0.0, config.lane_change_times_s.front(),
+                     config.braking_decel_mps2, config.braking_jerk_mps3);
+  brake.rejection = RejectionReason::kNoPrediction;
+  result.status = PlannerStatus::kInvalidInput;
+  result.message = why;
+  result.candidates.push_back(brake);
+  result.chosen = 0;
+  result.rejection_counts[static_cast<int>(RejectionReason::kNoPrediction)] = 1;
+  result.reference = world_reference(brake, safe, reference_line, config);
+  return result;
+}
+
+// Step 1: the candidates with their kinematic indicators and side-slip check; returns the index of the first
+// braking candidate (the braking ones are last).
+int generate_candidates(const PlannerInput& input, const ReferenceLine& reference_line, const PlannerConfig& config,
+                        const vehicle::VehicleParams& vehicle, PlannerResult& result) {
   result.candidates = generate(input, config);
-  const int braking =
-      static_cast<int>(std::find_if(result.candidates.begin(), result.candidates.end(),
-                                    [](const Candidate& c) { return c.kind == CandidateKind::kBraking; }) -
-                       result.candidates.begin());
+  const auto first_braking = std::find_if(result.candidates.begin(), result.candidates.end(),
+                                          [](const Candidate& c) { return c.kind == CandidateKind::kBraking; });
   const double beta_limit =
       std::abs(std::atan(config.side_slip_coefficient * vehicle.friction_mu * vehicle::kGravity_mps2));
   const double theta0 = reference_line.evaluate(input.origin_arc_length_m + input.av.s_m).heading_rad +
@@ -432,23 +434,110 @@ PlannerResult plan_cycle(const PlannerInput& input, const PlannerPredictors& pre
   for (Candidate& c : result.candidates) {
     evaluate_kinematics(c, input, reference_line, vehicle, beta_limit, theta0);
   }
-  std::vector<PlanPath> plans;
-  plans.reserve(result.candidates.size());
-  for (const Candidate& c : result.candidates) {
-    plans.push_back(c.path);
-  }
+  return static_cast<int>(first_braking - result.candidates.begin());
+}
 
-  // 2. Predictions: all interactive HDVs in one batched call, the others by the fallback.
-  const bool predictions_ok = predict_all(input, plans, predictors, config.use_uncertainty, result, why);
+// Steps 3–4: the distance constraint and the safety indicator against every HDV's prediction (side slip and
+// the other indicators were evaluated with the candidates), with the rejection counts.
+void check_distances(const PlannerInput& input, const PlannerConfig& config, const vehicle::VehicleParams& vehicle,
+                     PlannerResult& result) {
   std::vector<std::vector<uq::PreparedEllipse>> shapes(input.hdvs.size());
-  if (predictions_ok && config.use_uncertainty) {
+  if (config.use_uncertainty) {
     for (std::size_t h = 0; h < input.hdvs.size(); ++h) {
       for (const StepUncertainty& u : result.predictions[h].step_uncertainty) {
         shapes[h].emplace_back(uq::ellipse_from_uncertainty(u, {0.0, 0.0}));
       }
     }
   }
-  if (!predictions_ok) {
+  for (int i = 0; i < static_cast<int>(result.candidates.size()); ++i) {
+    Candidate& c = result.candidates[i];
+    if (result.predictions.empty()) {
+      c.min_distance_margin_m = std::numeric_limits<double>::infinity();
+    } else {
+      evaluate_safety(c, i, input, result.predictions, shapes, config, vehicle);
+    }
+    ++result.rejection_counts[static_cast<int>(c.rejection)];
+  }
+}
+
+// The feasible regular candidates TOPSIS ranks: all of them, or with lane_change_priority the feasible lane
+// changes that start earliest when there are any. (A delayed start is the fallback for when starting now is
+// not feasible: its safety cost, summed over the prediction horizon only, is otherwise lower just for entering
+// the target lane later, and a receding-horizon planner would postpone forever.)
+std::vector<int> ranked_set(const PlannerResult& result, int braking, const PlannerConfig& config) {
+  std::vector<int> feasible;
+  for (int i = 0; i < braking; ++i) {
+    if (result.candidates[i].feasible()) {
+      feasible.push_back(i);
+    }
+  }
+  if (!config.lane_change_priority) {
+    return feasible;
+  }
+  std::vector<int> changes;
+  std::copy_if(feasible.begin(), feasible.end(), std::back_inserter(changes),
+               [&](int i) { return result.candidates[i].kind == CandidateKind::kLaneChange; });
+  if (changes.empty()) {
+    return feasible;
+  }
+  double earliest = std::numeric_limits<double>::infinity();
+  for (int i : changes) {
+    earliest = std::min(earliest, result.candidates[i].start_delay_s);
+  }
+  std::vector<int> out;
+  std::copy_if(changes.begin(), changes.end(), std::back_inserter(out),
+               [&](int i) { return result.candidates[i].start_delay_s <= earliest + 1e-9; });
+  return out;
+}
+
+// Step 5: TOPSIS over the ranked set, or the braking candidate with the most room when none is feasible.
+void choose(const PlannerInput& input, int braking, const PlannerConfig& config, PlannerResult& result) {
+  for (int i = 0; i < braking; ++i) {
+    result.feasible_count += result.candidates[i].feasible() ? 1 : 0;
+  }
+  const std::vector<int> ranked = ranked_set(result, braking, config);
+  if (ranked.empty()) {
+    result.status = PlannerStatus::kFallbackBraking;
+    result.message += (result.message.empty() ? "" : "; ") + std::string("no feasible candidate; braking");
+    result.chosen = choose_braking(result.candidates, braking, input, config);
+    return;
+  }
+  std::vector<std::vector<double>> matrix;
+  for (int i : ranked) {
+    const Candidate& c = result.candidates[i];
+    const double safety = c.indicators.safety < config.safety_negligible ? 0.0 : c.indicators.safety;
+    matrix.push_back({safety, c.indicators.stability, c.indicators.comfort, c.indicators.efficiency});
+  }
+  const TopsisResult ranking =
+      topsis(matrix, {config.weight_safety, config.weight_stability, config.weight_comfort, config.weight_efficiency},
+             {CriterionKind::kCost, CriterionKind::kCost, CriterionKind::kCost, CriterionKind::kCost});
+  for (std::size_t j = 0; j < ranked.size(); ++j) {
+    result.candidates[ranked[j]].closeness = ranking.closeness[j];
+  }
+  result.chosen = ranked[ranking.best];
+  // A plan made with a stand-in prediction for some HDV is not a plain "ok".
+  result.status = result.prediction_fallbacks > 0 ? PlannerStatus::kPredictionFallback : PlannerStatus::kOk;
+}
+
+}  // namespace
+
+PlannerResult plan_cycle(const PlannerInput& input, const PlannerPredictors& predictors,
+                         const ReferenceLine& reference_line, const PlannerConfig& config,
+                         const vehicle::VehicleParams& vehicle) {
+  std::string why;
+  if (!input_valid(input, why)) {
+    return braking_for_invalid_input(input, why, reference_line, config);
+  }
+  PlannerResult result;
+  // 1. Candidates (the braking ones last, the current lane's first among them).
+  const int braking = generate_candidates(input, reference_line, config, vehicle, result);
+  // 2. Predictions: all interactive HDVs in one batched call, the others by the fallback.
+  std::vector<PlanPath> plans;
+  plans.reserve(result.candidates.size());
+  for (const Candidate& c : result.candidates) {
+    plans.push_back(c.path);
+  }
+  if (!predict_all(input, plans, predictors, config.use_uncertainty, result, why)) {
     result.message += (result.message.empty() ? "" : "; ") + why;
     for (Candidate& c : result.candidates) {
       c.rejection = RejectionReason::kNoPrediction;
@@ -460,65 +549,10 @@ PlannerResult plan_cycle(const PlannerInput& input, const PlannerPredictors& pre
     result.reference = world_reference(result.candidates[braking], input, reference_line, config);
     return result;
   }
-
-  // 3–4. Distance constraint and safety indicator (side slip and the other indicators were evaluated with
-  // the candidates).
-  for (int i = 0; i < static_cast<int>(result.candidates.size()); ++i) {
-    Candidate& c = result.candidates[i];
-    if (result.predictions.empty()) {
-      c.min_distance_margin_m = std::numeric_limits<double>::infinity();
-    } else {
-      evaluate_safety(c, i, input, result.predictions, shapes, config, vehicle);
-    }
-    ++result.rejection_counts[static_cast<int>(c.rejection)];
-  }
-
-  // 5. TOPSIS among the feasible regular candidates (with lane_change_priority: among the feasible lane
-  //    changes when there are any).
-  std::vector<int> feasible;
-  for (int i = 0; i < braking; ++i) {
-    if (result.candidates[i].feasible()) {
-      feasible.push_back(i);
-    }
-  }
-  result.feasible_count = static_cast<int>(feasible.size());
-  if (config.lane_change_priority) {
-    // The feasible lane changes that start earliest: a delayed start is the fallback for when starting now
-    // is not feasible. (Its safety cost, summed over the prediction horizon only, is otherwise lower just for
-    // entering the target lane later, and a receding-horizon planner would postpone forever.)
-    std::vector<int> changes;
-    std::copy_if(feasible.begin(), feasible.end(), std::back_inserter(changes),
-                 [&](int i) { return result.candidates[i].kind == CandidateKind::kLaneChange; });
-    if (!changes.empty()) {
-      double earliest = std::numeric_limits<double>::infinity();
-      for (int i : changes) {
-        earliest = std::min(earliest, result.candidates[i].start_delay_s);
-      }
-      feasible.clear();
-      std::copy_if(changes.begin(), changes.end(), std::back_inserter(feasible),
-                   [&](int i) { return result.candidates[i].start_delay_s <= earliest + 1e-9; });
-    }
-  }
-  std::vector<std::vector<double>> matrix;
-  for (int i : feasible) {
-    const Candidate& c = result.candidates[i];
-    const double safety = c.indicators.safety < config.safety_negligible ? 0.0 : c.indicators.safety;
-    matrix.push_back({safety, c.indicators.stability, c.indicators.comfort, c.indicators.efficiency});
-  }
-  if (feasible.empty()) {
-    result.status = PlannerStatus::kFallbackBraking;
-    result.message += (result.message.empty() ? "" : "; ") + std::string("no feasible candidate; braking");
-    result.chosen = choose_braking(result.candidates, braking, input, config);
-  } else {
-    const TopsisResult ranking =
-        topsis(matrix, {config.weight_safety, config.weight_stability, config.weight_comfort, config.weight_efficiency},
-               {CriterionKind::kCost, CriterionKind::kCost, CriterionKind::kCost, CriterionKind::kCost});
-    for (std::size_t j = 0; j < feasible.size(); ++j) {
-      result.candidates[feasible[j]].closeness = ranking.closeness[j];
-    }
-    result.chosen = feasible[ranking.best];
-  }
-
+  // 3–4. Distance constraint and safety indicator.
+  check_distances(input, config, vehicle, result);
+  // 5. TOPSIS (or the braking fallback).
+  choose(input, braking, config, result);
   // 6. World-frame reference for the MPC.
   result.reference = world_reference(result.candidates[result.chosen], input, reference_line, config);
   return result;

@@ -10,12 +10,53 @@
 #include "sim/scenario_control.hpp"
 #include "sim/sumo_world.hpp"
 
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
 #include <iterator>
 #include <memory>
 
 namespace iaplan::sim {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+// Wall times of a policy step, for the timing report (never read back by the simulation).
+void record_timing(const AvDiagnostics& d, double policy_s, EpisodeTiming& timing) {
+  timing.policy_s += policy_s;
+  if (d.mpc_iterations >= 0) {
+    ++timing.mpc_solves;
+    timing.mpc_solve_s += d.solve_time_s;
+    timing.mpc_max_solve_s = std::max(timing.mpc_max_solve_s, d.solve_time_s);
+  }
+}
+
+// After a step: false (and the departure recorded) when the AV's centre has left the road. Throws when SUMO
+// lost the AV although it is on the road (a failure of the simulation, not of the driving).
+bool av_still_on_road(const SumoWorld& world, const vehicle::State& av, double time_s, EpisodeResult& result) {
+  const AvRoadCheck where = world.check_av_on_road(av);
+  if (!where.on_road) {
+    result.road_departure = {true, time_s, av.x_m, av.y_m, where.frenet};
+    return false;
+  }
+  if (!where.mapped_by_sumo) {
+    char msg[200];
+    std::snprintf(msg, sizeof msg,
+                  "SUMO placed the AV on no lane at t=%.1f s although it is on the road (x=%.2f m, y=%.2f m, "
+                  "d=%.2f m)",
+                  time_s, av.x_m, av.y_m, where.frenet.d_m);
+    throw std::runtime_error(msg);
+  }
+  result.max_av_pose_error_m = std::max(result.max_av_pose_error_m, where.pose_error_m);
+  return true;
+}
+
+}  // namespace
 
 EpisodeResult run_episode(const SimConfig& config, int index, AvPolicy* policy, const std::string& fcd_path) {
+  const auto episode_start = Clock::now();  // timing report only
   const RoadGeometry road = load_road(config);
   EpisodeResult result;
   result.road = road;
@@ -71,7 +112,9 @@ EpisodeResult run_episode(const SimConfig& config, int index, AvPolicy* policy, 
         apply_response_profile(config.av_response, snap, spec, target_wants_lane, world);
       }
       if (plant_av) {
+        const auto policy_start = Clock::now();                                                // timing report only
         AvCommand cmd = policy->step(make_observation(snap, world, road, decisions, av, dt));  // 5. policy
+        record_timing(cmd.diagnostics, seconds_since(policy_start), result.timing);
         if (cmd.diagnostics.prediction) {
           result.predictions.emplace_back(snap.time_s, std::move(*cmd.diagnostics.prediction));
           cmd.diagnostics.prediction.reset();
@@ -84,8 +127,8 @@ EpisodeResult run_episode(const SimConfig& config, int index, AvPolicy* policy, 
         world.push_av(av);  // 7. push the pose for t + dt
       }
       world.step();  // 8. step
-      if (plant_av && world.present(kEgoId)) {
-        result.max_av_pose_error_m = std::max(result.max_av_pose_error_m, world.check_av_on_road(av));
+      if (plant_av && world.present(kEgoId) && !av_still_on_road(world, av, snap.time_s + dt, result)) {
+        break;  // 9. a road departure ends the episode (an outcome, counted in the metrics)
       }
     }
     if (av_mode) {
@@ -97,6 +140,7 @@ EpisodeResult run_episode(const SimConfig& config, int index, AvPolicy* policy, 
     result.status = EpisodeStatus::kFailed;
     result.reason = e.what();
   }
+  result.timing.wall_s = seconds_since(episode_start);
   return result;
 }
 

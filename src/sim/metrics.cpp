@@ -17,10 +17,6 @@ double across_road_mps(const RoadGeometry& road, const OtherVehicle& v, double c
   return v.speed_mps * std::sin(course_rad - road.reference.heading_rad(v.frenet.s_m));
 }
 
-bool controller_status(const std::string& status) {
-  return !status.empty() && status != "scripted" && status != "sumo_driver";
-}
-
 }  // namespace
 
 void MetricsObserver::observe(const Snapshot& snap, const VehicleRecord& av_row, const AvDiagnostics& diagnostics) {
@@ -58,6 +54,21 @@ void MetricsObserver::observe(const Snapshot& snap, const VehicleRecord& av_row,
     }
   }
 
+  // Room to the road's edges: the box corners in the road frame.
+  {
+    const double c = std::cos(av.heading_rad);
+    const double sn = std::sin(av.heading_rad);
+    for (const double fx : {0.5, -0.5}) {
+      for (const double fy : {0.5, -0.5}) {
+        const Point2 corner{av.x_m + fx * av.length_m * c - fy * av.width_m * sn,
+                            av.y_m + fx * av.length_m * sn + fy * av.width_m * c};
+        const Frenet f = road_.reference.to_frenet(corner);
+        const double margin = std::min(road_.left_edge_d_m(f.s_m) - f.d_m, f.d_m - road_.right_edge_d_m(f.s_m));
+        m_.min_road_edge_margin_m = std::min(m_.min_road_edge_margin_m, margin);
+      }
+    }
+  }
+
   // Stability and comfort of the AV's own motion.
   m_.max_abs_beta_rad =
       std::max(m_.max_abs_beta_rad, std::abs(std::atan2(av_row.vy_mps, std::max(av_row.vx_mps, 0.1))));
@@ -84,14 +95,13 @@ void MetricsObserver::observe(const Snapshot& snap, const VehicleRecord& av_row,
     tracking_sq_sum_ += diagnostics.tracking_error_m * diagnostics.tracking_error_m;
     ++tracking_samples_;
   }
-  if (controller_status(diagnostics.mpc_status)) {
-    solve_time_sum_s_ += diagnostics.solve_time_s;
-    ++solves_;
-  }
   m_.mpc_fallbacks += diagnostics.mpc_fallback ? 1 : 0;
+  m_.mpc_unchecked_constraints += diagnostics.mpc_unchecked_constraints;
+  m_.mpc_iterations += std::max(diagnostics.mpc_iterations, 0);
   if (diagnostics.replanned) {
     m_.planner_fallbacks += diagnostics.planner_fallback ? 1 : 0;
     m_.prediction_fallbacks += diagnostics.prediction_fallbacks;
+    m_.hdvs_beyond_perception += diagnostics.hdvs_beyond_perception;
   }
 }
 
@@ -102,9 +112,14 @@ void MetricsObserver::finish(const EpisodeSpec& spec, EpisodeResult& result) con
   if (tracking_samples_ > 0) {
     m.rms_tracking_error_m = std::sqrt(tracking_sq_sum_ / tracking_samples_);
   }
-  if (solves_ > 0) {
-    m.mean_solve_time_s = solve_time_sum_s_ / solves_;
+  if (result.road_departure.happened) {
+    m.road_departure = true;
+    m.road_departure_time_s = result.road_departure.time_s;
+    m.road_departure_x_m = result.road_departure.x_m;
+    m.road_departure_y_m = result.road_departure.y_m;
+    m.road_departure_d_m = result.road_departure.frenet.d_m;
   }
+  m.crash = m.collision || m.road_departure;
   m.lane_change_completed = result.ego_lane_change_done;
   if (result.ego_lane_change_done && result.ego_lane_change_time_s >= 0.0) {
     m.lane_change_time_s = std::max(0.0, result.ego_lane_change_time_s - spec.ego_trigger_s);

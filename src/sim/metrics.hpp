@@ -33,8 +33,6 @@ class MetricsObserver {
   double heading_rate_sq_sum_ = 0.0;
   double tracking_sq_sum_ = 0.0;
   int tracking_samples_ = 0;
-  double solve_time_sum_s_ = 0.0;
-  int solves_ = 0;
   double lane_change_done_s_ = -1.0;
 };
 

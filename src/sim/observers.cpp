@@ -35,7 +35,7 @@ void EpisodeLog::record(const Snapshot& snap, const std::map<std::string, Tracke
       r.selected_candidate = diagnostics.selected_candidate;
       r.feasible_candidates = diagnostics.feasible_candidates;
       r.mpc_status = diagnostics.mpc_status;
-      r.solve_time_s = diagnostics.solve_time_s;
+      r.mpc_iterations = diagnostics.mpc_iterations;
       r.candidates = diagnostics.candidates;
       r.closeness = diagnostics.closeness;
       r.rejected_side_slip = diagnostics.rejections[0];

@@ -292,17 +292,16 @@ void SumoWorld::push_av(const vehicle::State& av) {
 
 void SumoWorld::step() { libsumo::Simulation::step(); }
 
-double SumoWorld::check_av_on_road(const vehicle::State& av) const {
-  const std::string lane_id = libsumo::Vehicle::getLaneID(kEgoId);
-  const Frenet f = road_.reference.to_frenet({av.x_m, av.y_m});
-  if (lane_id.empty() || libsumo::Vehicle::getLaneIndex(kEgoId) < 0 || road_.lane_at(f.s_m, f.d_m) < 0) {
-    char msg[160];
-    std::snprintf(msg, sizeof msg, "AV maps to no lane at t=%.1f s (x=%.2f m, y=%.2f m, d=%.2f m)",
-                  libsumo::Simulation::getTime(), av.x_m, av.y_m, f.d_m);
-    throw std::runtime_error(msg);
+AvRoadCheck SumoWorld::check_av_on_road(const vehicle::State& av) const {
+  AvRoadCheck out;
+  out.frenet = road_.reference.to_frenet({av.x_m, av.y_m});
+  out.on_road = road_.lane_at(out.frenet.s_m, out.frenet.d_m) >= 0;
+  out.mapped_by_sumo = !libsumo::Vehicle::getLaneID(kEgoId).empty() && libsumo::Vehicle::getLaneIndex(kEgoId) >= 0;
+  if (out.mapped_by_sumo) {
+    const PoseWorld reported = sumo_pose(kEgoId, config_.vehicle.length_m);
+    out.pose_error_m = std::hypot(reported.x_m - av.x_m, reported.y_m - av.y_m);
   }
-  const PoseWorld reported = sumo_pose(kEgoId, config_.vehicle.length_m);
-  return std::hypot(reported.x_m - av.x_m, reported.y_m - av.y_m);
+  return out;
 }
 
 }  // namespace iaplan::sim

@@ -52,6 +52,14 @@ struct Snapshot {
   const OtherVehicle& target() const { return vehicles.at(kTargetId); }
 };
 
+/// The AV after a step, for the road-departure check (leaving the road is an outcome, DESIGN.md §14).
+struct AvRoadCheck {
+  bool on_road = true;         ///< the plant's centre lies on a lane of the road geometry
+  bool mapped_by_sumo = true;  ///< SUMO placed the AV on a lane of its network
+  Frenet frenet;               ///< the plant's centre in the road frame
+  double pose_error_m = 0.0;   ///< SUMO's reported centre vs the plant's (0 when not mapped)
+};
+
 class SumoWorld {
  public:
   /// Loads SUMO for the episode and inserts its vehicles (one simulation step, so that SUMO has placed
@@ -86,9 +94,9 @@ class SumoWorld {
   /// Pushes the AV pose for the next step (SUMO applies a move one step later, DESIGN.md §4).
   void push_av(const vehicle::State& av);
   void step();
-  /// After a step: throws std::runtime_error if the AV maps onto no lane of the road; returns the distance
-  /// between SUMO's reported AV centre and the plant's [m].
-  double check_av_on_road(const vehicle::State& av) const;
+  /// After a step: where the plant's AV is relative to the road (its centre on a lane of the road geometry,
+  /// and whether SUMO placed it on a lane), and SUMO's reported centre against the plant's.
+  AvRoadCheck check_av_on_road(const vehicle::State& av) const;
 
   std::map<std::string, TrackedVehicle>& vehicles() { return tracked_; }
   const TrackedVehicle& vehicle(const std::string& id) const { return tracked_.at(id); }

@@ -71,12 +71,20 @@ inline void write_text(const std::filesystem::path& p, const std::string& text) 
   out << text;
 }
 
-/// Relative path → contents of every file below `dir`.
+/// Whether a run's file is a wall-time report (timing/<episode>.json, timing.csv): machine-dependent by design,
+/// the only outputs equal runs may differ in.
+inline bool is_timing_report(const std::string& relative) {
+  return relative == "timing.csv" || relative.rfind("timing/", 0) == 0 ||
+         relative.find("/timing/") != std::string::npos;
+}
+
+/// Relative path → contents of every file below `dir` except the wall-time reports.
 inline std::map<std::string, std::string> tree(const std::filesystem::path& dir) {
   std::map<std::string, std::string> out;
   for (const auto& e : std::filesystem::recursive_directory_iterator(dir)) {
-    if (e.is_regular_file()) {
-      out[std::filesystem::relative(e.path(), dir).string()] = slurp(e.path());
+    const std::string name = std::filesystem::relative(e.path(), dir).string();
+    if (e.is_regular_file() && !is_timing_report(name)) {
+      out[name] = slurp(e.path());
     }
   }
   return out;

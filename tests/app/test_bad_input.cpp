@@ -190,7 +190,7 @@ TEST(BadInput, EpisodeLogsNameFileLineAndColumn) {
       {log + ":" + std::to_string(last_line) + ": expected 25 columns as in the header, found ", "(truncated line?)"},
       dir / "ds");
   run.set_log(with_line(good, 1, "time_s,vehicle_id,role,x,y_m"));
-  expect_rejected(dataset, {log + ":1: column 4 should be 'x_m', found 'x'"}, dir / "ds");
+  expect_rejected(dataset, {log + ":1: column 4 'x' is not an episode-log column"}, dir / "ds");
   run.set_log(with_cell(good, 7, 5, "fast"));
   expect_rejected(dataset, {log + ":7: column 'vx_mps': 'fast' is not a number"}, dir / "ds");
   run.set_log(with_cell(good, 9, 4, "nan"));

@@ -1,10 +1,88 @@
-// The shipped configs load through the application's one loader; default.yaml restates the defaults of the
-// planning, control and predictor stages.
+// The shipped configs load through the application's one loader; default.yaml restates the code's defaults
+// (one source of the defaults: the tests that run code defaults and the users who run default.yaml run the
+// same planner), and the keys that must agree across sections do.
 #include "app/app_config.hpp"
+
+#include "iaplan/common/error.hpp"
+#include "iaplan/config/reader.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
 using namespace iaplan;
+
+namespace {
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+}  // namespace
+
+// Every value of configs/default.yaml equals the code's default, except the ones listed here: what makes it
+// the shipped experiment rather than a library default (the scenario and models it names, the pipeline
+// policy with the student, the experiment's variant list). A change of a default must change both places.
+TEST(ShippedConfigs, DefaultYamlRestatesEveryCodeDefault) {
+  auto doc = config::Document::from_file(std::string(IAPLAN_CONFIG_DIR) + "/default.yaml");
+  const app::AppConfig c = app::load_app_config(doc, IAPLAN_CONFIG_DIR);
+  const std::vector<std::string> allowed_prefixes = {
+      "policy:",               // the library's default AV policy is the scripted one
+      "pipeline.predictor:",   // the shipped student (the library default: teacher)
+      "scenario.sumocfg:",     // a path relative to the config
+      "experiment.scenarios",  // the two speed classes of the shipped highway
+      "predictors.",           // the shipped model and calibration files
+  };
+  std::vector<std::string> unexpected;
+  for (const std::string& o : doc.overrides()) {
+    const bool allowed = std::any_of(allowed_prefixes.begin(), allowed_prefixes.end(),
+                                     [&](const std::string& p) { return o.rfind(p, 0) == 0; });
+    if (!allowed) {
+      unexpected.push_back(o);
+    }
+  }
+  EXPECT_TRUE(unexpected.empty()) << [&] {
+    std::string all;
+    for (const auto& u : unexpected) all += "\n  " + u;
+    return "configs/default.yaml differs from the code's defaults in:" + all;
+  }();
+  EXPECT_EQ(c.pipeline.predictor, "student");
+}
+
+// Keys that describe one quantity in two sections must agree: the MPC's braking fallback decelerates like
+// the planner's, and the AV counts for the HDVs' response profile over the range in which the planner
+// predicts them with the interactive model.
+TEST(ShippedConfigs, LinkedKeysMustAgree) {
+  std::string text = read_text(std::string(IAPLAN_CONFIG_DIR) + "/default.yaml");
+  const std::string mpc =
+      std::regex_replace(text, std::regex(R"(fallback_decel_mps2: 6\.0)"), "fallback_decel_mps2: 5.0");
+  ASSERT_NE(mpc, text);
+  auto doc = config::Document::from_string(mpc, "changed.yaml");
+  try {
+    app::load_app_config(doc, IAPLAN_CONFIG_DIR);
+    ADD_FAILURE() << "a different mpc.fallback_decel_mps2 was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("mpc.fallback_decel_mps2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("planner.braking_decel_mps2"), std::string::npos) << e.what();
+  }
+  const std::string range =
+      std::regex_replace(text, std::regex(R"(interaction_range_m: 60\.0)"), "interaction_range_m: 80.0");
+  ASSERT_NE(range, text);
+  auto doc2 = config::Document::from_string(range, "changed.yaml");
+  try {
+    app::load_app_config(doc2, IAPLAN_CONFIG_DIR);
+    ADD_FAILURE() << "a different pipeline.interaction_range_m was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("pipeline.interaction_range_m"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("av_response.range_m"), std::string::npos) << e.what();
+  }
+}
 
 TEST(ShippedConfigs, DefaultLoadsAndRestatesStageDefaults) {
   const app::AppConfig c = app::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/default.yaml");

@@ -10,13 +10,11 @@ using namespace iaplan::test;
 
 namespace {
 
-/// configs/default.yaml with absolute paths, shorter episodes and an MPC deadline that a loaded CI machine
-/// cannot hit (timing must not decide the comparison).
+/// configs/default.yaml with absolute paths and shorter episodes.
 std::string test_config(const ScratchDir& dir) {
   std::string text = slurp(std::string(IAPLAN_CONFIG_DIR) + "/default.yaml");
   text = std::regex_replace(text, std::regex(R"(\.\./)"), std::string(IAPLAN_SOURCE_DIR) + "/");
   text = std::regex_replace(text, std::regex(R"(duration_s: 20\.0)"), "duration_s: 12.0");
-  text = std::regex_replace(text, std::regex(R"(deadline_s: 0\.02)"), "deadline_s: 1.0");
   const std::string path = dir / "experiment.yaml";
   write_text(path, text);
   return path;
@@ -27,75 +25,97 @@ std::string experiment(const std::string& config, int episodes, const std::strin
          extra;
 }
 
-// The wall-clock measurements (MPC solve times) and the checksums over them are the only outputs that may
-// differ between equal runs; everything else must be identical.
-std::string without_timing(const std::string& name, const std::string& text) {
-  std::string out;
-  std::istringstream in(text);
-  std::string line;
-  const bool episode_csv = name.find("/episodes/") != std::string::npos;
-  while (std::getline(in, line)) {
-    if (episode_csv) {
-      std::vector<std::string> cells;
-      std::stringstream cs(line);
-      std::string cell;
-      while (std::getline(cs, cell, ',')) {
-        cells.push_back(cell);
-      }
-      if (cells.size() > 16) {
-        cells[16] = "T";  // solve_time_s
-      }
-      line.clear();
-      for (std::size_t i = 0; i < cells.size(); ++i) {
-        line += (i ? "," : "") + cells[i];
-      }
-    } else if (name.find("metrics.csv") != std::string::npos) {
-      line = line.substr(0, line.rfind(','));  // mean_solve_time_s is the last column
-    } else if (line.find("mean_solve_time_s") != std::string::npos || line.find("\"checksum\"") != std::string::npos) {
-      line = "T";
-    }
-    out += line + "\n";
-  }
-  return out;
-}
+/// Every file of an experiment directory but the wall-time reports (timing.csv, timing/): those are the only
+/// outputs allowed to differ between equal runs, and nothing else reads them.
+std::map<std::string, std::string> results_of(const std::filesystem::path& dir) { return tree(dir); }
 
-std::map<std::string, std::string> comparable(const std::filesystem::path& dir) {
-  std::map<std::string, std::string> out;
-  for (const auto& [name, text] : tree(dir)) {
-    out[name] = without_timing(name, text);
+/// Processes that spin on every core while alive, as other jobs on a shared node (started and stopped here).
+class BusyLoops {
+ public:
+  explicit BusyLoops(int n) {
+    for (int i = 0; i < n; ++i) {
+      const pid_t pid = ::fork();
+      if (pid == 0) {
+        volatile unsigned long spin = 0;
+        for (;;) {
+          spin = spin + 1;
+        }
+      }
+      pids_.push_back(pid);
+    }
   }
-  return out;
-}
+  ~BusyLoops() {
+    for (const pid_t pid : pids_) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, nullptr, 0);
+    }
+  }
+  BusyLoops(const BusyLoops&) = delete;
+  BusyLoops& operator=(const BusyLoops&) = delete;
+
+ private:
+  std::vector<pid_t> pids_;
+};
 
 }  // namespace
 
-TEST(ExperimentCli, PairedRunsAreIdenticalAcrossJobsAndShards) {
+// The shipped configuration as users run it: the same bytes (episode logs, prediction logs, manifests with
+// their checksums, metrics.csv, summary.md) with one worker or two, as two shards merged, interrupted by
+// Ctrl-C and resumed, and with two busy-loop processes loading both cores. Nothing in a run reads a clock.
+TEST(ExperimentCli, ShippedConfigGivesTheSameBytesWhateverTheJobsShardsInterruptionAndLoad) {
   ScratchDir dir;
-  const std::string config = test_config(dir);
-  const auto a = run_iaplan(experiment(config, 4, dir / "a", "--jobs 1"));
+  const std::string config = std::string(IAPLAN_CONFIG_DIR) + "/default.yaml";
+  constexpr int kEpisodes = 6;
+  const auto a = run_iaplan(experiment(config, kEpisodes, dir / "a", "--jobs 1"));
   ASSERT_EQ(a.exit_code, 0) << a.output;
-  ASSERT_EQ(run_iaplan(experiment(config, 4, dir / "b", "--jobs 2")).exit_code, 0);
-  ASSERT_EQ(run_iaplan(experiment(config, 4, dir / "s1", "--shard 1/2")).exit_code, 0);
-  ASSERT_EQ(run_iaplan(experiment(config, 4, dir / "s2", "--shard 2/2")).exit_code, 0);
+  ASSERT_EQ(run_iaplan(experiment(config, kEpisodes, dir / "b", "--jobs 2")).exit_code, 0);
+  ASSERT_EQ(run_iaplan(experiment(config, kEpisodes, dir / "s1", "--shard 1/2")).exit_code, 0);
+  ASSERT_EQ(run_iaplan(experiment(config, kEpisodes, dir / "s2", "--shard 2/2")).exit_code, 0);
   const auto merged = run_iaplan("merge --out " + dir / "m" + " " + dir / "s1" + " " + dir / "s2");
   ASSERT_EQ(merged.exit_code, 0) << merged.output;
+  // Interrupted after a few runs, then resumed.
+  const pid_t pid = start_iaplan(experiment(config, kEpisodes, dir / "cut", "--jobs 2"), dir / "cut.log");
+  await_parts(dir / "cut", 3);
+  ::kill(-pid, SIGINT);
+  const int cut_exit = wait_exit_code(pid);
+  const auto resumed = run_iaplan(experiment(config, kEpisodes, dir / "cut", "--jobs 2 --resume"));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  // Both cores busy with other work.
+  {
+    const BusyLoops load(2);
+    const auto loaded = run_iaplan(experiment(config, kEpisodes, dir / "loaded", "--jobs 2"));
+    ASSERT_EQ(loaded.exit_code, 0) << loaded.output;
+  }
 
-  const auto ta = comparable(dir / "a");
-  EXPECT_EQ(ta, comparable(dir / "b"));
-  EXPECT_EQ(ta, comparable(dir / "m"));
-  // 4 encounters × 2 variants: 2 on each speed class, every one in metrics.csv and summary.md.
-  EXPECT_EQ(ta.count("runs/low/with_uncertainty/episodes/ep000000.csv"), 1u);
-  EXPECT_EQ(ta.count("runs/high/without_uncertainty/episodes/ep000003.csv"), 1u);
-  EXPECT_EQ(ta.count("runs/high/with_uncertainty/predictions/ep000001.csv"), 1u);
-  const std::string metrics = slurp(dir / "a/metrics.csv");
-  EXPECT_EQ(std::count(metrics.begin(), metrics.end(), '\n'), 1 + 8);
-  EXPECT_EQ(metrics.rfind("episode,variant,speed_class,status,collision,at_fault_collision,safety_violation,", 0), 0u);
-  const std::string summary = slurp(dir / "a/summary.md");
-  for (const char* needle :
-       {"## Speed class: low", "## Speed class: high", "## Speed class: all", "| safety_violation |",
-        "without_uncertainty − with_uncertainty", "| lane_change_completed |"}) {
+  const auto ra = results_of(dir / "a");
+  for (const char* other : {"b", "m", "cut", "loaded"}) {
+    const auto ro = results_of(dir / other);
+    EXPECT_EQ(ro.size(), ra.size()) << other;
+    for (const auto& [name, text] : ra) {
+      const auto it = ro.find(name);
+      ASSERT_NE(it, ro.end()) << other << " has no " << name;
+      EXPECT_TRUE(it->second == text) << other << ": " << name << " differs";
+    }
+  }
+  EXPECT_EQ(cut_exit, 130) << "not interrupted: " << slurp(dir / "cut.log");
+  // The wall times are reported, in their own files.
+  EXPECT_TRUE(std::filesystem::exists(dir / "a/timing.csv"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "a/runs/low/with_uncertainty/timing/ep000000.json"));
+  // 6 encounters × 2 variants: 3 on each speed class, every one in metrics.csv and summary.md.
+  EXPECT_EQ(ra.count("runs/low/with_uncertainty/episodes/ep000000.csv"), 1u);
+  EXPECT_EQ(ra.count("runs/high/without_uncertainty/episodes/ep000003.csv"), 1u);
+  EXPECT_EQ(ra.count("runs/high/with_uncertainty/predictions/ep000001.csv"), 1u);
+  const std::string metrics = ra.at("metrics.csv");
+  EXPECT_EQ(std::count(metrics.begin(), metrics.end(), '\n'), 1 + 2 * kEpisodes);
+  EXPECT_EQ(metrics.rfind("episode,variant,speed_class,status,crash,collision,at_fault_collision,road_departure,", 0),
+            0u);
+  const std::string summary = ra.at("summary.md");
+  for (const char* needle : {"## Speed class: low", "## Speed class: high", "## Speed class: all", "| crash |",
+                             "| road_departure |", "| safety_violation |", "without_uncertainty − with_uncertainty",
+                             "| lane_change_completed |", "| mpc_unchecked_constraints |"}) {
     EXPECT_NE(summary.find(needle), std::string::npos) << needle;
   }
+  EXPECT_EQ(summary.find("solve_time"), std::string::npos);             // no wall time among the results
   EXPECT_NE(a.output.find("# Experiment summary"), std::string::npos);  // printed as well
 }
 
@@ -168,7 +188,7 @@ TEST(ExperimentCli, SigtermThenResumeGivesTheUninterruptedExperiment) {
   const auto resumed = run_iaplan(experiment(config, 2, dir / "cut", "--jobs 2 --resume"));
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
   EXPECT_NE(resumed.output.find("complete and kept"), std::string::npos) << resumed.output;
-  EXPECT_EQ(comparable(dir / "cut"), comparable(dir / "whole"));
+  EXPECT_EQ(results_of(dir / "cut"), results_of(dir / "whole"));
   // Resuming a finished experiment with another variant list is refused, naming it.
   const auto other = run_iaplan(experiment(config, 2, dir / "cut", "--resume --variants with_uncertainty"));
   EXPECT_EQ(other.exit_code, 2);

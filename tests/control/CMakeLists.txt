@@ -1,4 +1,4 @@
-iaplan_test(test_control SOURCES test_mpc.cpp test_weight_search.cpp DEPS iaplan::control iaplan::plan iaplan::config)
+iaplan_test(test_control SOURCES test_mpc.cpp test_dense_qp.cpp test_weight_search.cpp DEPS iaplan::control iaplan::plan iaplan::config)
 if(TARGET iaplan)
   iaplan_test(test_tune_mpc_cli SOURCES test_tune_mpc_cli.cpp DEPS)
 endif()

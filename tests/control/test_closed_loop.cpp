@@ -110,20 +110,24 @@ Overtake overtake(const control::MpcConfig& mcfg, const plan::PlannerConfig& pcf
 TEST(ClosedLoop, PlannerAndMpcOvertakeSlowLeader) {
   plan::PlannerConfig pcfg;
   pcfg.use_uncertainty = false;
-  // Untimed (no MPC fallback allowed), and with the default 20 ms deadline: on a loaded machine a few solves
-  // may be late and use the MPC's fallback, which must not change the outcome. Those are counted, not
-  // asserted.
-  control::MpcConfig untimed;
-  untimed.deadline_s = 5.0;
-  for (const bool timed : {false, true}) {
+  // Each backend (no MPC fallback allowed), and Ipopt in the real-time mode with the 20 ms deadline: on a
+  // loaded machine a few solves may be late and use the MPC's fallback, which must not change the outcome.
+  // Those are counted, not asserted.
+  control::MpcConfig dense;
+  control::MpcConfig ipopt;
+  ipopt.solver = control::MpcSolver::kIpopt;
+  control::MpcConfig real_time = ipopt;
+  real_time.real_time = true;
+  for (const control::MpcConfig& cfg : {dense, ipopt, real_time}) {
+    const bool timed = cfg.real_time;
     if (timed && test::kSanitizedBuild) {
-      continue;  // the default deadline only in the product's build (build_kind.hpp)
+      continue;  // the real-time mode only in the product's build (build_kind.hpp)
     }
-    SCOPED_TRACE(timed ? "default deadline" : "untimed");
-    const Overtake r = overtake(timed ? control::MpcConfig{} : untimed, pcfg);
+    SCOPED_TRACE(std::string(to_string(cfg.solver)) + (timed ? ", real time" : ""));
+    const Overtake r = overtake(cfg, pcfg);
     if (timed) {
-      ::testing::Test::RecordProperty("default_deadline_mpc_fallbacks", r.mpc_fallbacks);
-      std::printf("[ default deadline ] %d of 120 MPC solves fell back\n", r.mpc_fallbacks);
+      ::testing::Test::RecordProperty("real_time_mpc_fallbacks", r.mpc_fallbacks);
+      std::printf("[ real time ] %d of 120 MPC solves fell back\n", r.mpc_fallbacks);
     } else {
       EXPECT_EQ(r.mpc_fallbacks, 0);
     }

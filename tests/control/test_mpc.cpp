@@ -38,28 +38,38 @@ std::vector<ReferenceSample> lane_change_reference(double now, double speed, dou
   return ref;
 }
 
-// Correctness tests must not depend on timing: a generous deadline (the deadline has its own test).
-MpcConfig untimed() {
+// The default: no wall clock in any decision (the real-time mode has its own test).
+MpcConfig untimed() { return MpcConfig{}; }
+
+MpcConfig with_solver(MpcSolver solver) {
   MpcConfig c;
-  c.deadline_s = 5.0;
+  c.solver = solver;
   return c;
 }
 
-// The closed-loop tests run twice: untimed (no fallback allowed) and with the default 20 ms deadline, where a
-// loaded machine may make a few solves late. Their behaviour (tracking error, bounds) must hold either way;
-// the fallbacks of the timed run are counted and reported, not asserted (a late solve uses its last iterate
-// or the shifted previous plan, which is what the deadline is for).
+MpcConfig real_time_ipopt() {
+  MpcConfig c = with_solver(MpcSolver::kIpopt);
+  c.real_time = true;  // the 20 ms default deadline
+  return c;
+}
+
+// The closed-loop tests run with each backend (no fallback allowed) and in the real-time mode with Ipopt and
+// the 20 ms deadline, where a loaded machine may make a few solves late. Their behaviour (tracking error,
+// bounds) must hold either way; the fallbacks of the real-time run are counted and reported, not asserted (a
+// late solve uses its last iterate or the shifted previous plan, which is what the deadline is for).
 struct Timing {
   const char* name;
   MpcConfig config;
   bool allow_fallbacks;
 };
-// The default deadline only in the product's build (build_kind.hpp).
+// The real-time mode only in the product's build (build_kind.hpp).
 std::vector<Timing> timings() {
-  if (test::kSanitizedBuild) {
-    return {{"untimed", untimed(), false}};
+  std::vector<Timing> out = {{"dense", with_solver(MpcSolver::kDense), false},
+                             {"ipopt", with_solver(MpcSolver::kIpopt), false}};
+  if (!test::kSanitizedBuild) {
+    out.push_back({"real_time_ipopt", real_time_ipopt(), true});
   }
-  return {{"untimed", untimed(), false}, {"default_deadline", MpcConfig{}, true}};
+  return out;
 }
 
 void expect_fallbacks(const Timing& timing, int fallbacks, int solves) {
@@ -204,44 +214,50 @@ TEST(Mpc, TracksCircularArcWithEitherLinearisation) {
   // takes 3–4 iterations, ≈ 7 ms on a quiet 2.1 GHz core and over 20 ms when the test runs next to others on
   // a loaded machine, so the default deadline would test the machine, not the controller.
   const VehicleParams p;
-  double late_iterations_per_solve[2] = {0.0, 0.0};
-  for (const Linearization lin : {Linearization::kReference, Linearization::kCurrent}) {
-    SCOPED_TRACE(std::string("linearised about ") + to_string(lin));
-    MpcConfig cfg = untimed();
-    cfg.linearization = lin;
-    MpcController mpc(cfg, p);
-    const double radius = 150.0;
-    const double v = 25.0;
-    State s;
-    s.vx_mps = v;
-    double sum_sq = 0.0;
-    int fallbacks = 0;
-    int late_iterations = 0;
-    for (int k = 0; k < 100; ++k) {
-      std::vector<ReferenceSample> ref;
-      for (int i = 0; i <= 50; ++i) {
-        const double a = v * 0.1 * (k + i) / radius;
-        ref.push_back({0.1 * i, radius * std::sin(a), radius - radius * std::cos(a), v});
+  for (const MpcSolver solver : {MpcSolver::kIpopt, MpcSolver::kDense}) {
+    double late_iterations_per_solve[2] = {0.0, 0.0};
+    for (const Linearization lin : {Linearization::kReference, Linearization::kCurrent}) {
+      SCOPED_TRACE(std::string(to_string(solver)) + ", linearised about " + to_string(lin));
+      MpcConfig cfg = untimed();
+      cfg.solver = solver;
+      cfg.linearization = lin;
+      MpcController mpc(cfg, p);
+      const double radius = 150.0;
+      const double v = 25.0;
+      State s;
+      s.vx_mps = v;
+      double sum_sq = 0.0;
+      int fallbacks = 0;
+      int late_iterations = 0;
+      for (int k = 0; k < 100; ++k) {
+        std::vector<ReferenceSample> ref;
+        for (int i = 0; i <= 50; ++i) {
+          const double a = v * 0.1 * (k + i) / radius;
+          ref.push_back({0.1 * i, radius * std::sin(a), radius - radius * std::cos(a), v});
+        }
+        const MpcResult r = mpc.solve(s, ref);
+        fallbacks += r.ok() ? 0 : 1;
+        if (k >= 50) {
+          late_iterations += r.iterations;
+        }
+        s = vehicle::step_plant(s, r.command, 0.1, p);
+        const double e = std::hypot(s.x_m, s.y_m - radius) - radius;
+        sum_sq += e * e;
       }
-      const MpcResult r = mpc.solve(s, ref);
-      fallbacks += r.ok() ? 0 : 1;
-      if (k >= 50) {
-        late_iterations += r.iterations;
-      }
-      s = vehicle::step_plant(s, r.command, 0.1, p);
-      const double e = std::hypot(s.x_m, s.y_m - radius) - radius;
-      sum_sq += e * e;
+      EXPECT_EQ(fallbacks, 0);
+      EXPECT_LE(std::sqrt(sum_sq / 100), 0.05);
+      EXPECT_GT(s.yaw_rad, 1.5);  // 10 s at 25 m/s on R = 150 m: 1.67 rad of heading change
+      // On the steady arc half of the soft constraints are near their bounds; the screened set must stay
+      // stable so that Ipopt's warm starts remain cheap (a flickering set costs 9–12 iterations per solve). The
+      // dense interior point does not warm-start its iterations: its count is that of a cold solve.
+      late_iterations_per_solve[lin == Linearization::kReference ? 0 : 1] = late_iterations / 50.0;
+      EXPECT_LE(late_iterations / 50.0, solver == MpcSolver::kIpopt ? 6.0 : 25.0);
     }
-    EXPECT_EQ(fallbacks, 0);
-    EXPECT_LE(std::sqrt(sum_sq / 100), 0.05);
-    EXPECT_GT(s.yaw_rad, 1.5);  // 10 s at 25 m/s on R = 150 m: 1.67 rad of heading change
-    // On the steady arc half of the soft constraints are near their bounds; the screened set must stay
-    // stable so that warm starts remain cheap (a flickering set costs 9–12 Ipopt iterations per solve).
-    late_iterations_per_solve[lin == Linearization::kReference ? 0 : 1] = late_iterations / 50.0;
-    EXPECT_LE(late_iterations / 50.0, 6.0);
+    if (solver == MpcSolver::kIpopt) {
+      EXPECT_LT(late_iterations_per_solve[0], late_iterations_per_solve[1])
+          << "reference " << late_iterations_per_solve[0] << ", current " << late_iterations_per_solve[1];
+    }
   }
-  EXPECT_LT(late_iterations_per_solve[0], late_iterations_per_solve[1])
-      << "reference " << late_iterations_per_solve[0] << ", current " << late_iterations_per_solve[1];
 }
 
 // Cross-track distance to the curved road, and RMS of the distance to the reference point of the same time.
@@ -617,9 +633,13 @@ TEST(Mpc, DerivativesHandedToIpoptMatchFiniteDifferences) {
   EXPECT_NEAR(qp.offset(0), -(0.3 + p.cg_to_front_m * -0.05) / 18.0, 1e-12);
 }
 
-TEST(Mpc, FallbackEngagesWithZeroDeadline) {
+// The real-time mode (off by default): a wall-clock deadline of 0 stops every Ipopt solve at its first
+// callback, before any iteration, so the command comes from the fallbacks.
+TEST(Mpc, RealTimeModeFallsBackPastTheDeadline) {
   const VehicleParams p;
   MpcConfig cfg;
+  cfg.solver = MpcSolver::kIpopt;
+  cfg.real_time = true;
   cfg.deadline_s = 0.0;
   MpcController mpc(cfg, p);
   State s;
@@ -655,34 +675,69 @@ TEST(Mpc, FallbackEngagesWithZeroDeadline) {
   EXPECT_NEAR(d.command.steer_rad, good.inputs.back().steer_rad, 1e-12);
 }
 
+// Outside the real-time mode no clock decides: the same sequence of solves gives the same commands bit for
+// bit, whatever else the machine does (here: the same controller run twice, and the default config has no
+// deadline in effect).
+TEST(Mpc, DefaultModeReadsNoClock) {
+  EXPECT_FALSE(MpcConfig{}.real_time);
+  for (const MpcSolver solver : {MpcSolver::kDense, MpcSolver::kIpopt}) {
+    SCOPED_TRACE(to_string(solver));
+    MpcConfig cfg;
+    cfg.solver = solver;
+    cfg.deadline_s = 0.0;  // ignored outside the real-time mode
+    std::vector<double> commands[2];
+    for (auto& out : commands) {
+      State s;
+      s.vx_mps = 25.0;
+      s.vy_mps = 0.8;
+      const ClosedLoop loop = run_lane_change(cfg, 25.0, s, 3.0);
+      EXPECT_EQ(loop.fallbacks, 0);
+      MpcController mpc(cfg, VehicleParams{});
+      for (int k = 0; k < 10; ++k) {
+        const MpcResult r = mpc.solve(s, lane_change_reference(0.1 * k, 25.0, 0.0, 3.5, 2.0));
+        out.push_back(r.command.ax_mps2);
+        out.push_back(r.command.steer_rad);
+        s = vehicle::step_plant(s, r.command, 0.1, VehicleParams{});
+      }
+    }
+    EXPECT_EQ(commands[0], commands[1]);
+  }
+}
+
 TEST(Mpc, StoppedSolveUsesItsLastIterate) {
-  // One Ipopt iteration is not enough for the lane change from a cold start: the solve stops at the limit and
-  // its iterate, newer than any previous solution, gives the command (steering towards the new lane).
-  const VehicleParams p;
-  MpcConfig cfg;
-  cfg.deadline_s = 5.0;
-  cfg.max_iterations = 1;
-  MpcController mpc(cfg, p);
-  State s;
-  s.vx_mps = 20.0;
-  const MpcResult r = mpc.solve(s, lane_change_reference(0.0, 20.0, 0.0, 3.5, 2.0));
-  EXPECT_EQ(r.status, MpcStatus::kMaxIterations);
-  EXPECT_EQ(r.fallback, FallbackKind::kLastIterate);
-  EXPECT_FALSE(r.ok());
-  EXPECT_EQ(mpc.statistics().fallback_last_iterate, 1);
-  EXPECT_GE(r.command.steer_rad, -p.max_steer_rad);
-  EXPECT_LE(r.command.steer_rad, p.max_steer_rad);
-  EXPECT_GT(r.command.ax_mps2, -cfg.fallback_decel_mps2);  // not the braking fallback
-  ASSERT_EQ(r.predicted.size(), static_cast<std::size_t>(cfg.horizon_steps));
+  // One iteration is not enough for a quick lane change from a cold start after a lateral kick (slip
+  // constraints active): the solve stops at the limit and its iterate, newer than any previous solution,
+  // gives the command.
+  for (const MpcSolver solver : {MpcSolver::kDense, MpcSolver::kIpopt}) {
+    SCOPED_TRACE(to_string(solver));
+    const VehicleParams p;
+    MpcConfig cfg;
+    cfg.solver = solver;
+    cfg.max_iterations = 1;
+    MpcController mpc(cfg, p);
+    State s;
+    s.vx_mps = 20.0;
+    s.vy_mps = -1.0;
+    const MpcResult r = mpc.solve(s, lane_change_reference(0.0, 20.0, 0.0, 3.5, 1.5));
+    EXPECT_EQ(r.status, MpcStatus::kMaxIterations);
+    EXPECT_EQ(r.fallback, FallbackKind::kLastIterate);
+    EXPECT_FALSE(r.ok());
+    EXPECT_EQ(mpc.statistics().fallback_last_iterate, 1);
+    EXPECT_GE(r.command.steer_rad, -p.max_steer_rad);
+    EXPECT_LE(r.command.steer_rad, p.max_steer_rad);
+    EXPECT_GT(r.command.ax_mps2, -cfg.fallback_decel_mps2);  // not the braking fallback
+    ASSERT_EQ(r.predicted.size(), static_cast<std::size_t>(cfg.horizon_steps));
+  }
 }
 
 TEST(Mpc, StoppedSolveWarmStartsTheNextOne) {
-  // After the lateral-velocity kick a cold start needs 16 Ipopt iterations (over two screening rounds, 10 in
-  // the second). With a limit of 8 per round the first solve stops; the next one starts from its iterate and
-  // finishes in a few iterations, where a cold start on the same problem stops again. (Under the 20 ms
-  // deadline on a loaded machine, restarting cold after a late cold start made the following solves late too.)
+  // Ipopt's primal-dual warm start. After the lateral-velocity kick a cold start needs 16 Ipopt iterations
+  // (over two screening rounds, 10 in the second). With a limit of 8 per round the first solve stops; the next
+  // one starts from its iterate and finishes in a few iterations, where a cold start on the same problem stops
+  // again.
   const VehicleParams p;
   MpcConfig cfg = untimed();
+  cfg.solver = MpcSolver::kIpopt;
   cfg.max_iterations = 8;
   State s;
   s.vx_mps = 20.0;
@@ -696,6 +751,36 @@ TEST(Mpc, StoppedSolveWarmStartsTheNextOne) {
   EXPECT_LE(second.iterations, 6);
   MpcController cold(cfg, p);
   EXPECT_EQ(cold.solve(next, lane_change_reference(0.1, 20.0, 100.0, 0.0, 4.5)).fallback, FallbackKind::kLastIterate);
+}
+
+// Ipopt's screening stops after screening_max_rounds (4) rounds; a left-out constraint that its last solution
+// violates is counted, not hidden. Forced with one round and the tightest screening (only constraints already
+// violated at the cold start enter) after a lateral kick, where the solution violates others. The dense solver
+// takes rounds until none is violated.
+TEST(Mpc, UncheckedScreenedConstraintsAreCounted) {
+  const VehicleParams p;
+  for (const MpcSolver solver : {MpcSolver::kIpopt, MpcSolver::kDense}) {
+    SCOPED_TRACE(to_string(solver));
+    MpcConfig cfg = untimed();
+    cfg.solver = solver;
+    cfg.screening_fraction = 1.0;
+    cfg.screening_max_rounds = 1;
+    State s;
+    s.vx_mps = 20.0;
+    s.vy_mps = 2.5;
+    s.yaw_rate_radps = -0.6;
+    MpcController mpc(cfg, p);
+    const MpcResult r = mpc.solve(s, lane_change_reference(0.0, 20.0, 0.0, 3.5, 1.5));
+    if (solver == MpcSolver::kDense) {
+      // The dense solver adds rounds until no left-out constraint is violated.
+      EXPECT_EQ(r.unchecked_constraints, 0);
+      EXPECT_TRUE(r.ok());
+    } else {
+      EXPECT_EQ(r.screening_rounds, 1);
+      EXPECT_GT(r.unchecked_constraints, 0);
+      EXPECT_EQ(mpc.statistics().unchecked_solves, 1);
+    }
+  }
 }
 
 TEST(Mpc, InvalidInputFallsBack) {

@@ -42,7 +42,7 @@ std::string write_config(const std::string& name, const std::string& text) {
 
 TEST(TuneMpcCli, SmallSearchPrintsTrialsAndBestWeights) {
   const std::string cfg = write_config("small.yaml",
-                                       "mpc:\n  deadline_s: 5.0\n"
+                                       "mpc:\n  max_iterations: 80\n"
                                        "tune_mpc:\n  speeds_mps: [20.0]\n  duration_s: 5.0\n  max_evaluations: 5\n");
   const CommandOutput r = run("tune-mpc --config " + cfg);
   EXPECT_EQ(r.status, 0) << r.output;

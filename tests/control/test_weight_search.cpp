@@ -9,11 +9,7 @@
 namespace iaplan::control {
 namespace {
 
-MpcConfig untimed() {
-  MpcConfig c;
-  c.deadline_s = 5.0;
-  return c;
-}
+MpcConfig untimed() { return MpcConfig{}; }
 
 TEST(WeightSearch, ReferenceLaneChangeMetrics) {
   WeightSearchConfig s;

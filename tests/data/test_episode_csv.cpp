@@ -58,7 +58,7 @@ TEST(EpisodeCsv, RoundTripKeepsEveryColumn) {
   a.selected_candidate = 3;
   a.feasible_candidates = 17;
   a.mpc_status = "solved";
-  a.solve_time_s = 0.0012;
+  a.mpc_iterations = 7;
   VehicleRecord b = a;
   b.vehicle_id = "bg0";
   b.role = Role::kBackground;
@@ -74,15 +74,18 @@ TEST(EpisodeCsv, RoundTripKeepsEveryColumn) {
   EXPECT_EQ(rows[0].lane_index, 2);
   EXPECT_EQ(rows[0].mpc_status, "solved");
   EXPECT_EQ(rows[0].feasible_candidates, 17);
+  EXPECT_EQ(rows[0].mpc_iterations, 7);
   EXPECT_EQ(rows[1].role, Role::kBackground);
   EXPECT_EQ(data::episode_csv(rows), text);  // same records, same bytes
 }
 
 namespace {
-// The 17 columns of a log written before the closed-loop columns (still read).
+// The 17 columns of a log written before the closed-loop columns, with the wall-clock column solve_time_s
+// that later logs no longer have (still read, the old column ignored).
 std::string planner_header() {
   const std::string full = data::episode_csv_header();
-  return full.substr(0, full.find(",candidates")) + "\n";
+  std::string h = full.substr(0, full.find(",candidates")) + "\n";
+  return h.replace(h.find("mpc_iterations"), std::string("mpc_iterations").size(), "solve_time_s");
 }
 }  // namespace
 
@@ -90,9 +93,10 @@ TEST(EpisodeCsv, MalformedFilesNameLineAndColumn) {
   const std::string header = planner_header();
   const std::string good = "0.1,ego,AV,1,2,3,4,5,6,7,1,4.5,1.8,-1,-1,,0\n";
   EXPECT_NE(error_for("").find("empty file"), std::string::npos);
-  EXPECT_NE(error_for("time,id\n").find(":1: column 1 should be 'time_s'"), std::string::npos);
+  std::string msg = error_for("time,id\n");
+  EXPECT_NE(msg.find(":1: column 1 'time' is not an episode-log column"), std::string::npos) << msg;
   const std::string bad_number = header + good + "0.2,ego,AV,1,abc,3,4,5,6,7,1,4.5,1.8,-1,-1,,0\n";
-  const std::string msg = error_for(bad_number);
+  msg = error_for(bad_number);
   EXPECT_NE(msg.find(":3: column 'y_m': 'abc' is not a number"), std::string::npos) << msg;
   EXPECT_NE(
       error_for(header + "0.1,ego,CAR,1,2,3,4,5,6,7,1,4.5,1.8,-1,-1,,0\n").find("'CAR' is not one of AV, HDV, BG"),
@@ -112,7 +116,6 @@ TEST(EpisodeCsv, NonFiniteAndOutOfRangeValuesAreNamed) {
   const std::vector<Case> cases = {
       {"0.2,ego,AV,nan,2,3,4,5,6,7,1,4.5,1.8,-1,-1,,0", ":3: column 'x_m': 'nan' is not a finite number"},
       {"0.2,ego,AV,1,2,inf,4,5,6,7,1,4.5,1.8,-1,-1,,0", ":3: column 'vx_mps': 'inf' is not a finite number"},
-      {"0.2,ego,AV,1,2,3,4,5,6,7,1,4.5,1.8,-1,-1,,-NaN", ":3: column 'solve_time_s': '-NaN' is not a finite number"},
       {"0.2,ego,AV,1,2,3,4,5,6,7,1.5,4.5,1.8,-1,-1,,0",
        ":3: column 'lane_index': '1.5' is not an integer in [-1, 1000000]"},
       {"0.2,ego,AV,1,2,3,4,5,6,7,1e300,4.5,1.8,-1,-1,,0",
@@ -129,11 +132,13 @@ TEST(EpisodeCsv, NonFiniteAndOutOfRangeValuesAreNamed) {
     const std::string msg = parse_error(header + good + c.row + "\n");
     EXPECT_NE(msg.find("run/episodes/ep000007.csv" + c.message), std::string::npos) << c.row << "\n" << msg;
   }
+  // The legacy wall-clock column is not read at all, whatever it holds.
+  EXPECT_EQ(parse_error(header + "0.2,ego,AV,1,2,3,4,5,6,7,1,4.5,1.8,-1,-1,,-NaN\n"), "");
 }
 
 TEST(EpisodeCsv, ClosedLoopColumnsReadEmptyAsNotApplicable) {
   const std::string header = data::episode_csv_header() + "\n";
-  const std::string base = "0.1,ego,AV,1,2,3,4,5,6,7,1,4.5,1.8,3,12,solved,0.004,";
+  const std::string base = "0.1,ego,AV,1,2,3,4,5,6,7,1,4.5,1.8,3,12,solved,4,";
   EXPECT_EQ(parse_error(header + base + "20,,1,2,0,braking,,0\n"), "");
   std::string msg = parse_error(header + base + "20,nan,1,2,0,ok,0.1,0\n");
   EXPECT_NE(msg.find(":2: column 'closeness': 'nan' is not a finite number"), std::string::npos) << msg;
@@ -141,19 +146,26 @@ TEST(EpisodeCsv, ClosedLoopColumnsReadEmptyAsNotApplicable) {
   EXPECT_NE(msg.find(":2: column 'prediction_fallbacks': '1.5' is not an integer"), std::string::npos) << msg;
 }
 
-TEST(EpisodeCsv, HeaderHasTheRequiredOrAllColumns) {
+// Columns are found by name: any order, the vehicle columns required, each name known and given once.
+TEST(EpisodeCsv, ColumnsAreAddressedByName) {
   const std::string full = data::episode_csv_header();
   const std::string required = full.substr(0, full.find(",selected_candidate"));
   EXPECT_EQ(parse_error(required + "\n0.1,ego,AV,1,2,3,4,5,6,7,1,4.5,1.8\n"), "");
-  std::string msg = parse_error(required + ",selected_candidate\n");
-  EXPECT_NE(msg.find("ep000007.csv:1: expected 13, 17 or 25 columns in the header, found 14"), std::string::npos)
-      << msg;
-  msg = parse_error(full + ",extra\n");
-  EXPECT_NE(msg.find("ep000007.csv:1: expected 13, 17 or 25 columns in the header, found 26"), std::string::npos)
-      << msg;
-  msg = parse_error(required + ",feasible_candidates\n");
-  EXPECT_NE(msg.find(":1: column 14 should be 'selected_candidate', found 'feasible_candidates'"), std::string::npos)
-      << msg;
+  // The same record with its columns in another order reads the same.
+  std::vector<VehicleRecord> a = data::parse_episode_csv(required + "\n0.1,ego,AV,1,2,3,4,5,6,7,1,4.5,1.8\n", "a");
+  std::vector<VehicleRecord> b = data::parse_episode_csv(
+      "y_m,x_m,vx_mps,vy_mps,ax_mps2,heading_rad,yaw_rate_radps,lane_index,length_m,width_m,time_s,vehicle_id,role\n"
+      "2,1,3,4,5,6,7,1,4.5,1.8,0.1,ego,AV\n",
+      "b");
+  ASSERT_EQ(a.size(), 1u);
+  ASSERT_EQ(b.size(), 1u);
+  EXPECT_EQ(data::episode_csv(a), data::episode_csv(b));
+  std::string msg = parse_error(required + ",extra\n");
+  EXPECT_NE(msg.find("ep000007.csv:1: column 14 'extra' is not an episode-log column"), std::string::npos) << msg;
+  msg = parse_error(required + ",x_m\n");
+  EXPECT_NE(msg.find("ep000007.csv:1: column 'x_m' appears twice"), std::string::npos) << msg;
+  msg = parse_error(full.substr(full.find(",vehicle_id") + 1) + "\n");
+  EXPECT_NE(msg.find("ep000007.csv:1: missing column 'time_s'"), std::string::npos) << msg;
   // A 17-cell row under a 13-column header is as wrong as a short one.
   msg = parse_error(required + "\n0.1,ego,AV,1,2,3,4,5,6,7,1,4.5,1.8,-1,-1,,0\n");
   EXPECT_NE(msg.find(":2: expected 13 columns as in the header, found 17"), std::string::npos) << msg;

@@ -43,8 +43,7 @@ sim::SimConfig cut_in_scene() {
 std::unique_ptr<pipeline::PipelinePolicy> shipped_pipeline() {
   const pipeline::PredictorFiles teacher{source("models/teacher.pt"), source("models/teacher.calibration.json")};
   const pipeline::PredictorFiles cv{"", source("models/cv.calibration.json")};
-  control::MpcConfig mpc;
-  mpc.deadline_s = 1.0;  // the two pipeline runs below must not differ by a solve cut short on a loaded machine
+  control::MpcConfig mpc;  // no wall clock decides: the two pipeline runs below cannot differ by timing
   return std::make_unique<pipeline::PipelinePolicy>(
       pipeline::PipelineConfig{}, plan::PlannerConfig{}, mpc, vehicle::VehicleParams{},
       pipeline::load_predictor("teacher", teacher), pipeline::load_predictor("cv", cv));

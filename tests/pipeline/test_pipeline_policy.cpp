@@ -131,11 +131,8 @@ PipelinePolicy make_policy(const plan::PlannerConfig& planner, const control::Mp
   return PipelinePolicy(PipelineConfig{}, planner, mpc, vehicle::VehicleParams{}, interactive ? interactive : cv, cv);
 }
 
-control::MpcConfig generous_mpc() {
-  control::MpcConfig c;
-  c.deadline_s = 5.0;  // independent of machine load
-  return c;
-}
+// The default: no wall clock decides (the real-time mode is forced where it is under test).
+control::MpcConfig generous_mpc() { return control::MpcConfig{}; }
 
 TEST(PipelinePolicy, ChangesLaneOnAnEmptyRoadWithinTheManoeuvreTime) {
   PipelinePolicy policy = make_policy(plan::PlannerConfig{}, generous_mpc());
@@ -210,7 +207,9 @@ TEST(PipelinePolicy, BrakingWhileDriftingAcrossTheLaneStaysInTheLane) {
 
 TEST(PipelinePolicy, MpcDeadlineFallsBackAndIsCounted) {
   control::MpcConfig zero = generous_mpc();
-  zero.deadline_s = 0.0;  // every solve misses its deadline
+  zero.solver = control::MpcSolver::kIpopt;
+  zero.real_time = true;
+  zero.deadline_s = 0.0;  // real-time mode: every solve misses its deadline
   PipelinePolicy policy = make_policy(plan::PlannerConfig{}, zero);
   policy.reset();
   Loop loop(0.5 * kLane, 20.0);
@@ -239,8 +238,11 @@ TEST(PipelinePolicy, NonFinitePredictionFallsBackToConstantVelocityForThatVehicl
   Loop loop(0.5 * kLane, 25.0);
   const std::vector<Hdv> hdvs = {{"near", 60.0, 1.5 * kLane, 25.0}, {"far", 400.0, 0.5 * kLane, 25.0}};
   const sim::AvCommand cmd = policy.step(observe(loop.road, loop.av, 0.0, loop.history, hdvs, 1, true));
-  EXPECT_EQ(cmd.diagnostics.prediction_fallbacks, 1);  // "near" is interactive; "far" is beyond the range
-  EXPECT_EQ(cmd.diagnostics.planner_status, "ok");
+  EXPECT_EQ(cmd.diagnostics.prediction_fallbacks, 1);                // "near" is interactive; "far" is beyond the range
+  EXPECT_EQ(cmd.diagnostics.planner_status, "prediction_fallback");  // a plan, but not a plain "ok"
+  EXPECT_FALSE(cmd.diagnostics.planner_fallback);                    // not braking either
+  EXPECT_EQ(cmd.diagnostics.hdvs_beyond_perception, 1);              // "far" (400 m) is counted, not planned
+  EXPECT_EQ(cmd.diagnostics.mpc_unchecked_constraints, 0);
   ASSERT_TRUE(cmd.diagnostics.prediction.has_value());
   EXPECT_EQ(cmd.diagnostics.prediction->hdv_id, "near");
   EXPECT_EQ(cmd.diagnostics.prediction->predictor, "constant_velocity");

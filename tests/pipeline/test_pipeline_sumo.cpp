@@ -1,7 +1,9 @@
-// The closed loop in real SUMO with the shipped teacher and its calibration: the pipeline completes the lane
-// change of a swap and of a merge, without collisions, within the MPC's bounds, and fills the log's planner
-// columns and the prediction log. Also the target's answers to a cut-in (yield, contest) and the sumo_driver
-// reference.
+// The closed loop in real SUMO with the shipped configuration (configs/default.yaml as the application loads
+// it: the student and its calibration, the YAML's planner, MPC, pipeline, vehicle, driver and response
+// settings): the pipeline completes the lane change of a swap and of a merge, without collisions, within the
+// MPC's bounds, and fills the log's planner columns and the prediction log. Also the target's answers to a
+// cut-in (yield, contest) and the sumo_driver reference.
+#include "app/app_config.hpp"
 #include "iaplan/pipeline/pipeline_policy.hpp"
 #include "iaplan/pipeline/predictors.hpp"
 #include "iaplan/sim/episode.hpp"
@@ -17,8 +19,15 @@ namespace {
 
 std::string source(const std::string& relative) { return std::string(IAPLAN_SOURCE_DIR) + "/" + relative; }
 
+// configs/default.yaml, loaded once as `iaplan` loads it.
+const app::AppConfig& shipped() {
+  static const app::AppConfig config = app::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/default.yaml");
+  return config;
+}
+
+// The shipped simulation settings with the encounter these tests need.
 sim::SimConfig highway(const std::string& kind) {
-  sim::SimConfig c;
+  sim::SimConfig c = shipped().sim;
   c.scenario.sumocfg = source("sumo_scenarios/highway3/highway_high.sumocfg");
   c.scenario.duration_s = 16.0;
   c.encounter.kind = kind;
@@ -53,14 +62,14 @@ class Recorder final : public sim::AvPolicy {
   sim::AvPolicy& inner_;
 };
 
-std::unique_ptr<pipeline::PipelinePolicy> shipped_pipeline(const plan::PlannerConfig& planner = {}) {
-  const pipeline::PredictorFiles teacher{source("models/teacher.pt"), source("models/teacher.calibration.json")};
-  const pipeline::PredictorFiles cv{"", source("models/cv.calibration.json")};
-  control::MpcConfig mpc;
-  mpc.deadline_s = 1.0;  // behaviour, not speed, is under test (the CI machine may be loaded)
-  return std::make_unique<pipeline::PipelinePolicy>(pipeline::PipelineConfig{}, planner, mpc, vehicle::VehicleParams{},
-                                                    pipeline::load_predictor("teacher", teacher),
-                                                    pipeline::load_predictor("cv", cv));
+// The pipeline policy exactly as `iaplan` builds it from configs/default.yaml (app::make_policy).
+std::unique_ptr<pipeline::PipelinePolicy> shipped_pipeline() {
+  const app::AppConfig& c = shipped();
+  EXPECT_EQ(c.pipeline.predictor, "student");
+  return std::make_unique<pipeline::PipelinePolicy>(
+      c.pipeline, c.planner, c.mpc, c.sim.vehicle,
+      pipeline::load_predictor(c.pipeline.predictor, c.predictors.at(c.pipeline.predictor), c.training.threads),
+      pipeline::load_predictor("cv", c.predictors.at("cv")));
 }
 
 void expect_closed_loop_lane_change(const std::string& kind) {
@@ -76,7 +85,7 @@ void expect_closed_loop_lane_change(const std::string& kind) {
   EXPECT_GT(r.metrics.min_distance_m, 0.5);
   EXPECT_LT(r.max_av_pose_error_m, 1e-3);
   // Every MPC bound (Eq. 19b–e) on the commands and the states they were computed from.
-  const vehicle::VehicleParams p;
+  const vehicle::VehicleParams& p = shipped().sim.vehicle;
   ASSERT_GT(recorder.steps.size(), 100u);
   for (const auto& s : recorder.steps) {
     EXPECT_LE(s.input.ax_mps2, p.max_accel_mps2 + 1e-9);

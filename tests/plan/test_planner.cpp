@@ -83,9 +83,11 @@ TEST(Planner, GeneratesTheCandidateGrid) {
 
 TEST(Planner, NoHdvPrefersLaneKeepingAtConstantSpeed) {
   // Without traffic the safety indicator is zero for all; keeping the lane at the current speed has zero
-  // side slip and heading change, so in one ranking over all candidates (the paper's) it is the ideal point.
+  // side slip and heading change, so in one ranking over all candidates with the paper's three criteria it is
+  // the ideal point.
   PlannerConfig cfg = no_uncertainty();
   cfg.lane_change_priority = false;
+  cfg.weight_efficiency = 0.0;
   const ConstantVelocityPredictor cv;
   const PlannerResult r = plan_cycle(base_input(), cv, straight(), cfg, vehicle::VehicleParams{});
   const Candidate& c = r.candidates[r.chosen];
@@ -240,7 +242,7 @@ TEST(Planner, BrakingReachesTheLaneCentreBeforeTheStandstill) {
   const Candidate& brake = r.candidates[r.candidates.size() - 2];  // the current lane's
   ASSERT_EQ(brake.kind, CandidateKind::kBraking);
   ASSERT_DOUBLE_EQ(brake.target_d_m, 0.5 * kLane);
-  // Stop from 10 m/s at 4 m/s^2 with the jerk ramp: about 3.1 s; the lateral motion takes 0.7 of it.
+  // Stop from 10 m/s at the braking deceleration with the jerk ramp; the lateral motion takes 0.7 of it.
   const double stop_s = SpeedProfile(10.0, 0.0, 0.0, cfg.braking_decel_mps2, cfg.braking_jerk_mps3).settle_time_s();
   EXPECT_NEAR(brake.lateral_time_s, 0.7 * stop_s, 1e-9);
   EXPECT_LT(brake.lateral_time_s, cfg.lane_change_times_s.front());
@@ -250,8 +252,8 @@ TEST(Planner, BrakingReachesTheLaneCentreBeforeTheStandstill) {
       EXPECT_NEAR(brake.path[k].d_m, 0.5 * kLane, 1e-9) << "t = " << t;
     }
   }
-  // At 30 m/s the stop takes longer than the configured lateral time, which is kept.
-  PlannerInput fast = base_input(30.0);
+  // At 40 m/s the stop takes longer than the configured lateral time, which is kept.
+  PlannerInput fast = base_input(40.0);
   fast.av.d_m = 0.5 * kLane + 0.8;
   const PlannerResult rf = plan_cycle(fast, cv, straight(), cfg, vehicle::VehicleParams{});
   EXPECT_DOUBLE_EQ(rf.candidates[rf.candidates.size() - 2].lateral_time_s, cfg.lane_change_times_s.front());
@@ -474,7 +476,7 @@ TEST(Planner, InteractiveHdvsInOneBatchAndAFailedOneFallsBackToConstantVelocity)
   EXPECT_EQ(interactive.scenes_seen_, 2);  // the two interactive HDVs only
   EXPECT_EQ(r.prediction_fallbacks, 1);
   EXPECT_NE(r.message.find("HDV behind: selective failed (non_finite"), std::string::npos) << r.message;
-  EXPECT_EQ(r.status, PlannerStatus::kOk);  // planning goes on with constant velocity for that HDV
+  EXPECT_EQ(r.status, PlannerStatus::kPredictionFallback);  // planning goes on with constant velocity for that HDV
   ASSERT_EQ(r.predictions.size(), 3u);
   EXPECT_TRUE(r.predictions[1].ok());
   EXPECT_EQ(r.candidates[r.chosen].kind, CandidateKind::kLaneChange);

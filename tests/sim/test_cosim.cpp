@@ -181,11 +181,23 @@ TEST(CoSim, SameSeedGivesIdenticalEpisodes) {
   EXPECT_NE(a, data::episode_csv(run_episode(c, 4, nullptr).rows));
 }
 
-TEST(CoSim, AvLeavingTheRoadFailsTheEpisodeWithAReason) {
-  LeaveRoadPolicy policy;
+// Leaving the road is an outcome of the driving, not a failed run: the episode ends there with the time and
+// place recorded, and it counts as a crash.
+TEST(CoSim, AvLeavingTheRoadIsARoadDepartureNotAFailedRun) {
+  LeaveRoadPolicy policy;  // steers left, off the 3-lane road
   const EpisodeResult r = run_episode(highway_config(), 0, &policy);
-  EXPECT_EQ(r.status, EpisodeStatus::kFailed);
-  EXPECT_NE(r.reason.find("AV maps to no lane"), std::string::npos) << r.reason;
+  ASSERT_EQ(r.status, EpisodeStatus::kOk) << r.reason;
+  EXPECT_TRUE(r.road_departure.happened);
+  EXPECT_TRUE(r.metrics.road_departure);
+  EXPECT_TRUE(r.metrics.crash);
+  EXPECT_FALSE(r.metrics.collision);
+  // Where: just beyond the left edge (d > 10.5 m), at a time before the episode's end, which is when it ended.
+  EXPECT_GT(r.metrics.road_departure_d_m, r.road.left_edge_d_m(0.0));
+  EXPECT_LT(r.metrics.road_departure_d_m, r.road.left_edge_d_m(0.0) + 1.0);
+  EXPECT_LT(r.metrics.road_departure_time_s, highway_config().scenario.duration_s);
+  EXPECT_NEAR(r.simulated_s, r.metrics.road_departure_time_s - highway_config().scenario.step_length_s, 1e-9);
+  // The AV's box was beyond the edge before its centre was.
+  EXPECT_LT(r.metrics.min_road_edge_margin_m, 0.0);
 }
 
 TEST(CoSim, SumoErrorInsideAnEpisodeIsAResultNotAnException) {

@@ -35,7 +35,7 @@ struct VehicleRecord {
   int selected_candidate = -1;
   int feasible_candidates = -1;
   std::string mpc_status;
-  double solve_time_s = 0.0;
+  int mpc_iterations = -1;  ///< solver iterations of the step's MPC solve (-1: none)
   int candidates = -1;
   double closeness = std::numeric_limits<double>::quiet_NaN();
   int rejected_side_slip = -1;

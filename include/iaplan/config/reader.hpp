@@ -56,6 +56,7 @@ class Section {
   std::string path(const std::string& key) const;
 
  private:
+  void note_override(const std::string& key, const std::string& before, const std::string& after);
   friend class Document;
   explicit Section(std::shared_ptr<SectionState> state) : state_(std::move(state)) {}
   std::shared_ptr<SectionState> state_;
@@ -80,6 +81,10 @@ class Document {
   /// there is any.
   void finish();
   std::vector<std::string> errors() const;
+  /// Every key whose value in the file differs from the value its destination held when it was read (the
+  /// code's default, for a fresh struct), as "section.key: default -> file value", in reading order. Lets a
+  /// test check that a shipped file restates the code's defaults (one source of the defaults).
+  std::vector<std::string> overrides() const;
 
   Document(Document&&) noexcept;
   Document& operator=(Document&&) noexcept;

@@ -4,6 +4,7 @@
 //   OUT/road.json               the road geometry the episodes ran on
 //   OUT/episodes/<episode>.csv  one log per episode
 //   OUT/fcd/<episode>.xml       optional SUMO FCD output
+//   OUT/timing/<episode>.json   wall times (machine-dependent: outside checksums, manifests and comparisons)
 // Every file is written under a temporary name and renamed when complete. A sharded run's manifest carries
 // its shard; merging all shards gives byte for byte what the unsharded run writes.
 

@@ -2,7 +2,7 @@
 // The candidate lane-change planner (paper Section IV-A/B, DESIGN.md §8). One call is one planning cycle:
 //   1. generate candidates in the road-aligned frame (quintic lateral × jerk-limited speed profiles,
 //      optional start delays, lane keeping, braking fallback);
-//   2. predict each HDV's response to every candidate (one batched predictor call per HDV);
+//   2. predict each HDV's response to every candidate (one batched call for all interactive HDVs);
 //   3. check the constraints (side slip, Eq. 9 in the brief's numbering; distance with error ellipse, Eq. 10);
 //   4. evaluate the indicators (O_saf, O_sta, O_com), all costs;
 //   5. rank the feasible candidates by TOPSIS; fall back to braking when none is feasible (in the lane, current,
@@ -32,8 +32,10 @@ struct PlannerConfig {
   std::vector<double> start_delays_s{0.0, 1.0};                   ///< lane-change start delays
   double max_accel_mps2 = 2.0;                                    ///< a_x,max of the speed profiles (both signs)
   double max_jerk_mps3 = 2.0;                                     ///< G_max of the speed profiles
-  double braking_decel_mps2 = 4.0;                                ///< braking fallback deceleration
-  double braking_jerk_mps3 = 8.0;                                 ///< braking fallback jerk
+  /// Braking fallback deceleration: the AV's actuator limit (HDVs brake at up to 5.5); the MPC's braking
+  /// fallback (mpc.fallback_decel_mps2) must be the same.
+  double braking_decel_mps2 = 6.0;
+  double braking_jerk_mps3 = 8.0;  ///< braking fallback jerk
   /// A braking candidate's lateral motion takes at most this share of the time to a standstill (a car cannot
   /// move sideways while stopped), and at least braking_min_lateral_s.
   double braking_lateral_share = 0.7;
@@ -51,11 +53,12 @@ struct PlannerConfig {
   bool use_uncertainty = true;
   double zeta_longitudinal_1pm2 = 0.01;  ///< ζ1 of O_saf
   double zeta_lateral_1pm2 = 0.5;        ///< ζ2 of O_saf
-  double weight_safety = 0.5;            ///< TOPSIS weight of O_saf
-  double weight_stability = 0.25;        ///< TOPSIS weight of O_sta
-  double weight_comfort = 0.25;          ///< TOPSIS weight of O_com
-  /// TOPSIS weight of our optional fourth criterion O_eff (not in the paper; 0 reproduces the paper).
-  double weight_efficiency = 0.0;
+  double weight_safety = 0.4;            ///< TOPSIS weight of O_saf
+  double weight_stability = 0.2;         ///< TOPSIS weight of O_sta
+  double weight_comfort = 0.2;           ///< TOPSIS weight of O_com
+  /// TOPSIS weight of our fourth criterion O_eff (not in the paper, whose weights are 0.5/0.25/0.25/0; the
+  /// closed loop needs it: docs/experiments.md).
+  double weight_efficiency = 0.2;
   /// O_saf below this counts as 0 in the ranking (reported unchanged): vector normalisation would otherwise
   /// give full weight to differences between negligible risks (e.g. 1e-30 vs 1e-20 for a far HDV).
   /// 0 reproduces the paper.
@@ -105,6 +108,8 @@ struct PlannerInput {
   double desired_speed_mps = 30.0;   ///< speed O_eff measures against
   double origin_arc_length_m = 0.0;  ///< reference-line arc length of the predictor frame's origin
   std::vector<HdvInput> hdvs;
+  /// Other vehicles left out as beyond the perception range (counted, not planned against).
+  int hdvs_beyond_perception = 0;
   /// A lateral manoeuvre in progress (replanning must not restart it): candidates that end at
   /// `manoeuvre_target_d_m` take `manoeuvre_time_s` for their lateral motion instead of the config's grid.
   /// manoeuvre_time_s ≤ 0: none in progress.
@@ -166,12 +171,19 @@ struct ReferencePoint {
 };
 
 enum class PlannerStatus {
-  kOk,                ///< a feasible candidate was chosen by TOPSIS
+  kOk,  ///< a feasible candidate was chosen by TOPSIS
+  /// As kOk, but the interactive prediction failed for some HDV and the fallback (constant velocity) answered
+  /// for it (PlannerResult::prediction_fallbacks, the reasons in `message`).
+  kPredictionFallback,
   kFallbackBraking,   ///< no regular candidate was feasible: the braking candidate with the most room
   kPredictionFailed,  ///< a prediction failed or was malformed: braking, unchecked
   kInvalidInput,      ///< non-finite or inconsistent input: braking from the given state, unchecked
 };
 const char* to_string(PlannerStatus status);
+/// Whether the status means the reference is a braking fallback (no TOPSIS choice).
+inline bool is_braking(PlannerStatus status) {
+  return status != PlannerStatus::kOk && status != PlannerStatus::kPredictionFallback;
+}
 
 struct PlannerResult {
   PlannerStatus status = PlannerStatus::kOk;

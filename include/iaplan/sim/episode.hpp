@@ -79,12 +79,21 @@ struct CollisionEvent {
 
 /// What an experiment measures of the AV in one episode (docs/experiments.md defines each).
 struct EpisodeMetrics {
+  bool crash = false;               ///< a collision or a road departure (the headline safety rate)
   bool collision = false;           ///< the AV's box overlapped another vehicle's
   bool at_fault_collision = false;  ///< ... and the AV was not rear-ended in its own lane (nuPlan's rule)
   bool safety_violation = false;    ///< box clearance to some vehicle below safe_distance_m at some step
-  double min_distance_m = 1e9;      ///< smallest AV box clearance to any vehicle
-  double min_ttc_s = 1e9;           ///< smallest time to collision with a laterally overlapping vehicle
-  double max_abs_beta_rad = 0.0;    ///< side slip atan2(vy, vx)
+  /// The AV's centre left the drivable area (no lane of the road at its position): the episode ends there.
+  bool road_departure = false;
+  double road_departure_time_s = std::numeric_limits<double>::quiet_NaN();  ///< when (NaN: none)
+  double road_departure_x_m = std::numeric_limits<double>::quiet_NaN();     ///< where (world frame, centre)
+  double road_departure_y_m = std::numeric_limits<double>::quiet_NaN();
+  double road_departure_d_m = std::numeric_limits<double>::quiet_NaN();  ///< lateral offset from the reference line
+  /// Smallest distance from the AV's box to the road's edge over the episode (negative: a corner beyond it).
+  double min_road_edge_margin_m = 1e9;
+  double min_distance_m = 1e9;    ///< smallest AV box clearance to any vehicle
+  double min_ttc_s = 1e9;         ///< smallest time to collision with a laterally overlapping vehicle
+  double max_abs_beta_rad = 0.0;  ///< side slip atan2(vy, vx)
   double max_abs_yaw_rate_radps = 0.0;
   double comfort_heading_rate_sq = 0.0;  ///< mean squared course-angle rate [rad²/s²]
   double max_abs_lat_accel_mps2 = 0.0;   ///< body-frame lateral acceleration v̇y + vx γ
@@ -92,10 +101,23 @@ struct EpisodeMetrics {
   double rms_tracking_error_m = std::numeric_limits<double>::quiet_NaN();  ///< NaN without a reference
   bool lane_change_completed = false;
   double lane_change_time_s = std::numeric_limits<double>::quiet_NaN();  ///< from the request to the lane centre
-  int mpc_fallbacks = 0;         ///< steps whose command came from the MPC's fallback
-  int planner_fallbacks = 0;     ///< planning cycles that ended in the braking fallback
-  int prediction_fallbacks = 0;  ///< HDV predictions replaced by constant velocity (summed over cycles)
-  double mean_solve_time_s = std::numeric_limits<double>::quiet_NaN();  ///< MPC, NaN without MPC
+  int mpc_fallbacks = 0;  ///< steps whose command came from the MPC's fallback
+  /// Soft constraints the MPC's screening left out and its commanded sequence violates (summed over steps)
+  int mpc_unchecked_constraints = 0;
+  int mpc_iterations = 0;          ///< solver iterations over the episode (deterministic: no wall clock decides)
+  int planner_fallbacks = 0;       ///< planning cycles that ended in the braking fallback
+  int prediction_fallbacks = 0;    ///< HDV predictions replaced by constant velocity (summed over cycles)
+  int hdvs_beyond_perception = 0;  ///< HDVs left out of planning cycles as beyond the perception range (summed)
+};
+
+/// Wall times of one episode: measured for reports, never read by the simulation (DESIGN.md §14). They go
+/// to their own files (timing/), which checksums, resume and determinism checks leave out.
+struct EpisodeTiming {
+  double wall_s = 0.0;       ///< the whole episode, SUMO load to close
+  double policy_s = 0.0;     ///< inside the AV policy's step()
+  int mpc_solves = 0;        ///< steps with an MPC solve
+  double mpc_solve_s = 0.0;  ///< summed MPC solve time
+  double mpc_max_solve_s = 0.0;
 };
 
 enum class EpisodeStatus { kOk, kFailed };
@@ -115,7 +137,16 @@ struct EpisodeResult {
   double target_lane_change_time_s = -1.0;  ///< when the target first reached its target lane
   int fallbacks = 0;                        ///< policy steps that used a fallback
   double simulated_s = 0.0;
+  /// The AV left the road (av_hdv with the plant): when and where; the episode ended at that step.
+  struct RoadDeparture {
+    bool happened = false;
+    double time_s = 0.0;
+    double x_m = 0.0;
+    double y_m = 0.0;
+    Frenet frenet;
+  } road_departure;
   EpisodeMetrics metrics;  ///< av_hdv mode
+  EpisodeTiming timing;
   /// What the policy predicted for the nearest HDV at each replanning instant (time, record).
   std::vector<std::pair<double, PredictionRecord>> predictions;
 };

@@ -102,7 +102,8 @@ struct EncounterConfig {
   double lane_change_request_s = 10.0;       ///< how long SUMO holds the target's lane-change request
   double ego_lane_change_probability = 1.0;  ///< the ego's first decision is a lane change (else it keeps its lane)
   EgoActionConfig ego_actions;
-  TargetResponseConfig target_response;  ///< the target's answer to a cut-in by an HDV ego (hdv_hdv)
+  /// The target's answer to a cut-in by an HDV ego (hdv_hdv): yields 35 %, contests 25 %.
+  TargetResponseConfig target_response{0.35, 0.25};
 };
 
 struct BackgroundConfig {
@@ -127,7 +128,8 @@ struct AvResponseProfile {
   ResponseChange leader{1.4, 1.5, 1.0, 1.0};     ///< AV ahead in the HDV's lane: more headway
   ResponseChange follower{1.0, 0.0, 1.2, 1.0};   ///< AV behind in the HDV's lane
   ResponseChange neighbour{1.0, 0.0, 0.7, 0.6};  ///< AV in the lane the HDV wants: less assertive, less cooperative
-  TargetResponseConfig target_response;          ///< the target's answer to a cut-in by the AV (av_hdv)
+  /// The target's answer to a cut-in by the AV (av_hdv): yields 25 %, contests 40 % (docs/scenario.md).
+  TargetResponseConfig target_response{0.25, 0.4};
 };
 
 /// The scripted AV policy: a quintic lane change at a configured speed, tracked through the plant.
