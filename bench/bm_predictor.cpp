@@ -1,36 +1,75 @@
 // BM_PredictorForward/<K>: one batched prediction for K candidate plans with the default architecture on
-// one thread (the planner's per-cycle call). Reports; asserts nothing about time.
+// one thread (the planner's per-cycle call), through predict_many's Eigen network.
+// BM_PredictorForwardTorch/<K>: the same through libtorch's ops (predict_many_torch), the baseline.
+// BM_PredictorForwardScenes/<M>, BM_PredictorForwardScenesTorch/<M>: M scenes × 32 plans in one call.
+// Reports; asserts nothing about time.
 #include "iaplan/predict/dataset.hpp"
 #include "iaplan/predict/transformer_predictor.hpp"
 
 #include <benchmark/benchmark.h>
 
+#include <memory>
+#include <string>
+#include <vector>
+
 namespace {
 
-void BM_PredictorForward(benchmark::State& state) {
-  using namespace iaplan;
-  const auto k = static_cast<int>(state.range(0));
+using namespace iaplan;
+
+/// An untrained default predictor, `scenes` scenes of a synthetic episode and K plans around the ego's future.
+struct Workload {
+  std::unique_ptr<predict::TransformerPredictor> predictor;
+  std::vector<PredictionScene> scenes;
+  std::vector<PlanPath> plans;
+};
+
+Workload make_workload(int scenes, int k) {
   predict::SyntheticOptions options;
   options.episodes = 1;
   const predict::Dataset data = predict::make_synthetic_dataset(options);
-  auto predictor = predict::TransformerPredictor::create_untrained(predict::PredictorConfig{}, 1, /*threads=*/1);
-  const PredictionScene scene = predict::scene_of(data, 5);
-  std::vector<PlanPath> plans;
+  Workload w;
+  w.predictor = predict::TransformerPredictor::create_untrained(predict::PredictorConfig{}, 1, /*threads=*/1);
+  for (int m = 0; m < scenes; ++m) w.scenes.push_back(predict::scene_of(data, 5 + 7 * m));
   for (int i = 0; i < k; ++i) {
     PlanPath p = predict::ego_future_of(data, 5);
     for (int t = 0; t < kHorizonPoints; ++t) p[t].d_m += 0.1 * i * (t + 1) / kHorizonPoints;
-    plans.push_back(p);
+    w.plans.push_back(p);
   }
+  return w;
+}
+
+/// Times predict_many (or predict_many_torch) on the workload; an error skips the benchmark.
+void run(benchmark::State& state, const Workload& w, bool torch_path) {
+  const auto k = static_cast<int>(w.plans.size());
   for (auto _ : state) {
-    const PredictionResult r = predictor->predict(scene, plans);
-    if (!r.ok() || static_cast<int>(r.hdv.size()) != k) {
-      state.SkipWithError(("prediction failed: " + r.message).c_str());
-      break;
+    const std::vector<PredictionResult> results =
+        torch_path ? w.predictor->predict_many_torch(w.scenes, w.plans) : w.predictor->predict_many(w.scenes, w.plans);
+    for (const PredictionResult& r : results) {
+      if (!r.ok() || static_cast<int>(r.hdv.size()) != k) {
+        state.SkipWithError(("prediction failed: " + r.message).c_str());
+        return;
+      }
     }
-    benchmark::DoNotOptimize(r.hdv.data());
+    benchmark::DoNotOptimize(results.data());
   }
-  state.SetItemsProcessed(state.iterations() * k);
+  state.SetItemsProcessed(state.iterations() * k * static_cast<int>(w.scenes.size()));
+}
+
+void BM_PredictorForward(benchmark::State& state) {
+  run(state, make_workload(1, static_cast<int>(state.range(0))), false);
+}
+void BM_PredictorForwardTorch(benchmark::State& state) {
+  run(state, make_workload(1, static_cast<int>(state.range(0))), true);
+}
+void BM_PredictorForwardScenes(benchmark::State& state) {
+  run(state, make_workload(static_cast<int>(state.range(0)), 32), false);
+}
+void BM_PredictorForwardScenesTorch(benchmark::State& state) {
+  run(state, make_workload(static_cast<int>(state.range(0)), 32), true);
 }
 BENCHMARK(BM_PredictorForward)->Arg(1)->Arg(8)->Arg(32)->Arg(64)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PredictorForwardTorch)->Arg(1)->Arg(8)->Arg(32)->Arg(64)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PredictorForwardScenes)->Arg(1)->Arg(3)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PredictorForwardScenesTorch)->Arg(1)->Arg(3)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

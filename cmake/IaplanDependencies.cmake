@@ -51,6 +51,8 @@ iaplan_require(ZLIB_FOUND "zlib" "zlib1g-dev")
 if(IAPLAN_WITH_TORCH OR IAPLAN_BUILD_FUZZERS)  # the model-file fuzzer links libtorch
   find_package(Torch QUIET)
   iaplan_require(Torch_FOUND "libtorch (find_package(Torch))" "libtorch-dev")
+  find_package(BLAS QUIET)  # predict/fast_inference.cpp: Eigen's products on the BLAS libtorch links
+  iaplan_require(BLAS_FOUND "BLAS (the one libtorch uses, OpenBLAS on Debian)" "libblas-dev")
 endif()
 
 if(IAPLAN_BUILD_TESTS)

@@ -52,6 +52,8 @@ class HistoryEncoderImpl : public torch::nn::Module {
   /// features (B, 16, 5), valid (B, 16) → (B, model_dim). The current step is never masked, so an
   /// all-invalid history still gives a finite feature.
   torch::Tensor forward(const torch::Tensor& features, const torch::Tensor& valid);
+  /// The sinusoidal positional encoding added to the embedded history (16, E); a constant, not a parameter.
+  const torch::Tensor& positional() const { return positional_; }
 
  private:
   torch::nn::Linear embed_{nullptr};

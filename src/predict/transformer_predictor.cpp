@@ -1,17 +1,23 @@
 #include "iaplan/predict/transformer_predictor.hpp"
 
+#include "fast_inference.hpp"
 #include "model.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace iaplan::predict {
 
 struct TransformerPredictor::Impl {
   LoadedModel loaded;
+  std::unique_ptr<FastNetwork> fast;  // the same weights as Eigen matrices (predict_many); rebuilt with them
   std::vector<StepUncertainty> step_uncertainty;  // from an attached calibration; empty: none
 };
 
 namespace {
+
+/// Which implementation of the network evaluates a batch.
+enum class Network { kEigen, kTorch };
 
 bool scene_finite(const PredictionScene& scene) {
   for (int k = 0; k < kHistoryPoints; ++k) {
@@ -30,21 +36,22 @@ bool scene_finite(const PredictionScene& scene) {
   return true;
 }
 
-// Rows [first, first + count) of a (N, 25, 2) output as one result.
-PredictionResult to_result(const torch::Tensor& out, std::int64_t first, std::int64_t count,
-                           const std::vector<StepUncertainty>& uncertainty) {
+constexpr std::int64_t kOutputFloats = std::int64_t{kHorizonPoints} * 2;  // one output row: 25 × (s, d)
+
+/// `count` rows of network output (kOutputFloats floats each, contiguous, [m]) as one result; kNonFinite if
+/// any value is NaN or Inf.
+PredictionResult to_result(const float* rows, std::int64_t count, const std::vector<StepUncertainty>& uncertainty) {
   PredictionResult result;
-  auto x = out.narrow(0, first, count).to(torch::kFloat64).contiguous();
-  if (!torch::isfinite(x).all().item<bool>()) {
+  if (!std::all_of(rows, rows + count * kOutputFloats, [](float x) { return std::isfinite(x); })) {
     result.status = PredictionStatus::kNonFinite;
     result.message = "network output contains NaN or Inf";
     return result;
   }
-  const double* p = x.data_ptr<double>();
   result.hdv.resize(static_cast<std::size_t>(count));
   for (std::int64_t i = 0; i < count; ++i) {
-    for (int t = 0; t < kHorizonPoints; ++t) {
-      result.hdv[i][t] = {p[(i * kHorizonPoints + t) * 2], p[(i * kHorizonPoints + t) * 2 + 1]};
+    for (std::int64_t t = 0; t < kHorizonPoints; ++t) {
+      const float* p = rows + i * kOutputFloats + t * 2;
+      result.hdv[i][t] = {static_cast<double>(p[0]), static_cast<double>(p[1])};
     }
   }
   result.step_uncertainty = uncertainty;
@@ -69,11 +76,97 @@ bool plans_finite(const std::vector<PlanPath>& plans) {
   return true;
 }
 
+/// The plans as (K × 50) floats: each plan's 25 points (s, d) [m], interleaved (batch_from_scene's layout).
+fast::Matrix plan_matrix(const std::vector<PlanPath>& plans) {
+  fast::Matrix out(static_cast<Eigen::Index>(plans.size()), kOutputFloats);
+  for (std::size_t i = 0; i < plans.size(); ++i) {
+    for (std::size_t t = 0; t < kHorizonPoints; ++t) {
+      out(i, 2 * t) = static_cast<float>(plans[i][t].s_m);
+      out(i, 2 * t + 1) = static_cast<float>(plans[i][t].d_m);
+    }
+  }
+  return out;
+}
+
+/// predict_many's batch on libtorch's ops: the encoder once per scene (`records`, M of them), h0, eps and the
+/// target's state repeat_interleave'd over the K plans, the plans repeated over the M scenes, the decoder
+/// over the M·K rows. Returns the contiguous (M·K, 25, 2) output [m]. Call inside c10::InferenceMode.
+torch::Tensor torch_outputs(InteractionPredictor model, std::vector<float>& records, std::int64_t m_count,
+                            const PredictionScene& first_scene, const std::vector<PlanPath>& plans) {
+  const auto k = static_cast<std::int64_t>(plans.size());
+  Batch batch = batch_from_records(torch::from_blob(records.data(), {m_count, layout::kRecordFloats}));
+  Encoding enc = model->encode(batch);
+  enc.h0 = enc.h0.repeat_interleave(k, 0);
+  enc.eps = enc.eps.repeat_interleave(k, 0);
+  auto now = batch.target_history.select(1, kHistoryPoints - 1).repeat_interleave(k, 0);
+  const Batch plan_batch = batch_from_scene(first_scene, plans);
+  const auto plan = plan_batch.plan.repeat({m_count, 1, 1});
+  return model->decode(enc, now, plan).contiguous();
+}
+
+/// The shared body of predict_many and predict_many_torch: input checks, one batch of the finite scenes
+/// through `network`, one result per scene.
+std::vector<PredictionResult> predict_batch(const TransformerPredictor::Impl& impl, Network network,
+                                            const std::vector<PredictionScene>& scenes,
+                                            const std::vector<PlanPath>& plans) {
+  std::vector<PredictionResult> results(scenes.size());
+  if (scenes.empty()) {
+    return results;
+  }
+  if (plans.empty() || !plans_finite(plans)) {
+    const auto why = plans.empty() ? "no candidate plans" : "a plan contains NaN or Inf";
+    std::fill(results.begin(), results.end(), failure(PredictionStatus::kInvalidInput, why));
+    return results;
+  }
+  // Scenes with non-finite inputs get their own failure; the others go into one batch.
+  std::vector<std::size_t> batch_members;
+  for (std::size_t m = 0; m < scenes.size(); ++m) {
+    if (scene_finite(scenes[m])) {
+      batch_members.push_back(m);
+    } else {
+      results[m] = failure(PredictionStatus::kInvalidInput, "scene contains NaN or Inf");
+    }
+  }
+  if (batch_members.empty()) {
+    return results;
+  }
+  try {
+    const auto m_count = static_cast<std::int64_t>(batch_members.size());
+    const auto k = static_cast<std::int64_t>(plans.size());
+    // One record per scene (the encoder's input), then every scene against every plan (M × K decoder rows).
+    std::vector<float> records(static_cast<std::size_t>(m_count) * layout::kRecordFloats, 0.0f);
+    for (std::int64_t i = 0; i < m_count; ++i) {
+      write_record(scenes[batch_members[i]], PlanPath{}, PredictedPath{}, {0, 0, 0, 0},
+                   records.data() + i * layout::kRecordFloats);
+    }
+    const auto store = [&](const float* out) {
+      for (std::int64_t i = 0; i < m_count; ++i) {
+        results[batch_members[i]] = to_result(out + i * k * kOutputFloats, k, impl.step_uncertainty);
+      }
+    };
+    if (network == Network::kTorch) {
+      c10::InferenceMode guard;
+      const torch::Tensor out =
+          torch_outputs(impl.loaded.model, records, m_count, scenes[batch_members.front()], plans);
+      store(out.data_ptr<float>());
+    } else {
+      const fast::Matrix out = impl.fast->predict(records.data(), static_cast<int>(m_count), plan_matrix(plans));
+      store(out.data());
+    }
+  } catch (const std::exception& e) {
+    for (std::size_t m : batch_members) {
+      results[m] = failure(PredictionStatus::kModelError, e.what());
+    }
+  }
+  return results;
+}
+
 }  // namespace
 
 TransformerPredictor::TransformerPredictor(std::unique_ptr<Impl> impl, std::string name)
     : impl_(std::move(impl)), name_(std::move(name)) {
   impl_->loaded.model->eval();
+  impl_->fast = std::make_unique<FastNetwork>(impl_->loaded.model);
 }
 
 TransformerPredictor::~TransformerPredictor() = default;
@@ -103,55 +196,12 @@ PredictionResult TransformerPredictor::predict(const PredictionScene& scene, con
 
 std::vector<PredictionResult> TransformerPredictor::predict_many(const std::vector<PredictionScene>& scenes,
                                                                  const std::vector<PlanPath>& plans) const {
-  std::vector<PredictionResult> results(scenes.size());
-  if (scenes.empty()) {
-    return results;
-  }
-  if (plans.empty() || !plans_finite(plans)) {
-    const auto why = plans.empty() ? "no candidate plans" : "a plan contains NaN or Inf";
-    std::fill(results.begin(), results.end(), failure(PredictionStatus::kInvalidInput, why));
-    return results;
-  }
-  // Scenes with non-finite inputs get their own failure; the others go into one batch.
-  std::vector<std::size_t> batch_members;
-  for (std::size_t m = 0; m < scenes.size(); ++m) {
-    if (scene_finite(scenes[m])) {
-      batch_members.push_back(m);
-    } else {
-      results[m] = failure(PredictionStatus::kInvalidInput, "scene contains NaN or Inf");
-    }
-  }
-  if (batch_members.empty()) {
-    return results;
-  }
-  try {
-    c10::InferenceMode guard;
-    auto& model = impl_->loaded.model;
-    const auto m_count = static_cast<std::int64_t>(batch_members.size());
-    const auto k = static_cast<std::int64_t>(plans.size());
-    // One record per scene (the encoder's input), then every scene against every plan (M × K decoder rows).
-    std::vector<float> records(static_cast<std::size_t>(m_count) * layout::kRecordFloats, 0.0f);
-    for (std::int64_t i = 0; i < m_count; ++i) {
-      write_record(scenes[batch_members[i]], PlanPath{}, PredictedPath{}, {0, 0, 0, 0},
-                   records.data() + i * layout::kRecordFloats);
-    }
-    Batch batch = batch_from_records(torch::from_blob(records.data(), {m_count, layout::kRecordFloats}));
-    Encoding enc = model->encode(batch);
-    enc.h0 = enc.h0.repeat_interleave(k, 0);
-    enc.eps = enc.eps.repeat_interleave(k, 0);
-    auto now = batch.target_history.select(1, kHistoryPoints - 1).repeat_interleave(k, 0);
-    const Batch plan_batch = batch_from_scene(scenes[batch_members.front()], plans);
-    const auto plan = plan_batch.plan.repeat({m_count, 1, 1});
-    const torch::Tensor out = model->decode(enc, now, plan);
-    for (std::int64_t i = 0; i < m_count; ++i) {
-      results[batch_members[i]] = to_result(out, i * k, k, impl_->step_uncertainty);
-    }
-  } catch (const std::exception& e) {
-    for (std::size_t m : batch_members) {
-      results[m] = failure(PredictionStatus::kModelError, e.what());
-    }
-  }
-  return results;
+  return predict_batch(*impl_, Network::kEigen, scenes, plans);
+}
+
+std::vector<PredictionResult> TransformerPredictor::predict_many_torch(const std::vector<PredictionScene>& scenes,
+                                                                       const std::vector<PlanPath>& plans) const {
+  return predict_batch(*impl_, Network::kTorch, scenes, plans);
 }
 
 PredictionResult TransformerPredictor::predict_records(const Dataset& data, std::int64_t first,
@@ -165,7 +215,8 @@ PredictionResult TransformerPredictor::predict_records(const Dataset& data, std:
   try {
     c10::InferenceMode guard;
     auto records = torch::from_blob(const_cast<float*>(data.record(first)), {count, layout::kRecordFloats});
-    return to_result(impl_->loaded.model->forward(batch_from_records(records)), 0, count, impl_->step_uncertainty);
+    const auto out = impl_->loaded.model->forward(batch_from_records(records)).contiguous();
+    return to_result(out.data_ptr<float>(), count, impl_->step_uncertainty);
   } catch (const std::exception& e) {
     result.status = PredictionStatus::kModelError;
     result.message = e.what();

@@ -27,13 +27,19 @@ class TransformerPredictor final : public HdvPredictor {
 
   /// The HDV's response to each of the K plans, predicted in one batched pass (the encoder runs once per
   /// scene, the decoder over K). Positions in the predictor frame [m]. Returns kInvalidInput for no plans or
-  /// non-finite inputs, kNonFinite if the network output is not finite, kModelError if torch raised; never
-  /// throws. `step_uncertainty` is the attached calibration's (empty without one).
+  /// non-finite inputs, kNonFinite if the network output is not finite, kModelError if evaluating the network
+  /// raised; never throws. `step_uncertainty` is the attached calibration's (empty without one).
   PredictionResult predict(const PredictionScene& scene, const std::vector<PlanPath>& plans) const override;
   /// M scenes × K plans in one batch: the encoder over M, the decoder over M·K. A scene with non-finite
-  /// input fails alone (kInvalidInput); the others are unaffected.
+  /// input fails alone (kInvalidInput); the others are unaffected. The network runs on Eigen matrices (the
+  /// same weights and float32 math as the libtorch model, several times faster at the planner's batch sizes;
+  /// deterministic: equal inputs give bit-identical outputs).
   std::vector<PredictionResult> predict_many(const std::vector<PredictionScene>& scenes,
                                              const std::vector<PlanPath>& plans) const override;
+  /// predict_many evaluated with libtorch's ops: the reference the Eigen path is tested and benchmarked
+  /// against (equal to float rounding). Same inputs, statuses and failure rules.
+  std::vector<PredictionResult> predict_many_torch(const std::vector<PredictionScene>& scenes,
+                                                   const std::vector<PlanPath>& plans) const;
   std::string name() const override { return name_; }
   /// Whether a calibration is attached.
   bool has_uncertainty() const override;
@@ -42,7 +48,7 @@ class TransformerPredictor final : public HdvPredictor {
   void set_step_uncertainty(std::vector<StepUncertainty> steps);
 
   /// Predictions for `count` dataset records from `first`, each with its own ego future as the plan
-  /// (evaluation). Same status rules as predict().
+  /// (evaluation; on libtorch's ops, efficient for the large batches of a data set). Same status rules as predict().
   PredictionResult predict_records(const Dataset& data, std::int64_t first, std::int64_t count) const;
 
   /// Writes the model (weights, architecture, normalisation, metadata) atomically to `path`.
