@@ -21,6 +21,7 @@ pipeline:                                 # the AV policy (predictor, planner, M
   perception_range_m: 150.0               # [m] HDVs farther away are ignored; between the two: constant velocity
   desired_speed_factor: 1.0               # [-] desired speed / the AV's initial speed (capped by the limit)
   min_manoeuvre_time_s: 1.5               # [s] a replanned lane change keeps its end time, at least this long
+  plan_latency_steps: 0                   # [steps] modelled computation delay: a plan takes effect this many 0.1 s steps after its observation
 
 predictors:                               # model files and their calibrations (iaplan calibrate); cv is built in
   teacher:

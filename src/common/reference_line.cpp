@@ -84,9 +84,31 @@ ReferenceLinePoint ReferenceLine::evaluate(double s_m) const {
   const int i = segment_of(s_m);
   const double len = s_[i + 1] - s_[i];
   const double f = (s_m - s_[i]) / len;
-  r.x_m = points_[i].x_m + f * (points_[i + 1].x_m - points_[i].x_m);
-  r.y_m = points_[i].y_m + f * (points_[i + 1].y_m - points_[i].y_m);
-  r.heading_rad = wrap_angle(vertex_heading_[i] + f * wrap_angle(vertex_heading_[i + 1] - vertex_heading_[i]));
+  // Cubic Hermite between the vertices with the vertex headings as tangents (magnitude: the chord length):
+  // through every vertex, and its heading is the direction of its own motion, so a path at constant d is
+  // as smooth as the road. (Linear chords with interpolated headings put the position up to the chord's
+  // sagitta off the curve the heading describes: 0.11 m for 20 m chords on R = 450 m, which made every
+  // replan on a curve start from a lateral jump.) A straight segment stays linear.
+  const double f2 = f * f;
+  const double f3 = f2 * f;
+  const double h00 = 2.0 * f3 - 3.0 * f2 + 1.0;
+  const double h10 = f3 - 2.0 * f2 + f;
+  const double h01 = -2.0 * f3 + 3.0 * f2;
+  const double h11 = f3 - f2;
+  const double t0x = len * std::cos(vertex_heading_[i]);
+  const double t0y = len * std::sin(vertex_heading_[i]);
+  const double t1x = len * std::cos(vertex_heading_[i + 1]);
+  const double t1y = len * std::sin(vertex_heading_[i + 1]);
+  const Point2& p0 = points_[i];
+  const Point2& p1 = points_[i + 1];
+  r.x_m = h00 * p0.x_m + h10 * t0x + h01 * p1.x_m + h11 * t1x;
+  r.y_m = h00 * p0.y_m + h10 * t0y + h01 * p1.y_m + h11 * t1y;
+  const double d00 = 6.0 * f2 - 6.0 * f;
+  const double d10 = 3.0 * f2 - 4.0 * f + 1.0;
+  const double d11 = 3.0 * f2 - 2.0 * f;
+  const double dx = d00 * (p0.x_m - p1.x_m) + d10 * t0x + d11 * t1x;
+  const double dy = d00 * (p0.y_m - p1.y_m) + d10 * t0y + d11 * t1y;
+  r.heading_rad = std::atan2(dy, dx);
   r.curvature_1pm = vertex_curvature_[i] + f * (vertex_curvature_[i + 1] - vertex_curvature_[i]);
   return r;
 }

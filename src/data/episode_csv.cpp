@@ -157,6 +157,8 @@ const std::vector<Column>& columns() {
        [](const Row& row, R& r) { r.closeness = row.optional_number("closeness"); }},
       {"rejected_side_slip", false, [](const R& r) { return std::to_string(r.rejected_side_slip); },
        [](const Row& row, R& r) { r.rejected_side_slip = row.integer("rejected_side_slip"); }},
+      {"rejected_off_road", false, [](const R& r) { return std::to_string(r.rejected_off_road); },
+       [](const Row& row, R& r) { r.rejected_off_road = row.integer("rejected_off_road"); }},
       {"rejected_safety_distance", false, [](const R& r) { return std::to_string(r.rejected_safety_distance); },
        [](const Row& row, R& r) { r.rejected_safety_distance = row.integer("rejected_safety_distance"); }},
       {"rejected_no_prediction", false, [](const R& r) { return std::to_string(r.rejected_no_prediction); },

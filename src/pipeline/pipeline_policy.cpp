@@ -10,6 +10,10 @@ namespace iaplan::pipeline {
 namespace {
 
 constexpr double kTimeEps_s = 1e-6;
+// A lane counts as ending when it is gone this far ahead: the larger of a distance and the planning horizon
+// at the current speed.
+constexpr double kLaneEndLookahead_m = 60.0;
+constexpr double kLaneEndLookahead_s = kHorizonPoints * kPredictorStep_s;
 
 // Position on the world-frame reference at time t [s] after the plan (linear between samples).
 Point2 reference_at(const std::vector<plan::ReferencePoint>& ref, double t) {
@@ -57,6 +61,8 @@ void PipelinePolicy::reset() {
   plan_ = plan::PlannerResult{};
   have_plan_ = false;
   plan_time_s_ = 0.0;
+  pending_.clear();
+  last_replan_s_ = 0.0;
   manoeuvre_ = false;
   desired_speed_mps_ = -1.0;
 }
@@ -65,7 +71,11 @@ plan::PlannerInput PipelinePolicy::planner_input(const sim::AvObservation& obs) 
   const RoadGeometry& road = *obs.road;
   plan::PlannerInput in;
   const RoadState& now = obs.scene.av_history[kHistoryPoints - 1];
-  in.av = {0.0, now.d_m, now.vs_mps, now.vd_mps};
+  // The planner's s is arc length on the reference line: at offset d on a curve the AV covers it at
+  // v cos(Δθ) / (1 − κ d), not at the velocity component along the road that the predictor frame records
+  // (without this, every replan on a curve started 1 % off in speed and ~3 cm off in position at 0.1 s).
+  const double line_scale = 1.0 - road.reference.curvature_1pm(obs.av_frenet.s_m) * now.d_m;
+  in.av = {0.0, now.d_m, now.vs_mps / std::max(line_scale, 0.1), now.vd_mps};
   // Accelerations from the plan being tracked (continuity of the reference); measured states otherwise.
   if (have_plan_) {
     const plan::CandidateState planned = plan::sample(plan_.candidates[plan_.chosen], obs.time_s - plan_time_s_);
@@ -83,6 +93,23 @@ plan::PlannerInput PipelinePolicy::planner_input(const sim::AvObservation& obs) 
     const int next = lane + (obs.target_lane > lane ? 1 : -1);
     in.target_lane_centres_d_m = {lanes[static_cast<std::size_t>(next)].centre_d_m};
   }
+  // A lane that ends ahead: the lanes beside it that go on are targets too (a forced merge), so that the
+  // planner can leave it before its end (candidates that run off the road are rejected).
+  const double lookahead_m = std::max(kLaneEndLookahead_m, obs.av.vx_mps * kLaneEndLookahead_s);
+  if (road.lane_at(s_m + lookahead_m, lanes[static_cast<std::size_t>(lane)].centre_d_m) < 0) {
+    for (int side : {lane + 1, lane - 1}) {
+      if (side < 0 || side >= static_cast<int>(lanes.size())) {
+        continue;
+      }
+      const double centre = lanes[static_cast<std::size_t>(side)].centre_d_m;
+      const bool listed = std::any_of(in.target_lane_centres_d_m.begin(), in.target_lane_centres_d_m.end(),
+                                      [centre](double d) { return std::abs(d - centre) < 1e-6; });
+      if (!listed && road.lane_at(s_m + lookahead_m, centre) >= 0) {
+        in.target_lane_centres_d_m.push_back(centre);
+      }
+    }
+  }
+  in.road = &road;
   // The braking fallback may also move into the lanes on either side (e.g. back into the lane it is leaving).
   for (int side : {lane - 1, lane + 1}) {
     if (side >= 0 && side < static_cast<int>(lanes.size())) {
@@ -116,14 +143,18 @@ plan::PlannerInput PipelinePolicy::planner_input(const sim::AvObservation& obs) 
 
 void PipelinePolicy::replan(const sim::AvObservation& obs, sim::AvDiagnostics& d) {
   const plan::PlannerInput in = planner_input(obs);
-  plan_ = plan::plan_cycle(in, plan::PlannerPredictors{*interactive_, *fallback_}, obs.road->reference, planner_config_,
-                           vehicle_);
-  have_plan_ = true;
-  plan_time_s_ = obs.time_s;
+  Pending next;
+  next.plan = plan::plan_cycle(in, plan::PlannerPredictors{*interactive_, *fallback_}, obs.road->reference,
+                               planner_config_, vehicle_);
+  next.planned_s = obs.time_s;
+  next.active_s = have_plan_ ? obs.time_s + config_.plan_latency_steps * obs.step_s : obs.time_s;
+  pending_.push_back(std::move(next));
+  last_replan_s_ = obs.time_s;
   ++stats_.replans;
+  const plan::PlannerResult& planned = pending_.back().plan;
   // Track the lateral manoeuvre the chosen candidate starts or continues (none while it holds the lane at
   // rest, or after a delay that has not begun yet).
-  const plan::Candidate& chosen = plan_.candidates[plan_.chosen];
+  const plan::Candidate& chosen = planned.candidates[planned.chosen];
   const bool moving = std::abs(chosen.target_d_m - in.av.d_m) > 0.05 || std::abs(in.av.vd_mps) > 0.05;
   // Braking counts: its return to the lane centre keeps its end time too, rather than restarting (and never
   // ending) at every replan.
@@ -134,11 +165,11 @@ void PipelinePolicy::replan(const sim::AvObservation& obs, sim::AvDiagnostics& d
     manoeuvre_target_d_m_ = chosen.target_d_m;
     manoeuvre_end_s_ = obs.time_s + chosen.lateral_time_s;
   }
-  const bool fallback = plan::is_braking(plan_.status);
+  const bool fallback = plan::is_braking(planned.status);
   stats_.planner_fallbacks += fallback ? 1 : 0;
-  stats_.prediction_fallbacks += plan_.prediction_fallbacks;
+  stats_.prediction_fallbacks += planned.prediction_fallbacks;
   d.replanned = true;
-  d.prediction_fallbacks = plan_.prediction_fallbacks;
+  d.prediction_fallbacks = planned.prediction_fallbacks;
   d.hdvs_beyond_perception = in.hdvs_beyond_perception;
 
   // The prediction for the HDV nearest to the AV now, for the chosen plan (logged for figures and the
@@ -153,14 +184,14 @@ void PipelinePolicy::replan(const sim::AvObservation& obs, sim::AvDiagnostics& d
       nearest = static_cast<int>(h);
     }
   }
-  if (nearest >= 0 && plan_.predictions.size() == in.hdvs.size() &&
-      plan_.predictions[nearest].hdv.size() == plan_.candidates.size()) {
+  if (nearest >= 0 && planned.predictions.size() == in.hdvs.size() &&
+      planned.predictions[nearest].hdv.size() == planned.candidates.size()) {
     PredictionRecord record;
     record.hdv_id = in.hdvs[nearest].id;
     record.origin_s_m = in.origin_arc_length_m;
-    record.predictor = plan_.prediction_source[nearest];
-    record.predicted = plan_.predictions[nearest].hdv[plan_.chosen];
-    record.regions = plan_.predictions[nearest].step_uncertainty;
+    record.predictor = planned.prediction_source[nearest];
+    record.predicted = planned.predictions[nearest].hdv[planned.chosen];
+    record.regions = planned.predictions[nearest].step_uncertainty;
     d.prediction = std::move(record);
   }
 }
@@ -172,9 +203,15 @@ sim::AvCommand PipelinePolicy::step(const sim::AvObservation& obs) {
   if (desired_speed_mps_ < 0.0) {
     desired_speed_mps_ = config_.desired_speed_factor * std::max(obs.av.vx_mps, 0.0);
   }
-  // 1. Plan every replan_period_s.
-  if (!have_plan_ || obs.time_s - plan_time_s_ >= config_.replan_period_s - kTimeEps_s) {
+  // 1. Plan every replan_period_s; a plan takes effect after its modelled latency.
+  if (!have_plan_ || obs.time_s - last_replan_s_ >= config_.replan_period_s - kTimeEps_s) {
     replan(obs, d);
+  }
+  while (!pending_.empty() && obs.time_s >= pending_.front().active_s - kTimeEps_s) {
+    plan_ = std::move(pending_.front().plan);
+    plan_time_s_ = pending_.front().planned_s;
+    have_plan_ = true;
+    pending_.pop_front();
   }
   // 2. Track the plan with the MPC.
   const double elapsed = obs.time_s - plan_time_s_;
@@ -194,9 +231,11 @@ sim::AvCommand PipelinePolicy::step(const sim::AvObservation& obs) {
   d.feasible_candidates = plan_.feasible_count;
   d.candidates = static_cast<int>(plan_.candidates.size());
   d.closeness = plan_.candidates[plan_.chosen].closeness;
-  d.rejections = {plan_.rejection_counts[static_cast<int>(plan::RejectionReason::kSideSlip)],
-                  plan_.rejection_counts[static_cast<int>(plan::RejectionReason::kSafetyDistance)],
-                  plan_.rejection_counts[static_cast<int>(plan::RejectionReason::kNoPrediction)]};
+  const auto rejected = [this](plan::RejectionReason why) { return plan_.rejection_counts[static_cast<int>(why)]; };
+  d.rejections.side_slip = rejected(plan::RejectionReason::kSideSlip);
+  d.rejections.off_road = rejected(plan::RejectionReason::kOffRoad);
+  d.rejections.safety_distance = rejected(plan::RejectionReason::kSafetyDistance);
+  d.rejections.no_prediction = rejected(plan::RejectionReason::kNoPrediction);
   d.planner_status = plan::to_string(plan_.status);
   d.mpc_status = control::to_string(mpc.status);
   d.solve_time_s = mpc.solve_time_s;

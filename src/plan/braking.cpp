@@ -64,7 +64,15 @@ int choose_braking(const std::vector<Candidate>& candidates, int first, const Pl
         largest_heading_rad(c) > cfg.braking_max_escape_heading_rad) {
       continue;
     }
-    if (c.min_distance_margin_m > best_margin) {
+    // Braking that stays on the road beats braking off it (in a lane that ends before the AV stops).
+    const bool stays = c.rejection != RejectionReason::kOffRoad;
+    const bool best_stays = candidates[best].rejection != RejectionReason::kOffRoad;
+    if (stays && !best_stays) {
+      best = i;
+      best_margin = c.min_distance_margin_m;
+      continue;
+    }
+    if (stays == best_stays && c.min_distance_margin_m > best_margin) {
       best = i;
       best_margin = c.min_distance_margin_m;
     }

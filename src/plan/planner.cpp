@@ -204,6 +204,8 @@ void evaluate_kinematics(Candidate& c, const PlannerInput& in, const ReferenceLi
   const double slip_k = veh.mass_kg * veh.cg_to_front_m / (2.0 * veh.cornering_rear_npr * vehicle::wheelbase_m(veh));
   double theta_prev = theta0;
   bool slip_ok = true;
+  bool on_road = true;
+  const double half_width = 0.5 * veh.width_m;
   Indicators ind;
   double max_beta = 0.0;
   // Over the predictor horizon, and on to the end of the lateral manoeuvre when it ends later: a delayed
@@ -214,6 +216,11 @@ void evaluate_kinematics(Candidate& c, const PlannerInput& in, const ReferenceLi
     const CandidateState st = sample(c, (k + 1) * kPredictorStep_s);
     if (k < kHorizonPoints) {
       c.path[k] = {st.s_m, st.d_m};
+      if (in.road != nullptr) {
+        const double s_line = in.origin_arc_length_m + st.s_m;
+        on_road = on_road && st.d_m - half_width >= in.road->right_edge_d_m(s_line) - 1e-6 &&
+                  st.d_m + half_width <= in.road->left_edge_d_m(s_line) + 1e-6;
+      }
     }
     const ReferenceLinePoint road = line.evaluate(in.origin_arc_length_m + st.s_m);
     const double kappa = path_curvature_1pm(st, road.curvature_1pm);
@@ -231,7 +238,7 @@ void evaluate_kinematics(Candidate& c, const PlannerInput& in, const ReferenceLi
   }
   c.indicators = ind;
   c.max_abs_side_slip_rad = max_beta;
-  c.rejection = slip_ok ? RejectionReason::kNone : RejectionReason::kSideSlip;
+  c.rejection = !slip_ok ? RejectionReason::kSideSlip : !on_road ? RejectionReason::kOffRoad : RejectionReason::kNone;
 }
 
 // Steps 3 and 4 against the predictions: distance constraint (Eq. 10) and O_saf.
@@ -347,6 +354,8 @@ const char* to_string(RejectionReason reason) {
   switch (reason) {
     case RejectionReason::kNone:
       return "none";
+    case RejectionReason::kOffRoad:
+      return "off_road";
     case RejectionReason::kSideSlip:
       return "side_slip";
     case RejectionReason::kSafetyDistance:

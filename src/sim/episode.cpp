@@ -33,11 +33,16 @@ void record_timing(const AvDiagnostics& d, double policy_s, EpisodeTiming& timin
   }
 }
 
-// After a step: false (and the departure recorded) when the AV's centre has left the road. Throws when SUMO
-// lost the AV although it is on the road (a failure of the simulation, not of the driving).
-bool av_still_on_road(const SumoWorld& world, const vehicle::State& av, double time_s, EpisodeResult& result) {
+// After a step: false (and the departure recorded) when the AV's centre has left the road, or when SUMO lost it
+// where its lane ends just ahead (SUMO's lane stops at the junction before our section boundary: the AV ran
+// into the end of its lane). Throws when SUMO lost the AV elsewhere on the road (a failure of the simulation,
+// not of the driving).
+bool av_still_on_road(const SumoWorld& world, const RoadGeometry& road, const vehicle::State& av, double length_m,
+                      double time_s, EpisodeResult& result) {
+  constexpr double kJunction_m = 10.0;  // longer than SUMO's junctions between a lane's end and the next edge
   const AvRoadCheck where = world.check_av_on_road(av);
-  if (!where.on_road) {
+  const bool lane_ends_ahead = road.lane_at(where.frenet.s_m + 0.5 * length_m + kJunction_m, where.frenet.d_m) < 0;
+  if (!where.on_road || (!where.mapped_by_sumo && lane_ends_ahead)) {
     result.road_departure = {true, time_s, av.x_m, av.y_m, where.frenet};
     return false;
   }
@@ -127,7 +132,8 @@ EpisodeResult run_episode(const SimConfig& config, int index, AvPolicy* policy, 
         world.push_av(av);  // 7. push the pose for t + dt
       }
       world.step();  // 8. step
-      if (plant_av && world.present(kEgoId) && !av_still_on_road(world, av, snap.time_s + dt, result)) {
+      if (plant_av && world.present(kEgoId) &&
+          !av_still_on_road(world, road, av, config.vehicle.length_m, snap.time_s + dt, result)) {
         break;  // 9. a road departure ends the episode (an outcome, counted in the metrics)
       }
     }

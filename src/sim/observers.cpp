@@ -38,9 +38,10 @@ void EpisodeLog::record(const Snapshot& snap, const std::map<std::string, Tracke
       r.mpc_iterations = diagnostics.mpc_iterations;
       r.candidates = diagnostics.candidates;
       r.closeness = diagnostics.closeness;
-      r.rejected_side_slip = diagnostics.rejections[0];
-      r.rejected_safety_distance = diagnostics.rejections[1];
-      r.rejected_no_prediction = diagnostics.rejections[2];
+      r.rejected_side_slip = diagnostics.rejections.side_slip;
+      r.rejected_off_road = diagnostics.rejections.off_road;
+      r.rejected_safety_distance = diagnostics.rejections.safety_distance;
+      r.rejected_no_prediction = diagnostics.rejections.no_prediction;
       r.planner_status = diagnostics.planner_status;
       r.tracking_error_m = diagnostics.tracking_error_m;
       r.prediction_fallbacks = diagnostics.replanned ? diagnostics.prediction_fallbacks : -1;

@@ -38,6 +38,24 @@ std::string resolve_route(const std::string& wanted) {
 
 namespace {
 
+// A lane's right edge: its centre line shifted right by half its width (normal from the neighbouring points),
+// shifted further right by `extra_m`.
+std::vector<Point2> right_edge(const std::string& lane, double extra_m) {
+  const double half = 0.5 * libsumo::Lane::getWidth(lane) + extra_m;
+  const auto shape = libsumo::Lane::getShape(lane).value;
+  std::vector<Point2> out;
+  for (std::size_t i = 0; i < shape.size(); ++i) {
+    const auto& a = shape[i == 0 ? 0 : i - 1];
+    const auto& b = shape[i + 1 < shape.size() ? i + 1 : i];
+    const double len = std::hypot(b.x - a.x, b.y - a.y);
+    if (len < 1e-9) {
+      continue;
+    }
+    out.push_back({shape[i].x + half * (b.y - a.y) / len, shape[i].y - half * (b.x - a.x) / len});
+  }
+  return out;
+}
+
 // The lane of `edge` that continues `from` (a lane of the previous edge): among its successors on that edge
 // (all lanes of the edge if it has none there), the one whose shape starts nearest to where `from` ends, so
 // that the reference line runs on where a lane is added or dropped beside it.
@@ -68,9 +86,29 @@ std::string next_chain_lane(const std::string& from, const std::string& edge) {
   return edge + "_" + std::to_string(best);
 }
 
-// The lanes of `edge` as offsets from the reference line, which runs along the right edge of lane `chain`
-// (lanes are parallel within an edge: offsets accumulate the widths).
-std::vector<LaneInfo> edge_lanes(const std::string& edge, int chain) {
+// Where the chain lane itself ends (its rightmost lane merging into the next), the next lane's right edge lies
+// beside where the reference line was: the signed lateral offset [m, left positive] of `next_start` from the
+// reference line's end, along the normal of its last segment. Offsets under half a metre are junction
+// geometry, not a lane's end (0).
+double lateral_jump_m(const std::vector<Point2>& reference, Point2 next_start) {
+  if (reference.size() < 2) {
+    return 0.0;
+  }
+  const Point2& a = reference[reference.size() - 2];
+  const Point2& b = reference.back();
+  const double len = std::hypot(b.x_m - a.x_m, b.y_m - a.y_m);
+  if (len < 1e-9) {
+    return 0.0;
+  }
+  const double lateral =
+      (-(b.y_m - a.y_m) * (next_start.x_m - b.x_m) + (b.x_m - a.x_m) * (next_start.y_m - b.y_m)) / len;
+  constexpr double kLaneEnd_m = 0.5;
+  return std::abs(lateral) >= kLaneEnd_m ? lateral : 0.0;
+}
+
+// The lanes of `edge` as offsets from the reference line, which runs `shift_m` to the right of the right edge
+// of lane `chain` (lanes are parallel within an edge: offsets accumulate the widths).
+std::vector<LaneInfo> edge_lanes(const std::string& edge, int chain, double shift_m) {
   const int count = libsumo::Edge::getLaneNumber(edge);
   std::vector<LaneInfo> lanes(static_cast<std::size_t>(count));
   std::vector<double> right(static_cast<std::size_t>(count) + 1, 0.0);  // right edge offset of lane i
@@ -83,7 +121,7 @@ std::vector<LaneInfo> edge_lanes(const std::string& edge, int chain) {
     right[i + 1] = right[i] + lanes[i].width_m;
   }
   for (int i = 0; i < count; ++i) {
-    lanes[i].centre_d_m = right[i] - right[chain] + 0.5 * lanes[i].width_m;
+    lanes[i].centre_d_m = right[i] - right[chain] + 0.5 * lanes[i].width_m + shift_m;
   }
   return lanes;
 }
@@ -109,34 +147,31 @@ RoadGeometry road_from_network(const std::string& route_id) {
     throw InputError("route '" + route_id + "' has no edges");
   }
   // The chain of lanes the reference line follows: lane 0 of the first edge, then whatever it connects to.
-  // Its right edge is the reference line, continuous even where lanes are added or dropped on the right.
+  // Its right edge is the reference line, continuous even where lanes are added or dropped on the right: where
+  // the chain lane itself ends (merging into the lane beside it), the line continues at the same lateral place,
+  // shifted right of the next chain lane's edge by the lanes that ended (their offsets grow by as much).
   RoadGeometry road;
   std::vector<Point2> reference;
   std::vector<std::pair<std::size_t, std::vector<LaneInfo>>> layouts;  // (first reference point, lanes)
   std::string chain = edges.front() + "_0";
+  double shift_m = 0.0;  // the reference line's offset to the right of the chain lane's right edge
   for (std::size_t e = 0; e < edges.size(); ++e) {
     if (e > 0) {
       chain = next_chain_lane(chain, edges[e]);
+      const std::vector<Point2> next = right_edge(chain, shift_m);
+      if (!next.empty()) {
+        shift_m += lateral_jump_m(reference, next.front());
+      }
     }
     const int chain_index = std::stoi(chain.substr(edges[e].size() + 1));
-    const double half = 0.5 * libsumo::Lane::getWidth(chain);
-    const auto shape = libsumo::Lane::getShape(chain).value;
     const std::size_t first_point = reference.size();
-    for (std::size_t i = 0; i < shape.size(); ++i) {
-      // Shift the lane's centre line right by half its width (normal from the neighbouring points).
-      const auto& a = shape[i == 0 ? 0 : i - 1];
-      const auto& b = shape[i + 1 < shape.size() ? i + 1 : i];
-      const double len = std::hypot(b.x - a.x, b.y - a.y);
-      if (len < 1e-9) {
-        continue;
-      }
-      const Point2 p{shape[i].x + half * (b.y - a.y) / len, shape[i].y - half * (b.x - a.x) / len};
+    for (const Point2& p : right_edge(chain, shift_m)) {
       if (!reference.empty() && std::hypot(reference.back().x_m - p.x_m, reference.back().y_m - p.y_m) < 1e-3) {
         continue;
       }
       reference.push_back(p);
     }
-    layouts.emplace_back(first_point, edge_lanes(edges[e], chain_index));
+    layouts.emplace_back(first_point, edge_lanes(edges[e], chain_index, shift_m));
   }
   if (reference.size() < 2) {
     throw InputError("route '" + route_id + "': lane shape has fewer than two points");

@@ -31,3 +31,8 @@ set_tests_properties(shipped_models PROPERTIES TIMEOUT 300 LABELS sumo)
 # iaplan counterfactual: bad input (exit 2 naming it) and a two-scene run (real SUMO, headless).
 iaplan_test(test_counterfactual_cli SOURCES test_counterfactual_cli.cpp DEPS iaplan::common nlohmann_json::nlohmann_json
   LABELS sumo TIMEOUT 120)
+# The shipped configuration's closed loop against its recorded metrics (tests/golden/; --record re-records).
+add_test(NAME golden_default_experiment
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_golden_experiment.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/golden_default_experiment)
+set_tests_properties(golden_default_experiment PROPERTIES TIMEOUT 300 LABELS sumo)

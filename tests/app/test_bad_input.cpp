@@ -187,7 +187,7 @@ TEST(BadInput, EpisodeLogsNameFileLineAndColumn) {
   run.set_log(cut);
   expect_rejected(
       dataset,
-      {log + ":" + std::to_string(last_line) + ": expected 25 columns as in the header, found ", "(truncated line?)"},
+      {log + ":" + std::to_string(last_line) + ": expected 26 columns as in the header, found ", "(truncated line?)"},
       dir / "ds");
   run.set_log(with_line(good, 1, "time_s,vehicle_id,role,x,y_m"));
   expect_rejected(dataset, {log + ":1: column 4 'x' is not an episode-log column"}, dir / "ds");

@@ -139,10 +139,10 @@ TEST(EpisodeCsv, NonFiniteAndOutOfRangeValuesAreNamed) {
 TEST(EpisodeCsv, ClosedLoopColumnsReadEmptyAsNotApplicable) {
   const std::string header = data::episode_csv_header() + "\n";
   const std::string base = "0.1,ego,AV,1,2,3,4,5,6,7,1,4.5,1.8,3,12,solved,4,";
-  EXPECT_EQ(parse_error(header + base + "20,,1,2,0,braking,,0\n"), "");
-  std::string msg = parse_error(header + base + "20,nan,1,2,0,ok,0.1,0\n");
+  EXPECT_EQ(parse_error(header + base + "20,,1,0,2,0,braking,,0\n"), "");
+  std::string msg = parse_error(header + base + "20,nan,1,0,2,0,ok,0.1,0\n");
   EXPECT_NE(msg.find(":2: column 'closeness': 'nan' is not a finite number"), std::string::npos) << msg;
-  msg = parse_error(header + base + "20,0.5,1,2,0,ok,0.1,1.5\n");
+  msg = parse_error(header + base + "20,0.5,1,0,2,0,ok,0.1,1.5\n");
   EXPECT_NE(msg.find(":2: column 'prediction_fallbacks': '1.5' is not an integer"), std::string::npos) << msg;
 }
 

@@ -175,7 +175,7 @@ TEST(PipelinePolicy, NoFeasibleCandidateBrakesAndIsCounted) {
   EXPECT_TRUE(first.diagnostics.planner_fallback);
   EXPECT_EQ(first.diagnostics.planner_status, "fallback_braking");
   EXPECT_EQ(first.diagnostics.feasible_candidates, 0);
-  EXPECT_GT(first.diagnostics.rejections[1], 0);  // safety distance
+  EXPECT_GT(first.diagnostics.rejections.safety_distance, 0);
   EXPECT_EQ(policy.statistics().planner_fallbacks, 1);
   loop.run(policy, 1.0, 1, hdvs);  // the MPC tracks the braking reference
   EXPECT_LT(loop.av.vx_mps, 18.0);
@@ -217,6 +217,37 @@ TEST(PipelinePolicy, MpcDeadlineFallsBackAndIsCounted) {
   EXPECT_EQ(policy.statistics().mpc_fallbacks, 5);
   EXPECT_EQ(loop.failed_mpc_steps, 5);
   EXPECT_LT(loop.av.vx_mps, 20.0);  // the braking fallback (no previous solution to shift)
+}
+
+// Computation delay in simulated time: with plan_latency_steps = 2 a planning cycle's reference takes effect
+// two steps after the observation it came from; the first plan of an episode at once. The same episode
+// without latency uses each plan at once.
+TEST(PipelinePolicy, PlanLatencyDelaysEachPlanByItsSteps) {
+  PipelineConfig late;
+  late.plan_latency_steps = 2;
+  auto cv = std::make_shared<plan::ConstantVelocityPredictor>(small_regions());
+  PipelinePolicy delayed(late, plan::PlannerConfig{}, generous_mpc(), vehicle::VehicleParams{}, cv, cv);
+  PipelinePolicy direct = make_policy(plan::PlannerConfig{}, generous_mpc());
+  delayed.reset();
+  direct.reset();
+  Loop a(0.5 * kLane, 25.0);
+  Loop b(0.5 * kLane, 25.0);
+  std::vector<double> first_x;  // the active plan's first reference point at every step
+  std::vector<double> first_x_direct;
+  for (int k = 0; k < 8; ++k) {
+    a.run(delayed, kDt, 1, {});
+    b.run(direct, kDt, 1, {});
+    first_x.push_back(delayed.last_plan().reference.front().x_m);
+    first_x_direct.push_back(direct.last_plan().reference.front().x_m);
+  }
+  // Steps 0–7 at t = 0 … 0.7 s; replans at 0, 0.2, 0.4, 0.6 s.
+  EXPECT_EQ(first_x[0], first_x[1]);  // the first plan, at once
+  EXPECT_EQ(first_x[2], first_x[3]);  // the 0.2 s plan waits until 0.4 s ...
+  EXPECT_EQ(first_x[2], first_x[0]);
+  EXPECT_NE(first_x[4], first_x[3]);                // ... and then takes over
+  EXPECT_NE(first_x_direct[2], first_x_direct[1]);  // without latency at once
+  EXPECT_EQ(delayed.statistics().replans, 4);
+  EXPECT_EQ(delayed.statistics().mpc_fallbacks, 0);
 }
 
 /// Fails (NaN) for every scene, as a broken model would.

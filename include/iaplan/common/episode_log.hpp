@@ -39,6 +39,7 @@ struct VehicleRecord {
   int candidates = -1;
   double closeness = std::numeric_limits<double>::quiet_NaN();
   int rejected_side_slip = -1;
+  int rejected_off_road = -1;
   int rejected_safety_distance = -1;
   int rejected_no_prediction = -1;
   std::string planner_status;

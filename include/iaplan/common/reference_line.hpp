@@ -28,10 +28,12 @@ struct Frenet {
   double d_m = 0.0;
 };
 
-/// A polyline reference line. Position is linear along each segment; heading is interpolated linearly
-/// between vertex headings (the mean of the adjacent segment headings), so offsets d ≠ 0 map continuously;
-/// curvature is the vertex heading change over the mean adjacent segment length, interpolated linearly and
-/// zero at the end vertices. Beyond either end the line continues straight along the end heading.
+/// A reference line through a polyline's vertices. Between two vertices the position is the cubic Hermite
+/// curve whose tangents are the vertex headings (the mean of the adjacent segment headings), and the heading
+/// is that curve's own direction, so position and heading agree and offsets d ≠ 0 map smoothly (a straight
+/// segment stays linear). s is the chord length along the polyline. Curvature is the vertex heading change
+/// over the mean adjacent segment length, interpolated linearly and zero at the end vertices. Beyond either
+/// end the line continues straight along the end heading.
 class ReferenceLine {
  public:
   /// An empty line (length 0) to assign to later; evaluate() and the projections need a real line.

@@ -2,14 +2,16 @@
 // The paper's AV pipeline as an AvPolicy (DESIGN.md §2, §8, §9): every replan_period_s the candidate
 // planner asks the predictors how each HDV responds to every candidate (one batch), applies the side-slip
 // and distance constraints and ranks by TOPSIS; every step the MPC tracks the selected reference and its
-// input drives the plant. Pure function of its observations and configuration (no SUMO, no clocks except
-// the MPC's own deadline).
+// input drives the plant. Pure function of its observations and configuration (no SUMO, no clocks; the MPC's
+// real-time mode is the one exception, off by default). Computation delay is modelled in simulated steps
+// (PipelineConfig::plan_latency_steps).
 
 #include "iaplan/common/prediction.hpp"
 #include "iaplan/control/mpc.hpp"
 #include "iaplan/plan/planner.hpp"
 #include "iaplan/sim/policy.hpp"
 
+#include <deque>
 #include <memory>
 #include <string>
 #include <vector>
@@ -28,6 +30,10 @@ struct PipelineConfig {
   double desired_speed_factor = 1.0;  ///< desired speed = this × the AV's speed at the first step (≤ the limit)
   /// A lateral manoeuvre in progress keeps its end time when replanned, but never less than this [s].
   double min_manoeuvre_time_s = 1.5;
+  /// Modelled computation delay in simulated steps: a planning cycle's reference takes effect this many steps
+  /// after the observation it was planned from (the MPC tracks the previous plan meanwhile). 0: at once. The
+  /// first plan of an episode takes effect at once (there is no earlier one).
+  int plan_latency_steps = 0;
 };
 
 /// Reads the `pipeline:` section; errors are collected in the document.
@@ -72,6 +78,14 @@ class PipelinePolicy final : public sim::AvPolicy {
   plan::PlannerResult plan_;
   bool have_plan_ = false;
   double plan_time_s_ = 0.0;
+  // Planning cycles' results waiting for their modelled latency (plan_latency_steps), oldest first.
+  struct Pending {
+    plan::PlannerResult plan;
+    double planned_s = 0.0;  // the observation it was planned from
+    double active_s = 0.0;   // when it takes effect
+  };
+  std::deque<Pending> pending_;
+  double last_replan_s_ = 0.0;
   // The lateral manoeuvre in progress (its target lane centre and when it ends), kept across replans.
   bool manoeuvre_ = false;
   double manoeuvre_target_d_m_ = 0.0;

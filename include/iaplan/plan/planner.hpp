@@ -13,6 +13,7 @@
 
 #include "iaplan/common/prediction.hpp"
 #include "iaplan/common/reference_line.hpp"
+#include "iaplan/common/road.hpp"
 #include "iaplan/plan/trajectory.hpp"
 #include "iaplan/vehicle/bicycle.hpp"
 
@@ -110,6 +111,9 @@ struct PlannerInput {
   std::vector<HdvInput> hdvs;
   /// Other vehicles left out as beyond the perception range (counted, not planned against).
   int hdvs_beyond_perception = 0;
+  /// The road's lanes (null: no drivable-area check). With it, a candidate whose centre comes closer than half
+  /// the AV's width to the road's edge at any sample (a lane that ends, the road's side) is rejected.
+  const RoadGeometry* road = nullptr;
   /// A lateral manoeuvre in progress (replanning must not restart it): candidates that end at
   /// `manoeuvre_target_d_m` take `manoeuvre_time_s` for their lateral motion instead of the config's grid.
   /// manoeuvre_time_s ≤ 0: none in progress.
@@ -123,10 +127,11 @@ enum class CandidateKind { kLaneKeep, kLaneChange, kBraking };
 enum class RejectionReason {
   kNone,
   kSideSlip,        ///< |β_m| > |atan(c μ g)| at some sample
+  kOffRoad,         ///< the AV's box leaves the road at some sample (a lane that ends, the road's edge)
   kSafetyDistance,  ///< S < L_ell + S_saf against some HDV at some sample
   kNoPrediction,    ///< the predictor failed, so safety could not be checked
 };
-inline constexpr int kRejectionReasonCount = 4;
+inline constexpr int kRejectionReasonCount = 5;
 const char* to_string(RejectionReason reason);
 const char* to_string(CandidateKind kind);
 

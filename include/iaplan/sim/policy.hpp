@@ -61,7 +61,13 @@ struct AvDiagnostics {
   int feasible_candidates = -1;
   int candidates = -1;  ///< candidates of the last planning cycle (including the braking fallback)
   double closeness = std::numeric_limits<double>::quiet_NaN();  ///< TOPSIS closeness of the chosen candidate
-  std::array<int, 3> rejections{-1, -1, -1};                    ///< side slip, safety distance, no prediction
+  /// Candidates of the planning cycle rejected, per reason (the planner's RejectionReason); -1 without one.
+  struct Rejections {
+    int side_slip = -1;
+    int off_road = -1;
+    int safety_distance = -1;
+    int no_prediction = -1;
+  } rejections;
   std::string planner_status;
   std::string mpc_status;
   double solve_time_s = 0.0;  ///< wall time of the MPC solve: for the timing report only, never logged with results
