@@ -54,6 +54,17 @@ ReferenceLine::ReferenceLine(const std::vector<Point2>& points) {
     vertex_heading_[i] = wrap_angle(seg_heading_[i - 1] + 0.5 * turn);
     vertex_curvature_[i] = turn / (0.5 * (s_[i + 1] - s_[i - 1]));
   }
+  // Per vertex the unit tangent, per segment whether it is straight (both vertex headings along it: the
+  // Hermite curve is then the chord, evaluated without trigonometry).
+  tangent_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    tangent_[i] = {std::cos(vertex_heading_[i]), std::sin(vertex_heading_[i])};
+  }
+  straight_.resize(n - 1);
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    straight_[i] = std::abs(wrap_angle(vertex_heading_[i] - seg_heading_[i])) < 1e-12 &&
+                   std::abs(wrap_angle(vertex_heading_[i + 1] - seg_heading_[i])) < 1e-12;
+  }
 }
 
 ReferenceLine ReferenceLine::straight(Point2 start, double heading_rad, double length_m) {
@@ -84,6 +95,13 @@ ReferenceLinePoint ReferenceLine::evaluate(double s_m) const {
   const int i = segment_of(s_m);
   const double len = s_[i + 1] - s_[i];
   const double f = (s_m - s_[i]) / len;
+  if (straight_[static_cast<std::size_t>(i)]) {
+    r.x_m = points_[i].x_m + f * (points_[i + 1].x_m - points_[i].x_m);
+    r.y_m = points_[i].y_m + f * (points_[i + 1].y_m - points_[i].y_m);
+    r.heading_rad = seg_heading_[i];
+    r.curvature_1pm = vertex_curvature_[i] + f * (vertex_curvature_[i + 1] - vertex_curvature_[i]);
+    return r;
+  }
   // Cubic Hermite between the vertices with the vertex headings as tangents (magnitude: the chord length):
   // through every vertex, and its heading is the direction of its own motion, so a path at constant d is
   // as smooth as the road. (Linear chords with interpolated headings put the position up to the chord's
@@ -95,10 +113,10 @@ ReferenceLinePoint ReferenceLine::evaluate(double s_m) const {
   const double h10 = f3 - 2.0 * f2 + f;
   const double h01 = -2.0 * f3 + 3.0 * f2;
   const double h11 = f3 - f2;
-  const double t0x = len * std::cos(vertex_heading_[i]);
-  const double t0y = len * std::sin(vertex_heading_[i]);
-  const double t1x = len * std::cos(vertex_heading_[i + 1]);
-  const double t1y = len * std::sin(vertex_heading_[i + 1]);
+  const double t0x = len * tangent_[i].x_m;
+  const double t0y = len * tangent_[i].y_m;
+  const double t1x = len * tangent_[i + 1].x_m;
+  const double t1y = len * tangent_[i + 1].y_m;
   const Point2& p0 = points_[i];
   const Point2& p1 = points_[i + 1];
   r.x_m = h00 * p0.x_m + h10 * t0x + h01 * p1.x_m + h11 * t1x;

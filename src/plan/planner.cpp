@@ -249,6 +249,8 @@ void evaluate_safety(Candidate& c, int index, const PlannerInput& in, const std:
   // the AV; O_saf from the AV point to the region's nearest point.
   const double av_hl = 0.5 * veh.length_m;
   const double av_hw = 0.5 * veh.width_m;
+  constexpr double kNegligibleExponent = 50.0;
+  const double zeta_min = std::min(cfg.zeta_longitudinal_1pm2, cfg.zeta_lateral_1pm2);
   double margin = std::numeric_limits<double>::infinity();
   double safety = 0.0;
   for (std::size_t h = 0; h < predictions.size(); ++h) {
@@ -273,16 +275,26 @@ void evaluate_safety(Candidate& c, int index, const PlannerInput& in, const std:
       double l_ell = 0.0;
       double es = ds;
       double ed = dd;
+      bool negligible = false;
       if (with_ellipse) {
         uq::PreparedEllipse& e = ellipse_shapes[h][k];
         e.set_centre({q.s_m, q.d_m});
         l_ell = e.radius_along(ux, uy);
-        const uq::Vec2 n = e.nearest_point({p.s_m, p.d_m});
-        es = p.s_m - n.x;
-        ed = p.d_m - n.y;
+        // Far from the region, its O_saf term is below e^-50 (every ellipse point is at least dist − a away):
+        // it cannot change the sum of any candidate that is not negligible as a whole, so the exact nearest
+        // point (the cycle's costliest part) is skipped.
+        const double clear = std::max(0.0, dist - e.ellipse().semi_major_m);
+        negligible = zeta_min * clear * clear > kNegligibleExponent;
+        if (!negligible) {
+          const uq::Vec2 n = e.nearest_point({p.s_m, p.d_m});
+          es = p.s_m - n.x;
+          ed = p.d_m - n.y;
+        }
       }
       margin = std::min(margin, gap - (l_ell + cfg.safe_distance_m));
-      safety += std::exp(-(cfg.zeta_longitudinal_1pm2 * es * es + cfg.zeta_lateral_1pm2 * ed * ed));
+      if (!negligible) {
+        safety += std::exp(-(cfg.zeta_longitudinal_1pm2 * es * es + cfg.zeta_lateral_1pm2 * ed * ed));
+      }
     }
   }
   c.indicators.safety = safety;

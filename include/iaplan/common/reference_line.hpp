@@ -65,6 +65,8 @@ class ReferenceLine {
   std::vector<double> seg_heading_;  // heading of each segment
   std::vector<double> vertex_heading_;
   std::vector<double> vertex_curvature_;
+  std::vector<Point2> tangent_;  // unit tangent at each vertex (cos, sin of its heading)
+  std::vector<char> straight_;   // per segment: both vertex tangents along the chord
 };
 
 }  // namespace iaplan
