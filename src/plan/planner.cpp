@@ -283,7 +283,8 @@ void evaluate_safety(Candidate& c, int index, const PlannerInput& in, const std:
         // Far from the region, its O_saf term is below e^-50 (every ellipse point is at least dist − a away):
         // it cannot change the sum of any candidate that is not negligible as a whole, so the exact nearest
         // point (the cycle's costliest part) is skipped.
-        const double clear = std::max(0.0, dist - e.ellipse().semi_major_m);
+        const double largest_axis = std::max(e.ellipse().semi_major_m, e.ellipse().semi_minor_m);
+        const double clear = std::max(0.0, dist - largest_axis);
         negligible = zeta_min * clear * clear > kNegligibleExponent;
         if (!negligible) {
           const uq::Vec2 n = e.nearest_point({p.s_m, p.d_m});
