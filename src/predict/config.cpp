@@ -29,6 +29,8 @@ void read_predictor_config(config::Section s, PredictorConfig& c) {
   }
 }
 
+std::vector<std::string> student_init_names() { return {"random", "teacher_decoder", "teacher"}; }
+
 void read_training_config(config::Section s, TrainingConfig& c) {
   s.read("epochs", c.epochs, Range::closed(1, 100000));
   s.read("batch_size", c.batch_size, Range::closed(1, 65536));
@@ -44,6 +46,12 @@ void read_training_config(config::Section s, TrainingConfig& c) {
   s.read("whatif_weight", c.whatif_weight, Range::non_negative());
   s.read("whatif_accel_mps2", c.whatif_accel_mps2, Range::closed(0.0, 10.0));
   s.read("whatif_lateral_m", c.whatif_lateral_m, Range::closed(0.0, 20.0));
+  s.read("student_init", c.student_init, student_init_names());
+  s.read("gate_weight", c.gate_weight, Range::closed(0.0, 1000.0));
+  s.read("branch_data", c.branch_data);
+  for (const std::string& dir : c.branch_data) {
+    if (dir.empty()) s.error("branch_data", "a list of non-empty directory paths");
+  }
   s.read("threads", c.threads, Range::closed(1, 256));
 }
 

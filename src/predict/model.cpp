@@ -6,6 +6,7 @@
 #include "iaplan/common/files.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <dlfcn.h>
 #include <map>
@@ -262,6 +263,10 @@ torch::Tensor hint_loss(const torch::Tensor& student_h0, const torch::Tensor& te
   return 0.5 * (student_h0 - teacher_h0.detach()).pow(2).sum(1).mean();  // Eq. (6)
 }
 
+torch::Tensor gate_loss(const torch::Tensor& student_eps, const torch::Tensor& teacher_eps) {
+  return (student_eps - teacher_eps.detach()).pow(2).mean();
+}
+
 torch::Tensor whatif_plans(const torch::Tensor& plan, double accel_mps2, double lateral_m) {
   const auto b = plan.size(0);
   const auto opts = plan.options();
@@ -296,6 +301,20 @@ std::vector<torch::Tensor> encoder_parameters(InteractionPredictor& m) {
     for (const auto& p : module->parameters()) out.push_back(p);
   }
   return out;
+}
+
+std::vector<std::string> decoder_module_names() { return {"gate", "h0_projection", "gru", "head"}; }
+
+void copy_parameters(InteractionPredictor& from, InteractionPredictor& to, const std::vector<std::string>& modules) {
+  torch::NoGradGuard no_grad;
+  const auto source = from->named_parameters();
+  for (auto& p : to->named_parameters()) {
+    const std::string module = p.key().substr(0, p.key().find('.'));
+    if (!modules.empty() && std::find(modules.begin(), modules.end(), module) == modules.end()) continue;
+    const torch::Tensor* value = source.find(p.key());
+    assert(value != nullptr && value->sizes() == p.value().sizes());
+    p.value().copy_(*value);
+  }
 }
 
 void copy_normalisation(InteractionPredictor& from, InteractionPredictor& to) {

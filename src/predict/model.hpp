@@ -131,6 +131,10 @@ torch::Tensor bounded_teacher_loss(const torch::Tensor& student, const torch::Te
 /// Gradients flow through the student only.
 torch::Tensor hint_loss(const torch::Tensor& student_h0, const torch::Tensor& teacher_h0);
 
+/// Gate regularisation (TrainingConfig::gate_weight): the mean over the batch of (eps_S − eps_T)², both
+/// (B, 1). Gradients flow through the student only.
+torch::Tensor gate_loss(const torch::Tensor& student_eps, const torch::Tensor& teacher_eps);
+
 /// The student's regression loss of Eq. (4): SmoothL1(X̂_S, X_R) (β = 1 m, mean over the elements) +
 /// What-if distillation's plans (TrainingConfig::whatif_weight): each plan (B, 25, 2) plus a speed change held
 /// over the horizon, acceleration uniform in ±accel_mps2 (Δs = ½·a·t²), and with probability 2/3 a 3 s lane
@@ -147,6 +151,13 @@ std::string parameters_fingerprint(InteractionPredictor& model);
 
 /// Parameters of the modules that produce h0 (the hint stage's "guided layers").
 std::vector<torch::Tensor> encoder_parameters(InteractionPredictor& model);
+
+/// The sub-modules after h0: the gate and the decoder (h0 projection, GRU cell, head), by registered name.
+std::vector<std::string> decoder_module_names();
+
+/// Copies into `to` every parameter of `from` that belongs to one of `modules` (registered sub-module names;
+/// empty: every parameter). The two networks must have the same shapes there (a programmer error otherwise).
+void copy_parameters(InteractionPredictor& from, InteractionPredictor& to, const std::vector<std::string>& modules);
 
 /// Copies the normalisation buffers of `from` into `to`.
 void copy_normalisation(InteractionPredictor& from, InteractionPredictor& to);

@@ -9,6 +9,7 @@
 #include <ATen/CPUGeneratorImpl.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -103,6 +104,23 @@ struct RecipePlan {
   std::vector<Phase> phases;
 };
 
+/// training.student_init other than "random" is for the recipes that build a fresh student from a teacher;
+/// --init would overrule it. Throws InputError naming the key, its value and the stage.
+void check_student_init(const TrainingRequest& req, const std::string& name) {
+  const std::string& init = req.training.student_init;
+  if (init == "random") return;
+  const std::string what = "training.student_init '" + init + "'";
+  const bool student_recipe = req.recipe == TrainingRecipe::kHint || req.recipe == TrainingRecipe::kDistill ||
+                              req.recipe == TrainingRecipe::kStudent || req.recipe == TrainingRecipe::kCtf;
+  if (!student_recipe) {
+    throw InputError(what + " applies to the student recipes (hint, distill, student, ctf), not to training stage '" +
+                     name + "' (set it to 'random')");
+  }
+  if (!req.init_model.empty()) {
+    throw InputError(what + " and --init both set the start weights of training stage '" + name + "'");
+  }
+}
+
 RecipePlan plan_recipe(const TrainingRequest& req, const fs::path& out) {
   const std::string name = to_string(req.recipe);
   const bool has_teacher = !req.teacher_model.empty();
@@ -119,6 +137,7 @@ RecipePlan plan_recipe(const TrainingRequest& req, const fs::path& out) {
       throw InputError("training stage '" + name + "' trains on the data alone; --teacher is not used by it");
     }
   };
+  check_student_init(req, name);
   const double student_fraction = req.training.student_validation_fraction;
   RecipePlan plan;
   plan.validation_fraction = student_fraction;
@@ -181,6 +200,8 @@ json training_settings(const TrainingConfig& c) {
     j["whatif_accel_mps2"] = c.whatif_accel_mps2;
     j["whatif_lateral_m"] = c.whatif_lateral_m;
   }
+  if (c.student_init != "random") j["student_init"] = c.student_init;  // likewise for the options below
+  if (c.gate_weight > 0.0) j["gate_weight"] = c.gate_weight;
   return j;
 }
 
@@ -238,6 +259,37 @@ Evaluation evaluate(InteractionPredictor& model, const torch::Tensor& records, i
   return ev;
 }
 
+/// The distill phase's loss on one batch: Eqs. (3)-(4), plus our additions when their weights are on: the gate
+/// regularisation (gate_weight · gate_loss against the teacher's eps on the same scenes) and what-if
+/// distillation (whatif_weight · SmoothL1 to the teacher's answers to perturbed plans). The student's forward
+/// pass is encode then decode, the same operations and random draws as forward().
+torch::Tensor distill_batch_loss(InteractionPredictor& model, InteractionPredictor& teacher, const Batch& b,
+                                 const TrainingConfig& tc) {
+  const torch::Tensor target_state = b.target_history.select(1, kHistoryPoints - 1);
+  Encoding teacher_encoding;
+  torch::Tensor teacher_prediction;
+  {
+    torch::NoGradGuard no_grad;
+    teacher_encoding = teacher->encode(b);
+    teacher_prediction = teacher->decode(teacher_encoding, target_state, b.plan);
+  }
+  const Encoding encoding = model->encode(b);
+  auto loss = distillation_loss(model->decode(encoding, target_state, b.plan), teacher_prediction, b.target_future,
+                                tc.distill_weight, tc.distill_margin_m2);  // Eqs. (3)-(4)
+  if (tc.gate_weight > 0.0) loss = loss + tc.gate_weight * gate_loss(encoding.eps, teacher_encoding.eps);
+  if (tc.whatif_weight > 0.0) {
+    Batch alternative = b;
+    alternative.plan = whatif_plans(b.plan, tc.whatif_accel_mps2, tc.whatif_lateral_m);
+    torch::Tensor teacher_answer;
+    {
+      torch::NoGradGuard no_grad;
+      teacher_answer = teacher->forward(alternative);
+    }
+    loss = loss + tc.whatif_weight * torch::smooth_l1_loss(model->forward(alternative), teacher_answer);
+  }
+  return loss;
+}
+
 /// The phase's loss on one batch (teacher may be null for the teacher loss).
 torch::Tensor phase_loss(PhaseLoss loss, InteractionPredictor& model, InteractionPredictor* teacher, const Batch& b,
                          const TrainingConfig& tc) {
@@ -252,26 +304,8 @@ torch::Tensor phase_loss(PhaseLoss loss, InteractionPredictor& model, Interactio
       }
       return hint_loss(model->encode(b).h0, h0_teacher);  // Eq. (6)
     }
-    case PhaseLoss::kDistill: {
-      torch::Tensor teacher_prediction;
-      {
-        torch::NoGradGuard no_grad;
-        teacher_prediction = (*teacher)->forward(b);
-      }
-      auto loss = distillation_loss(model->forward(b), teacher_prediction, b.target_future, tc.distill_weight,
-                                    tc.distill_margin_m2);  // Eqs. (3)-(4)
-      if (tc.whatif_weight > 0.0) {
-        Batch alternative = b;
-        alternative.plan = whatif_plans(b.plan, tc.whatif_accel_mps2, tc.whatif_lateral_m);
-        torch::Tensor teacher_answer;
-        {
-          torch::NoGradGuard no_grad;
-          teacher_answer = (*teacher)->forward(alternative);
-        }
-        loss = loss + tc.whatif_weight * torch::smooth_l1_loss(model->forward(alternative), teacher_answer);
-      }
-      return loss;
-    }
+    case PhaseLoss::kDistill:
+      return distill_batch_loss(model, *teacher, b, tc);
   }
   throw std::logic_error("unhandled training phase");
 }
@@ -316,9 +350,42 @@ struct RecipeContext {
   const EpisodeSplit& split;
   const torch::Tensor& train_records;
   const torch::Tensor& validation_records;
-  std::int64_t train_samples = 0;
+  const torch::Tensor& branch_records;  ///< training.branch_data, (0, 432) when there is none
   std::string run_key;
 };
+
+/// The architecture keys (differences() entries, student vs teacher) that keep the student from taking the
+/// teacher's weights under training.student_init = `init`: for "teacher_decoder" those that shape or drive
+/// the gate and decoder, for "teacher" every key except dropout (no weights).
+std::vector<std::string> init_blockers(const std::string& init, const PredictorConfig& student,
+                                       const PredictorConfig& teacher) {
+  static const std::vector<std::string> kDecoderKeys = {"model_dim",  "decoder_hidden", "head_hidden", "gate_hidden",
+                                                        "plan_input", "decoder_input",  "step_offset"};
+  std::vector<std::string> out;
+  for (const std::string& d : differences(student, teacher)) {
+    const std::string key = d.substr(0, d.find(':'));
+    const bool decoder_key = std::find(kDecoderKeys.begin(), kDecoderKeys.end(), key) != kDecoderKeys.end();
+    if (key == "dropout" || (init == "teacher_decoder" && !decoder_key)) continue;
+    out.push_back(d);
+  }
+  return out;
+}
+
+/// Applies training.student_init to a fresh student (TrainingConfig::student_init): the teacher's gate and
+/// decoder ("teacher_decoder") or all its weights ("teacher"); nothing for "random". Throws InputError naming
+/// the key, the teacher file and the differing architecture keys when the student cannot take the weights.
+void initialise_student(const TrainingRequest& req, LoadedModel& teacher, InteractionPredictor& student) {
+  const std::string& init = req.training.student_init;
+  if (init == "random") return;
+  const auto blockers = init_blockers(init, req.model, teacher.metadata.config);
+  if (!blockers.empty()) {
+    std::string msg = "training.student_init '" + init + "': the student's architecture differs from the teacher's ('" +
+                      req.teacher_model.string() + "'; student vs teacher):";
+    for (const auto& b : blockers) msg += " " + b + ";";
+    throw InputError(msg);
+  }
+  copy_parameters(teacher.model, student, init == "teacher" ? std::vector<std::string>{} : decoder_module_names());
+}
 
 /// Per-step error covariance of the model on the validation split (uncertainty, DESIGN.md §7).
 std::vector<Covariance2> validation_covariance(InteractionPredictor& model, const torch::Tensor& validation_records) {
@@ -364,6 +431,7 @@ TrainingReport run_phase(const RecipeContext& ctx, std::size_t phase_index) {
     model = InteractionPredictor(req.model);
     if (ctx.plan.frozen_teacher) {
       copy_normalisation(teacher.model, model);
+      initialise_student(req, teacher, model);
     } else {
       fit_normalisation(model, ctx.train_records);
     }
@@ -374,6 +442,11 @@ TrainingReport run_phase(const RecipeContext& ctx, std::size_t phase_index) {
                      " in '" + req.teacher_model.string() + "')");
   }
   InteractionPredictor* teacher_net = ctx.plan.frozen_teacher ? &teacher.model : nullptr;
+  // The branch records join the training split of every phase that fits the data (not the hint stage).
+  const bool with_branches = phase.loss != PhaseLoss::kHint && ctx.branch_records.size(0) > 0;
+  const torch::Tensor phase_records =
+      with_branches ? torch::cat({ctx.train_records, ctx.branch_records}, 0) : ctx.train_records;
+  const std::int64_t phase_samples = phase_records.size(0);
   torch::optim::Adam optimiser(phase.loss == PhaseLoss::kHint ? encoder_parameters(model) : model->parameters(),
                                torch::optim::AdamOptions(tc.learning_rate).weight_decay(tc.weight_decay));
 
@@ -381,7 +454,7 @@ TrainingReport run_phase(const RecipeContext& ctx, std::size_t phase_index) {
   PhaseState s;
   s.learning_rate = tc.learning_rate;
   s.rng.seed(req.seed ^ 0x9e3779b97f4a7c15ULL);
-  s.order.resize(static_cast<std::size_t>(ctx.train_samples));
+  s.order.resize(static_cast<std::size_t>(phase_samples));
   for (std::size_t i = 0; i < s.order.size(); ++i) s.order[i] = static_cast<std::int64_t>(i);
   s.best_state = snapshot(model);
   const fs::path checkpoint = checkpoint_path(phase.out);
@@ -395,12 +468,13 @@ TrainingReport run_phase(const RecipeContext& ctx, std::size_t phase_index) {
     }
   }
   if (req.on_phase_start) {
+    const bool from_teacher = phase.init.empty() && ctx.plan.frozen_teacher && tc.student_init != "random";
     req.on_phase_start({phase_name(phase.loss), static_cast<int>(phase_index) + 1, resumed_after,
-                        parameters_fingerprint(model), phase.init});
+                        parameters_fingerprint(model), from_teacher ? req.teacher_model : phase.init});
   }
 
   TrainingReport report;
-  report.train_samples = ctx.train_samples;
+  report.train_samples = phase_samples;
   report.validation_samples = ctx.validation_records.size(0);
   report.checkpoint = checkpoint;
   double step_time_s = 0.0;
@@ -437,7 +511,7 @@ TrainingReport run_phase(const RecipeContext& ctx, std::size_t phase_index) {
         return report;  // the epoch is abandoned; the checkpoint holds the previous one
       }
       const auto count = std::min<std::size_t>(static_cast<std::size_t>(tc.batch_size), s.order.size() - first);
-      const Batch b = batch_from_records(ctx.train_records.index_select(0, tensor_rows(s.order, first, count)));
+      const Batch b = batch_from_records(phase_records.index_select(0, tensor_rows(s.order, first, count)));
       optimiser.zero_grad();
       auto loss = phase_loss(phase.loss, model, teacher_net, b, tc);
       loss.backward();
@@ -447,7 +521,7 @@ TrainingReport run_phase(const RecipeContext& ctx, std::size_t phase_index) {
       ++batches;
     }
     step_time_s += seconds_since(t_steps);
-    stepped_samples += ctx.train_samples;
+    stepped_samples += phase_samples;
     const double train_loss = loss_sum / static_cast<double>(std::max<std::int64_t>(batches, 1));
 
     // Validation, early stopping (ADE; hint: the hint loss), learning-rate schedule, checkpoint.
@@ -505,6 +579,9 @@ TrainingReport run_phase(const RecipeContext& ctx, std::size_t phase_index) {
                             {"data", ctx.data.source},
                             {"teacher", req.teacher_model.string()},
                             {"init", phase.init.string()},
+                            {"student_init", tc.student_init},
+                            {"branch_data", tc.branch_data},
+                            {"branch_samples", with_branches ? ctx.branch_records.size(0) : 0},
                             {"train_episodes", ctx.split.train.size()},
                             {"validation_episodes", ctx.split.validation.size()},
                             {"train_samples", report.train_samples},
@@ -535,7 +612,34 @@ void flatten(const json& j, const std::string& prefix, std::map<std::string, jso
 
 }  // namespace
 
-std::string training_run_key(const Dataset& data, const TrainingRequest& req) {
+namespace {
+
+/// The data sets of training.branch_data: an `iaplan counterfactual` run directory's branches/, or the
+/// directory itself. Throws InputError naming the key and the directory when one cannot be read.
+std::vector<Dataset> read_branch_data(const TrainingConfig& tc) {
+  std::vector<Dataset> out;
+  for (const std::string& dir : tc.branch_data) {
+    const fs::path branches = fs::path(dir) / "branches";
+    try {
+      out.push_back(read_dataset(fs::exists(branches / "meta.json") ? branches : fs::path(dir)));
+    } catch (const InputError& e) {
+      throw InputError("training.branch_data '" + dir + "': " + e.what());
+    }
+  }
+  return out;
+}
+
+/// All branch records as one (N, 432) tensor; (0, 432) without branch data.
+torch::Tensor branch_records_tensor(const std::vector<Dataset>& sets) {
+  std::vector<torch::Tensor> parts;
+  for (const Dataset& d : sets) {
+    if (d.samples() > 0) parts.push_back(records_tensor(d));
+  }
+  return parts.empty() ? torch::zeros({0, layout::kRecordFloats}) : torch::cat(parts, 0);
+}
+
+/// training_run_key with the branch data sets already read.
+std::string run_key_of(const Dataset& data, const TrainingRequest& req, const std::vector<Dataset>& branches) {
   const RecipePlan plan = plan_recipe(req, "model.pt");
   json key{{"recipe", to_string(req.recipe)},
            {"seed", req.seed},
@@ -547,7 +651,18 @@ std::string training_run_key(const Dataset& data, const TrainingRequest& req) {
            {"training", training_settings(req.training)}};
   // The architecture comes from the init file when there is one (its checksum covers it).
   if (plan.phases.front().init.empty()) key["predictor"] = json::parse(to_json(req.model));
+  if (!branches.empty()) {  // contents, not paths: only when set, so older run keys stay valid
+    json sets = json::array();
+    for (const Dataset& d : branches) sets.push_back({{"checksum", dataset_checksum(d)}, {"samples", d.samples()}});
+    key["branch_data"] = sets;
+  }
   return key.dump();
+}
+
+}  // namespace
+
+std::string training_run_key(const Dataset& data, const TrainingRequest& req) {
+  return run_key_of(data, req, read_branch_data(req.training));
 }
 
 std::vector<std::string> run_key_differences(const std::string& stored, const std::string& current,
@@ -601,8 +716,10 @@ TrainingReport train_model(const Dataset& data, const TrainingRequest& req, cons
   }
   const torch::Tensor train_records = records_tensor(train);
   const torch::Tensor validation_records = records_tensor(validation);
+  const std::vector<Dataset> branches = read_branch_data(tc);
+  const torch::Tensor branch_records = branch_records_tensor(branches);
   const RecipeContext ctx{
-      req, data, plan, split, train_records, validation_records, train.samples(), training_run_key(data, req)};
+      req, data, plan, split, train_records, validation_records, branch_records, run_key_of(data, req, branches)};
 
   // 2. The recipe's phases in order; a phase that is interrupted ends the run.
   TrainingReport report;

@@ -1,6 +1,8 @@
 // Encounter sampling (DESIGN.md §4): everything random about an episode, drawn from (run seed, episode index).
 #include "iaplan/sim/episode.hpp"
 
+#include "iaplan/common/error.hpp"
+
 #include "sim/rng.hpp"
 #include "sim/road_network.hpp"
 
@@ -24,6 +26,93 @@ EpisodeSpec::Driver draw_driver(EpisodeRng& rng, const DriverConfig& c) {
   d.lc_assertive = draw(rng, c.lc_assertive);
   d.lc_cooperative = draw(rng, c.lc_cooperative);
   return d;
+}
+
+}  // namespace
+
+namespace {
+
+// The first lane of the route's starting layout that ends along the road: its index and where it ends (the
+// first section without a lane at its centre offset). False when every lane continues.
+bool first_ending_lane(const RoadGeometry& road, int& lane, double& end_s_m) {
+  for (const RoadSection& section : road.sections) {
+    for (const LaneInfo& l : road.lanes) {
+      if (road.lane_at(section.s_begin_m + 1e-6, l.centre_d_m) < 0) {
+        lane = l.index;
+        end_s_m = section.s_begin_m;
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
+EpisodeSpec::TargetResponse draw_response(EpisodeRng& rng, const TargetResponseConfig& tr) {
+  using Kind = EpisodeSpec::TargetResponse::Kind;
+  EpisodeSpec::TargetResponse r;
+  const double u = rng.unit();
+  r.kind = u < tr.yield_probability                            ? Kind::kYield
+           : u < tr.yield_probability + tr.contest_probability ? Kind::kContest
+                                                               : Kind::kNone;
+  r.reaction_s = draw(rng, tr.reaction_s);
+  r.duration_s = draw(rng, tr.duration_s);
+  r.yield_headway_s = draw(rng, tr.yield_headway_s);
+  r.contest_accel_mps2 = draw(rng, tr.contest_accel_mps2);
+  return r;
+}
+
+// kind lane_end: the ego in the lane that ends, `distance_m` before its end, asked to change into the lane
+// beside it that continues; the target HDV beside it (gap_m), and a platoon in that lane around the target at
+// the drawn time gaps, each platoon HDV with its own response to a cut-in. Its own random stream.
+void sample_lane_end(const SimConfig& config, const RoadGeometry& road, EpisodeRng& rng, EpisodeSpec& spec) {
+  const EncounterConfig& en = config.encounter;
+  int lane = 0;
+  double end_s = 0.0;
+  if (!first_ending_lane(road, lane, end_s)) {
+    throw InputError("scenario '" + config.scenario.sumocfg +
+                     "': encounter.kind lane_end needs a lane that ends along the route, and every lane continues");
+  }
+  const int lanes = static_cast<int>(road.lanes.size());
+  const int beside =
+      lane + 1 < lanes && road.lane_at(end_s + 1e-6, road.lanes[lane + 1].centre_d_m) >= 0 ? lane + 1 : lane - 1;
+  spec.kind = "lane_end";
+  spec.lane_end_s_m = end_s;
+  spec.ego_lane = lane;
+  spec.ego_target_lane = beside;
+  spec.target_lane = beside;
+  spec.target_target_lane = beside;
+  spec.ego_changes_lane = true;
+  spec.target_trigger_s = std::numeric_limits<double>::infinity();  // the target keeps its lane
+  spec.ego_start_s_m = std::max(10.0, end_s - draw(rng, en.lane_end.distance_m));
+  const double limit = road.lanes[static_cast<std::size_t>(beside)].speed_limit_mps;
+  spec.ego_speed_mps = draw(rng, en.speed_factor) * road.lanes[static_cast<std::size_t>(lane)].speed_limit_mps;
+  spec.target_speed_mps = draw(rng, en.speed_factor) * limit;
+  spec.target_start_s_m = std::max(5.0, spec.ego_start_s_m + draw(rng, en.gap_m));
+  // The platoon: half ahead of the target, half behind, bumper gaps = time gap × speed + SUMO's minimum gap.
+  const int count = static_cast<int>(draw(rng, en.lane_end.platoon_vehicles));
+  constexpr double kMinGap_m = 2.5;
+  double ahead = spec.target_start_s_m;
+  double behind = spec.target_start_s_m;
+  spec.background.clear();
+  for (int i = 0; i < count; ++i) {
+    EpisodeSpec::Background b;
+    b.id = "hdv" + std::to_string(i);
+    b.lane = beside;
+    b.speed_mps = spec.target_speed_mps;
+    const double gap = draw(rng, en.lane_end.time_gap_s) * b.speed_mps + kMinGap_m + config.vehicle.length_m;
+    if (i % 2 == 0) {
+      ahead += gap;
+      b.start_s_m = ahead;
+    } else {
+      behind -= gap;
+      b.start_s_m = behind;
+    }
+    b.driver = draw_driver(rng, config.driver);
+    b.response = draw_response(rng, config.av_response.target_response);
+    if (b.start_s_m > 5.0 && b.start_s_m < road.reference.length_m() - 50.0) {
+      spec.background.push_back(b);
+    }
+  }
 }
 
 }  // namespace
@@ -180,15 +269,11 @@ EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, in
   }
   const TargetResponseConfig& tr = en.mode == "av_hdv" ? config.av_response.target_response : en.target_response;
   EpisodeRng response_rng(config.seed ^ 0x2545F4914F6CDD1DULL, static_cast<std::uint64_t>(index));
-  const double u = response_rng.unit();
-  using Kind = EpisodeSpec::TargetResponse::Kind;
-  spec.target_response.kind = u < tr.yield_probability                            ? Kind::kYield
-                              : u < tr.yield_probability + tr.contest_probability ? Kind::kContest
-                                                                                  : Kind::kNone;
-  spec.target_response.reaction_s = draw(response_rng, tr.reaction_s);
-  spec.target_response.duration_s = draw(response_rng, tr.duration_s);
-  spec.target_response.yield_headway_s = draw(response_rng, tr.yield_headway_s);
-  spec.target_response.contest_accel_mps2 = draw(response_rng, tr.contest_accel_mps2);
+  spec.target_response = draw_response(response_rng, tr);
+  if (en.kind == "lane_end") {
+    EpisodeRng lane_end_rng(config.seed ^ 0x94D049BB133111EBULL, static_cast<std::uint64_t>(index));
+    sample_lane_end(config, road, lane_end_rng, spec);
+  }
   return spec;
 }
 

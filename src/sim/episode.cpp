@@ -85,10 +85,17 @@ EpisodeResult run_episode(const SimConfig& config, int index, AvPolicy* policy, 
     SumoWorld world(config, spec, road, ego, fcd_path);
     EpisodeLog log(dt, plant_av);
     CollisionMonitor collisions;
-    MetricsObserver metrics(config.metrics, road, dt);
+    MetricsObserver metrics(config.metrics, road, spec, dt);
     EncounterTriggers triggers(config.encounter, spec, !plant_av);
     EgoDecisions decisions(config.encounter, spec, road, !plant_av);
-    TargetResponder responder(av_mode ? config.av_response.target_response : config.encounter.target_response, spec);
+    const TargetResponseConfig& response =
+        av_mode ? config.av_response.target_response : config.encounter.target_response;
+    std::vector<TargetResponder> responders{TargetResponder(response, spec.target_response, kTargetId)};
+    for (const auto& b : spec.background) {
+      if (b.response.kind != EpisodeSpec::TargetResponse::Kind::kNone) {
+        responders.emplace_back(response, b.response, b.id);
+      }
+    }
     vehicle::State av = plant_av ? world.inserted_av_state() : vehicle::State{};
     double av_accel_mps2 = 0.0;
     AvDiagnostics diagnostics;
@@ -111,7 +118,9 @@ EpisodeResult run_episode(const SimConfig& config, int index, AvPolicy* policy, 
       }
       triggers.fire(snap, result, world);  // 4. triggers, decisions and responses
       decisions.fire(snap, world);
-      responder.update(snap, world);
+      for (TargetResponder& r : responders) {
+        r.update(snap, world);
+      }
       if (av_mode) {
         const bool target_wants_lane = triggers.target_requested() && !result.target_lane_change_done;
         apply_response_profile(config.av_response, snap, spec, target_wants_lane, world);

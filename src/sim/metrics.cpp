@@ -19,7 +19,56 @@ double across_road_mps(const RoadGeometry& road, const OtherVehicle& v, double c
 
 }  // namespace
 
+MetricsObserver::MetricsObserver(const MetricsConfig& config, const RoadGeometry& road, const EpisodeSpec& spec,
+                                 double step_s)
+    : config_(config),
+      road_(road),
+      step_s_(step_s),
+      spec_(spec),
+      origin_d_m_(road.lane(spec.ego_start_s_m, spec.ego_lane).centre_d_m),
+      target_d_m_(road.lane(spec.ego_start_s_m, spec.ego_target_lane).centre_d_m) {}
+
+void MetricsObserver::observe_courtesy(const Snapshot& snap) {
+  const OtherVehicle& av = snap.ego();
+  // Progress, and standing still after the request.
+  speed_sum_ += av.speed_mps;
+  ++speed_samples_;
+  s_by_time_.emplace_back(snap.time_s, av.frenet.s_m);
+  const bool requested = spec_.ego_changes_lane && snap.time_s >= spec_.ego_trigger_s;
+  stood_still_ = stood_still_ || (requested && av.speed_mps < 0.5);
+  // Manoeuvres begun towards the target lane and given up.
+  if (requested && std::abs(target_d_m_ - origin_d_m_) > 1e-6) {
+    const double progress = (av.frenet.d_m - origin_d_m_) / (target_d_m_ - origin_d_m_);
+    if (!committed_ && progress >= 0.25 && progress < 0.9) {
+      committed_ = true;
+    } else if (committed_ && progress >= 0.9) {
+      committed_ = false;  // completed
+    } else if (committed_ && progress <= 0.1) {
+      committed_ = false;
+      ++m_.aborted_manoeuvres;
+    }
+  }
+  // The deceleration of an HDV whose nearest leader in its lane is the AV.
+  for (const auto& [id, follower] : snap.vehicles) {
+    if (id == kEgoId || follower.lane_index != av.lane_index || follower.frenet.s_m >= av.frenet.s_m) {
+      continue;
+    }
+    bool av_leads = true;
+    for (const auto& [other_id, other] : snap.vehicles) {
+      if (other_id != kEgoId && other_id != id && other.lane_index == follower.lane_index &&
+          other.frenet.s_m > follower.frenet.s_m && other.frenet.s_m < av.frenet.s_m) {
+        av_leads = false;
+        break;
+      }
+    }
+    if (av_leads) {
+      m_.max_imposed_decel_mps2 = std::max(m_.max_imposed_decel_mps2, -follower.accel_mps2);
+    }
+  }
+}
+
 void MetricsObserver::observe(const Snapshot& snap, const VehicleRecord& av_row, const AvDiagnostics& diagnostics) {
+  observe_courtesy(snap);
   const OtherVehicle& av = snap.ego();
   const OrientedBox av_box{av.x_m, av.y_m, av.heading_rad, av.length_m, av.width_m};
   const double course = av_row.heading_rad + std::atan2(av_row.vy_mps, std::max(av_row.vx_mps, 0.1));
@@ -123,7 +172,18 @@ void MetricsObserver::finish(const EpisodeSpec& spec, EpisodeResult& result) con
   m.lane_change_completed = result.ego_lane_change_done;
   if (result.ego_lane_change_done && result.ego_lane_change_time_s >= 0.0) {
     m.lane_change_time_s = std::max(0.0, result.ego_lane_change_time_s - spec.ego_trigger_s);
+    // Road travelled from the request to the lane centre.
+    double s_request = std::numeric_limits<double>::quiet_NaN();
+    double s_done = std::numeric_limits<double>::quiet_NaN();
+    for (const auto& [t, s] : s_by_time_) {
+      if (std::isnan(s_request) && t >= spec.ego_trigger_s - 1e-9) s_request = s;
+      if (std::isnan(s_done) && t >= result.ego_lane_change_time_s - 1e-9) s_done = s;
+    }
+    m.lane_change_distance_m = s_done - s_request;
   }
+  m.merge_success = m.lane_change_completed && !m.crash;
+  m.frozen = !m.crash && (stood_still_ || !m.lane_change_completed) && spec.ego_changes_lane;
+  m.mean_speed_mps = speed_samples_ > 0 ? speed_sum_ / speed_samples_ : 0.0;
   result.metrics = m;
 }
 

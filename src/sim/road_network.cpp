@@ -212,7 +212,7 @@ namespace {
 
 // The encounter's lanes are drawn on the layout where the route begins, so both vehicles must start there.
 void check_encounter_layout(const SimConfig& config, const RoadGeometry& road) {
-  if (road.sections.empty()) {
+  if (road.sections.empty() || config.encounter.kind == "lane_end") {  // lane_end starts before its lane's end
     return;
   }
   const EncounterConfig& en = config.encounter;

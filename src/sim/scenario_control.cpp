@@ -97,30 +97,30 @@ int EgoDecisions::target_lane_at(double s_m) const {
 
 void TargetResponder::update(const Snapshot& snap, SumoWorld& world) {
   using Kind = EpisodeSpec::TargetResponse::Kind;
-  const EpisodeSpec::TargetResponse& r = spec_.target_response;
-  if (r.kind == Kind::kNone) {
+  const EpisodeSpec::TargetResponse& r = response_;
+  if (r.kind == Kind::kNone || snap.vehicles.count(id_) == 0) {
     return;
   }
   const double t = snap.time_s;
   if (ends_at_s_ >= 0.0 && t >= ends_at_s_) {
     ends_at_s_ = -1.0;
     if (r.kind == Kind::kContest) {
-      world.set_contesting(kTargetId, false, config_.contest_tau_factor);
+      world.set_contesting(id_, false, config_.contest_tau_factor);
     }
   }
   if (respond_at_s_ >= 0.0 && t >= respond_at_s_) {
     respond_at_s_ = -1.0;
     ends_at_s_ = t + r.duration_s;
     if (r.kind == Kind::kYield) {
-      world.open_gap(kTargetId, kEgoId, r.yield_headway_s, r.duration_s);
+      world.open_gap(id_, kEgoId, r.yield_headway_s, r.duration_s);
     } else {
-      world.set_contesting(kTargetId, true, config_.contest_tau_factor);
-      world.hold_acceleration(kTargetId, r.contest_accel_mps2, r.duration_s);
+      world.set_contesting(id_, true, config_.contest_tau_factor);
+      world.hold_acceleration(id_, r.contest_accel_mps2, r.duration_s);
     }
   }
   // A cut-in: the ego, ahead within range or alongside and in another lane, moving towards the target's lane.
   const OtherVehicle& ego = snap.ego();
-  const OtherVehicle& target = snap.target();
+  const OtherVehicle& target = snap.vehicles.at(id_);
   const auto& history = world.vehicle(kEgoId).history;
   constexpr std::size_t kLag = 3;  // lateral speed over 0.3 s
   if (history.size() <= kLag) {

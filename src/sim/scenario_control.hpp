@@ -65,12 +65,15 @@ class EgoDecisions {
 /// the response's duration. Once per cut-in.
 class TargetResponder {
  public:
-  TargetResponder(const TargetResponseConfig& config, const EpisodeSpec& spec) : config_(config), spec_(spec) {}
+  /// The answer of vehicle `id` (the target, or a lane_end platoon HDV) with its drawn `response`.
+  TargetResponder(const TargetResponseConfig& config, const EpisodeSpec::TargetResponse& response, std::string id)
+      : config_(config), response_(response), id_(std::move(id)) {}
   void update(const Snapshot& snap, SumoWorld& world);
 
  private:
   const TargetResponseConfig& config_;
-  const EpisodeSpec& spec_;
+  EpisodeSpec::TargetResponse response_;
+  std::string id_;
   double respond_at_s_ = -1.0;  // scheduled response (−1: none)
   double ends_at_s_ = -1.0;     // response in progress until then
   bool cut_in_seen_ = false;    // this cut-in has been answered or scheduled

@@ -56,7 +56,11 @@ void load(config::Section root, SimConfig& c, const std::string& config_dir) {
   auto en = root.section("encounter");
   en.read("mode", c.encounter.mode, {"av_hdv", "hdv_hdv"});
   en.read("av_driver", c.encounter.av_driver, {"plant", "sumo"});
-  en.read("kind", c.encounter.kind, {"swap", "merge", "random"});
+  en.read("kind", c.encounter.kind, {"swap", "merge", "random", "lane_end"});
+  auto le = en.section("lane_end");
+  read(le, "distance_m", c.encounter.lane_end.distance_m, Range::closed(10.0, 5000.0));
+  read(le, "platoon_vehicles", c.encounter.lane_end.platoon_vehicles, Range::closed(0.0, 40.0));
+  read(le, "time_gap_s", c.encounter.lane_end.time_gap_s, Range::closed(0.3, 20.0));
   en.read("merge_probability", c.encounter.merge_probability, Range::unit());
   en.read("follow_probability", c.encounter.follow_probability, Range::unit());
   read(en, "follow_headway_s", c.encounter.follow_headway_s, Range::closed(0.0, 10.0));

@@ -100,6 +100,20 @@ TEST(ShippedConfigs, DefaultLoadsAndRestatesStageDefaults) {
   EXPECT_DOUBLE_EQ(c.training.lr_decay_per_epoch, predict::TrainingConfig{}.lr_decay_per_epoch);
 }
 
+// configs/merge.yaml (issue 18): the forced merge, the planners that can and cannot read the HDVs' response,
+// and one TOPSIS ranking that weighs going now against waiting.
+TEST(ShippedConfigs, MergeLoadsWithTheInteractionVariants) {
+  const app::AppConfig c = app::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/merge.yaml");
+  EXPECT_EQ(c.sim.encounter.kind, "lane_end");
+  EXPECT_NE(c.sim.scenario.sumocfg.find("merge_high.sumocfg"), std::string::npos);
+  EXPECT_FALSE(c.planner.lane_change_priority);
+  for (const char* v : {"with_uncertainty", "no_plan_input", "cv_predictor", "teacher", "sumo_driver"}) {
+    EXPECT_NE(std::find(c.experiment.variants.begin(), c.experiment.variants.end(), v), c.experiment.variants.end())
+        << v;
+  }
+  ASSERT_EQ(c.experiment.scenarios.size(), 2u);
+}
+
 TEST(ShippedConfigs, HdvDatasetLoads) {
   const app::AppConfig c = app::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/hdv_dataset.yaml");
   EXPECT_EQ(c.sim.encounter.mode, "hdv_hdv");

@@ -28,8 +28,9 @@ got = list(csv.DictReader(open(got_path)))
 want = list(csv.DictReader(open(want_path)))
 exact = {"episode", "variant", "speed_class", "status"}
 rates_counts = {"crash", "collision", "at_fault_collision", "road_departure", "safety_violation",
-                "lane_change_completed", "mpc_fallbacks", "mpc_unchecked_constraints", "mpc_iterations",
-                "planner_fallbacks", "prediction_fallbacks", "hdvs_beyond_perception"}
+                "lane_change_completed", "merge_success", "frozen", "aborted_manoeuvres", "mpc_fallbacks",
+                "mpc_unchecked_constraints", "mpc_iterations", "planner_fallbacks", "prediction_fallbacks",
+                "hdvs_beyond_perception"}
 bad = []
 if list(got[0].keys()) != list(want[0].keys()):
     sys.exit(f"FAIL: metrics.csv columns {list(got[0].keys())}, recorded {list(want[0].keys())}")

@@ -141,3 +141,66 @@ TEST(Encounters, InASumoCutInTheTargetsFutureDependsOnWhenTheEgoCutsIn) {
   EXPECT_LT(cut_ax, -1.0);
   EXPECT_GT(keep_ax, -0.5);
 }
+
+namespace {
+
+SimConfig lane_end_config() {
+  SimConfig c;
+  c.scenario.sumocfg = std::string(IAPLAN_SCENARIO_DIR) + "/merge/merge_high.sumocfg";
+  c.scenario.duration_s = 20.0;
+  c.encounter.kind = "lane_end";
+  c.encounter.gap_m = {-15.0, 5.0};
+  c.encounter.ego_trigger_s = {0.5, 1.5};
+  return c;
+}
+
+}  // namespace
+
+// The forced merge (configs/merge.yaml): the ego starts in the lane that ends, its drawn distance before the
+// end; the target and a platoon at the drawn time gaps drive in the lane beside it that continues, each
+// platoon HDV with a response of its own.
+TEST(Encounters, LaneEndPutsTheEgoInTheEndingLaneBesideAPlatoon) {
+  const SimConfig c = lane_end_config();
+  const RoadGeometry road = load_road(c);
+  std::map<int, int> responses;
+  for (int index = 0; index < 60; ++index) {
+    const EpisodeSpec spec = sample_episode(c, road, index);
+    ASSERT_EQ(spec.kind, "lane_end");
+    EXPECT_EQ(spec.ego_lane, 0);  // the ending lane of sumo_scenarios/merge
+    EXPECT_EQ(spec.ego_target_lane, 1);
+    EXPECT_EQ(spec.target_lane, 1);
+    EXPECT_NEAR(spec.lane_end_s_m, 600.0, 6.0);  // where the next edge begins, past the junction
+    const double to_end = spec.lane_end_s_m - spec.ego_start_s_m;
+    EXPECT_GE(to_end, c.encounter.lane_end.distance_m.min - 1e-9);
+    EXPECT_LE(to_end, c.encounter.lane_end.distance_m.max + 1e-9);
+    EXPECT_GE(static_cast<int>(spec.background.size()), 3);  // 4–8, minus any beyond the road's start
+    std::vector<double> lane1 = {spec.target_start_s_m};
+    for (const auto& b : spec.background) {
+      EXPECT_EQ(b.lane, 1);
+      lane1.push_back(b.start_s_m);
+      ++responses[static_cast<int>(b.response.kind)];
+    }
+    std::sort(lane1.begin(), lane1.end());
+    for (std::size_t k = 1; k < lane1.size(); ++k) {
+      const double bumper_gap = lane1[k] - lane1[k - 1] - c.vehicle.length_m;
+      EXPECT_GE(bumper_gap, 2.5 + 1.0 * spec.target_speed_mps - 1e-6);  // at least 1 s + SUMO's min gap
+      EXPECT_LE(bumper_gap, 2.5 + 3.0 * spec.target_speed_mps + 1e-6);
+    }
+  }
+  // All three answers occur (av_response.target_response: yield 0.25, contest 0.4).
+  EXPECT_EQ(responses.size(), 3u);
+}
+
+// In SUMO with the scripted AV: the platoon drives, the AV merges or not, and leaving the road at the lane's
+// end is counted, never a failed run.
+TEST(Encounters, LaneEndRunsInSumoWithEveryOutcomeCounted) {
+  const SimConfig c = lane_end_config();
+  for (int index = 0; index < 4; ++index) {
+    const EpisodeResult r = run_episode(c, index, nullptr);
+    ASSERT_EQ(r.status, EpisodeStatus::kOk) << r.reason;
+    EXPECT_EQ(r.spec.kind, "lane_end");
+    EXPECT_EQ(r.metrics.merge_success, r.metrics.lane_change_completed && !r.metrics.crash);
+    EXPECT_GT(r.metrics.mean_speed_mps, 0.0);
+    EXPECT_GE(r.metrics.max_imposed_decel_mps2, 0.0);
+  }
+}

@@ -56,8 +56,28 @@ struct TrainingConfig {
   double whatif_weight = 0.0;
   double whatif_accel_mps2 = 2.0;
   double whatif_lateral_m = 3.5;
+  /// Start weights of a fresh student network: the hint, distill and ctf recipes without --init, and the hint
+  /// phase of the student recipe (whose distillation then starts from the hint model, as always).
+  /// "random": the seeded random initialisation of Algorithm 1 (the default). Our deviation from it
+  /// (docs/predictor.md, "Student initialisation"): "teacher_decoder" copies the teacher's gate and decoder
+  /// (gate, h0 projection, GRU cell, head) and leaves the encoders random, so the hint stage fits h0_S to the
+  /// input that decoder was trained on; "teacher" copies every weight. The teacher, hai and finetune recipes
+  /// refuse anything but "random" (they do not build a student).
+  std::string student_init = "random";
+  /// Gate regularisation (not in the paper; 0: off): the distill phase adds gate_weight · mean (eps_S − eps_T)²
+  /// over the batch, eps_T the frozen teacher's gate on the same scenes (gate_loss in src/predict/model.hpp).
+  double gate_weight = 0.0;
+  /// Counterfactual branch data sets (not in the paper; empty: none): each an `iaplan counterfactual --out` run
+  /// directory (its branches/ subdirectory is read) or a data set directory. Their records (SUMO's responses to
+  /// the planner's other candidate plans) are added to the training split of every phase that fits the data —
+  /// the teacher loss and distillation, not the hint stage — and never to validation or to the normalisation
+  /// statistics. Relative paths are relative to the working directory.
+  std::vector<std::string> branch_data;
   int threads = 1;  ///< intra-op threads (1 for a deterministic run)
 };
+
+/// The values training.student_init accepts, in the order of the help text.
+std::vector<std::string> student_init_names();
 
 /// Reads the `predictor:` keys of `section` into `config` (errors are collected in the section's document).
 void read_predictor_config(config::Section section, PredictorConfig& config);

@@ -58,7 +58,9 @@ struct PhaseStart {
   int phase_index = 1;
   int resumed_after_epoch = 0;         ///< 0: fresh start; k: state restored from the checkpoint after epoch k
   std::string parameters_fingerprint;  ///< FNV-1a of every parameter's bytes at this moment
-  std::filesystem::path init_model;    ///< the file the weights came from (empty: fresh initialisation)
+  /// The file the weights came from: the init model, the teacher when training.student_init copied (some of) its
+  /// weights into a fresh student, empty for a fresh random initialisation.
+  std::filesystem::path init_model;
 };
 
 struct TrainingRequest {
@@ -106,10 +108,13 @@ struct TrainingReport {
 /// teacher's normalisation. After every epoch the phase's state (weights, optimiser, epoch, shuffle order and
 /// both random generators, best-so-far weights and criterion, learning rate) is written atomically to its
 /// checkpoint; with `request.resume` a run continues from there and reaches the same weights as an
-/// uninterrupted run (training.threads = 1). Deterministic for a seed with training.threads = 1. Throws
-/// InputError if the data cannot be split, a model file is unusable (named), the teacher is missing or not
-/// wanted, init_model is given to a recipe that does not take it, the hint phase's student and teacher h0
-/// sizes differ, or a checkpoint belongs to a different run.
+/// uninterrupted run (training.threads = 1). Deterministic for a seed with training.threads = 1. A fresh student
+/// starts as training.student_init says; training.branch_data joins the training split of every phase but the
+/// hint stage (TrainingConfig). Throws InputError if the data cannot be split, a model file or branch data set is
+/// unusable (named), the teacher is missing or not wanted, init_model is given to a recipe that does not take it,
+/// training.student_init is not "random" for a recipe without a fresh student or together with init_model, or the
+/// student's architecture cannot take the teacher's weights (naming the keys), the hint phase's student and
+/// teacher h0 sizes differ, or a checkpoint belongs to a different run.
 TrainingReport train_model(const Dataset& data, const TrainingRequest& request, const std::filesystem::path& out);
 
 /// OUT with its extension replaced by ".ckpt" (the checkpoint of the recipe's last phase).
@@ -118,8 +123,9 @@ std::filesystem::path checkpoint_path(const std::filesystem::path& out);
 /// checkpoint_path of this path).
 std::filesystem::path hint_model_path(const std::filesystem::path& out);
 
-/// The identity of a training run as a JSON object string: recipe, seed, checksums of the data and of the
-/// teacher and init files, the architecture and every training setting except `threads`. Stored in every
+/// The identity of a training run as a JSON object string: recipe, seed, checksums of the data, of the branch
+/// data sets and of the teacher and init files, the architecture and every training setting except `threads`
+/// (the options added after the paper's recipe only when they are not at their defaults). Stored in every
 /// model file (training_json "run_key") and checkpoint; compared on resume. Throws InputError if a named
 /// teacher or init file cannot be read.
 std::string training_run_key(const Dataset& data, const TrainingRequest& request);

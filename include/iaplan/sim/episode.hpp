@@ -39,14 +39,24 @@ struct EpisodeSpec {
   };
   Driver ego_driver;  ///< used in hdv_hdv mode
   Driver target_driver;
+  /// The target's (or a platoon HDV's) answer to a cut-in by the ego (TargetResponseConfig).
+  struct TargetResponse {
+    enum class Kind { kNone, kYield, kContest } kind = Kind::kNone;
+    double reaction_s = 0.0;
+    double duration_s = 0.0;
+    double yield_headway_s = 0.0;
+    double contest_accel_mps2 = 0.0;
+  };
   struct Background {
     std::string id;
     int lane = 0;
     double start_s_m = 0.0;
     double speed_mps = 0.0;
     Driver driver;
+    TargetResponse response;  ///< lane_end platoon HDVs answer a cut-in like the target; others never
   };
   std::vector<Background> background;
+  double lane_end_s_m = -1.0;    ///< lane_end: arc length where the ego's lane ends (−1: other kinds)
   bool ego_changes_lane = true;  ///< the ego's first decision (at ego_trigger_s) is the lane change
   /// The ego's later decisions (EgoActionConfig), in time order.
   struct EgoAction {
@@ -57,14 +67,6 @@ struct EpisodeSpec {
     double duration_s = 0.0;
   };
   std::vector<EgoAction> ego_actions;
-  /// The target's answer to a cut-in by the ego (TargetResponseConfig).
-  struct TargetResponse {
-    enum class Kind { kNone, kYield, kContest } kind = Kind::kNone;
-    double reaction_s = 0.0;
-    double duration_s = 0.0;
-    double yield_headway_s = 0.0;
-    double contest_accel_mps2 = 0.0;
-  };
   TargetResponse target_response;
 };
 
@@ -100,8 +102,20 @@ struct EpisodeMetrics {
   double max_abs_lat_jerk_mps3 = 0.0;
   double rms_tracking_error_m = std::numeric_limits<double>::quiet_NaN();  ///< NaN without a reference
   bool lane_change_completed = false;
-  double lane_change_time_s = std::numeric_limits<double>::quiet_NaN();  ///< from the request to the lane centre
-  int mpc_fallbacks = 0;  ///< steps whose command came from the MPC's fallback
+  double lane_change_time_s = std::numeric_limits<double>::quiet_NaN();      ///< from the request to the lane centre
+  double lane_change_distance_m = std::numeric_limits<double>::quiet_NaN();  ///< road travelled meanwhile
+  /// The lane change done without a crash (in a lane_end encounter: the merge before the lane's end).
+  bool merge_success = false;
+  /// The AV stood still (below 0.5 m/s) after its lane-change request, or never completed the lane change
+  /// (and did not crash): waiting for a gap that did not come, or stuck at the lane's end.
+  bool frozen = false;
+  /// Lateral manoeuvres towards the target lane begun (a quarter of the way) and given up (back within a tenth
+  /// of the way of the original lane's centre).
+  int aborted_manoeuvres = 0;
+  /// The largest deceleration of an HDV whose nearest leader in its lane was the AV [m/s², positive].
+  double max_imposed_decel_mps2 = 0.0;
+  double mean_speed_mps = 0.0;  ///< the AV's mean speed (progress)
+  int mpc_fallbacks = 0;        ///< steps whose command came from the MPC's fallback
   /// Soft constraints the MPC's screening left out and its commanded sequence violates (summed over steps)
   int mpc_unchecked_constraints = 0;
   int mpc_iterations = 0;          ///< solver iterations over the episode (deterministic: no wall clock decides)

@@ -63,6 +63,16 @@ struct TargetResponseConfig {
   double contest_tau_factor = 0.7;        ///< the contesting HDV's headway is multiplied by this (lcCooperative 0)
 };
 
+/// kind lane_end (a forced merge, DESIGN.md §15): the ego starts in the road's first lane that ends, this far
+/// before its end, and must change into the lane beside it that continues; the target HDV and a platoon of
+/// HDVs drive in that lane, each answering the ego's cut-in by its own drawn response (av_response.
+/// target_response in av_hdv mode).
+struct LaneEndConfig {
+  Interval distance_m{100.0, 250.0};    ///< from the ego's start to the end of its lane
+  Interval platoon_vehicles{4.0, 8.0};  ///< HDVs in the target lane besides the target (rounded down), half ahead
+  Interval time_gap_s{1.0, 3.0};        ///< time gap from each platoon HDV's front to the rear of the one ahead
+};
+
 /// The lane-exchange encounter (DESIGN.md §4).
 struct EncounterConfig {
   std::string mode = "av_hdv";  ///< av_hdv (AV + target HDV) or hdv_hdv (two HDVs, one labelled ego)
@@ -70,7 +80,7 @@ struct EncounterConfig {
   /// and lane-change models with the ego's sampled driver, asked to change lanes like an HDV (the
   /// `sumo_driver` reference of the experiments).
   std::string av_driver = "plant";
-  std::string kind = "random";  ///< swap, merge or random
+  std::string kind = "random";  ///< swap, merge, random, or lane_end (a forced merge: LaneEndConfig)
   /// Share of "follow" encounters (the target behind the ego in its lane; for the teacher's data): drawn on
   /// top of kind.
   double follow_probability = 0.0;
@@ -102,6 +112,7 @@ struct EncounterConfig {
   double lane_change_request_s = 10.0;       ///< how long SUMO holds the target's lane-change request
   double ego_lane_change_probability = 1.0;  ///< the ego's first decision is a lane change (else it keeps its lane)
   EgoActionConfig ego_actions;
+  LaneEndConfig lane_end;
   /// The target's answer to a cut-in by an HDV ego (hdv_hdv): yields 35 %, contests 25 %.
   TargetResponseConfig target_response{0.35, 0.25};
 };
