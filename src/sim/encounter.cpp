@@ -32,6 +32,8 @@ EpisodeSpec::Driver draw_driver(EpisodeRng& rng, const DriverConfig& c) {
 
 namespace {
 
+constexpr double kInsertionMargin_m = 1.0;  // beyond SUMO's own insertion gap, for rounding and its step
+
 // The first lane of the route's starting layout that ends along the road: its index and where it ends (the
 // first section without a lane at its centre offset). False when every lane continues.
 bool first_ending_lane(const RoadGeometry& road, int& lane, double& end_s_m) {
@@ -83,9 +85,15 @@ void sample_lane_end(const SimConfig& config, const RoadGeometry& road, EpisodeR
   spec.target_target_lane = beside;
   spec.ego_changes_lane = true;
   spec.target_trigger_s = std::numeric_limits<double>::infinity();  // the target keeps its lane
-  spec.ego_start_s_m = std::max(10.0, end_s - draw(rng, en.lane_end.distance_m));
+  double distance_m = draw(rng, en.lane_end.distance_m);
   const double limit = road.lanes[static_cast<std::size_t>(beside)].speed_limit_mps;
   spec.ego_speed_mps = draw(rng, en.speed_factor) * road.lanes[static_cast<std::size_t>(lane)].speed_limit_mps;
+  // SUMO inserts a vehicle in a lane that ends at a merge only where it can stop before the merge at SUMO's
+  // default deceleration (4.5 m/s²): a shorter drawn distance is raised to that, with a margin.
+  constexpr double kSumoDecel_mps2 = 4.5;
+  constexpr double kStopMargin_m = 20.0;
+  distance_m = std::max(distance_m, spec.ego_speed_mps * spec.ego_speed_mps / (2.0 * kSumoDecel_mps2) + kStopMargin_m);
+  spec.ego_start_s_m = std::max(10.0, end_s - distance_m);
   spec.target_speed_mps = draw(rng, en.speed_factor) * limit;
   spec.target_start_s_m = std::max(5.0, spec.ego_start_s_m + draw(rng, en.gap_m));
   // The platoon: half ahead of the target, half behind, bumper gaps = time gap × speed + SUMO's minimum gap.
@@ -175,8 +183,19 @@ EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, in
       spec.ego_target_lane = 2 * spec.ego_lane - spec.ego_target_lane;
     }
     spec.target_speed_mps = spec.ego_speed_mps * draw(follow_rng, en.follow_speed_ratio);
-    const double headway_s = spec.target_driver.tau_s + draw(follow_rng, en.follow_headway_s);
-    const double gap_m = config.vehicle.length_m + 2.5 + headway_s * spec.target_speed_mps;
+    // SUMO inserts a follower only at a gap from which it can stop behind its leader braking at the leader's
+    // own deceleration (Krauss' safe speed at the gap no lower than its departure speed):
+    // v τ + v² / 2b − v_l² / 2b_l beyond the minimum gap. A drawn headway below it is drawn again from the
+    // episode's stream (so every episode of the config runs), at most a few times, then raised to it.
+    const double v = spec.target_speed_mps;
+    const double v_l = spec.ego_speed_mps;
+    const double insertable_m = v * spec.target_driver.tau_s + v * v / (2.0 * spec.target_driver.decel_mps2) -
+                                v_l * v_l / (2.0 * spec.ego_driver.decel_mps2) + kInsertionMargin_m;
+    double headway_s = spec.target_driver.tau_s + draw(follow_rng, en.follow_headway_s);
+    for (int attempt = 0; attempt < 8 && headway_s * v < insertable_m; ++attempt) {
+      headway_s = spec.target_driver.tau_s + draw(follow_rng, en.follow_headway_s);
+    }
+    const double gap_m = config.vehicle.length_m + 2.5 + std::max(headway_s * v, insertable_m);
     spec.target_start_s_m = std::max(5.0, spec.ego_start_s_m - gap_m);
     spec.target_trigger_s = std::numeric_limits<double>::infinity();  // the target is never asked to change
   }

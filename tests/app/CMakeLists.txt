@@ -36,3 +36,8 @@ add_test(NAME golden_default_experiment
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_golden_experiment.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/golden_default_experiment)
 set_tests_properties(golden_default_experiment PROPERTIES TIMEOUT 300 LABELS sumo)
+# 1 000 episodes of every shipped generating config, none failed (issue 19: the data set is what was asked).
+add_test(NAME shipped_configs_generate
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_shipped_configs_generate.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/shipped_configs_generate)
+set_tests_properties(shipped_configs_generate PROPERTIES TIMEOUT 900 LABELS sumo)
