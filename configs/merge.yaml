@@ -2,7 +2,8 @@
 # it must merge into carries a platoon of HDVs at 1–3 s gaps, each yielding, contesting or indifferent to the
 # AV's cut-in (drawn per episode, av_response.target_response). Waiting costs here: a planner that cannot read
 # the HDVs' response must wait for a gap that already fits, miss the merge, or cut in. Same as default.yaml
-# apart from the encounter, the roads, the variants and planner.lane_change_priority (TOPSIS decides when to go).
+# apart from the encounter, the roads and the variants. lane_change_priority stays on: the paper's single TOPSIS
+# ranking (false) merged 8 pp less often in a measured comparison (docs/results.md, "Forced merge").
 # Units in the trailing comment of every key. Intervals [min, max] are sampled uniformly per episode.
 seed: 1                                   # [-] run seed; episode seeds derive from (seed, episode index)
 policy: pipeline                          # [-] who drives the AV: pipeline, scripted or sumo_driver
@@ -188,7 +189,7 @@ planner:                                  # candidate planner (paper Section IV-
   weight_comfort: 0.2                     # [-] TOPSIS weight of O_com
   weight_efficiency: 0.2                  # [-] TOPSIS weight of O_eff (ours; 0 = paper; closed loop needs it, docs/experiments.md)
   safety_negligible: 1.0e-4               # [-] O_saf below this ranks as 0 (0 = paper)
-  lane_change_priority: false             # [-] one ranking over all candidates (the paper's): TOPSIS weighs going now against waiting
+  lane_change_priority: true              # [-] rank feasible lane changes first: in 400 encounters +8 pp merge success over the paper's one ranking (docs/results.md)
 
 tune_mpc:                                 # `iaplan tune-mpc`: NLopt search of Q, R
   speeds_mps: [20.0, 30.0]                # [m/s] one reference lane change per speed

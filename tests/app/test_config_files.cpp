@@ -106,7 +106,7 @@ TEST(ShippedConfigs, MergeLoadsWithTheInteractionVariants) {
   const app::AppConfig c = app::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/merge.yaml");
   EXPECT_EQ(c.sim.encounter.kind, "lane_end");
   EXPECT_NE(c.sim.scenario.sumocfg.find("merge_high.sumocfg"), std::string::npos);
-  EXPECT_FALSE(c.planner.lane_change_priority);
+  EXPECT_TRUE(c.planner.lane_change_priority);  // justified by the measured comparison in docs/results.md
   for (const char* v : {"with_uncertainty", "no_plan_input", "cv_predictor", "teacher", "sumo_driver"}) {
     EXPECT_NE(std::find(c.experiment.variants.begin(), c.experiment.variants.end(), v), c.experiment.variants.end())
         << v;

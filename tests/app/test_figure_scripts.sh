@@ -166,4 +166,23 @@ set -e
 [ "$status" -ne 0 ] || fail "sim_to_real_by_relation.py accepted a missing dataset"
 echo "$message" | grep -q "nowhere" || fail "unexpected message: $message"
 
+# headline.py: the README's figures are docs/headline.json's; a changed figure is caught, then rewritten.
+mkdir -p headline/docs
+cp "$source_dir/README.md" headline/
+cp "$source_dir/docs/headline.json" headline/docs/
+"$python" "$scripts/headline.py" check >/dev/null || fail "README.md's headline block differs from docs/headline.json"
+IAPLAN_ROOT="$scratch/headline" "$python" "$scripts/headline.py" check >/dev/null || fail "headline copy differs"
+"$python" - headline/docs/headline.json <<'PY'
+import json, sys
+h = json.load(open(sys.argv[1]))
+h["default"]["variants"]["with_uncertainty"]["crash"] = 0.123
+json.dump(h, open(sys.argv[1], "w"))
+PY
+if IAPLAN_ROOT="$scratch/headline" "$python" "$scripts/headline.py" check 2>/dev/null; then
+  fail "headline.py check accepted a README whose figures differ from docs/headline.json"
+fi
+IAPLAN_ROOT="$scratch/headline" "$python" "$scripts/headline.py" readme >/dev/null
+grep -q "12.3" headline/README.md || fail "headline.py readme did not write the changed figure"
+IAPLAN_ROOT="$scratch/headline" "$python" "$scripts/headline.py" check >/dev/null || fail "rewritten README still differs"
+
 echo "figure scripts: ok"

@@ -89,7 +89,8 @@ std::vector<Case> cases() {
   return out;
 }
 
-// Both backends on the whole QP; the objectives agree to 1e-6 relative, the inputs to 1e-3 m/s² and 1e-4 rad.
+// Both backends on the whole QP; the objectives agree to 1e-6 relative, the iterates in the objective's metric
+// (‖Δz‖²_H ≤ 8e-6 relative) and every input to 1e-3 (m/s², rad).
 TEST(DenseQp, AgreesWithIpoptOnMpcQps) {
   MpcConfig cfg;
   int constrained = 0;
@@ -116,8 +117,15 @@ TEST(DenseQp, AgreesWithIpoptOnMpcQps) {
     const double fd = qp.objective(z);
     const double fi = qp.objective(i.iterate.z);
     EXPECT_NEAR(fd, fi, 1e-6 * std::max(1.0, std::abs(fi)));
+    // Where the objective is flat the inputs of two near-optimal points may differ more than their objectives
+    // do (the steering of inputs 35-39 differs by 1.5e-4 rad between a GCC and a Clang build), so they are
+    // compared in the objective's own metric: for a convex QP, f(z) − f* ≥ ½‖z − z*‖²_H at any feasible z,
+    // hence two points within ε of f* are within (2√(2ε))² = 8ε of each other in ‖·‖²_H.
+    const Eigen::VectorXd dz = z - i.iterate.z;
+    const double eps = 1e-6 * std::max(1.0, std::abs(fi));
+    EXPECT_LE(dz.dot(qp.hessian() * dz), 8.0 * eps);
     for (int k = 0; k < qp.n_u; ++k) {
-      EXPECT_NEAR(d.u(k), i.iterate.z(k), k % 2 == 0 ? 1e-3 : 1e-4) << "input " << k;
+      EXPECT_NEAR(d.u(k), i.iterate.z(k), 1e-3) << "input " << k;
     }
   }
   // The cases do exercise the interior point (active constraints), not only the unconstrained minimiser.
