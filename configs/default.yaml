@@ -22,6 +22,7 @@ pipeline:                                 # the AV policy (predictor, planner, M
   desired_speed_factor: 1.0               # [-] desired speed / the AV's initial speed (capped by the limit)
   min_manoeuvre_time_s: 1.5               # [s] a replanned lane change keeps its end time, at least this long
   plan_latency_steps: 0                   # [steps] modelled computation delay: a plan takes effect this many 0.1 s steps after its observation
+  log_predictions: nearest                # [-] predictions logged per cycle (chosen plan): nearest HDV, or every interactive one (closed-loop calibration)
 
 predictors:                               # model files and their calibrations (iaplan calibrate); cv is built in
   teacher:
@@ -223,4 +224,7 @@ training:
   whatif_weight: 0.0            # [-] what-if distillation (not in the paper; 0: off): teacher answers to perturbed plans
   whatif_accel_mps2: 2.0        # [m/s^2] what-if plans: speed change of up to this, held over the horizon
   whatif_lateral_m: 3.5         # [m] what-if plans: lane change of this size (in 2 of 3 plans)
+  student_init: teacher_decoder # [-] student start weights: teacher_decoder = the teacher's gate and decoder (ours; plan-sensitive student, docs/predictor.md), random = Algorithm 1, teacher = all; the baselines ignore it
+  gate_weight: 0.0              # [-] gate regularisation (not in the paper; 0: off): distillation adds this x mean (eps_S - eps_T)^2
+  branch_data: []               # [path] counterfactual branch runs (iaplan counterfactual --out) added to the student's training split (not in the paper)
   threads: 1                    # [-] torch + BLAS intra-op threads; 1 for a deterministic run (--threads)

@@ -5,3 +5,4 @@ predictor:
 training:
   epochs: 30                     # [-] maximum epochs (early stopping after 8 without a better validation ADE)
   threads: 1                     # [-] one torch thread: the run is deterministic for its seed
+  student_init: teacher_decoder  # [-] the student starts from the teacher's gate and decoder (our deviation from Algorithm 1: a plan-sensitive student, docs/predictor.md); the baselines ignore it

@@ -7,9 +7,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace iaplan::app {
 namespace {
@@ -46,6 +48,7 @@ void write_reports(const std::vector<std::pair<std::string, uq::CoverageReport>>
 struct CalibrateArgs {
   std::string model;
   std::string data;
+  std::vector<std::string> logs;
   std::string out;
   std::string method = "conformal_per_step";
   std::string bias = "shift_centre";
@@ -59,7 +62,11 @@ const CommandRegistration calibrate_command{
           "calibrate",
           "Calibrate a predictor's per-step error regions on a data set it has not seen (split-conformal)");
       cmd->add_option("--model", args->model, "model file, or cv for constant velocity")->required();
-      cmd->add_option("--data", args->data, "calibration data set (not the model's training data)")->required();
+      cmd->add_option("--data", args->data, "calibration data set (not the model's training data)");
+      cmd->add_option("--logs", args->logs,
+                      "instead of --data: the closed loop's own logs, a pipeline run directory of generate or "
+                      "experiment (runs/CLASS/VARIANT), best with pipeline.log_predictions: interactive; "
+                      "repeatable (e.g. one per speed class)");
       cmd->add_option("--out", args->out, "calibration file to write (JSON)")->required();
       cmd->add_option("--method", args->method, "conformal_per_step (default), gaussian_per_step or paper_single");
       cmd->add_option("--bias", args->bias, "shift_centre (default) or in_radius");
@@ -72,13 +79,20 @@ const CommandRegistration calibrate_command{
         options.method = uq::parse_calibration_method(args->method, "--method");
         options.bias = uq::parse_bias_handling(args->bias, "--bias");
         options.confidence = args->confidence;
-        const predict::Dataset data = predict::read_dataset(args->data);
+        if (args->data.empty() == args->logs.empty()) {
+          throw InputError("calibrate: give exactly one of --data DIR or --logs RUN_DIR (repeatable)");
+        }
         const pipeline::PredictorFiles files = files_of(args->model, "");
-        const uq::Calibration c = pipeline::calibrate(files, data, options);
+        uq::Calibration c;
+        if (!args->data.empty()) {
+          c = pipeline::calibrate(files, predict::read_dataset(args->data), options);
+        } else {
+          c = pipeline::calibrate_on_logs(files, {args->logs.begin(), args->logs.end()}, options);
+        }
         write_file_atomic(args->out, uq::to_json(c));
         std::fprintf(stderr, "[iaplan] calibrated %s on %lld + %lld windows of %s (%s, %s) -> %s\n",
                      c.predictor.c_str(), static_cast<long long>(c.samples_fit),
-                     static_cast<long long>(c.samples_quantile), args->data.c_str(), to_string(options.method),
+                     static_cast<long long>(c.samples_quantile), c.data_source.c_str(), to_string(options.method),
                      to_string(options.bias), args->out.c_str());
       });
     }};
@@ -98,7 +112,9 @@ const CommandRegistration coverage_command{
                                      "Per-step coverage of calibrated error regions: on a held-out data set "
                                      "(--data with --model and --calibration) or on closed-loop logs (--logs)");
       cmd->add_option("--model", args->model, "model file, or cv (default) for constant velocity");
-      cmd->add_option("--calibration", args->calibration, "calibration file of that model");
+      cmd->add_option("--calibration", args->calibration,
+                      "calibration file of that model (with --logs: its regions instead of the logged ones, on the "
+                      "logged predictions of --model)");
       cmd->add_option("--data", args->data, "held-out data set");
       cmd->add_option("--logs", args->logs, "run directory of a pipeline run (generate/experiment --policy pipeline)");
       cmd->add_option("--out", args->out, "Markdown report to write (and OUT.json)");
@@ -117,8 +133,22 @@ const CommandRegistration coverage_command{
           reports.emplace_back(c.predictor, uq::coverage(pipeline::prediction_errors(files, data).errors, c.steps));
           write_reports(reports, "Coverage of " + args->calibration + " on " + args->data, args->out);
         } else {
+          // With --calibration: that calibration's regions on the logged errors of --model's predictions (a
+          // refit judged on logs it did not make; the closed loop's own answer needs a run with it).
+          const pipeline::PredictorFiles files = files_of(args->model, args->calibration);
+          const std::string logged_name = files.model.empty()
+                                              ? std::string("constant_velocity")
+                                              : "transformer:" + std::filesystem::path(files.model).filename().string();
+          std::vector<StepUncertainty> regions;
+          if (!args->calibration.empty()) {
+            regions = pipeline::read_matching_calibration(args->model, files).steps;
+          }
           for (const auto& [name, logged] : pipeline::closed_loop_errors(args->logs)) {
-            reports.emplace_back(name, uq::coverage(logged.errors, logged.regions));
+            if (regions.empty()) {
+              reports.emplace_back(name, uq::coverage(logged.errors, logged.regions));
+            } else if (name == logged_name) {
+              reports.emplace_back(name, uq::coverage(logged.errors, regions));
+            }
           }
           if (reports.empty()) {
             throw InputError("coverage --logs: '" + args->logs +

@@ -14,7 +14,8 @@ std::map<std::string, VariantSpec> built_in_variants() {
       {"with_uncertainty", {"pipeline", "", true}}, {"without_uncertainty", {"pipeline", "", false}},
       {"cv_predictor", {"pipeline", "cv", true}},   {"no_plan_input", {"pipeline", "no_plan", true}},
       {"teacher", {"pipeline", "teacher", true}},   {"student", {"pipeline", "student", true}},
-      {"sumo_driver", {"sumo_driver", "", false}},  {"scripted", {"scripted", "", false}},
+      {"finetune", {"pipeline", "finetune", true}}, {"sumo_driver", {"sumo_driver", "", false}},
+      {"scripted", {"scripted", "", false}},
   };
 }
 

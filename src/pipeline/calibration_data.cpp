@@ -124,7 +124,9 @@ std::map<std::string, LoggedErrors> closed_loop_errors(const fs::path& run_dir) 
   const fs::path road_path = run_dir / "road.json";
   const RoadGeometry road = RoadGeometry::from_json(read_file(road_path), road_path.string());
   std::map<std::string, LoggedErrors> out;
+  int index = -1;
   for (const auto& entry : manifest.episodes) {
+    ++index;
     const fs::path log_path = data::prediction_log_path(run_dir, entry.name);
     if (entry.status != "ok" || !fs::exists(log_path)) {
       continue;
@@ -151,11 +153,56 @@ std::map<std::string, LoggedErrors> closed_loop_errors(const fs::path& run_dir) 
       if (complete) {
         LoggedErrors& group = out[p.predictor];
         group.errors.push_back(e);
+        group.episode.push_back(index);
         group.regions = p.regions;
       }
     }
   }
   return out;
+}
+
+uq::Calibration calibrate_on_logs(const PredictorFiles& files, const std::vector<fs::path>& runs,
+                                  const uq::CalibrationOptions& options) {
+  const bool cv = files.model.empty() || files.model == "constant_velocity";
+  const std::string logged_name =
+      cv ? std::string("constant_velocity") : "transformer:" + fs::path(files.model).filename().string();
+  std::vector<uq::TrajectoryError> fit;
+  std::vector<uq::TrajectoryError> quantile;
+  std::string sources;
+  for (const fs::path& run : runs) {
+    const std::map<std::string, LoggedErrors> logged = closed_loop_errors(run);
+    const auto it = logged.find(logged_name);
+    if (it == logged.end()) {
+      std::string found;
+      for (const auto& [name, unused] : logged) {
+        found += (found.empty() ? "" : ", ") + name;
+      }
+      throw InputError("calibrate --logs '" + run.string() + "': no prediction of " + logged_name +
+                       " with a complete 5 s future in its logs (found: " + (found.empty() ? "none" : found) +
+                       "); run the pipeline policy with this predictor");
+    }
+    for (std::size_t i = 0; i < it->second.errors.size(); ++i) {
+      (it->second.episode[i] % 2 == 0 ? fit : quantile).push_back(it->second.errors[i]);
+    }
+    sources += (sources.empty() ? "" : " + ") + run.string();
+  }
+  if (options.method != uq::CalibrationMethod::kConformalPerStep) {
+    fit.insert(fit.end(), quantile.begin(), quantile.end());
+    quantile.clear();
+  }
+  if (fit.size() < 3 || (options.method == uq::CalibrationMethod::kConformalPerStep && quantile.empty())) {
+    throw InputError("calibrate --logs " + sources + ": too few logged predictions of " + logged_name + " (" +
+                     std::to_string(fit.size() + quantile.size()) + "; both even and odd episodes need some)");
+  }
+  uq::Calibration c;
+  c.predictor = cv ? "constant_velocity" : fs::path(files.model).filename().string();
+  c.model_checksum = cv ? "" : predictor_identity(files);
+  c.data_source = "closed-loop logs: " + sources;
+  c.options = options;
+  c.samples_fit = static_cast<std::int64_t>(fit.size());
+  c.samples_quantile = static_cast<std::int64_t>(quantile.size());
+  c.steps = uq::fit_step_uncertainty(fit, quantile, options);
+  return c;
 }
 
 std::string coverage_markdown(const std::vector<std::pair<std::string, uq::CoverageReport>>& reports) {

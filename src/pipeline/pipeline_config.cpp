@@ -29,6 +29,7 @@ void load(config::Section section, PipelineConfig& c) {
   section.read("desired_speed_factor", c.desired_speed_factor, Range::closed(0.1, 2.0));
   section.read("min_manoeuvre_time_s", c.min_manoeuvre_time_s, Range::closed(0.2, 10.0));
   section.read("plan_latency_steps", c.plan_latency_steps, Range::closed(0, 50));
+  section.read("log_predictions", c.log_predictions, std::vector<std::string>{"nearest", "interactive"});
   if (c.perception_range_m < c.interaction_range_m) {
     section.error("perception_range_m", "at least interaction_range_m");
   }

@@ -172,8 +172,14 @@ void PipelinePolicy::replan(const sim::AvObservation& obs, sim::AvDiagnostics& d
   d.prediction_fallbacks = planned.prediction_fallbacks;
   d.hdvs_beyond_perception = in.hdvs_beyond_perception;
 
-  // The prediction for the HDV nearest to the AV now, for the chosen plan (logged for figures and the
-  // closed-loop coverage).
+  log_predictions(in, planned, d);
+}
+
+void PipelinePolicy::log_predictions(const plan::PlannerInput& in, const plan::PlannerResult& planned,
+                                     sim::AvDiagnostics& d) const {
+  // The predictions for the chosen plan of the HDV nearest to the AV now (figures), or of every interactive
+  // HDV (closed-loop calibration and coverage).
+  const bool all = config_.log_predictions == "interactive";
   int nearest = -1;
   double best = 1e18;
   for (std::size_t h = 0; h < in.hdvs.size(); ++h) {
@@ -184,15 +190,19 @@ void PipelinePolicy::replan(const sim::AvObservation& obs, sim::AvDiagnostics& d
       nearest = static_cast<int>(h);
     }
   }
-  if (nearest >= 0 && planned.predictions.size() == in.hdvs.size() &&
-      planned.predictions[nearest].hdv.size() == planned.candidates.size()) {
+  for (std::size_t h = 0; h < in.hdvs.size(); ++h) {
+    const bool wanted = all ? in.hdvs[h].interactive : static_cast<int>(h) == nearest;
+    if (!wanted || planned.predictions.size() != in.hdvs.size() ||
+        planned.predictions[h].hdv.size() != planned.candidates.size()) {
+      continue;
+    }
     PredictionRecord record;
-    record.hdv_id = in.hdvs[nearest].id;
+    record.hdv_id = in.hdvs[h].id;
     record.origin_s_m = in.origin_arc_length_m;
-    record.predictor = planned.prediction_source[nearest];
-    record.predicted = planned.predictions[nearest].hdv[planned.chosen];
-    record.regions = planned.predictions[nearest].step_uncertainty;
-    d.prediction = std::move(record);
+    record.predictor = planned.prediction_source[h];
+    record.predicted = planned.predictions[h].hdv[planned.chosen];
+    record.regions = planned.predictions[h].step_uncertainty;
+    d.predictions.push_back(std::move(record));
   }
 }
 

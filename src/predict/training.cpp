@@ -104,18 +104,27 @@ struct RecipePlan {
   std::vector<Phase> phases;
 };
 
-/// training.student_init other than "random" is for the recipes that build a fresh student from a teacher;
-/// --init would overrule it. Throws InputError naming the key, its value and the stage.
+/// Whether training.student_init applies: the student recipe and its stages (hint, distill, student). The
+/// baselines start as the paper defines them (teacher, HAI: random; CTF: random; finetune: the teacher), so one
+/// training config serves every stage of a comparison.
+bool takes_student_init(TrainingRecipe recipe) {
+  return recipe == TrainingRecipe::kHint || recipe == TrainingRecipe::kDistill || recipe == TrainingRecipe::kStudent;
+}
+
+/// The request as trained: training.student_init is "random" where it does not apply (so the baselines' run
+/// keys do not depend on it).
+TrainingRequest effective_request(const TrainingRequest& req) {
+  TrainingRequest out = req;
+  if (!takes_student_init(req.recipe)) out.training.student_init = "random";
+  return out;
+}
+
+/// A student_init other than "random" and --init both set the start weights. Throws InputError naming the
+/// key, its value and the stage.
 void check_student_init(const TrainingRequest& req, const std::string& name) {
   const std::string& init = req.training.student_init;
   if (init == "random") return;
   const std::string what = "training.student_init '" + init + "'";
-  const bool student_recipe = req.recipe == TrainingRecipe::kHint || req.recipe == TrainingRecipe::kDistill ||
-                              req.recipe == TrainingRecipe::kStudent || req.recipe == TrainingRecipe::kCtf;
-  if (!student_recipe) {
-    throw InputError(what + " applies to the student recipes (hint, distill, student, ctf), not to training stage '" +
-                     name + "' (set it to 'random')");
-  }
   if (!req.init_model.empty()) {
     throw InputError(what + " and --init both set the start weights of training stage '" + name + "'");
   }
@@ -661,7 +670,8 @@ std::string run_key_of(const Dataset& data, const TrainingRequest& req, const st
 
 }  // namespace
 
-std::string training_run_key(const Dataset& data, const TrainingRequest& req) {
+std::string training_run_key(const Dataset& data, const TrainingRequest& request) {
+  const TrainingRequest req = effective_request(request);
   return run_key_of(data, req, read_branch_data(req.training));
 }
 
@@ -700,7 +710,8 @@ std::vector<std::string> run_key_differences(const std::string& stored, const st
   return out;
 }
 
-TrainingReport train_model(const Dataset& data, const TrainingRequest& req, const fs::path& out) {
+TrainingReport train_model(const Dataset& data, const TrainingRequest& request, const fs::path& out) {
+  const TrainingRequest req = effective_request(request);
   const TrainingConfig& tc = req.training;
   set_compute_threads(tc.threads);
   const RecipePlan plan = plan_recipe(req, out);

@@ -129,10 +129,10 @@ EpisodeResult run_episode(const SimConfig& config, int index, AvPolicy* policy, 
         const auto policy_start = Clock::now();                                                // timing report only
         AvCommand cmd = policy->step(make_observation(snap, world, road, decisions, av, dt));  // 5. policy
         record_timing(cmd.diagnostics, seconds_since(policy_start), result.timing);
-        if (cmd.diagnostics.prediction) {
-          result.predictions.emplace_back(snap.time_s, std::move(*cmd.diagnostics.prediction));
-          cmd.diagnostics.prediction.reset();
+        for (PredictionRecord& p : cmd.diagnostics.predictions) {
+          result.predictions.emplace_back(snap.time_s, std::move(p));
         }
+        cmd.diagnostics.predictions.clear();
         diagnostics = std::move(cmd.diagnostics);
         result.fallbacks += diagnostics.fallback ? 1 : 0;
         const double vx_before = av.vx_mps;

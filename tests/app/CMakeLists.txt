@@ -28,6 +28,11 @@ add_test(NAME shipped_models
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_shipped_models.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/shipped_models)
 set_tests_properties(shipped_models PROPERTIES TIMEOUT 300 LABELS sumo)
+# scripts/calibrate_closed_loop.sh and `iaplan calibrate --logs` on configs/merge.yaml (real SUMO, headless).
+add_test(NAME closed_loop_calibration
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_closed_loop_calibration.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/closed_loop_calibration)
+set_tests_properties(closed_loop_calibration PROPERTIES TIMEOUT 300 LABELS sumo)
 # iaplan counterfactual: bad input (exit 2 naming it) and a two-scene run (real SUMO, headless).
 iaplan_test(test_counterfactual_cli SOURCES test_counterfactual_cli.cpp DEPS iaplan::common nlohmann_json::nlohmann_json
   LABELS sumo TIMEOUT 120)

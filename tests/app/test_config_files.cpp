@@ -33,11 +33,13 @@ TEST(ShippedConfigs, DefaultYamlRestatesEveryCodeDefault) {
   auto doc = config::Document::from_file(std::string(IAPLAN_CONFIG_DIR) + "/default.yaml");
   const app::AppConfig c = app::load_app_config(doc, IAPLAN_CONFIG_DIR);
   const std::vector<std::string> allowed_prefixes = {
-      "policy:",               // the library's default AV policy is the scripted one
-      "pipeline.predictor:",   // the shipped student (the library default: teacher)
-      "scenario.sumocfg:",     // a path relative to the config
-      "experiment.scenarios",  // the two speed classes of the shipped highway
-      "predictors.",           // the shipped model and calibration files
+      "policy:",                 // the library's default AV policy is the scripted one
+      "pipeline.predictor:",     // the shipped student (the library default: teacher)
+      "scenario.sumocfg:",       // a path relative to the config
+      "experiment.scenarios",    // the two speed classes of the shipped highway
+      "predictors.",             // the shipped model and calibration files
+      "training.student_init:",  // the shipped student's start (teacher_decoder; the library default: Algorithm 1's
+                                 // random)
   };
   std::vector<std::string> unexpected;
   for (const std::string& o : doc.overrides()) {

@@ -274,11 +274,40 @@ TEST(PipelinePolicy, NonFinitePredictionFallsBackToConstantVelocityForThatVehicl
   EXPECT_FALSE(cmd.diagnostics.planner_fallback);                    // not braking either
   EXPECT_EQ(cmd.diagnostics.hdvs_beyond_perception, 1);              // "far" (400 m) is counted, not planned
   EXPECT_EQ(cmd.diagnostics.mpc_unchecked_constraints, 0);
-  ASSERT_TRUE(cmd.diagnostics.prediction.has_value());
-  EXPECT_EQ(cmd.diagnostics.prediction->hdv_id, "near");
-  EXPECT_EQ(cmd.diagnostics.prediction->predictor, "constant_velocity");
-  EXPECT_EQ(cmd.diagnostics.prediction->regions.size(), static_cast<std::size_t>(kHorizonPoints));
+  ASSERT_EQ(cmd.diagnostics.predictions.size(), 1U);
+  EXPECT_EQ(cmd.diagnostics.predictions[0].hdv_id, "near");
+  EXPECT_EQ(cmd.diagnostics.predictions[0].predictor, "constant_velocity");
+  EXPECT_EQ(cmd.diagnostics.predictions[0].regions.size(), static_cast<std::size_t>(kHorizonPoints));
   EXPECT_EQ(policy.statistics().prediction_fallbacks, 1);
+}
+
+// log_predictions: "nearest" logs the nearest HDV's prediction for the chosen plan, "interactive" every HDV
+// within the interaction range (not the ones the constant-velocity fallback covers beyond it), in the order
+// of the observation.
+TEST(PipelinePolicy, LogsTheNearestOrEveryInteractiveHdvsPrediction) {
+  // The AV is at s = 100 m: 45 m ahead, 8 m behind (nearest), 120 m ahead (beyond the 60 m interaction range).
+  const std::vector<Hdv> hdvs = {
+      {"ahead", 145.0, 1.5 * kLane, 25.0}, {"beside", 92.0, 1.5 * kLane, 25.0}, {"far", 220.0, 0.5 * kLane, 25.0}};
+  for (const std::string mode : {"nearest", "interactive"}) {
+    SCOPED_TRACE(mode);
+    PipelineConfig config;
+    config.log_predictions = mode;
+    auto cv = std::make_shared<plan::ConstantVelocityPredictor>(small_regions());
+    PipelinePolicy policy(config, plan::PlannerConfig{}, generous_mpc(), vehicle::VehicleParams{}, cv, cv);
+    policy.reset();
+    Loop loop(0.5 * kLane, 25.0);
+    const sim::AvCommand cmd = policy.step(observe(loop.road, loop.av, 0.0, loop.history, hdvs, 1, true));
+    std::vector<std::string> ids;
+    for (const PredictionRecord& p : cmd.diagnostics.predictions) {
+      ids.push_back(p.hdv_id);
+      EXPECT_EQ(p.regions.size(), static_cast<std::size_t>(kHorizonPoints));
+    }
+    if (mode == "nearest") {
+      EXPECT_EQ(ids, std::vector<std::string>({"beside"}));
+    } else {
+      EXPECT_EQ(ids, std::vector<std::string>({"ahead", "beside"}));
+    }
+  }
 }
 
 }  // namespace

@@ -166,7 +166,7 @@ TEST(StudentInit, TeacherStartsTheStudentAsTheTeacherAndRandomAsAlgorithm1) {
   const Dataset data = tiny_data(4, 6);
   const fs::path teacher = train_teacher(data, "ti_teacher.pt"), out = temp_path("ti_student.pt");
   std::vector<PhaseStart> starts;
-  TrainingRequest req = student_request(TrainingRecipe::kCtf, teacher, "teacher");
+  TrainingRequest req = student_request(TrainingRecipe::kDistill, teacher, "teacher");
   req.on_phase_start = [&](const PhaseStart& p) { starts.push_back(p); };
   train_model(data, req, out);
   LoadedModel frozen = load_model_file(teacher);
@@ -186,27 +186,45 @@ TEST(StudentInit, TeacherStartsTheStudentAsTheTeacherAndRandomAsAlgorithm1) {
   fs::remove(teacher);
 }
 
+// The baselines start as the paper defines them whatever the config says, so one training config serves a
+// whole comparison: their first phase's weights and run keys are those of student_init "random".
+TEST(StudentInit, BaselinesIgnoreItAndStartAsThePaperDefines) {
+  const Dataset data = tiny_data(4, 6);
+  const fs::path teacher = train_teacher(data, "tb_teacher.pt"), out = temp_path("tb_model.pt");
+  for (auto recipe :
+       {TrainingRecipe::kHai, TrainingRecipe::kFinetune, TrainingRecipe::kTeacher, TrainingRecipe::kCtf}) {
+    SCOPED_TRACE(to_string(recipe));
+    const bool needs_teacher = recipe == TrainingRecipe::kFinetune || recipe == TrainingRecipe::kCtf;
+    std::vector<std::string> fingerprints, keys;
+    for (const std::string init : {"random", "teacher_decoder"}) {
+      TrainingRequest req = student_request(recipe, needs_teacher ? teacher : fs::path(), init);
+      req.on_phase_start = [&](const PhaseStart& p) { fingerprints.push_back(p.parameters_fingerprint); };
+      EXPECT_EQ(training_error(data, req), "");
+      keys.push_back(training_run_key(data, req));
+    }
+    ASSERT_EQ(fingerprints.size(), 2u);
+    EXPECT_EQ(fingerprints[0], fingerprints[1]);
+    EXPECT_EQ(keys[0], keys[1]);
+  }
+  remove_run(out);
+  remove_run(temp_path("never.pt"));
+  fs::remove(teacher);
+}
+
 TEST(StudentInit, RefusedWhereItCannotApplyNamingTheKey) {
   const Dataset data = tiny_data(4, 6);
   const fs::path teacher = train_teacher(data, "tr_teacher.pt");
-  for (auto recipe : {TrainingRecipe::kHai, TrainingRecipe::kFinetune, TrainingRecipe::kTeacher}) {
-    TrainingRequest req =
-        student_request(recipe, recipe == TrainingRecipe::kFinetune ? teacher : fs::path(), "teacher_decoder");
-    const std::string msg = training_error(data, req);
-    EXPECT_TRUE(contains(msg, "training.student_init 'teacher_decoder'")) << msg;
-    EXPECT_TRUE(contains(msg, std::string("'") + to_string(recipe) + "'")) << msg;
-  }
   TrainingRequest with_init = student_request(TrainingRecipe::kDistill, teacher, "teacher");
   with_init.init_model = teacher;
   EXPECT_TRUE(contains(training_error(data, with_init), "and --init both set the start weights"));
   // The decoder's sizes must match for teacher_decoder; an encoder size only matters for teacher.
-  TrainingRequest other_decoder = student_request(TrainingRecipe::kCtf, teacher, "teacher_decoder");
+  TrainingRequest other_decoder = student_request(TrainingRecipe::kDistill, teacher, "teacher_decoder");
   other_decoder.model.decoder_hidden = 16;
   const std::string msg = training_error(data, other_decoder);
   EXPECT_TRUE(contains(msg, "training.student_init 'teacher_decoder'")) << msg;
   EXPECT_TRUE(contains(msg, teacher.string())) << msg;
   EXPECT_TRUE(contains(msg, "decoder_hidden: 16 vs 32")) << msg;
-  TrainingRequest other_encoder = student_request(TrainingRecipe::kCtf, teacher, "teacher_decoder");
+  TrainingRequest other_encoder = student_request(TrainingRecipe::kDistill, teacher, "teacher_decoder");
   other_encoder.model.feedforward_dim = 16;
   EXPECT_EQ(training_error(data, other_encoder), "");
   other_encoder.training.student_init = "teacher";

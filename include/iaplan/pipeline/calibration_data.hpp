@@ -1,7 +1,8 @@
 #pragma once
 // The prediction errors that calibration and coverage are computed from (DESIGN.md §7): on a data set
 // (each window's own ego future as the plan), and on the closed loop's own logs (what the policy predicted
-// for the nearest HDV at each replanning instant against what that HDV then did).
+// for the chosen plan at each replanning instant, for the nearest HDV or for every interactive one
+// (pipeline.log_predictions), against what that HDV then did).
 
 #include "iaplan/pipeline/predictors.hpp"
 #include "iaplan/predict/dataset.hpp"
@@ -39,8 +40,18 @@ uq::Calibration read_matching_calibration(const std::string& name, const Predict
 struct LoggedErrors {
   std::vector<uq::TrajectoryError> errors;
   std::vector<StepUncertainty> regions;  ///< the regions logged with them (constant per predictor)
+  std::vector<int> episode;              ///< per error: the index of its episode in the run's manifest
 };
 std::map<std::string, LoggedErrors> closed_loop_errors(const std::filesystem::path& run_dir);
+
+/// The split-conformal calibration of a predictor on the closed loop's own logs (pipeline runs of `generate`
+/// or `experiment`, ideally with log_predictions: interactive): the errors of every logged prediction made
+/// by this predictor (model file name, or constant velocity), covariance and bias on the even-numbered
+/// episodes of each run, the radius on the odd ones. The planner's behaviour shapes these errors, so the
+/// calibration is iterated with the runs it protects (scripts/calibrate_closed_loop.sh). Throws InputError
+/// if a run has no prediction log of this predictor or there are too few errors.
+uq::Calibration calibrate_on_logs(const PredictorFiles& files, const std::vector<std::filesystem::path>& runs,
+                                  const uq::CalibrationOptions& options);
 
 /// The coverage report as a Markdown table (per step: inside fraction and area; whole-trajectory share).
 std::string coverage_markdown(const std::vector<std::pair<std::string, uq::CoverageReport>>& reports);

@@ -34,6 +34,10 @@ struct PipelineConfig {
   /// after the observation it was planned from (the MPC tracks the previous plan meanwhile). 0: at once. The
   /// first plan of an episode takes effect at once (there is no earlier one).
   int plan_latency_steps = 0;
+  /// Which predictions a planning cycle logs (for the chosen plan): "nearest", the HDV nearest to the AV (the
+  /// figures), or "interactive", every HDV within interaction_range_m (closed-loop calibration and coverage:
+  /// `iaplan calibrate --logs`, `iaplan coverage --logs`; about as many times larger as there are such HDVs).
+  std::string log_predictions = "nearest";
 };
 
 /// Reads the `pipeline:` section; errors are collected in the document.
@@ -67,6 +71,8 @@ class PipelinePolicy final : public sim::AvPolicy {
  private:
   plan::PlannerInput planner_input(const sim::AvObservation& obs) const;
   void replan(const sim::AvObservation& obs, sim::AvDiagnostics& diagnostics);
+  void log_predictions(const plan::PlannerInput& in, const plan::PlannerResult& planned,
+                       sim::AvDiagnostics& diagnostics) const;
 
   PipelineConfig config_;
   plan::PlannerConfig planner_config_;

@@ -74,13 +74,13 @@ struct AvDiagnostics {
   int mpc_iterations = -1;    ///< solver iterations of this step's MPC solve (-1: no MPC)
   int mpc_unchecked_constraints = 0;  ///< left-out soft constraints the MPC's command violates (MpcResult)
   double tracking_error_m = std::numeric_limits<double>::quiet_NaN();  ///< AV CoG to the reference now
-  int prediction_fallbacks = 0;                ///< HDVs predicted by the fallback in this step's planning cycle
-  int hdvs_beyond_perception = 0;              ///< HDVs this step's planning cycle left out as too far away
-  bool replanned = false;                      ///< a planning cycle ran at this step
-  bool planner_fallback = false;               ///< the reference is the planner's braking fallback
-  bool mpc_fallback = false;                   ///< the command came from the MPC's fallback
-  bool fallback = false;                       ///< any fallback (planner or controller)
-  std::optional<PredictionRecord> prediction;  ///< set at replanning instants
+  int prediction_fallbacks = 0;               ///< HDVs predicted by the fallback in this step's planning cycle
+  int hdvs_beyond_perception = 0;             ///< HDVs this step's planning cycle left out as too far away
+  bool replanned = false;                     ///< a planning cycle ran at this step
+  bool planner_fallback = false;              ///< the reference is the planner's braking fallback
+  bool mpc_fallback = false;                  ///< the command came from the MPC's fallback
+  bool fallback = false;                      ///< any fallback (planner or controller)
+  std::vector<PredictionRecord> predictions;  ///< logged at replanning instants (PipelineConfig::log_predictions)
 };
 
 struct AvCommand {
