@@ -24,7 +24,7 @@ set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="$root/build"
 work=""
-ngsim="/work/shared/data/ngsim-us101-subset/us101_subset.csv.gz"
+ngsim="$root/data/ngsim-us101-subset/us101_subset.csv.gz"  # shipped (data/ngsim-us101-subset/README.md)
 teacher=""
 like_teacher=""
 like=1

@@ -28,6 +28,11 @@ add_test(NAME shipped_models
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_shipped_models.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/shipped_models)
 set_tests_properties(shipped_models PROPERTIES TIMEOUT 300 LABELS sumo)
+# The NGSIM subset shipped in data/: present, licensed, the default of sim_to_real.sh, imports as documented.
+add_test(NAME shipped_data
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_shipped_data.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/shipped_data)
+set_tests_properties(shipped_data PROPERTIES TIMEOUT 120)
 # scripts/calibrate_closed_loop.sh and `iaplan calibrate --logs` on configs/merge.yaml (real SUMO, headless).
 add_test(NAME closed_loop_calibration
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_closed_loop_calibration.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}
