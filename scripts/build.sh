@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# Configures and builds iaplan (Release) into ${IAPLAN_BUILD_DIR:-build}.
+# Configures and builds iaplan (Release) into ${IAPLAN_BUILD_DIR:-build}: every target, or only the targets
+# named as arguments (scripts/main.sh builds only `iaplan`, not the tests and benchmarks).
+#   bash scripts/build.sh [TARGET...]
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${IAPLAN_BUILD_DIR:-$root/build}"
@@ -11,4 +13,6 @@ if [ ! -f "$build/CMakeCache.txt" ]; then
 else
   cmake -S "$root" -B "$build" >/dev/null
 fi
-cmake --build "$build" -j "$jobs"
+targets=()
+for t in "$@"; do targets+=(--target "$t"); done
+cmake --build "$build" -j "$jobs" "${targets[@]}"

@@ -7,7 +7,7 @@
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bash "$root/scripts/setup.sh"
-bash "$root/scripts/build.sh"
+bash "$root/scripts/build.sh" iaplan  # only what the main job runs (scripts/test.sh builds the rest)
 out="${IAPLAN_OUT:-$root/out/default}"
 jobs="${IAPLAN_JOBS:-$(nproc)}"
 "${IAPLAN_BUILD_DIR:-$root/build}/src/app/iaplan" experiment --config "$root/configs/default.yaml" \
