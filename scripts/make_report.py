@@ -142,7 +142,7 @@ def coverage_summary(path):
 
 
 def experiment_summary(path):
-    rates = ["collision", "at_fault_collision", "safety_violation", "lane_change_completed"]
+    rates = ["crash", "collision", "road_departure", "at_fault_collision", "safety_violation", "lane_change_completed"]
     groups = {}
     try:
         with open(path, newline="", encoding="utf-8") as f:

@@ -65,6 +65,29 @@ for variant in ("with_uncertainty", "without_uncertainty", "teacher", "cv_predic
     assert e["runs"] == 4 and 0.0 <= e["collision_rate"] <= 1.0, (variant, e)
 PY
 
+# The report's figures are the outputs' own, recomputed independently: constant velocity's ADE on the AV–HDV
+# test split (iaplan evaluate), the experiment's rates from its metrics.csv, the student's coverage from its
+# coverage report.
+"$build/src/app/iaplan" evaluate --data "$out/data/av_test" --json "$scratch/eval_cv.json" > /dev/null
+/usr/bin/python3 - "$out" "$scratch/eval_cv.json" <<'PY' || fail "summary.json disagrees with the outputs it summarises"
+import csv, json, sys
+out, ev = sys.argv[1], json.load(open(sys.argv[2]))["models"]["constant_velocity"]
+s = json.load(open(out + "/summary.json"))
+for size, v in s["predictors"]["cv"].items():
+    assert abs(v["ade_m"] - ev["ade_m"]) <= 1e-6 * ev["ade_m"], (size, v["ade_m"], ev["ade_m"])
+rows = list(csv.DictReader(open(out + "/experiment/metrics.csv")))
+for variant, e in s["experiment"]["all"].items():
+    mine = [r for r in rows if r["variant"] == variant]
+    ok = [r for r in mine if r["status"] == "ok"]
+    assert e["runs"] == len(mine), (variant, e["runs"], len(mine))
+    rate = sum(float(r["collision"]) > 0.5 for r in ok) / max(len(ok), 1)
+    assert abs(e["collision_rate"] - rate) < 1e-9, (variant, e["collision_rate"], rate)
+cov = json.load(open(out + "/coverage/student_av_test.md.json"))
+for pred, c in s["coverage"]["student_av_test"].items():
+    inside = cov[pred]["inside_fraction"]
+    assert abs(c["per_step_min"] - min(inside)) < 1e-9 and abs(c["per_step_max"] - max(inside)) < 1e-9, (pred, c)
+PY
+
 # A second run finds every step complete.
 bash "$source_dir/scripts/reproduce.sh" --quick --jobs 2 --out "$out" --build "$build" 2> "$scratch/second.log" ||
   fail "the second run failed"

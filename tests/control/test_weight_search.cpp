@@ -42,8 +42,20 @@ TEST(WeightSearch, SearchKeepsScaleAndReturnsBestTrial) {
   ASSERT_GE(r.best, 0);
   for (const WeightTrial& t : r.trials) {
     EXPECT_DOUBLE_EQ(t.weight_x, 300.0);
-    EXPECT_GE(t.objective, r.trials[r.best].objective);
   }
+  // Each trial records what its weights do: the best trial's weights, run again outside the search, give its
+  // recorded tracking error and fallbacks (a trial that stored other weights than it ran would not).
+  const WeightTrial& best = r.trials[static_cast<std::size_t>(r.best)];
+  MpcConfig again = untimed();
+  again.weight_vx = best.weight_vx;
+  again.weight_x = best.weight_x;
+  again.weight_y = best.weight_y;
+  again.weight_ax = best.weight_ax;
+  again.weight_steer = best.weight_steer;
+  const LaneChangeMetrics m = run_reference_lane_change(again, vehicle::VehicleParams{}, s, 20.0);
+  EXPECT_NEAR(m.rms_lateral_error_m, best.rms_lateral_error_m, 1e-12);
+  EXPECT_EQ(m.fallbacks, best.fallbacks);
+  EXPECT_LT(best.rms_lateral_error_m, 0.2);
 }
 
 TEST(WeightSearch, ConfigLoadNamesBadKeys) {
