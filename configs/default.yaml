@@ -27,15 +27,18 @@ pipeline:                                 # the AV policy (predictor, planner, M
 predictors:                               # model files and their calibrations (iaplan calibrate); cv is built in
   teacher:
     model: ../models/teacher.pt           # [path] relative to this file
-    calibration: ../models/teacher_closed_loop.calibration.json  # [path] fitted on closed-loop AV-HDV data (models/README.md)
+    calibration: ../models/closed_loop/default/teacher.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
   no_plan:                                # the non-interactive ablation (variant no_plan_input)
     model: ../models/no_plan.pt           # [path]
-    calibration: ../models/no_plan.calibration.json  # [path]
+    calibration: ../models/closed_loop/default/no_plan.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
   cv:
-    calibration: ../models/cv.calibration.json       # [path] constant velocity's own calibration
-  student:                                # hint + bounded distillation on closed-loop AV-HDV data (variant student)
+    calibration: ../models/closed_loop/default/cv.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
+  student:                                # hint + bounded distillation on closed-loop AV-HDV data, started from the teacher's gate and decoder (variant student)
     model: ../models/student.pt           # [path]
-    calibration: ../models/student.calibration.json  # [path]
+    calibration: ../models/closed_loop/default/student.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
+  finetune:                               # the teacher fine-tuned on the same AV-HDV data (variant finetune)
+    model: ../models/finetune.pt          # [path]
+    calibration: ../models/closed_loop/default/finetune.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
 
 scenario:
   sumocfg: ../sumo_scenarios/highway3/highway_high.sumocfg  # [path] relative to this file

@@ -9,7 +9,7 @@ seed: 1                                   # [-] run seed; episode seeds derive f
 policy: pipeline                          # [-] who drives the AV: pipeline, scripted or sumo_driver
 
 experiment:                               # iaplan experiment
-  variants: [with_uncertainty, no_plan_input, cv_predictor, teacher, sumo_driver]  # [-] the planners that can and cannot read the response
+  variants: [with_uncertainty, no_plan_input, cv_predictor, teacher, finetune, sumo_driver]  # [-] the planners that can and cannot read the response
   reference_variant: with_uncertainty     # [-] paired differences are taken against it
   scenarios:                              # [path] speed class: scenario; episode i runs on the (i mod n)-th
     low: ../sumo_scenarios/merge/merge_low.sumocfg
@@ -30,15 +30,18 @@ pipeline:                                 # the AV policy (predictor, planner, M
 predictors:                               # model files and their calibrations (iaplan calibrate); cv is built in
   teacher:
     model: ../models/teacher.pt           # [path] relative to this file
-    calibration: ../models/teacher_closed_loop.calibration.json  # [path] fitted on closed-loop AV-HDV data (models/README.md)
+    calibration: ../models/closed_loop/merge/teacher.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
   no_plan:                                # the non-interactive ablation (variant no_plan_input)
     model: ../models/no_plan.pt           # [path]
-    calibration: ../models/no_plan.calibration.json  # [path]
+    calibration: ../models/closed_loop/merge/no_plan.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
   cv:
-    calibration: ../models/cv.calibration.json       # [path] constant velocity's own calibration
-  student:                                # hint + bounded distillation on closed-loop AV-HDV data (variant student)
+    calibration: ../models/closed_loop/merge/cv.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
+  student:                                # hint + bounded distillation on closed-loop AV-HDV data, started from the teacher's gate and decoder (variant student)
     model: ../models/student.pt           # [path]
-    calibration: ../models/student.calibration.json  # [path]
+    calibration: ../models/closed_loop/merge/student.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
+  finetune:                               # the teacher fine-tuned on the same AV-HDV data (variant finetune)
+    model: ../models/finetune.pt          # [path]
+    calibration: ../models/closed_loop/merge/finetune.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
 
 scenario:
   sumocfg: ../sumo_scenarios/merge/merge_high.sumocfg  # [path] relative to this file

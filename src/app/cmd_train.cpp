@@ -38,7 +38,8 @@ constexpr const char* kStageHelp =
     "  hint      student encoder only, L_gui = 1/2 |h0_T - h0_S|^2 against --teacher (Fig. 5b), 90/10\n"
     "  distill   whole student, SmoothL1 + 0.4 L_T bounded by --teacher (Fig. 5c), 90/10; --init: start weights\n"
     "  student   hint, then distill from the hint stage's weights (= hint + distill --init); writes OUT.hint.pt\n"
-    "            too; random initialisation; needs --teacher\n"
+    "            too; starts as training.student_init says (teacher_decoder in the shipped configs, random in\n"
+    "            Algorithm 1); needs --teacher\n"
     "  hai       HAI baseline: the teacher loss from scratch on this (AV-HDV) data only, 90/10\n"
     "  ctf       CTF baseline: distill without the hint stage, random initialisation; needs --teacher\n"
     "  finetune  the --teacher's weights trained further on this data with the teacher loss, 90/10";

@@ -46,6 +46,10 @@ add_test(NAME golden_default_experiment
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_golden_experiment.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/golden_default_experiment)
 set_tests_properties(golden_default_experiment PROPERTIES TIMEOUT 300 LABELS sumo)
+add_test(NAME golden_merge_experiment
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_golden_experiment.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/golden_merge_experiment)
+set_tests_properties(golden_merge_experiment PROPERTIES TIMEOUT 300 LABELS sumo ENVIRONMENT IAPLAN_GOLDEN_CONFIG=merge)
 # 1 000 episodes of every shipped generating config, none failed (issue 19: the data set is what was asked).
 add_test(NAME shipped_configs_generate
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_shipped_configs_generate.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}

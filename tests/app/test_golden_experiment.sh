@@ -5,16 +5,21 @@
 # other metric within 1e-4 relative (1e-6 absolute). The closed loop reads no clock, so this holds on any
 # machine load. A deliberate change of behaviour re-records the file:
 #   bash tests/app/test_golden_experiment.sh build/src/app/iaplan . /tmp/golden --record
+# IAPLAN_GOLDEN_CONFIG=merge does the same for configs/merge.yaml (tests/golden/merge_experiment_metrics.csv,
+# 4 encounters of its six variants).
 # Usage: test_golden_experiment.sh IAPLAN_BINARY SOURCE_DIR SCRATCH_DIR [--record]
 set -euo pipefail
 iaplan="$1"
 src="$2"
 scratch="$3"
 record="${4:-}"
-golden="$src/tests/golden/default_experiment_metrics.csv"
+name="${IAPLAN_GOLDEN_CONFIG:-default}"
+episodes=8
+[ "$name" = default ] || episodes=4
+golden="$src/tests/golden/${name}_experiment_metrics.csv"
 rm -rf "$scratch"
 mkdir -p "$scratch"
-"$iaplan" experiment --config "$src/configs/default.yaml" --episodes 8 --jobs 2 --out "$scratch/experiment" \
+"$iaplan" experiment --config "$src/configs/$name.yaml" --episodes "$episodes" --jobs 2 --out "$scratch/experiment" \
   --quiet > "$scratch/experiment.log" 2>&1 || { cat "$scratch/experiment.log" >&2; exit 1; }
 if [ "$record" = "--record" ]; then
   cp "$scratch/experiment/metrics.csv" "$golden"
@@ -48,5 +53,5 @@ for g, w in zip(got, want):
 if bad:
     sys.exit("FAIL: the shipped configuration's metrics moved (re-record deliberately with --record):\n  " +
              "\n  ".join(bad[:40]))
-print(f"golden: {len(got)} runs of configs/default.yaml reproduce {want_path}")
+print(f"golden: {len(got)} runs reproduce {want_path}")
 PY

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The shipped models of models/ (teacher, no-plan ablation, student): each loads, matches its own calibration (and a swapped pair is refused
+# The shipped models of models/ (teacher, no-plan ablation, student, fine-tuned teacher): each loads, matches its own calibration (and a swapped pair is refused
 # naming both files), and gives the ADE/FDE recorded in models/recorded_ade.json on a small fixed test set
 # made here (real SUMO, deterministic HDV–HDV encounters), within 1 %.
 # Usage: test_shipped_models.sh IAPLAN_BINARY SOURCE_DIR SCRATCH_DIR [--record]
@@ -18,10 +18,10 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
   --episodes 8 --seed 778 --out "$scratch/low" --quiet --max-failed 8 2> /dev/null
 "$iaplan" dataset --logs "$scratch/high" --logs "$scratch/low" --out "$scratch/data" 2> /dev/null
 "$iaplan" evaluate --model teacher="$src/models/teacher.pt" --model no_plan="$src/models/no_plan.pt" \
-  --model student="$src/models/student.pt" \
+  --model student="$src/models/student.pt" --model finetune="$src/models/finetune.pt" \
   --data "$scratch/data" --json "$scratch/eval.json" > /dev/null
 
-for m in teacher no_plan student; do
+for m in teacher no_plan student finetune; do
   "$iaplan" coverage --model "$src/models/$m.pt" --calibration "$src/models/$m.calibration.json" \
     --data "$scratch/data" --out "$scratch/$m.coverage.md" > /dev/null || fail "models/$m.pt and its calibration do not match"
 done
@@ -42,7 +42,7 @@ if record:
     r = json.load(open(path))
     r["samples"] = evaluated["teacher"]["samples"]
     r["models"] = {k: {"ade_m": evaluated[k]["ade_m"], "fde_m": evaluated[k]["fde_m"]}
-                   for k in ("teacher", "no_plan", "student", "constant_velocity")}
+                   for k in ("teacher", "no_plan", "student", "finetune", "constant_velocity")}
     open(path, "w").write(json.dumps(r, indent=1) + "\n")
     print(f"recorded {path}")
     sys.exit(0)
