@@ -7,10 +7,11 @@
 # with on the logs it produced; a last run on held-out seeds measures the final calibrations' coverage.
 #
 #   bash scripts/calibrate_closed_loop.sh [--config FILE] [--out DIR] [--episodes N] [--iterations K]
-#        [--seed S] [--heldout-seed S] [--jobs J] [--iaplan BIN] [--install DIR]
+#        [--seed S] [--heldout-seed S] [--jobs J] [--iaplan BIN] [--install DIR] [--variants A,B,...]
 #
 # Variants and the predictors they calibrate: with_uncertainty -> the config's pipeline.predictor,
-# no_plan_input -> no_plan, cv_predictor -> cv, teacher -> teacher (those of the config's experiment.variants).
+# no_plan_input -> no_plan, cv_predictor -> cv, teacher -> teacher, finetune -> finetune (those of the config's
+# experiment.variants, or of --variants).
 # OUT/iter_K/ holds each iteration's config, experiment and calibrations, OUT/heldout/ the held-out run,
 # OUT/summary.md the coverage table. --install DIR copies the final calibrations to DIR/<entry>.calibration.json.
 # Every step is skipped when its output exists, so a rerun after an interruption continues.
@@ -26,6 +27,7 @@ heldout_seed=202
 jobs="$(nproc)"
 iaplan="$root/build/src/app/iaplan"
 install=""
+variants_arg=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --config) config=$2; shift 2 ;;
@@ -37,6 +39,7 @@ while [ $# -gt 0 ]; do
     --jobs) jobs=$2; shift 2 ;;
     --iaplan) iaplan=$2; shift 2 ;;
     --install) install=$2; shift 2 ;;
+    --variants) variants_arg=$2; shift 2 ;;
     -h | --help) sed -n '2,17p' "$0"; exit 0 ;;
     *) echo "calibrate_closed_loop.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
@@ -55,16 +58,22 @@ mkdir -p "$out"
 out="$(cd "$out" && pwd)"
 step() { printf '[%s] %s\n' "$(date +%H:%M:%S)" "$*" >&2; }
 
-# The variants this script knows, those of the config's experiment.variants, and their predictors: entries.
-variants_line="$(grep -E '^  variants:' "$config" | head -1)"
+# The variants this script knows, those of --variants or of the config's experiment.variants (the list in
+# brackets, not its comment), and their predictors: entries.
+variants_line="$variants_arg"
+if [ -z "$variants_line" ]; then
+  variants_line="$(grep -E '^  variants:' "$config" | head -1 | sed -e 's/#.*//' -e 's/^[^[]*\[//' -e 's/\].*//')"
+fi
+variants_line=",$(echo "$variants_line" | tr -d ' '),"
 interactive_entry="$(awk '/^pipeline:/ {p=1; next} p && /^[^ #]/ {p=0} p && /^  predictor:/ {print $2; exit}' "$config")"
-declare -A entry_of=([with_uncertainty]="$interactive_entry" [no_plan_input]=no_plan [cv_predictor]=cv [teacher]=teacher)
+declare -A entry_of=([with_uncertainty]="$interactive_entry" [no_plan_input]=no_plan [cv_predictor]=cv [teacher]=teacher
+  [finetune]=finetune)
 variants=()
-for v in with_uncertainty no_plan_input cv_predictor teacher; do
-  if [[ "$variants_line" == *"$v"* ]]; then variants+=("$v"); fi
+for v in with_uncertainty no_plan_input cv_predictor teacher finetune; do
+  if [[ "$variants_line" == *",$v,"* ]]; then variants+=("$v"); fi
 done
 [ "${#variants[@]}" -gt 0 ] || {
-  echo "calibrate_closed_loop.sh: $config: experiment.variants has none of with_uncertainty, no_plan_input, cv_predictor, teacher" >&2
+  echo "calibrate_closed_loop.sh: $config: experiment.variants has none of with_uncertainty, no_plan_input, cv_predictor, teacher, finetune" >&2
   exit 2
 }
 
@@ -131,7 +140,7 @@ summary="$out/summary.md"
   echo
   echo "Per-step coverage of the 95 % regions of every interactive HDV's prediction (for the chosen plan), on the"
   echo "run made with them; target 0.93–0.97 at every step. Iteration 0 runs the config's own calibrations."
-  echo "Command: \`bash scripts/calibrate_closed_loop.sh --config $(basename "$config") --episodes $episodes --iterations $iterations --seed $seed --heldout-seed $heldout_seed\`."
+  echo "Command: \`bash scripts/calibrate_closed_loop.sh --config $(basename "$config") --episodes $episodes --iterations $iterations --seed $seed --heldout-seed $heldout_seed$([ -n "$variants_arg" ] && echo " --variants $variants_arg")\`."
   echo
   echo "| run | variant | predictions | min step | max step | mean |"
   echo "|---|---|---:|---:|---:|---:|"

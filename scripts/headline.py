@@ -53,6 +53,10 @@ def render(h):
     if "teacher" in d:
         t = d["teacher"]
         text += f"; with the teacher instead of the student, {pct(t['crash'])} crashes and {pct(t['safety_violation'])} violations"
+    if "no_plan_input" in d:
+        n = d["no_plan_input"]
+        text += (f"; with the plan-blind ablation (the teacher trained without the AV's plan), {pct(n['crash'])} "
+                 f"crashes and {pct(n['safety_violation'])} violations")
     text += (". No run failed, and the results are the same on a loaded machine: nothing in a run reads a clock. ")
     if "merge" in h:
         m = h["merge"]["variants"]

@@ -292,10 +292,74 @@ def main():
                 path = os.path.join(fig_dir, name)
                 figure(md, path, caption_file=os.path.splitext(path)[0] + ".txt", base=d)
 
+    # 5. The forced merge (configs/merge.yaml), when the run has it.
+    merge = merge_section(d, md)
+
     summary = {"scale": a.scale, "wall_s": a.wall_s, "git_revision": git_revision(root), "command": a.command,
                "plan_input": plan_input, "predictors": predictors, "reductions": reductions, "coverage": coverage,
-               "experiment": experiment, "counterfactual": counterfactual}
+               "experiment": experiment, "counterfactual": counterfactual, "merge": merge}
     write_outputs(d, md, summary)
+
+
+def merge_summary(path):
+    """merge[speed_class][variant] = {runs, ok, merge_success_rate, frozen_rate, crash_rate, ...} of a merge
+    experiment's metrics.csv."""
+    rates = ["merge_success", "frozen", "crash", "collision", "road_departure", "safety_violation"]
+    groups = {}
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            for row in csv.DictReader(f):
+                for cls in (row["speed_class"], "all"):
+                    g = groups.setdefault(cls, {}).setdefault(row["variant"], {"runs": 0, "ok": 0, "speed": []})
+                    g["runs"] += 1
+                    if row["status"] != "ok":
+                        continue
+                    g["ok"] += 1
+                    for r in rates:
+                        g[r] = g.get(r, 0) + int(float(row[r]) > 0.5)
+                    g["speed"].append(float(row["mean_speed_mps"]))
+    except FileNotFoundError:
+        raise InputError(f"{path}: missing (did the merge step run?)")
+    except (KeyError, ValueError) as e:
+        raise InputError(f"{path}: column {e} missing or not a number (expected a configs/merge.yaml experiment)")
+    out = {}
+    for cls, variants in groups.items():
+        for v, g in variants.items():
+            n = max(g["ok"], 1)
+            entry = {"runs": g["runs"], "ok": g["ok"]}
+            for r in rates:
+                entry[r + "_rate"] = g.get(r, 0) / n
+            entry["mean_speed_mps"] = sum(g["speed"]) / len(g["speed"]) if g["speed"] else None
+            out.setdefault(cls, {})[v] = entry
+    return out
+
+
+def merge_section(d, md):
+    """Section 5 of the report: the forced-merge experiment of DIR/merge (None when the run has none)."""
+    metrics = os.path.join(d, "merge", "metrics.csv")
+    if not os.path.exists(metrics):
+        return None
+    md.append("## 5. Forced merge (configs/merge.yaml)\n")
+    md.append("The AV's lane ends 100-250 m ahead; the lane beside carries a platoon of HDVs at 1-3 s gaps, each "
+              "yielding, contesting or indifferent. Variants that can read the HDVs' response (the student, the "
+              "teacher, the fine-tuned teacher) against those that cannot (the no-plan ablation, constant "
+              "velocity) and SUMO's own driver; definitions in docs/experiments.md.\n")
+    merge = merge_summary(metrics)
+    md.append("| variant | runs | merge success | frozen | crash | safety violation | mean speed [m/s] |")
+    md.append("|---|---:|---:|---:|---:|---:|---:|")
+    for v, e in merge["all"].items():
+        speed = f"{e['mean_speed_mps']:.2f}" if e["mean_speed_mps"] is not None else "-"
+        md.append(f"| {v} | {e['runs']} | {e['merge_success_rate']:.3f} | {e['frozen_rate']:.3f} | "
+                  f"{e['crash_rate']:.3f} | {e['safety_violation_rate']:.3f} | {speed} |")
+    md.append("\nThe experiment's own summary (intervals and paired differences) is `merge/summary.md`.\n")
+    for png, caption in (("merge_success_vs_density.png", "Merge success per variant against the target lane's "
+                          "density at the start (quartile bins, Wilson 95 % intervals)."),
+                         ("merge_episode.png", "One encounter where the interaction-aware AV merges and the "
+                          "constant-velocity planner does not.")):
+        path = os.path.join(d, "figures", "merge", png)
+        if os.path.exists(path):
+            figure(md, path, caption=caption, base=d)
+    return merge
 
 
 def write_outputs(d, md, summary):

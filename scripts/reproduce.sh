@@ -11,7 +11,8 @@
 #   6. the counterfactual (what-if) evaluation against SUMO re-simulation, when the binary has it, and the
 #      models of step 5 scored on its branches (compare-predictors --counterfactual);
 #   7. the paired experiment: with / without uncertainty (the student plans, as in configs/default.yaml), the
-#      teacher, constant velocity and SUMO's own driver on the same encounters;
+#      teacher, constant velocity and SUMO's own driver on the same encounters; then the forced merge of
+#      configs/merge.yaml with this run's models (the planners that can and cannot read the HDVs' response);
 #   8. the report: DIR/report.md (tables and figures in the paper's order) and DIR/summary.json.
 # Every step prints what it does and skips work whose output is complete; interrupted steps continue
 # (generate/experiment/train/compare-predictors --resume), so rerunning after Ctrl-C loses nothing.
@@ -60,7 +61,7 @@ if [ "$quick" = 1 ]; then
   hdv_high=(48 12 12); hdv_low=(24 8 8)    # train / calibration / test episodes per speed class
   av_high=(16 8 8); av_low=(8 4 4)
   teacher_epochs=3; student_epochs=2; seeds=1; sizes="0.2"; networks="student,hai"; plan_seeds=1
-  cf_scenes=2; exp_episodes=4
+  cf_scenes=2; exp_episodes=4; merge_episodes=4
 else
   scale=default
   # The shipped models' recipe (models/README.md): the same seeds, episodes and training config.
@@ -68,7 +69,7 @@ else
   av_high=(160 60 60); av_low=(80 30 30)
   teacher_epochs=30; student_epochs=15; seeds=3; sizes="0.01,0.05"; networks="student,hai,ctf,finetune"
   plan_seeds=3
-  cf_scenes=30; exp_episodes=60
+  cf_scenes=30; exp_episodes=60; merge_episodes=100
 fi
 largest_size="${sizes##*,}"
 
@@ -193,9 +194,12 @@ coverage "$out/coverage/cv_hdv_test.md" cv "$models/cv.calibration.json" "$out/d
 # (trained in step 5 on that data; configs/default.yaml plans with it).
 if [ ! -f "$config" ]; then
   sed -e "s|\.\./models/teacher_closed_loop\.calibration\.json|../models/teacher.calibration.json|" \
+    -e "s|\.\./models/closed_loop/[a-z_]*/teacher\.calibration\.json|../models/teacher.calibration.json|" \
+    -e "s|\.\./models/closed_loop/[a-z_]*/no_plan\.calibration\.json|../models/no_plan.calibration.json|" \
+    -e "s|\.\./models/closed_loop/[a-z_]*/cv\.calibration\.json|../models/cv.calibration.json|" \
     -e "s|^  predictor: student |  predictor: teacher |" \
     -e "s|\.\./models/|$models/|g" -e "s|\.\./sumo_scenarios/|$root/sumo_scenarios/|g" \
-    "$root/configs/default.yaml" | awk '/^  student:/ {skip=1; next} skip && /^    / {next} {skip=0; print}' \
+    "$root/configs/default.yaml" | awk '/^  (student|finetune):/ {skip=1; next} skip && /^    / {next} {skip=0; print}' \
     > "$config.tmp"
   mv "$config.tmp" "$config"
 fi
@@ -230,14 +234,24 @@ student="$out/compare/models/student_size${largest_size}_seed1.pt"
 if [ ! -f "$models/student.pt" ]; then cp "$student" "$models/student.pt.tmp" && mv "$models/student.pt.tmp" "$models/student.pt"; fi
 calibrate "$models/student.pt" "$out/data/av_cal" "$models/student.calibration.json"
 coverage "$out/coverage/student_av_test.md" "$models/student.pt" "$models/student.calibration.json" "$out/data/av_test"
-# The config of steps 6 and 7: configs/default.yaml with every model of this run (the teacher with its
-# closed-loop calibration, the student).
+# A shipped config with every model of this run: the student and the teacher with the closed-loop
+# calibrations of steps 3 and 5, the no-plan ablation and constant velocity with theirs, in place of the
+# shipped models and of the regions fitted on the shipped configs' own closed loop (models/closed_loop/; this
+# run does not iterate them: scripts/calibrate_closed_loop.sh). No fine-tuned teacher file: its entry goes.
+run_config() {  # SHIPPED_CONFIG DEST
+  [ -f "$2" ] && return
+  sed -e "s|\.\./models/closed_loop/[a-z_]*/student\.calibration\.json|$models/student.calibration.json|" \
+    -e "s|\.\./models/closed_loop/[a-z_]*/teacher\.calibration\.json|$models/teacher_closed_loop.calibration.json|" \
+    -e "s|\.\./models/closed_loop/[a-z_]*/no_plan\.calibration\.json|$models/no_plan.calibration.json|" \
+    -e "s|\.\./models/closed_loop/[a-z_]*/cv\.calibration\.json|$models/cv.calibration.json|" \
+    -e "s|\.\./models/|$models/|g" -e "s|\.\./sumo_scenarios/|$root/sumo_scenarios/|g" \
+    -e "s|^\(  variants: \[.*\), finetune\(.*\]\)|\1\2|" \
+    "$1" | awk '/^  finetune:/ {skip=1; next} skip && /^    / {next} {skip=0; print}' > "$2.tmp"
+  mv "$2.tmp" "$2"
+}
+# The config of steps 6 and 7.
 experiment_config="$out/config_closed_loop.yaml"
-if [ ! -f "$experiment_config" ]; then
-  sed -e "s|\.\./models/|$models/|g" -e "s|\.\./sumo_scenarios/|$root/sumo_scenarios/|g" \
-    "$root/configs/default.yaml" > "$experiment_config.tmp"
-  mv "$experiment_config.tmp" "$experiment_config"
-fi
+run_config "$root/configs/default.yaml" "$experiment_config"
 stop_after 5
 
 # ---- 6. counterfactual evaluation ----------------------------------------------------------------------------
@@ -270,6 +284,18 @@ else
     --out "$out/experiment" --resume --max-failed "$exp_episodes" --quiet > /dev/null
 fi
 
+# The forced merge with this run's models (configs/merge.yaml; the student and the teacher with the closed-loop
+# calibrations of step 5, the no-plan ablation and constant velocity with theirs; no fine-tuned teacher file).
+merge_config="$out/config_merge.yaml"
+run_config "$root/configs/merge.yaml" "$merge_config"
+step "7b. forced merge: $merge_episodes encounters (configs/merge.yaml with this run's models)"
+if [ -f "$out/merge/summary.md" ] && [ ! -f "$out/merge/progress.json" ]; then
+  skip "$out/merge"
+else
+  "$iaplan" experiment --config "$merge_config" --episodes "$merge_episodes" --jobs "$jobs" --out "$out/merge" \
+    --resume --max-failed "$merge_episodes" --quiet > /dev/null
+fi
+
 stop_after 7
 
 # ---- 8. figures and the report -------------------------------------------------------------------------------
@@ -284,6 +310,7 @@ mkdir -p "$out/figures"
   --out "$out/figures/coverage_closed_loop.png"
 "$py" "$root/scripts/plot_experiment.py" "$out/experiment" --variants with_uncertainty,without_uncertainty \
   --out "$out/figures/experiment" > /dev/null
+"$py" "$root/scripts/plot_merge.py" "$out/merge" --out "$out/figures/merge" > /dev/null
 elapsed=$(( $(date +%s) - started ))
 "$py" "$root/scripts/make_report.py" "$out" --scale "$scale" --wall-s "$elapsed" \
   --command "scripts/reproduce.sh --out $out$([ "$quick" = 1 ] && echo ' --quick') --jobs $jobs"

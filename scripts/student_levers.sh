@@ -5,7 +5,11 @@
 # teacher, HAI, CTF and the fine-tuned teacher, and scores every model on the AV–HDV test split and on
 # held-out counterfactual branches (docs/results.md, "The student's plan sensitivity").
 #
-#   bash scripts/student_levers.sh [--out DIR] [--iaplan BIN] [--levers a,b,...] [--seeds N]
+#   bash scripts/student_levers.sh [--out DIR] [--iaplan BIN] [--levers a,b,...] [--seeds N] [--merge]
+#
+# --merge adds the forced merge of configs/merge.yaml to the AV–HDV data (closed-loop logs with the teacher
+# driving, both speed classes, the same split sizes and their own seeds), and trains the shipped recipe
+# (student_init: teacher_decoder) and the baselines on the pooled data (cmp/merge_*; models/README.md).
 #
 # Every step is skipped when its output exists (compare-predictors runs continue with --resume), so a rerun
 # after an interruption loses nothing. One job at a time, one torch thread each.
@@ -16,12 +20,14 @@ out=/tmp/student
 iaplan="$root/build/src/app/iaplan"
 seeds=3
 levers="init_decoder,init_teacher,branches,gate10,decoder_branches,decoder_gate10,teacher_branches"
+merge=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --out) out=$2; shift 2 ;;
     --iaplan) iaplan=$2; shift 2 ;;
     --levers) levers=$2; shift 2 ;;
     --seeds) seeds=$2; shift 2 ;;
+    --merge) merge=1; shift ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -35,9 +41,12 @@ models="$root/models"
 scenarios="$root/sumo_scenarios/highway3"
 if [ ! -f cfg/closed_loop.yaml ]; then
   sed -e "s|\.\./models/teacher_closed_loop\.calibration\.json|../models/teacher.calibration.json|" \
+    -e "s|\.\./models/closed_loop/[a-z_]*/teacher\.calibration\.json|../models/teacher.calibration.json|" \
+    -e "s|\.\./models/closed_loop/[a-z_]*/no_plan\.calibration\.json|../models/no_plan.calibration.json|" \
+    -e "s|\.\./models/closed_loop/[a-z_]*/cv\.calibration\.json|../models/cv.calibration.json|" \
     -e "s|^  predictor: student |  predictor: teacher |" \
     -e "s|\.\./models/|$models/|g" -e "s|\.\./sumo_scenarios/highway3|$scenarios|g" \
-    "$root/configs/default.yaml" | awk '/^  student:/ {skip=1; next} skip && /^    / {next} {skip=0; print}' \
+    "$root/configs/default.yaml" | awk '/^  (student|finetune):/ {skip=1; next} skip && /^    / {next} {skip=0; print}' \
     > cfg/closed_loop.yaml
   sed "s|sumocfg: $scenarios/highway_high.sumocfg|sumocfg: $scenarios/highway_low.sumocfg|" cfg/closed_loop.yaml \
     > cfg/closed_loop_low.yaml
@@ -114,15 +123,16 @@ for lever in ${levers//,/ }; do
 done
 
 # ---- 5. the comparison: the paper's recipes, then the student with each lever (same data, split and seeds) ----
-compare() {  # DIR CONFIG NETWORKS [extra...]
+student_data=data/av_train test_data=data/av_test cf_eval=cf/eval_default200
+compare() {  # DIR CONFIG NETWORKS [extra...] (data: $student_data, $test_data, $cf_eval)
   local dir=$1 config=$2 networks=$3; shift 3
   [ -f "cmp/$dir/table.json" ] && grep -q '"cf_ade_m"' "cmp/$dir/table.json" && return
   local resume=()
   [ -f "cmp/$dir/manifest.json" ] && resume=(--resume)
   step "compare-predictors $dir ($networks)"
   "$iaplan" compare-predictors --teacher "$models/teacher.pt" --teacher-data data/hdv_train \
-    --student-data data/av_train --test data/av_test --seeds "$seeds" --student-sizes 0.05 --networks "$networks" \
-    --epochs 15 --config "$config" --jobs 1 --out "cmp/$dir" --counterfactual cf/eval_default200 "${resume[@]}" "$@" \
+    --student-data "$student_data" --test "$test_data" --seeds "$seeds" --student-sizes 0.05 --networks "$networks" \
+    --epochs 15 --config "$config" --jobs 1 --out "cmp/$dir" --counterfactual "$cf_eval" "${resume[@]}" "$@" \
     > "cmp/$dir.out" 2> "cmp/$dir.err"
 }
 compare base05 cfg/teacher_training.yaml student,hai,ctf,finetune
@@ -133,3 +143,37 @@ done
 # ---- 6. the table over seeds ------------------------------------------------------------------------------------
 /usr/bin/python3 "$root/scripts/student_levers_table.py" "$out" base05 ${levers//,/ } > student_levers.md
 step "wrote $out/student_levers.md"
+
+# ---- 7. (--merge) the forced merge in the AV–HDV data -------------------------------------------------------------
+[ "$merge" = 1 ] || exit 0
+merge_scenarios="$root/sumo_scenarios/merge"
+if [ ! -f cfg/merge_closed_loop.yaml ]; then
+  sed -e "s|\.\./models/teacher_closed_loop\.calibration\.json|../models/teacher.calibration.json|" \
+    -e "s|\.\./models/closed_loop/[a-z_]*/teacher\.calibration\.json|../models/teacher.calibration.json|" \
+    -e "s|\.\./models/closed_loop/[a-z_]*/no_plan\.calibration\.json|../models/no_plan.calibration.json|" \
+    -e "s|\.\./models/closed_loop/[a-z_]*/cv\.calibration\.json|../models/cv.calibration.json|" \
+    -e "s|^  predictor: student |  predictor: teacher |" \
+    -e "s|\.\./models/|$models/|g" -e "s|\.\./sumo_scenarios/merge|$merge_scenarios|g" \
+    "$root/configs/merge.yaml" | awk '/^  (student|finetune):/ {skip=1; next} skip && /^    / {next} {skip=0; print}' \
+    > cfg/merge_closed_loop.yaml
+  sed -e "s|\.\./models/|$models/|g" -e "s|\.\./sumo_scenarios/merge|$merge_scenarios|g" "$root/configs/merge.yaml" \
+    > cfg/merge_abs.yaml
+  { cat cfg/teacher_training.yaml; lever_keys init_decoder; } > cfg/merge_init_decoder.yaml
+fi
+mhigh="$merge_scenarios/merge_high.sumocfg"
+mlow="$merge_scenarios/merge_low.sumocfg"
+generate merge_high_train cfg/merge_closed_loop.yaml "$mhigh" 13 160 --policy pipeline
+generate merge_high_cal cfg/merge_closed_loop.yaml "$mhigh" 1313 60 --policy pipeline
+generate merge_high_test cfg/merge_closed_loop.yaml "$mhigh" 4413 60 --policy pipeline
+generate merge_low_train cfg/merge_closed_loop.yaml "$mlow" 14 80 --policy pipeline
+generate merge_low_cal cfg/merge_closed_loop.yaml "$mlow" 1314 30 --policy pipeline
+generate merge_low_test cfg/merge_closed_loop.yaml "$mlow" 4414 30 --policy pipeline
+for s in train cal test; do dataset "avm_$s" "av_high_$s" "av_low_$s" "merge_high_$s" "merge_low_$s"; done
+dataset merge_test merge_high_test merge_low_test
+# Held-out merge scenes (the shipped merge config, seed 1, as docs/results.md) for the what-if scores.
+counterfactual eval_merge100 cfg/merge_abs.yaml 1 100 --model teacher="$models/teacher.pt"
+student_data=data/avm_train test_data=data/avm_test cf_eval=cf/eval_merge100
+compare merge_base cfg/teacher_training.yaml student,hai,ctf,finetune
+compare merge_init_decoder cfg/merge_init_decoder.yaml student --label student=student_init_decoder
+/usr/bin/python3 "$root/scripts/student_levers_table.py" "$out" merge_base merge_init_decoder > student_levers_merge.md
+step "wrote $out/student_levers_merge.md"

@@ -54,6 +54,16 @@ inside = reports["transformer:student.pt"]["inside_fraction"]
 assert len(inside) == 25 and min(inside) >= 0.9, inside
 PY
 
+# The variants come from the bracketed list (configs/default.yaml's comment names others) or from --variants.
+bash "$src/scripts/calibrate_closed_loop.sh" --config "$src/configs/default.yaml" --out "$scratch/ccl_default" \
+  --episodes 4 --iterations 1 --jobs 1 --iaplan "$iaplan" --variants cv_predictor > /dev/null 2> "$scratch/ccl_default.err" ||
+  fail "calibrate_closed_loop.sh --variants cv_predictor failed: $(tail -5 "$scratch/ccl_default.err")"
+rows="$(grep -c '^| \(iteration\|held-out\)' "$scratch/ccl_default/summary.md")"
+[ "$rows" -eq 2 ] && [ "$(grep -c '| cv_predictor |' "$scratch/ccl_default/summary.md")" -eq 2 ] ||
+  fail "--variants cv_predictor: expected only cv_predictor rows in $(cat "$scratch/ccl_default/summary.md")"
+grep -q "^  variants: \[cv_predictor\]" "$scratch/ccl_default/iter_0/config.yaml" ||
+  fail "the derived config does not run exactly --variants"
+
 # Bad input: a run without prediction logs (the scripted AV), and --data together with --logs.
 "$iaplan" generate --config "$src/configs/merge.yaml" --policy scripted --episodes 2 --out "$scratch/scripted" \
   --quiet --max-failed 2 2> /dev/null

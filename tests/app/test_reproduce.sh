@@ -24,7 +24,8 @@ bash "$source_dir/scripts/reproduce.sh" --quick --jobs 2 --out "$out" --build "$
 report="$out/report.md"
 [ -s "$report" ] || fail "no report.md"
 prev=0
-for heading in "## 1. Predictors" "## 2. Counterfactual" "## 3. Coverage" "## 4. Paired closed-loop experiment"; do
+for heading in "## 1. Predictors" "## 2. Counterfactual" "## 3. Coverage" "## 4. Paired closed-loop experiment" \
+  "## 5. Forced merge"; do
   line=$(grep -n -F "$heading" "$report" | head -n 1 | cut -d: -f1)
   [ -n "$line" ] || fail "report.md has no section '$heading'"
   [ "$line" -gt "$prev" ] || fail "report.md: section '$heading' out of order"
@@ -82,6 +83,13 @@ for variant, e in s["experiment"]["all"].items():
     assert e["runs"] == len(mine), (variant, e["runs"], len(mine))
     rate = sum(float(r["collision"]) > 0.5 for r in ok) / max(len(ok), 1)
     assert abs(e["collision_rate"] - rate) < 1e-9, (variant, e["collision_rate"], rate)
+merge_rows = list(csv.DictReader(open(out + "/merge/metrics.csv")))
+for variant in ("with_uncertainty", "no_plan_input", "cv_predictor", "teacher", "sumo_driver"):
+    e = s["merge"]["all"][variant]
+    mine = [r for r in merge_rows if r["variant"] == variant and r["status"] == "ok"]
+    assert e["runs"] == 4 and e["ok"] == len(mine), (variant, e)
+    rate = sum(float(r["merge_success"]) > 0.5 for r in mine) / max(len(mine), 1)
+    assert abs(e["merge_success_rate"] - rate) < 1e-9, (variant, e, rate)
 cov = json.load(open(out + "/coverage/student_av_test.md.json"))
 for pred, c in s["coverage"]["student_av_test"].items():
     inside = cov[pred]["inside_fraction"]
