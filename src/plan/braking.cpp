@@ -1,5 +1,7 @@
 #include "braking.hpp"
 
+#include "candidate.hpp"
+
 #include <algorithm>
 #include <cmath>
 

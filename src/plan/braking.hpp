@@ -10,10 +10,6 @@
 
 namespace iaplan::plan::detail {
 
-/// A candidate from the AV's state in `in` (defined in planner.cpp).
-Candidate make_candidate(CandidateKind kind, const PlannerInput& in, double target_d, double target_speed, double delay,
-                         double lateral_time, double accel, double jerk);
-
 /// One braking candidate per lane, in order: the current lane, then each target and escape lane (duplicates
 /// dropped). Each brakes at braking_decel with braking_jerk to a stop; its lateral motion takes the lane's
 /// manoeuvre time (`lateral_time_s(target_d)`: the grid's, or what remains of the manoeuvre in progress), at
