@@ -128,12 +128,17 @@ def read_tracks(path):
 def episode_figure(rows, exp, out_png, reference, contrast):
     by = {(r["variant"], r["speed_class"], r["episode"]): r for r in rows if r["status"] == "ok"}
     chosen = None
-    for (v, cls, ep), r in sorted(by.items(), key=lambda kv: (kv[0][1], int(kv[0][2]))):
-        if v != reference or float(r["merge_success"]) < 0.5:
-            continue
-        other = by.get((contrast, cls, ep))
-        if other is not None and float(other["merge_success"]) < 0.5:
-            chosen = (cls, ep, r, other)
+    # Best: the reference merges without stopping where the contrast does not merge; else any merge of the
+    # reference where the contrast fails.
+    for need_moving in (True, False):
+        for (v, cls, ep), r in sorted(by.items(), key=lambda kv: (kv[0][1], int(kv[0][2]))):
+            if v != reference or float(r["merge_success"]) < 0.5 or (need_moving and float(r["frozen"]) > 0.5):
+                continue
+            other = by.get((contrast, cls, ep))
+            if other is not None and float(other["merge_success"]) < 0.5:
+                chosen = (cls, ep, r, other)
+                break
+        if chosen:
             break
     if chosen is None:
         for (v, cls, ep), r in sorted(by.items(), key=lambda kv: (kv[0][1], int(kv[0][2]))):
