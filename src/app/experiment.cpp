@@ -100,8 +100,10 @@ bool is_experiment_dir(const fs::path& dir) {
   return j.is_object() && j.value("format", "") == "iaplan-experiment";
 }
 
-ExperimentSummary run_experiment(const AppConfig& config, const ExperimentOptions& options) {
-  const fs::path out(options.out_dir);
+namespace {
+
+/// The variants to run (--variants, else experiment.variants), each known and given once.
+std::vector<std::string> checked_variants(const AppConfig& config, const ExperimentOptions& options) {
   const std::vector<std::string> variants = options.variants.empty() ? config.experiment.variants : options.variants;
   if (variants.empty()) {
     throw InputError("experiment: no variants (experiment.variants or --variants)");
@@ -119,7 +121,11 @@ ExperimentSummary run_experiment(const AppConfig& config, const ExperimentOption
       throw InputError("experiment: variant '" + v + "' given twice");
     }
   }
-  // Scenarios: the config's list, or one (--scenario or scenario.sumocfg) with its speed class.
+  return variants;
+}
+
+/// The speed classes: the config's list, or one (--scenario or scenario.sumocfg) with its speed class.
+std::vector<ScenarioSpec> experiment_scenarios(const AppConfig& config, const ExperimentOptions& options) {
   std::vector<ScenarioSpec> scenarios = config.experiment.scenarios;
   if (!options.scenario.empty() || scenarios.empty()) {
     AppConfig one = config;
@@ -128,80 +134,167 @@ ExperimentSummary run_experiment(const AppConfig& config, const ExperimentOption
     }
     scenarios = {{speed_class_of(one), one.sim.scenario.sumocfg}};
   }
-  // Every variant's policy and every (variant, scenario) config, built here before the workers fork (models
-  // loaded once, bad input reported once).
-  std::vector<std::unique_ptr<sim::AvPolicy>> policies;
-  std::vector<std::vector<AppConfig>> configs(variants.size());
-  for (std::size_t v = 0; v < variants.size(); ++v) {
-    const AppConfig vc = variant_config(config, variants[v], config.experiment.definitions.at(variants[v]));
-    policies.push_back(make_policy(vc));
-    for (const ScenarioSpec& s : scenarios) {
-      AppConfig sc = vc;
-      sc.sim.scenario.sumocfg = s.sumocfg;
-      sim::load_road(sc.sim);  // validates the scenario (InputError naming it)
-      configs[v].push_back(sc);
-    }
-  }
-  const std::vector<int> episodes = shard_indices(options.episodes, options.shard_index, options.shard_count);
-  ExperimentInfo info;
-  info.config_hash = config.config_hash;
-  info.seed = config.sim.seed;
-  info.episodes_requested = options.episodes;
-  info.shard_index = options.shard_index;
-  info.shard_count = options.shard_count;
-  info.variants = variants;
-  info.reference_variant = config.experiment.reference_variant;
-  for (const auto& sc : scenarios) {
-    info.scenarios.push_back({sc.speed_class, fs::path(sc.sumocfg).filename().string()});
-  }
-  info.bootstrap_resamples = config.experiment.bootstrap_resamples;
-  info.bootstrap_seed = config.experiment.bootstrap_seed;
-  info.sumo_version = sim::sumo_version();
-  prepare_experiment_dir(out, info, options.resume, options.overwrite);
+  return scenarios;
+}
 
-  // Every (speed class, variant) run directory, with the episodes a resumed run finds complete.
-  const int v_count = static_cast<int>(variants.size());
-  const int n_scen = static_cast<int>(scenarios.size());
-  const auto run_info_of = [&](int s, int v) {
-    data::RunInfo ri;
-    ri.command = "experiment";
-    ri.config_hash = config.config_hash;
-    ri.scenario = fs::path(scenarios[s].sumocfg).filename().string();
-    ri.mode = "av_hdv";
-    ri.policy = configs[v][s].policy;
-    ri.sumo_version = info.sumo_version;
-    ri.seed = config.sim.seed;
-    ri.episodes_requested = options.episodes;
-    ri.shard_index = options.shard_index;
-    ri.shard_count = options.shard_count;
-    return ri;
-  };
-  const auto episodes_of = [&](int s) {
-    std::vector<int> indices;
-    std::copy_if(episodes.begin(), episodes.end(), std::back_inserter(indices), [&](int e) { return e % n_scen == s; });
-    return indices;
-  };
-  std::vector<std::vector<std::set<int>>> done(scenarios.size(), std::vector<std::set<int>>(variants.size()));
-  int kept = 0;
-  for (int s = 0; s < n_scen; ++s) {
-    for (int v = 0; v < v_count; ++v) {
-      const fs::path dir = experiment_run_dir(out, scenarios[s].speed_class, variants[v]);
-      done[s][v] = prepare_run_dir(dir, run_identity(run_info_of(s, v)), episodes_of(s), options.resume, true);
-      kept += static_cast<int>(done[s][v].size());
-      fs::create_directories(dir / "episodes");
-      write_file_atomic(dir / "road.json", sim::load_road(configs[v][s].sim).to_json());
-    }
-  }
-  // Tasks in episode-major order: every (episode, variant) not yet complete.
-  std::vector<std::pair<int, int>> todo;
-  for (const int e : episodes) {
-    for (int v = 0; v < v_count; ++v) {
-      if (done[e % n_scen][v].count(e) == 0) {
-        todo.emplace_back(e, v);
+/// One experiment run: its variants and speed classes, every variant's policy and every (variant, scenario)
+/// config (built before the workers fork: models loaded once, bad input reported once), and the run
+/// directories of DIR/runs/<speed class>/<variant>/.
+class ExperimentRun {
+ public:
+  ExperimentRun(const AppConfig& config, const ExperimentOptions& options)
+      : config_(config),
+        options_(options),
+        out_(options.out_dir),
+        variants_(checked_variants(config, options)),
+        scenarios_(experiment_scenarios(config, options)),
+        configs_(variants_.size()),
+        episodes_(shard_indices(options.episodes, options.shard_index, options.shard_count)) {
+    for (std::size_t v = 0; v < variants_.size(); ++v) {
+      const AppConfig vc = variant_config(config, variants_[v], config.experiment.definitions.at(variants_[v]));
+      policies_.push_back(make_policy(vc));
+      for (const ScenarioSpec& sc : scenarios_) {
+        AppConfig c = vc;
+        c.sim.scenario.sumocfg = sc.sumocfg;
+        sim::load_road(c.sim);  // validates the scenario (InputError naming it)
+        configs_[v].push_back(c);
       }
     }
+    info_ = make_info();
   }
-  const int total = static_cast<int>(episodes.size()) * v_count;
+
+  /// Prepares DIR and every run directory (keeping what a resumed run finds complete); returns the runs
+  /// kept.
+  int prepare() {
+    prepare_experiment_dir(out_, info_, options_.resume, options_.overwrite);
+    done_.assign(scenarios_.size(), std::vector<std::set<int>>(variants_.size()));
+    int kept = 0;
+    for (int s = 0; s < scenario_count(); ++s) {
+      for (int v = 0; v < variant_count(); ++v) {
+        const fs::path dir = run_dir(s, v);
+        done_[s][v] = prepare_run_dir(dir, run_identity(run_info(s, v)), episodes_of(s), options_.resume, true);
+        kept += static_cast<int>(done_[s][v].size());
+        fs::create_directories(dir / "episodes");
+        write_file_atomic(dir / "road.json", sim::load_road(configs_[v][s].sim).to_json());
+      }
+    }
+    return kept;
+  }
+
+  /// Every (episode, variant) not yet complete, in episode-major order.
+  std::vector<std::pair<int, int>> todo() const {
+    std::vector<std::pair<int, int>> out;
+    for (const int e : episodes_) {
+      for (int v = 0; v < variant_count(); ++v) {
+        if (done_[e % scenario_count()][v].count(e) == 0) {
+          out.emplace_back(e, v);
+        }
+      }
+    }
+    return out;
+  }
+
+  /// Runs one encounter under one variant and writes its logs; true if the episode finished ok.
+  bool run(int episode, int v) const {
+    const int s = episode % scenario_count();
+    return run_and_write(configs_[v][s], policies_[v].get(), episode, run_dir(s, v)).status == sim::EpisodeStatus::kOk;
+  }
+
+  /// One run manifest per (speed class, variant), with the runs the workers lost ((episode, variant) → why),
+  /// counted into `summary`; then the experiment's tables.
+  void finish(const std::map<std::pair<int, int>, std::string>& lost, ExperimentSummary& summary) const {
+    for (int s = 0; s < scenario_count(); ++s) {
+      for (int v = 0; v < variant_count(); ++v) {
+        const std::vector<int> indices = episodes_of(s);
+        std::map<int, std::string> lost_here;
+        for (std::size_t k = 0; k < indices.size(); ++k) {
+          const auto it = lost.find({indices[k], v});
+          if (it != lost.end()) {
+            lost_here[static_cast<int>(k)] = it->second;
+          }
+        }
+        BatchSummary counts;
+        const fs::path dir = run_dir(s, v);
+        write_file_atomic(dir / "manifest.json",
+                          assemble_manifest(run_info(s, v), indices, dir, lost_here, counts).to_json());
+        finish_run_dir(dir);
+        summary.ok += counts.ok;
+        summary.failed += counts.failed;
+      }
+    }
+    summary.summary_markdown = write_experiment_tables(out_, info_);
+    finish_run_dir(out_);
+  }
+
+  int total_runs() const { return static_cast<int>(episodes_.size()) * variant_count(); }
+
+ private:
+  int variant_count() const { return static_cast<int>(variants_.size()); }
+  int scenario_count() const { return static_cast<int>(scenarios_.size()); }
+  fs::path run_dir(int s, int v) const {
+    return experiment_run_dir(out_, scenarios_[static_cast<std::size_t>(s)].speed_class, variants_[v]);
+  }
+
+  ExperimentInfo make_info() const {
+    ExperimentInfo info;
+    info.config_hash = config_.config_hash;
+    info.seed = config_.sim.seed;
+    info.episodes_requested = options_.episodes;
+    info.shard_index = options_.shard_index;
+    info.shard_count = options_.shard_count;
+    info.variants = variants_;
+    info.reference_variant = config_.experiment.reference_variant;
+    for (const auto& sc : scenarios_) {
+      info.scenarios.push_back({sc.speed_class, fs::path(sc.sumocfg).filename().string()});
+    }
+    info.bootstrap_resamples = config_.experiment.bootstrap_resamples;
+    info.bootstrap_seed = config_.experiment.bootstrap_seed;
+    info.sumo_version = sim::sumo_version();
+    return info;
+  }
+
+  data::RunInfo run_info(int s, int v) const {
+    data::RunInfo ri;
+    ri.command = "experiment";
+    ri.config_hash = config_.config_hash;
+    ri.scenario = fs::path(scenarios_[s].sumocfg).filename().string();
+    ri.mode = "av_hdv";
+    ri.policy = configs_[v][s].policy;
+    ri.sumo_version = info_.sumo_version;
+    ri.seed = config_.sim.seed;
+    ri.episodes_requested = options_.episodes;
+    ri.shard_index = options_.shard_index;
+    ri.shard_count = options_.shard_count;
+    return ri;
+  }
+
+  /// The episodes of this shard that run on speed class s (episode i on the (i mod n)-th).
+  std::vector<int> episodes_of(int s) const {
+    std::vector<int> indices;
+    std::copy_if(episodes_.begin(), episodes_.end(), std::back_inserter(indices),
+                 [&](int e) { return e % scenario_count() == s; });
+    return indices;
+  }
+
+  const AppConfig& config_;
+  const ExperimentOptions& options_;
+  const fs::path out_;
+  const std::vector<std::string> variants_;
+  const std::vector<ScenarioSpec> scenarios_;
+  std::vector<std::unique_ptr<sim::AvPolicy>> policies_;
+  std::vector<std::vector<AppConfig>> configs_;
+  const std::vector<int> episodes_;
+  ExperimentInfo info_;
+  std::vector<std::vector<std::set<int>>> done_;
+};
+
+}  // namespace
+
+ExperimentSummary run_experiment(const AppConfig& config, const ExperimentOptions& options) {
+  ExperimentRun experiment(config, options);
+  const int kept = experiment.prepare();
+  const std::vector<std::pair<int, int>> todo = experiment.todo();
+  const int total = experiment.total_runs();
   if (kept > 0) {
     std::fprintf(stderr, "[iaplan] resuming: %d of %d runs complete and kept, %zu to run\n", kept, total, todo.size());
   }
@@ -212,9 +305,7 @@ ExperimentSummary run_experiment(const AppConfig& config, const ExperimentOption
   pool.stop_on_signal = true;
   const auto run = [&](int t) {
     const auto [episode, v] = todo[static_cast<std::size_t>(t)];
-    const int s = episode % n_scen;
-    const fs::path dir = experiment_run_dir(out, scenarios[static_cast<std::size_t>(s)].speed_class, variants[v]);
-    return run_and_write(configs[v][s], policies[v].get(), episode, dir).status == sim::EpisodeStatus::kOk;
+    return experiment.run(episode, v);
   };
   const PoolResult result = run_in_workers(static_cast<int>(todo.size()), run, pool);
   throw_on_task_error(result.task_errors, options.out_dir);
@@ -230,29 +321,7 @@ ExperimentSummary run_experiment(const AppConfig& config, const ExperimentOption
   for (const auto& [t, why] : result.lost) {
     lost[todo[static_cast<std::size_t>(t)]] = why;
   }
-
-  // One run manifest per (speed class, variant), then the experiment's tables.
-  for (int s = 0; s < n_scen; ++s) {
-    for (int v = 0; v < v_count; ++v) {
-      const std::vector<int> indices = episodes_of(s);
-      std::map<int, std::string> lost_here;
-      for (std::size_t k = 0; k < indices.size(); ++k) {
-        const auto it = lost.find({indices[k], v});
-        if (it != lost.end()) {
-          lost_here[static_cast<int>(k)] = it->second;
-        }
-      }
-      BatchSummary counts;
-      const fs::path dir = experiment_run_dir(out, scenarios[s].speed_class, variants[v]);
-      write_file_atomic(dir / "manifest.json",
-                        assemble_manifest(run_info_of(s, v), indices, dir, lost_here, counts).to_json());
-      finish_run_dir(dir);
-      summary.ok += counts.ok;
-      summary.failed += counts.failed;
-    }
-  }
-  summary.summary_markdown = write_experiment_tables(out, info);
-  finish_run_dir(out);
+  experiment.finish(lost, summary);
   summary.wall_s = progress.elapsed_s();
   return summary;
 }
