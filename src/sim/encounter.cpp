@@ -125,16 +125,10 @@ void sample_lane_end(const SimConfig& config, const RoadGeometry& road, EpisodeR
 
 }  // namespace
 
-EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, int index) {
-  EpisodeRng rng(config.seed, static_cast<std::uint64_t>(index));
-  const EncounterConfig& en = config.encounter;
-  EpisodeSpec spec;
-  spec.index = index;
-  char name[32];
-  std::snprintf(name, sizeof name, "ep%06d", index);
-  spec.name = name;
-  spec.sumo_seed = static_cast<std::uint32_t>(rng.next() & 0x7fffffffU);
-  const int lanes = static_cast<int>(road.lanes.size());
+namespace {
+
+/// The lanes of a swap (neighbours trading lanes) or a merge (both into the lane between them; 3+ lanes).
+void draw_lanes(EpisodeRng& rng, const EncounterConfig& en, int lanes, EpisodeSpec& spec) {
   bool merge = en.kind == "merge";
   if (en.kind == "random") {
     merge = rng.unit() < en.merge_probability;
@@ -156,6 +150,11 @@ EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, in
     spec.ego_target_lane = spec.target_lane;
     spec.target_target_lane = spec.ego_lane;
   }
+}
+
+/// Start positions and speeds of ego and target, their lane-change triggers and drivers.
+void draw_start(EpisodeRng& rng, const SimConfig& config, const RoadGeometry& road, EpisodeSpec& spec) {
+  const EncounterConfig& en = config.encounter;
   spec.ego_start_s_m = draw(rng, en.start_s_m);
   spec.target_start_s_m = std::max(5.0, spec.ego_start_s_m + draw(rng, en.gap_m));
   spec.ego_speed_mps = draw(rng, en.speed_factor) * road.lanes[static_cast<std::size_t>(spec.ego_lane)].speed_limit_mps;
@@ -170,60 +169,74 @@ EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, in
   if (en.target_starts_at_desired_speed) {
     spec.target_speed_mps = spec.target_driver.speed_factor * target_limit_mps;
   }
-  // A "follow" encounter instead (its own stream, so the other draws stay as they are): the target behind
-  // the ego in the ego's lane, answering the ego's decisions by car following; the ego's first decision is a
-  // lane change to a neighbour lane (a cut-out), the target keeps its lane.
-  EpisodeRng follow_rng(config.seed ^ 0x9E3779B97F4A7C15ULL, static_cast<std::uint64_t>(index));
-  if (en.follow_probability > 0.0 && follow_rng.unit() < en.follow_probability) {
-    spec.kind = "follow";
-    spec.target_lane = spec.ego_lane;
-    spec.target_target_lane = spec.ego_lane;
-    spec.ego_target_lane = spec.ego_lane + (follow_rng.unit() < 0.5 ? -1 : 1);
-    if (spec.ego_target_lane < 0 || spec.ego_target_lane >= lanes) {
-      spec.ego_target_lane = 2 * spec.ego_lane - spec.ego_target_lane;
-    }
-    spec.target_speed_mps = spec.ego_speed_mps * draw(follow_rng, en.follow_speed_ratio);
-    // SUMO inserts a follower only at a gap from which it can stop behind its leader braking at the leader's
-    // own deceleration (Krauss' safe speed at the gap no lower than its departure speed):
-    // v τ + v² / 2b − v_l² / 2b_l beyond the minimum gap. A drawn headway below it is drawn again from the
-    // episode's stream (so every episode of the config runs), at most a few times, then raised to it.
-    const double v = spec.target_speed_mps;
-    const double v_l = spec.ego_speed_mps;
-    const double insertable_m = v * spec.target_driver.tau_s + v * v / (2.0 * spec.target_driver.decel_mps2) -
-                                v_l * v_l / (2.0 * spec.ego_driver.decel_mps2) + kInsertionMargin_m;
-    double headway_s = spec.target_driver.tau_s + draw(follow_rng, en.follow_headway_s);
-    for (int attempt = 0; attempt < 8 && headway_s * v < insertable_m; ++attempt) {
-      headway_s = spec.target_driver.tau_s + draw(follow_rng, en.follow_headway_s);
-    }
-    const double gap_m = config.vehicle.length_m + 2.5 + std::max(headway_s * v, insertable_m);
-    spec.target_start_s_m = std::max(5.0, spec.ego_start_s_m - gap_m);
-    spec.target_trigger_s = std::numeric_limits<double>::infinity();  // the target is never asked to change
-  }
-  // A "cut-in" encounter instead (again its own stream): the ego ahead of the target in the adjacent lane,
-  // its first decision a lane change into the target's lane; the target keeps its lane and answers by car
-  // following and its response profile. Where and how fast the ego ends up in front of the target is what
-  // decides the target's future, and it is decided inside the window's future.
-  EpisodeRng cut_in_rng(config.seed ^ 0xD1B54A32D192ED03ULL, static_cast<std::uint64_t>(index));
-  bool cut_in = false;
-  if (spec.kind != "follow" && en.cut_in_probability > 0.0 && cut_in_rng.unit() < en.cut_in_probability) {
-    cut_in = true;
-    spec.kind = "cut_in";
-    if (std::abs(spec.ego_lane - spec.target_lane) != 1) {
-      spec.ego_lane = (spec.ego_lane + spec.target_lane) / 2;  // a merge's lanes are two apart
-    }
-    spec.ego_target_lane = spec.target_lane;
-    spec.target_target_lane = spec.target_lane;
-    const double ratio = draw(cut_in_rng, en.cut_in_speed_ratio);
-    if (en.target_starts_at_desired_speed) {
-      spec.ego_speed_mps = spec.target_speed_mps / ratio;
-    } else {
-      spec.target_speed_mps = spec.ego_speed_mps * ratio;
-    }
-    spec.target_start_s_m =
-        std::max(5.0, spec.ego_start_s_m - config.vehicle.length_m - draw(cut_in_rng, en.cut_in_gap_m));
-    spec.target_trigger_s = std::numeric_limits<double>::infinity();
-  }
+}
 
+/// A "follow" encounter instead (its own stream, so the other draws stay as they are): the target behind
+/// the ego in the ego's lane, answering the ego's decisions by car following; the ego's first decision is a
+/// lane change to a neighbour lane (a cut-out), the target keeps its lane.
+void apply_follow(EpisodeRng& follow_rng, const SimConfig& config, int lanes, EpisodeSpec& spec) {
+  const EncounterConfig& en = config.encounter;
+  if (!(en.follow_probability > 0.0 && follow_rng.unit() < en.follow_probability)) {
+    return;
+  }
+  spec.kind = "follow";
+  spec.target_lane = spec.ego_lane;
+  spec.target_target_lane = spec.ego_lane;
+  spec.ego_target_lane = spec.ego_lane + (follow_rng.unit() < 0.5 ? -1 : 1);
+  if (spec.ego_target_lane < 0 || spec.ego_target_lane >= lanes) {
+    spec.ego_target_lane = 2 * spec.ego_lane - spec.ego_target_lane;
+  }
+  spec.target_speed_mps = spec.ego_speed_mps * draw(follow_rng, en.follow_speed_ratio);
+  // SUMO inserts a follower only at a gap from which it can stop behind its leader braking at the leader's
+  // own deceleration (Krauss' safe speed at the gap no lower than its departure speed):
+  // v τ + v² / 2b − v_l² / 2b_l beyond the minimum gap. A drawn headway below it is drawn again from the
+  // episode's stream (so every episode of the config runs), at most a few times, then raised to it.
+  const double v = spec.target_speed_mps;
+  const double v_l = spec.ego_speed_mps;
+  const double insertable_m = v * spec.target_driver.tau_s + v * v / (2.0 * spec.target_driver.decel_mps2) -
+                              v_l * v_l / (2.0 * spec.ego_driver.decel_mps2) + kInsertionMargin_m;
+  double headway_s = spec.target_driver.tau_s + draw(follow_rng, en.follow_headway_s);
+  for (int attempt = 0; attempt < 8 && headway_s * v < insertable_m; ++attempt) {
+    headway_s = spec.target_driver.tau_s + draw(follow_rng, en.follow_headway_s);
+  }
+  const double gap_m = config.vehicle.length_m + 2.5 + std::max(headway_s * v, insertable_m);
+  spec.target_start_s_m = std::max(5.0, spec.ego_start_s_m - gap_m);
+  spec.target_trigger_s = std::numeric_limits<double>::infinity();  // the target is never asked to change
+}
+
+/// A "cut-in" encounter instead (again its own stream): the ego ahead of the target in the adjacent lane,
+/// its first decision a lane change into the target's lane; the target keeps its lane and answers by car
+/// following and its response profile. Where and how fast the ego ends up in front of the target is what
+/// decides the target's future, and it is decided inside the window's future. True if it applies.
+bool apply_cut_in(const SimConfig& config, int index, EpisodeSpec& spec) {
+  const EncounterConfig& en = config.encounter;
+  EpisodeRng cut_in_rng(config.seed ^ 0xD1B54A32D192ED03ULL, static_cast<std::uint64_t>(index));
+  if (spec.kind == "follow" || !(en.cut_in_probability > 0.0 && cut_in_rng.unit() < en.cut_in_probability)) {
+    return false;
+  }
+  spec.kind = "cut_in";
+  if (std::abs(spec.ego_lane - spec.target_lane) != 1) {
+    spec.ego_lane = (spec.ego_lane + spec.target_lane) / 2;  // a merge's lanes are two apart
+  }
+  spec.ego_target_lane = spec.target_lane;
+  spec.target_target_lane = spec.target_lane;
+  const double ratio = draw(cut_in_rng, en.cut_in_speed_ratio);
+  if (en.target_starts_at_desired_speed) {
+    spec.ego_speed_mps = spec.target_speed_mps / ratio;
+  } else {
+    spec.target_speed_mps = spec.ego_speed_mps * ratio;
+  }
+  spec.target_start_s_m =
+      std::max(5.0, spec.ego_start_s_m - config.vehicle.length_m - draw(cut_in_rng, en.cut_in_gap_m));
+  spec.target_trigger_s = std::numeric_limits<double>::infinity();
+  return true;
+}
+
+/// Background HDVs: background.vehicles, each at most 50 draws for a free place (lane present there, clear
+/// of ego and target, spaced from the others).
+void place_background(EpisodeRng& rng, const SimConfig& config, const RoadGeometry& road, EpisodeSpec& spec) {
+  const EncounterConfig& en = config.encounter;
+  const int lanes = static_cast<int>(road.lanes.size());
   const double road_length = road.reference.length_m();
   std::vector<std::pair<int, double>> placed = {{spec.ego_lane, spec.ego_start_s_m},
                                                 {spec.target_lane, spec.target_start_s_m}};
@@ -258,9 +271,13 @@ EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, in
       break;
     }
   }
+}
 
-  // The ego's decisions and the target's disposition, each from a stream of its own: switching one of these
-  // options off leaves the rest of the episode as it was (the counterfactual "what if the ego had not").
+/// The ego's decisions (its first lane change and the later actions), from the main stream and one of
+/// their own: switching one of these options off leaves the rest of the episode as it was.
+void draw_ego_decisions(EpisodeRng& rng, EpisodeRng& follow_rng, bool cut_in, const SimConfig& config, int index,
+                        EpisodeSpec& spec) {
+  const EncounterConfig& en = config.encounter;
   spec.ego_changes_lane = rng.unit() < en.ego_lane_change_probability;
   if (spec.kind == "follow" && follow_rng.unit() >= en.follow_cut_out_probability) {
     spec.ego_changes_lane = false;  // the ego stays ahead of the target
@@ -286,6 +303,28 @@ EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, in
       spec.ego_actions.push_back(a);
     }
   }
+}
+
+}  // namespace
+
+EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, int index) {
+  EpisodeRng rng(config.seed, static_cast<std::uint64_t>(index));
+  const EncounterConfig& en = config.encounter;
+  EpisodeSpec spec;
+  spec.index = index;
+  char name[32];
+  std::snprintf(name, sizeof name, "ep%06d", index);
+  spec.name = name;
+  spec.sumo_seed = static_cast<std::uint32_t>(rng.next() & 0x7fffffffU);
+  const int lanes = static_cast<int>(road.lanes.size());
+  draw_lanes(rng, en, lanes, spec);
+  draw_start(rng, config, road, spec);
+  EpisodeRng follow_rng(config.seed ^ 0x9E3779B97F4A7C15ULL, static_cast<std::uint64_t>(index));
+  apply_follow(follow_rng, config, lanes, spec);
+  const bool cut_in = apply_cut_in(config, index, spec);
+  place_background(rng, config, road, spec);
+  // The ego's decisions and the target's disposition, each from a stream of its own.
+  draw_ego_decisions(rng, follow_rng, cut_in, config, index, spec);
   const TargetResponseConfig& tr = en.mode == "av_hdv" ? config.av_response.target_response : en.target_response;
   EpisodeRng response_rng(config.seed ^ 0x2545F4914F6CDD1DULL, static_cast<std::uint64_t>(index));
   spec.target_response = draw_response(response_rng, tr);
