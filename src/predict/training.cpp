@@ -411,9 +411,129 @@ std::vector<Covariance2> validation_covariance(InteractionPredictor& model, cons
   return out;
 }
 
-/// One phase: set up (exactly as a standalone run of its loss would: seed, teacher, init or fresh network,
-/// normalisation, optimiser), restore the checkpoint if resuming, train epoch by epoch with a checkpoint
-/// after each, restore the best weights, write the model file.
+/// The networks of one phase: the frozen teacher (when the recipe has one), the network it trains (fresh or
+/// from the init file) and that network's architecture.
+struct PhaseNetworks {
+  LoadedModel teacher;
+  InteractionPredictor model{nullptr};
+  PredictorConfig architecture;
+};
+
+/// Step 1 of a phase: seed, teacher, network (fresh with the teacher's or fitted normalisation and
+/// training.student_init, or the init file's), exactly as a standalone run of its loss would.
+PhaseNetworks phase_networks(const RecipeContext& ctx, const Phase& phase) {
+  const TrainingRequest& req = ctx.req;
+  PhaseNetworks n;
+  torch::manual_seed(req.seed);
+  if (ctx.plan.frozen_teacher) {
+    n.teacher = load_model_file(req.teacher_model);
+    n.teacher.model->eval();
+  }
+  n.architecture = req.model;
+  if (!phase.init.empty()) {
+    LoadedModel init = load_model_file(phase.init);
+    n.model = init.model;
+    n.architecture = init.metadata.config;
+  } else {
+    torch::manual_seed(req.seed);  // loading the teacher drew from the generator: initialise from the seed alone
+    n.model = InteractionPredictor(req.model);
+    if (ctx.plan.frozen_teacher) {
+      copy_normalisation(n.teacher.model, n.model);
+      initialise_student(req, n.teacher, n.model);
+    } else {
+      fit_normalisation(n.model, ctx.train_records);
+    }
+  }
+  if (phase.loss == PhaseLoss::kHint && n.architecture.model_dim != n.teacher.metadata.config.model_dim) {
+    throw InputError("hint stage: the student's h0 (model_dim " + std::to_string(n.architecture.model_dim) +
+                     ") must match the teacher's (model_dim " + std::to_string(n.teacher.metadata.config.model_dim) +
+                     " in '" + req.teacher_model.string() + "')");
+  }
+  return n;
+}
+
+/// Step 4 of a phase: the best weights, the validation covariance and the model file with its provenance.
+void write_phase_model(const RecipeContext& ctx, const Phase& phase, PhaseNetworks& n, const PhaseState& s,
+                       bool with_branches, const TrainingReport& report) {
+  const TrainingRequest& req = ctx.req;
+  const TrainingConfig& tc = req.training;
+  restore(n.model, s.best_state);
+  ModelMetadata meta;
+  meta.config = n.architecture;
+  meta.step_covariance = validation_covariance(n.model, ctx.validation_records);
+  meta.training_json = json{{"recipe", to_string(req.recipe)},
+                            {"stage", phase_name(phase.loss)},
+                            {"seed", req.seed},
+                            {"data", ctx.data.source},
+                            {"teacher", req.teacher_model.string()},
+                            {"init", phase.init.string()},
+                            {"student_init", tc.student_init},
+                            {"branch_data", tc.branch_data},
+                            {"branch_samples", with_branches ? ctx.branch_records.size(0) : 0},
+                            {"train_episodes", ctx.split.train.size()},
+                            {"validation_episodes", ctx.split.validation.size()},
+                            {"train_samples", report.train_samples},
+                            {"validation_samples", report.validation_samples},
+                            {"epochs_run", report.epochs_run},
+                            {"best_epoch", report.best_epoch},
+                            {"validation_ade_m", report.best_validation_ade_m},
+                            {"validation_fde_m", report.best_validation_fde_m},
+                            {"batch_size", tc.batch_size},
+                            {"learning_rate", tc.learning_rate},
+                            {"lr_decay_per_epoch", tc.lr_decay_per_epoch},
+                            {"run_key", json::parse(ctx.run_key)}}
+                           .dump();
+  save_model_file(phase.out, n.model, meta);
+}
+
+/// After an epoch: validation (ADE; hint: the hint loss as the criterion), best weights, early stopping,
+/// learning-rate schedule; returns the progress line's content.
+EpochProgress finish_epoch(const RecipeContext& ctx, std::size_t phase_index, PhaseNetworks& n,
+                           torch::optim::Adam& optimiser, PhaseState& s, int epoch, double train_loss) {
+  const TrainingConfig& tc = ctx.req.training;
+  const Phase& phase = ctx.plan.phases[phase_index];
+  InteractionPredictor* teacher_net = ctx.plan.frozen_teacher ? &n.teacher.model : nullptr;
+  const Evaluation ev = evaluate(n.model, ctx.validation_records, 256);
+  const double validation_loss = ctx.plan.frozen_teacher
+                                     ? mean_phase_loss(phase.loss, n.model, teacher_net, ctx.validation_records, tc)
+                                     : torch::smooth_l1_loss(ev.errors, torch::zeros_like(ev.errors)).item<double>();
+  const double criterion = phase.loss == PhaseLoss::kHint ? validation_loss : ev.ade_m;
+  EpochProgress progress;
+  progress.phase = phase_name(phase.loss);
+  progress.phase_index = static_cast<int>(phase_index) + 1;
+  progress.phase_count = static_cast<int>(ctx.plan.phases.size());
+  progress.epoch = epoch;
+  progress.max_epochs = tc.epochs;
+  progress.train_loss = train_loss;
+  progress.validation_loss = validation_loss;
+  progress.validation_ade_m = ev.ade_m;
+  progress.validation_fde_m = ev.fde_m;
+  progress.learning_rate = s.learning_rate;
+  if (epoch == 1) s.first_train_loss = train_loss;
+  s.last_train_loss = train_loss;
+  s.epoch = epoch;
+  if (std::isfinite(criterion) && (!s.best_criterion || criterion < *s.best_criterion)) {
+    s.best_criterion = criterion;
+    s.best_ade_m = ev.ade_m;
+    s.best_fde_m = ev.fde_m;
+    s.best_epoch = epoch;
+    s.best_state = snapshot(n.model);
+    s.epochs_without_improvement = 0;
+    progress.improved = true;
+  } else {
+    ++s.epochs_without_improvement;
+  }
+  if (s.epochs_without_improvement >= tc.early_stopping_patience) {
+    s.stopped_early = true;
+  } else {
+    s.learning_rate *= tc.lr_decay_per_epoch;
+    set_learning_rate(optimiser, s.learning_rate);
+  }
+  return progress;
+}
+
+/// One phase: set up its networks (phase_networks), restore the checkpoint if resuming, train epoch by epoch
+/// with a checkpoint after each, then write the best weights (write_phase_model).
 TrainingReport run_phase(const RecipeContext& ctx, std::size_t phase_index) {
   const TrainingRequest& req = ctx.req;
   const TrainingConfig& tc = req.training;
@@ -423,34 +543,9 @@ TrainingReport run_phase(const RecipeContext& ctx, std::size_t phase_index) {
                             std::to_string(ctx.plan.phases.size());
 
   // 1. Teacher, network (fresh or from the init file), normalisation, optimiser.
-  torch::manual_seed(req.seed);
-  LoadedModel teacher;
-  if (ctx.plan.frozen_teacher) {
-    teacher = load_model_file(req.teacher_model);
-    teacher.model->eval();
-  }
-  InteractionPredictor model{nullptr};
-  PredictorConfig architecture = req.model;
-  if (!phase.init.empty()) {
-    LoadedModel init = load_model_file(phase.init);
-    model = init.model;
-    architecture = init.metadata.config;
-  } else {
-    torch::manual_seed(req.seed);  // loading the teacher drew from the generator: initialise from the seed alone
-    model = InteractionPredictor(req.model);
-    if (ctx.plan.frozen_teacher) {
-      copy_normalisation(teacher.model, model);
-      initialise_student(req, teacher, model);
-    } else {
-      fit_normalisation(model, ctx.train_records);
-    }
-  }
-  if (phase.loss == PhaseLoss::kHint && architecture.model_dim != teacher.metadata.config.model_dim) {
-    throw InputError("hint stage: the student's h0 (model_dim " + std::to_string(architecture.model_dim) +
-                     ") must match the teacher's (model_dim " + std::to_string(teacher.metadata.config.model_dim) +
-                     " in '" + req.teacher_model.string() + "')");
-  }
-  InteractionPredictor* teacher_net = ctx.plan.frozen_teacher ? &teacher.model : nullptr;
+  PhaseNetworks n = phase_networks(ctx, phase);
+  InteractionPredictor& model = n.model;
+  InteractionPredictor* teacher_net = ctx.plan.frozen_teacher ? &n.teacher.model : nullptr;
   // The branch records join the training split of every phase that fits the data (not the hint stage).
   const bool with_branches = phase.loss != PhaseLoss::kHint && ctx.branch_records.size(0) > 0;
   const torch::Tensor phase_records =
@@ -499,7 +594,7 @@ TrainingReport run_phase(const RecipeContext& ctx, std::size_t phase_index) {
     report.wall_time_s = seconds_since(t_start);
   };
 
-  // 3. Epochs.
+  // 3. Epochs: a shuffled pass over the training split, then validation, schedule and checkpoint.
   const auto tensor_rows = [](std::vector<std::int64_t>& order, std::size_t first, std::size_t count) {
     return torch::from_blob(order.data() + first, {static_cast<std::int64_t>(count)}, torch::kInt64);
   };
@@ -532,79 +627,16 @@ TrainingReport run_phase(const RecipeContext& ctx, std::size_t phase_index) {
     step_time_s += seconds_since(t_steps);
     stepped_samples += phase_samples;
     const double train_loss = loss_sum / static_cast<double>(std::max<std::int64_t>(batches, 1));
-
-    // Validation, early stopping (ADE; hint: the hint loss), learning-rate schedule, checkpoint.
-    const Evaluation ev = evaluate(model, ctx.validation_records, 256);
-    const double validation_loss = ctx.plan.frozen_teacher
-                                       ? mean_phase_loss(phase.loss, model, teacher_net, ctx.validation_records, tc)
-                                       : torch::smooth_l1_loss(ev.errors, torch::zeros_like(ev.errors)).item<double>();
-    const double criterion = phase.loss == PhaseLoss::kHint ? validation_loss : ev.ade_m;
-    EpochProgress progress;
-    progress.phase = phase_name(phase.loss);
-    progress.phase_index = static_cast<int>(phase_index) + 1;
-    progress.phase_count = static_cast<int>(ctx.plan.phases.size());
-    progress.epoch = epoch;
-    progress.max_epochs = tc.epochs;
-    progress.train_loss = train_loss;
-    progress.validation_loss = validation_loss;
-    progress.validation_ade_m = ev.ade_m;
-    progress.validation_fde_m = ev.fde_m;
-    progress.learning_rate = s.learning_rate;
+    EpochProgress progress = finish_epoch(ctx, phase_index, n, optimiser, s, epoch, train_loss);
     progress.samples_per_s = static_cast<double>(stepped_samples) / std::max(step_time_s, 1e-9);
     progress.eta_s = seconds_since(t_epoch) * (tc.epochs - epoch);
-    if (epoch == 1) s.first_train_loss = train_loss;
-    s.last_train_loss = train_loss;
-    s.epoch = epoch;
-    if (std::isfinite(criterion) && (!s.best_criterion || criterion < *s.best_criterion)) {
-      s.best_criterion = criterion;
-      s.best_ade_m = ev.ade_m;
-      s.best_fde_m = ev.fde_m;
-      s.best_epoch = epoch;
-      s.best_state = snapshot(model);
-      s.epochs_without_improvement = 0;
-      progress.improved = true;
-    } else {
-      ++s.epochs_without_improvement;
-    }
-    if (s.epochs_without_improvement >= tc.early_stopping_patience) {
-      s.stopped_early = true;
-    } else {
-      s.learning_rate *= tc.lr_decay_per_epoch;
-      set_learning_rate(optimiser, s.learning_rate);
-    }
     save_checkpoint(checkpoint, ctx.run_key, label, init_checksum, model, optimiser, s);
     if (req.on_epoch) req.on_epoch(progress);
   }
 
   // 4. Best weights, validation covariance, model file with its provenance.
-  restore(model, s.best_state);
-  ModelMetadata meta;
-  meta.config = architecture;
-  meta.step_covariance = validation_covariance(model, ctx.validation_records);
   fill_report();
-  meta.training_json = json{{"recipe", to_string(req.recipe)},
-                            {"stage", phase_name(phase.loss)},
-                            {"seed", req.seed},
-                            {"data", ctx.data.source},
-                            {"teacher", req.teacher_model.string()},
-                            {"init", phase.init.string()},
-                            {"student_init", tc.student_init},
-                            {"branch_data", tc.branch_data},
-                            {"branch_samples", with_branches ? ctx.branch_records.size(0) : 0},
-                            {"train_episodes", ctx.split.train.size()},
-                            {"validation_episodes", ctx.split.validation.size()},
-                            {"train_samples", report.train_samples},
-                            {"validation_samples", report.validation_samples},
-                            {"epochs_run", report.epochs_run},
-                            {"best_epoch", report.best_epoch},
-                            {"validation_ade_m", report.best_validation_ade_m},
-                            {"validation_fde_m", report.best_validation_fde_m},
-                            {"batch_size", tc.batch_size},
-                            {"learning_rate", tc.learning_rate},
-                            {"lr_decay_per_epoch", tc.lr_decay_per_epoch},
-                            {"run_key", json::parse(ctx.run_key)}}
-                           .dump();
-  save_model_file(phase.out, model, meta);
+  write_phase_model(ctx, phase, n, s, with_branches, report);
   return report;
 }
 
