@@ -532,6 +532,38 @@ EpochProgress finish_epoch(const RecipeContext& ctx, std::size_t phase_index, Ph
   return progress;
 }
 
+/// One epoch's pass over the phase's training records in the order the state's generator shuffles them;
+/// the mean batch loss, or nothing when a stop was requested (the pass is abandoned).
+std::optional<double> train_pass(const RecipeContext& ctx, const Phase& phase, PhaseNetworks& n,
+                                 torch::optim::Adam& optimiser, PhaseState& s, const torch::Tensor& records) {
+  const TrainingRequest& req = ctx.req;
+  const TrainingConfig& tc = req.training;
+  InteractionPredictor* teacher_net = ctx.plan.frozen_teacher ? &n.teacher.model : nullptr;
+  for (std::size_t i = s.order.size(); i > 1; --i) {
+    std::swap(s.order[i - 1], s.order[s.rng() % i]);
+  }
+  n.model->train();
+  double loss_sum = 0.0;
+  std::int64_t batches = 0;
+  for (std::size_t first = 0; first < s.order.size(); first += static_cast<std::size_t>(tc.batch_size)) {
+    if (req.stop_requested && req.stop_requested()) {
+      return std::nullopt;
+    }
+    const auto count = std::min<std::size_t>(static_cast<std::size_t>(tc.batch_size), s.order.size() - first);
+    const torch::Tensor rows =
+        torch::from_blob(s.order.data() + first, {static_cast<std::int64_t>(count)}, torch::kInt64);
+    const Batch b = batch_from_records(records.index_select(0, rows));
+    optimiser.zero_grad();
+    auto loss = phase_loss(phase.loss, n.model, teacher_net, b, tc);
+    loss.backward();
+    if (tc.grad_clip_norm > 0.0) torch::nn::utils::clip_grad_norm_(n.model->parameters(), tc.grad_clip_norm);
+    optimiser.step();
+    loss_sum += loss.item<double>();
+    ++batches;
+  }
+  return loss_sum / static_cast<double>(std::max<std::int64_t>(batches, 1));
+}
+
 /// One phase: set up its networks (phase_networks), restore the checkpoint if resuming, train epoch by epoch
 /// with a checkpoint after each, then write the best weights (write_phase_model).
 TrainingReport run_phase(const RecipeContext& ctx, std::size_t phase_index) {
@@ -545,7 +577,6 @@ TrainingReport run_phase(const RecipeContext& ctx, std::size_t phase_index) {
   // 1. Teacher, network (fresh or from the init file), normalisation, optimiser.
   PhaseNetworks n = phase_networks(ctx, phase);
   InteractionPredictor& model = n.model;
-  InteractionPredictor* teacher_net = ctx.plan.frozen_teacher ? &n.teacher.model : nullptr;
   // The branch records join the training split of every phase that fits the data (not the hint stage).
   const bool with_branches = phase.loss != PhaseLoss::kHint && ctx.branch_records.size(0) > 0;
   const torch::Tensor phase_records =
@@ -595,39 +626,19 @@ TrainingReport run_phase(const RecipeContext& ctx, std::size_t phase_index) {
   };
 
   // 3. Epochs: a shuffled pass over the training split, then validation, schedule and checkpoint.
-  const auto tensor_rows = [](std::vector<std::int64_t>& order, std::size_t first, std::size_t count) {
-    return torch::from_blob(order.data() + first, {static_cast<std::int64_t>(count)}, torch::kInt64);
-  };
   while (!s.stopped_early && s.epoch < tc.epochs) {
     const int epoch = s.epoch + 1;
     const auto t_epoch = Clock::now();
-    for (std::size_t i = s.order.size(); i > 1; --i) {
-      std::swap(s.order[i - 1], s.order[s.rng() % i]);
-    }
-    model->train();
-    double loss_sum = 0.0;
-    std::int64_t batches = 0;
     const auto t_steps = Clock::now();
-    for (std::size_t first = 0; first < s.order.size(); first += static_cast<std::size_t>(tc.batch_size)) {
-      if (req.stop_requested && req.stop_requested()) {
-        fill_report();
-        report.interrupted = true;
-        return report;  // the epoch is abandoned; the checkpoint holds the previous one
-      }
-      const auto count = std::min<std::size_t>(static_cast<std::size_t>(tc.batch_size), s.order.size() - first);
-      const Batch b = batch_from_records(phase_records.index_select(0, tensor_rows(s.order, first, count)));
-      optimiser.zero_grad();
-      auto loss = phase_loss(phase.loss, model, teacher_net, b, tc);
-      loss.backward();
-      if (tc.grad_clip_norm > 0.0) torch::nn::utils::clip_grad_norm_(model->parameters(), tc.grad_clip_norm);
-      optimiser.step();
-      loss_sum += loss.item<double>();
-      ++batches;
+    const std::optional<double> train_loss = train_pass(ctx, phase, n, optimiser, s, phase_records);
+    if (!train_loss) {
+      fill_report();
+      report.interrupted = true;
+      return report;  // the epoch is abandoned; the checkpoint holds the previous one
     }
     step_time_s += seconds_since(t_steps);
     stepped_samples += phase_samples;
-    const double train_loss = loss_sum / static_cast<double>(std::max<std::int64_t>(batches, 1));
-    EpochProgress progress = finish_epoch(ctx, phase_index, n, optimiser, s, epoch, train_loss);
+    EpochProgress progress = finish_epoch(ctx, phase_index, n, optimiser, s, epoch, *train_loss);
     progress.samples_per_s = static_cast<double>(stepped_samples) / std::max(step_time_s, 1e-9);
     progress.eta_s = seconds_since(t_epoch) * (tc.epochs - epoch);
     save_checkpoint(checkpoint, ctx.run_key, label, init_checksum, model, optimiser, s);
