@@ -156,76 +156,59 @@ DatasetStats build_dataset(const fs::path& logs, const fs::path& out, const Data
   return build_dataset(std::vector<fs::path>{logs}, out, options);
 }
 
-DatasetStats build_dataset(const std::vector<fs::path>& runs, const fs::path& out, const DatasetOptions& options) {
-  if (runs.empty()) {
-    throw InputError("dataset: no run directory given");
-  }
-  const long stride = std::max(1L, step_of(options.stride_s));
-  const int record = dataset_record_floats();
+namespace {
 
-  DatasetStats stats;
-  std::vector<float> records;
-  nlohmann::json episodes = nlohmann::json::array();
-  int ordinal = 0;
-  std::vector<Manifest> manifests;
-  for (std::size_t k = 0; k < runs.size(); ++k) {
-    const fs::path& logs = runs[k];
-    manifests.push_back(Manifest::read(logs));
-    const Manifest& manifest = manifests.back();
-    const fs::path road_path = logs / "road.json";
-    const RoadGeometry road = RoadGeometry::from_json(read_file(road_path), road_path.string());
-    const std::string prefix = runs.size() > 1 ? std::to_string(k + 1) + "/" : std::string();
-    for (const auto& e : manifest.episodes) {
-      if (e.status != "ok" && !options.include_failed) {
-        ++stats.episodes_skipped;
-        continue;
-      }
-      if (!summary_matches(e.summary, options.where)) {
-        ++stats.episodes_filtered;
-        continue;
-      }
-      const fs::path csv = episode_csv_path(logs, e.name);
-      const std::string text = read_file(csv);
-      // The manifest's checksum catches a log cut short at a line boundary, which parses cleanly.
-      if (fnv1a_hex(text) != e.checksum) {
-        throw InputError(csv.string() + ": checksum " + fnv1a_hex(text) + " does not match " + e.checksum + " in " +
-                         (logs / "manifest.json").string() +
-                         " (the log was truncated or modified after the run wrote it)");
-      }
-      const long long count =
-          append_episode_windows(parse_episode_csv(text, csv.string()), road, options, ordinal, csv.string(), records);
-      const long long first_sample = stats.samples;
-      stats.samples += count;
-      if (count == 0) {
-        ++stats.episodes_skipped;
-        continue;
-      }
-      nlohmann::json entry = {{"name", prefix + e.name},
-                              {"first_sample", first_sample},
-                              {"samples", count},
-                              {"kind", manifest.info.mode == "hdv_hdv" ? "hdv_hdv" : "av_hdv"}};
-      if (e.summary.contains("group")) {  // e.g. one NGSIM vehicle; distinct per run when pooling
-        const nlohmann::json& group = e.summary["group"];
-        entry["group"] = prefix.empty()
-                             ? group
-                             : nlohmann::json(prefix + (group.is_string() ? group.get<std::string>() : group.dump()));
-      }
-      episodes.push_back(std::move(entry));
-      ++stats.episodes_used;
-      ++ordinal;
+/// The windows of one run directory's usable episodes, appended to `records` and `episodes` (names prefixed
+/// with `prefix` when several runs are pooled); counts in `stats`, `ordinal` the next episode's number.
+void add_run(const fs::path& logs, const Manifest& manifest, const std::string& prefix, const DatasetOptions& options,
+             DatasetStats& stats, int& ordinal, std::vector<float>& records, nlohmann::json& episodes) {
+  const fs::path road_path = logs / "road.json";
+  const RoadGeometry road = RoadGeometry::from_json(read_file(road_path), road_path.string());
+  for (const auto& e : manifest.episodes) {
+    if (e.status != "ok" && !options.include_failed) {
+      ++stats.episodes_skipped;
+      continue;
     }
+    if (!summary_matches(e.summary, options.where)) {
+      ++stats.episodes_filtered;
+      continue;
+    }
+    const fs::path csv = episode_csv_path(logs, e.name);
+    const std::string text = read_file(csv);
+    // The manifest's checksum catches a log cut short at a line boundary, which parses cleanly.
+    if (fnv1a_hex(text) != e.checksum) {
+      throw InputError(csv.string() + ": checksum " + fnv1a_hex(text) + " does not match " + e.checksum + " in " +
+                       (logs / "manifest.json").string() +
+                       " (the log was truncated or modified after the run wrote it)");
+    }
+    const long long count =
+        append_episode_windows(parse_episode_csv(text, csv.string()), road, options, ordinal, csv.string(), records);
+    const long long first_sample = stats.samples;
+    stats.samples += count;
+    if (count == 0) {
+      ++stats.episodes_skipped;
+      continue;
+    }
+    nlohmann::json entry = {{"name", prefix + e.name},
+                            {"first_sample", first_sample},
+                            {"samples", count},
+                            {"kind", manifest.info.mode == "hdv_hdv" ? "hdv_hdv" : "av_hdv"}};
+    if (e.summary.contains("group")) {  // e.g. one NGSIM vehicle; distinct per run when pooling
+      const nlohmann::json& group = e.summary["group"];
+      entry["group"] = prefix.empty()
+                           ? group
+                           : nlohmann::json(prefix + (group.is_string() ? group.get<std::string>() : group.dump()));
+    }
+    episodes.push_back(std::move(entry));
+    ++stats.episodes_used;
+    ++ordinal;
   }
-  if (!options.where.empty() && stats.episodes_used == 0) {
-    std::string filter;
-    for (const auto& [key, value] : options.where) filter += (filter.empty() ? "" : ", ") + key + "=" + value;
-    throw InputError("dataset: no usable episode of " +
-                     std::to_string(stats.episodes_filtered + stats.episodes_used + stats.episodes_skipped) + " in " +
-                     (runs.front() / "manifest.json").string() + (runs.size() > 1 ? " and the other runs" : "") +
-                     " matches --where " + filter);
-  }
-  std::string blob(records.size() * sizeof(float), '\0');
-  std::memcpy(blob.data(), records.data(), blob.size());
+}
 
+/// meta.json of a data set: the record layout, its episodes and where they came from.
+nlohmann::json dataset_meta(const std::vector<fs::path>& runs, const std::vector<Manifest>& manifests,
+                            const DatasetOptions& options, long stride, const DatasetStats& stats,
+                            const nlohmann::json& episodes) {
   nlohmann::json meta;
   meta["format"] = "iaplan-dataset";
   meta["version"] = 1;
@@ -233,7 +216,7 @@ DatasetStats build_dataset(const std::vector<fs::path>& runs, const fs::path& ou
   meta["horizon_points"] = kHorizonPoints;
   meta["step_s"] = kPredictorStep_s;
   meta["road_points"] = kRoadPoints;
-  meta["record_floats"] = record;
+  meta["record_floats"] = dataset_record_floats();
   nlohmann::json fl = nlohmann::json::array();
   for (const auto& f : layout::fields()) {
     fl.push_back({{"name", f.name}, {"shape", f.shape}, {"offset", f.offset}});
@@ -261,6 +244,37 @@ DatasetStats build_dataset(const std::vector<fs::path>& runs, const fs::path& ou
     meta["where"] = w;
   }
   meta["created_by"] = "iaplan dataset";
+  return meta;
+}
+
+}  // namespace
+
+DatasetStats build_dataset(const std::vector<fs::path>& runs, const fs::path& out, const DatasetOptions& options) {
+  if (runs.empty()) {
+    throw InputError("dataset: no run directory given");
+  }
+  const long stride = std::max(1L, step_of(options.stride_s));
+  DatasetStats stats;
+  std::vector<float> records;
+  nlohmann::json episodes = nlohmann::json::array();
+  int ordinal = 0;
+  std::vector<Manifest> manifests;
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    manifests.push_back(Manifest::read(runs[k]));
+    const std::string prefix = runs.size() > 1 ? std::to_string(k + 1) + "/" : std::string();
+    add_run(runs[k], manifests.back(), prefix, options, stats, ordinal, records, episodes);
+  }
+  if (!options.where.empty() && stats.episodes_used == 0) {
+    std::string filter;
+    for (const auto& [key, value] : options.where) filter += (filter.empty() ? "" : ", ") + key + "=" + value;
+    throw InputError("dataset: no usable episode of " +
+                     std::to_string(stats.episodes_filtered + stats.episodes_used + stats.episodes_skipped) + " in " +
+                     (runs.front() / "manifest.json").string() + (runs.size() > 1 ? " and the other runs" : "") +
+                     " matches --where " + filter);
+  }
+  std::string blob(records.size() * sizeof(float), '\0');
+  std::memcpy(blob.data(), records.data(), blob.size());
+  const nlohmann::json meta = dataset_meta(runs, manifests, options, stride, stats, episodes);
   // Samples first, meta last: a directory with meta.json is complete.
   write_file_atomic(out / "samples.f32", blob);
   write_file_atomic(out / "meta.json", meta.dump(1) + "\n");
