@@ -321,107 +321,126 @@ double uniform(std::mt19937_64& rng, double lo, double hi) {
 
 }  // namespace
 
-Dataset make_synthetic_dataset(const SyntheticOptions& o) {
+namespace {
+
+/// One synthetic episode's ego and target tracks (the ego's lane in `ego_lane`): the ego keeps its lane with
+/// piecewise-constant acceleration, the target merges in behind it and follows it.
+std::pair<Track, Track> synthetic_tracks(std::mt19937_64& rng, const SyntheticOptions& o, int steps, int& ego_lane) {
   constexpr double dt = kPredictorStep_s;
-  const int steps = static_cast<int>(std::lround(o.duration_s / dt)) + 1;
-  const double road_length_m = 420.0;
-  if (o.kind != "hdv_hdv" && o.kind != "av_hdv") {
-    throw InputError("synthetic dataset: unknown kind '" + o.kind + "' (hdv_hdv or av_hdv)");
-  }
   const bool av = o.kind == "av_hdv";
   const double gap_gain = av ? 0.2 : 0.35;
   const double speed_gain = av ? 0.6 : 0.9;
+  // 1. Ego: keeps its lane, piecewise-constant acceleration redrawn at random instants.
+  ego_lane = static_cast<int>(rng() % static_cast<std::uint64_t>(o.lanes));
+  const int side = ego_lane == 0 ? 1 : (ego_lane == o.lanes - 1 ? -1 : (rng() % 2 ? 1 : -1));
+  const int target_lane0 = ego_lane + side;
+  Track ego, tgt;
+  double s_e = 0.0, v_e = uniform(rng, 18.0, 26.0), a_e = 0.0, next_change = 0.0;
+  double s_t = uniform(rng, -35.0, 5.0), v_t = v_e + uniform(rng, -3.0, 3.0);
+  const double d_e = (ego_lane + 0.5) * o.lane_width_m;
+  const double d_from = (target_lane0 + 0.5) * o.lane_width_m;
+  const double lc_duration_s = uniform(rng, 3.0, 4.5);
+  const double gap_needed_m = av ? uniform(rng, 12.0, 22.0) : uniform(rng, 6.0, 14.0);
+  const double time_gap_s = av ? uniform(rng, 1.4, 2.0) : uniform(rng, 0.8, 1.4);
+  double lc_start = -1.0;
+  for (int k = 0; k < steps; ++k) {
+    const double t = k * dt;
+    if (t >= next_change) {
+      a_e = uniform(rng, -2.0, 2.0);
+      next_change = t + uniform(rng, 1.0, 3.0);
+    }
+    // 2. Target: merges behind the ego once the ego is far enough ahead.
+    if (lc_start < 0.0 && t > 1.0 && s_e - s_t > gap_needed_m) lc_start = t;
+    double d_t = d_from, vd_t = 0.0;
+    if (lc_start >= 0.0) {
+      const double x = std::clamp((t - lc_start) / lc_duration_s, 0.0, 1.0);
+      const double h = d_e - d_from;
+      d_t = d_from + h * (10 * x * x * x - 15 * x * x * x * x + 6 * x * x * x * x * x);
+      if (x < 1.0) vd_t = h * (30 * x * x - 60 * x * x * x + 30 * x * x * x * x) / lc_duration_s;
+    }
+    ego.s.push_back(s_e);
+    ego.d.push_back(d_e);
+    ego.vs.push_back(v_e);
+    ego.vd.push_back(0.0);
+    tgt.s.push_back(s_t);
+    tgt.d.push_back(d_t);
+    tgt.vs.push_back(v_t);
+    tgt.vd.push_back(vd_t);
+    // 3. Car following towards a time gap behind the ego, reacting to the ego's speed.
+    const double desired_gap = 5.0 + time_gap_s * v_t;
+    double a_t = gap_gain * (s_e - s_t - desired_gap) + speed_gain * (v_e - v_t);
+    a_t = std::clamp(a_t, -4.0, 2.5);
+    if (v_e + a_e * dt < 8.0 || v_e + a_e * dt > 33.0) a_e = 0.0;
+    s_e += v_e * dt + 0.5 * a_e * dt * dt;
+    v_e += a_e * dt;
+    s_t += v_t * dt + 0.5 * a_t * dt * dt;
+    v_t = std::max(0.0, v_t + a_t * dt);
+  }
+  return {ego, tgt};
+}
+
+/// The episode's windows (history k-15..k, steps before 0 invalid and padded; future k+1..k+25) appended to
+/// `data` as episode `ep`.
+void append_synthetic_windows(const Track& ego, const Track& tgt, const SyntheticOptions& o, int ep, int ego_lane,
+                              int steps, Dataset& data) {
+  constexpr double dt = kPredictorStep_s;
+  const double road_length_m = 420.0;
+  DatasetEpisode episode;
+  char name[32];
+  std::snprintf(name, sizeof(name), "syn%06d", ep);
+  episode.name = name;
+  episode.kind = o.kind;
+  episode.first_sample = data.samples();
+  for (int k = 10; k + kHorizonPoints < steps; k += std::max(1, o.window_stride)) {
+    const double origin = ego.s[k];
+    PredictionScene scene;
+    for (int h = 0; h < kHistoryPoints; ++h) {
+      const int j = k - (kHistoryPoints - 1) + h;
+      const int jj = std::max(j, 0);
+      scene.av_history[h] = {ego.s[jj] - origin, ego.d[jj], ego.vs[jj], ego.vd[jj]};
+      scene.hdv_history[h] = {tgt.s[jj] - origin, tgt.d[jj], tgt.vs[jj], tgt.vd[jj]};
+      scene.av_history_valid[h] = j >= 0;
+      scene.hdv_history_valid[h] = j >= 0;
+    }
+    const double rear = std::min(ego.s[k], tgt.s[k]) - kRoadBehind_m;
+    const int target_lane = static_cast<int>(std::floor(tgt.d[k] / o.lane_width_m));
+    for (int p = 0; p < kRoadPoints; ++p) {
+      const double s_world = rear + p * kRoadSpacing_m;
+      scene.road[p] = {s_world - origin,         (target_lane + 0.5) * o.lane_width_m,
+                       o.lanes * o.lane_width_m, 0.0,
+                       o.speed_limit_mps,        0.0,
+                       s_world <= road_length_m};
+    }
+    PlanPath plan;
+    PredictedPath future;
+    for (int f = 0; f < kHorizonPoints; ++f) {
+      plan[f] = {ego.s[k + 1 + f] - origin, ego.d[k + 1 + f]};
+      future[f] = {tgt.s[k + 1 + f] - origin, tgt.d[k + 1 + f]};
+    }
+    data.records.resize(data.records.size() + layout::kRecordFloats);
+    write_record(scene, plan, future,
+                 {static_cast<float>(ep), static_cast<float>(k * dt), static_cast<float>(target_lane),
+                  static_cast<float>(ego_lane)},
+                 data.records.data() + data.records.size() - layout::kRecordFloats);
+  }
+  episode.samples = data.samples() - episode.first_sample;
+  data.episodes.push_back(episode);
+}
+
+}  // namespace
+
+Dataset make_synthetic_dataset(const SyntheticOptions& o) {
+  const int steps = static_cast<int>(std::lround(o.duration_s / kPredictorStep_s)) + 1;
+  if (o.kind != "hdv_hdv" && o.kind != "av_hdv") {
+    throw InputError("synthetic dataset: unknown kind '" + o.kind + "' (hdv_hdv or av_hdv)");
+  }
   Dataset data;
   data.source = "synthetic(seed=" + std::to_string(o.seed) + ", kind=" + o.kind + ")";
   std::mt19937_64 rng(o.seed);
   for (int ep = 0; ep < o.episodes; ++ep) {
-    // 1. Ego: keeps its lane, piecewise-constant acceleration redrawn at random instants.
-    const int ego_lane = static_cast<int>(rng() % static_cast<std::uint64_t>(o.lanes));
-    const int side = ego_lane == 0 ? 1 : (ego_lane == o.lanes - 1 ? -1 : (rng() % 2 ? 1 : -1));
-    const int target_lane0 = ego_lane + side;
-    Track ego, tgt;
-    double s_e = 0.0, v_e = uniform(rng, 18.0, 26.0), a_e = 0.0, next_change = 0.0;
-    double s_t = uniform(rng, -35.0, 5.0), v_t = v_e + uniform(rng, -3.0, 3.0);
-    const double d_e = (ego_lane + 0.5) * o.lane_width_m;
-    const double d_from = (target_lane0 + 0.5) * o.lane_width_m;
-    const double lc_duration_s = uniform(rng, 3.0, 4.5);
-    const double gap_needed_m = av ? uniform(rng, 12.0, 22.0) : uniform(rng, 6.0, 14.0);
-    const double time_gap_s = av ? uniform(rng, 1.4, 2.0) : uniform(rng, 0.8, 1.4);
-    double lc_start = -1.0;
-    for (int k = 0; k < steps; ++k) {
-      const double t = k * dt;
-      if (t >= next_change) {
-        a_e = uniform(rng, -2.0, 2.0);
-        next_change = t + uniform(rng, 1.0, 3.0);
-      }
-      // 2. Target: merges behind the ego once the ego is far enough ahead.
-      if (lc_start < 0.0 && t > 1.0 && s_e - s_t > gap_needed_m) lc_start = t;
-      double d_t = d_from, vd_t = 0.0;
-      if (lc_start >= 0.0) {
-        const double x = std::clamp((t - lc_start) / lc_duration_s, 0.0, 1.0);
-        const double h = d_e - d_from;
-        d_t = d_from + h * (10 * x * x * x - 15 * x * x * x * x + 6 * x * x * x * x * x);
-        if (x < 1.0) vd_t = h * (30 * x * x - 60 * x * x * x + 30 * x * x * x * x) / lc_duration_s;
-      }
-      ego.s.push_back(s_e);
-      ego.d.push_back(d_e);
-      ego.vs.push_back(v_e);
-      ego.vd.push_back(0.0);
-      tgt.s.push_back(s_t);
-      tgt.d.push_back(d_t);
-      tgt.vs.push_back(v_t);
-      tgt.vd.push_back(vd_t);
-      // 3. Car following towards a time gap behind the ego, reacting to the ego's speed.
-      const double desired_gap = 5.0 + time_gap_s * v_t;
-      double a_t = gap_gain * (s_e - s_t - desired_gap) + speed_gain * (v_e - v_t);
-      a_t = std::clamp(a_t, -4.0, 2.5);
-      if (v_e + a_e * dt < 8.0 || v_e + a_e * dt > 33.0) a_e = 0.0;
-      s_e += v_e * dt + 0.5 * a_e * dt * dt;
-      v_e += a_e * dt;
-      s_t += v_t * dt + 0.5 * a_t * dt * dt;
-      v_t = std::max(0.0, v_t + a_t * dt);
-    }
-    // 4. Windows: history k-15..k (steps before 0 invalid, padded), future k+1..k+25.
-    DatasetEpisode episode;
-    char name[32];
-    std::snprintf(name, sizeof(name), "syn%06d", ep);
-    episode.name = name;
-    episode.kind = o.kind;
-    episode.first_sample = data.samples();
-    for (int k = 10; k + kHorizonPoints < steps; k += std::max(1, o.window_stride)) {
-      const double origin = ego.s[k];
-      PredictionScene scene;
-      for (int h = 0; h < kHistoryPoints; ++h) {
-        const int j = k - (kHistoryPoints - 1) + h;
-        const int jj = std::max(j, 0);
-        scene.av_history[h] = {ego.s[jj] - origin, ego.d[jj], ego.vs[jj], ego.vd[jj]};
-        scene.hdv_history[h] = {tgt.s[jj] - origin, tgt.d[jj], tgt.vs[jj], tgt.vd[jj]};
-        scene.av_history_valid[h] = j >= 0;
-        scene.hdv_history_valid[h] = j >= 0;
-      }
-      const double rear = std::min(ego.s[k], tgt.s[k]) - kRoadBehind_m;
-      const int target_lane = static_cast<int>(std::floor(tgt.d[k] / o.lane_width_m));
-      for (int p = 0; p < kRoadPoints; ++p) {
-        const double s_world = rear + p * kRoadSpacing_m;
-        scene.road[p] = {s_world - origin,         (target_lane + 0.5) * o.lane_width_m,
-                         o.lanes * o.lane_width_m, 0.0,
-                         o.speed_limit_mps,        0.0,
-                         s_world <= road_length_m};
-      }
-      PlanPath plan;
-      PredictedPath future;
-      for (int f = 0; f < kHorizonPoints; ++f) {
-        plan[f] = {ego.s[k + 1 + f] - origin, ego.d[k + 1 + f]};
-        future[f] = {tgt.s[k + 1 + f] - origin, tgt.d[k + 1 + f]};
-      }
-      data.records.resize(data.records.size() + layout::kRecordFloats);
-      write_record(scene, plan, future,
-                   {static_cast<float>(ep), static_cast<float>(k * dt), static_cast<float>(target_lane),
-                    static_cast<float>(ego_lane)},
-                   data.records.data() + data.records.size() - layout::kRecordFloats);
-    }
-    episode.samples = data.samples() - episode.first_sample;
-    data.episodes.push_back(episode);
+    int ego_lane = 0;
+    const auto [ego, tgt] = synthetic_tracks(rng, o, steps, ego_lane);
+    append_synthetic_windows(ego, tgt, o, ep, ego_lane, steps, data);
   }
   return data;
 }
