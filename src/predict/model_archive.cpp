@@ -140,6 +140,108 @@ void apply_zip64_extra(const Bytes& b, std::uint64_t extra, std::uint64_t extra_
   }
 }
 
+/// What follows a pickle opcode (protocols 0-5, the ones libtorch 1.13's unpickler knows).
+enum class PickleArgument {
+  kStop,      ///< STOP: the pickle ends
+  kNone,      ///< no argument
+  kFixed1,    ///< 1 byte
+  kFixed2,    ///< 2 bytes
+  kFixed4,    ///< 4 bytes
+  kFixed8,    ///< 8 bytes
+  kLine,      ///< a newline-terminated line
+  kTwoLines,  ///< two lines (module and name)
+  kLength1,   ///< a 1-byte length, then that many bytes
+  kLength4,   ///< a 4-byte length, then that many bytes
+  kLength8,   ///< an 8-byte length, then that many bytes
+  kFrame,     ///< FRAME: an 8-byte length, then its opcodes (walked on)
+  kUnknown,   ///< not an opcode libtorch knows
+};
+
+PickleArgument pickle_argument(unsigned char op) {
+  switch (op) {
+    case '.':
+      return PickleArgument::kStop;
+    case '(':
+    case '0':
+    case '1':
+    case '2':
+    case 'N':
+    case 'Q':
+    case 'R':
+    case 'a':
+    case 'b':
+    case 'd':
+    case '}':
+    case 'e':
+    case 'l':
+    case ']':
+    case 'o':
+    case 's':
+    case 't':
+    case ')':
+    case 'u':
+    case 0x81:
+    case 0x85:
+    case 0x86:
+    case 0x87:
+    case 0x88:
+    case 0x89:
+    case 0x8f:
+    case 0x90:
+    case 0x91:
+    case 0x92:
+    case 0x93:
+    case 0x94:
+      return PickleArgument::kNone;
+    case 'K':
+    case 'h':
+    case 'q':
+    case 0x80:
+    case 0x82:
+      return PickleArgument::kFixed1;
+    case 'M':
+    case 0x83:
+      return PickleArgument::kFixed2;
+    case 'J':
+    case 'j':
+    case 'r':
+    case 0x84:
+      return PickleArgument::kFixed4;
+    case 'G':
+      return PickleArgument::kFixed8;
+    case 'F':
+    case 'I':
+    case 'L':
+    case 'P':
+    case 'S':
+    case 'V':
+    case 'g':
+    case 'p':
+      return PickleArgument::kLine;
+    case 'c':
+    case 'i':
+      return PickleArgument::kTwoLines;
+    case 'U':
+    case 'C':
+    case 0x8c:
+    case 0x8a:
+      return PickleArgument::kLength1;
+    case 'T':
+    case 'X':
+    case 'B':
+    case 0x8b:
+      return PickleArgument::kLength4;
+    case 0x8d:
+    case 0x8e:
+    case 0x96:
+      return PickleArgument::kLength8;
+    case 0x95:
+      return PickleArgument::kFrame;
+    default:
+      return PickleArgument::kUnknown;
+  }
+}
+
 /// Walks the opcodes of a pickle (the metadata entries libtorch unpickles: data.pkl, constants.pkl,
 /// *.debug_pkl) and checks that every length it declares fits in the entry. libtorch 1.13's unpickler
 /// resizes a string to a declared length (up to 2^32 − 1, or 2^64 − 1 for the 8-byte forms) before it
@@ -169,99 +271,43 @@ void check_pickle(const Bytes& b, std::uint64_t begin, std::uint64_t size, const
   while (pos < end) {
     const auto op = static_cast<unsigned char>(b.read(pos, 1));
     ++pos;
-    switch (op) {
-      case '.':  // STOP
+    switch (pickle_argument(op)) {
+      case PickleArgument::kStop:
         return;
-      case '(':
-      case '0':
-      case '1':
-      case '2':
-      case 'N':
-      case 'Q':
-      case 'R':
-      case 'a':
-      case 'b':
-      case 'd':
-      case '}':
-      case 'e':
-      case 'l':
-      case ']':
-      case 'o':
-      case 's':
-      case 't':
-      case ')':
-      case 'u':
-      case 0x81:
-      case 0x85:
-      case 0x86:
-      case 0x87:
-      case 0x88:
-      case 0x89:
-      case 0x8f:
-      case 0x90:
-      case 0x91:
-      case 0x92:
-      case 0x93:
-      case 0x94:
-        break;  // no argument
-      case 'K':
-      case 'h':
-      case 'q':
-      case 0x80:
-      case 0x82:
+      case PickleArgument::kNone:
+        break;
+      case PickleArgument::kFixed1:
         skip(1);
         break;
-      case 'M':
-      case 0x83:
+      case PickleArgument::kFixed2:
         skip(2);
         break;
-      case 'J':
-      case 'j':
-      case 'r':
-      case 0x84:
+      case PickleArgument::kFixed4:
         skip(4);
         break;
-      case 'G':
+      case PickleArgument::kFixed8:
         skip(8);
         break;
-      case 'F':
-      case 'I':
-      case 'L':
-      case 'P':
-      case 'S':
-      case 'V':
-      case 'g':
-      case 'p':
+      case PickleArgument::kLine:
         skip_line();
         break;
-      case 'c':
-      case 'i':  // module and name lines
+      case PickleArgument::kTwoLines:
         skip_line();
         skip_line();
         break;
-      case 'U':
-      case 'C':
-      case 0x8c:
-      case 0x8a:  // 1-byte length
+      case PickleArgument::kLength1:
         skip(length(1));
         break;
-      case 'T':
-      case 'X':
-      case 'B':
-      case 0x8b:  // 4-byte length
+      case PickleArgument::kLength4:
         skip(length(4));
         break;
-      case 0x8d:
-      case 0x8e:
-      case 0x96:
-      case 0x95:  // 8-byte length (FRAME: its length, then its opcodes)
-        if (op == 0x95) {
-          length(8);
-        } else {
-          skip(length(8));
-        }
+      case PickleArgument::kLength8:
+        skip(length(8));
         break;
-      default:
+      case PickleArgument::kFrame:
+        length(8);
+        break;
+      case PickleArgument::kUnknown:
         --pos;
         fail("unknown pickle opcode " + std::to_string(op));
     }
