@@ -104,7 +104,7 @@ namespace {
 
 /// The variants to run (--variants, else experiment.variants), each known and given once.
 std::vector<std::string> checked_variants(const AppConfig& config, const ExperimentOptions& options) {
-  const std::vector<std::string> variants = options.variants.empty() ? config.experiment.variants : options.variants;
+  std::vector<std::string> variants = options.variants.empty() ? config.experiment.variants : options.variants;
   if (variants.empty()) {
     throw InputError("experiment: no variants (experiment.variants or --variants)");
   }
