@@ -33,6 +33,12 @@ add_test(NAME shipped_data
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_shipped_data.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/shipped_data)
 set_tests_properties(shipped_data PROPERTIES TIMEOUT 120)
+# scripts/slurm_reproduce.sh on a one-node Slurm the test brings up itself, against --local (skipped, 77,
+# where Slurm is not installed).
+add_test(NAME slurm_reproduce
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_slurm_reproduce.sh ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/slurm_reproduce)
+set_tests_properties(slurm_reproduce PROPERTIES TIMEOUT 1200 LABELS "sumo;slurm" SKIP_RETURN_CODE 77)
 # scripts/calibrate_closed_loop.sh and `iaplan calibrate --logs` on configs/merge.yaml (real SUMO, headless).
 add_test(NAME closed_loop_calibration
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_closed_loop_calibration.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}
