@@ -74,12 +74,19 @@ sinfo -h -o %t | grep -q idle || fail "the node did not come up: $(tail -5 "$scr
 cd "$src"
 bash scripts/slurm_reproduce.sh --out "$scratch/cluster" --quick --shards 2 --cpus 1 2> "$scratch/submit.log" ||
   fail "slurm_reproduce.sh did not submit: $(cat "$scratch/submit.log")"
+# Done when the queue is empty (a squeue that fails, e.g. on a loaded machine, is asked again) or when a job
+# failed (its dependants then never start).
 for _ in $(seq 1 900); do
-  [ -z "$(squeue -h 2>/dev/null)" ] && break
+  if queue="$(squeue -h -o '%T %r' 2>/dev/null)"; then
+    [ -z "$queue" ] && break
+    if echo "$queue" | grep -q DependencyNeverSatisfied; then
+      fail "a job of the chain failed: $(tail -n 20 "$scratch"/cluster/slurm/*.out)"
+    fi
+  fi
   sleep 1
 done
-[ -z "$(squeue -h)" ] && [ -s "$scratch/cluster/report.md" ] ||
-  fail "the Slurm chain did not finish with a report: $(squeue; tail -n 20 "$scratch"/cluster/slurm/*.out)"
+[ -s "$scratch/cluster/report.md" ] ||
+  fail "the Slurm chain did not finish with a report: $(squeue 2>&1; tail -n 20 "$scratch"/cluster/slurm/*.out)"
 bash scripts/slurm_reproduce.sh --out "$scratch/local" --quick --shards 2 --cpus 1 --local > /dev/null 2> "$scratch/local.log" ||
   fail "the local chain failed: $(tail -n 20 "$scratch/local.log")"
 
