@@ -126,6 +126,13 @@ PY
   done
 }
 
+# The summary table's rows of one run: "| LABEL | variant | predictions | min | max | mean |".
+summary_rows() {  # LABEL EXPERIMENT_DIR
+  coverage_of "$2" | while read -r v n lo hi mean; do
+    echo "| $1 | $v | $n | $lo | $hi | $mean |" >> "$summary.tmp"
+  done
+}
+
 run_experiment() {  # CONFIG DIR SEED
   local cfg=$1 dir=$2 s=$3
   [ -f "$dir/metrics.csv" ] && return
@@ -152,9 +159,7 @@ for ((k = 0; k < iterations; k++)); do
   mkdir -p "$dir"
   derive "$dir/config.yaml" "${current[@]}"
   run_experiment "$dir/config.yaml" "$dir/experiment" "$seed"
-  coverage_of "$dir/experiment" | while read -r v n lo hi mean; do
-    echo "| iteration $k | $v | $n | $lo | $hi | $mean |" >> "$summary.tmp"
-  done
+  summary_rows "iteration $k" "$dir/experiment"
   next=()
   for v in "${variants[@]}"; do
     e="${entry_of[$v]}"
@@ -177,9 +182,7 @@ dir="$out/heldout"
 mkdir -p "$dir"
 derive "$dir/config.yaml" "${current[@]}"
 run_experiment "$dir/config.yaml" "$dir/experiment" "$heldout_seed"
-coverage_of "$dir/experiment" | while read -r v n lo hi mean; do
-  echo "| held-out (seed $heldout_seed) | $v | $n | $lo | $hi | $mean |" >> "$summary.tmp"
-done
+summary_rows "held-out (seed $heldout_seed)" "$dir/experiment"
 mv "$summary.tmp" "$summary"
 if [ -n "$install" ]; then
   mkdir -p "$install"

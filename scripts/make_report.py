@@ -141,24 +141,26 @@ def coverage_summary(path):
     return out
 
 
-def experiment_summary(path):
-    rates = ["crash", "collision", "road_departure", "at_fault_collision", "safety_violation", "lane_change_completed"]
+def rate_summary(path, rates, mean_column, mean_key, missing):
+    """summary[speed_class][variant] = {runs, ok, <rate>_rate for each of `rates` (share of ok runs with the
+    column > 0.5), <mean_key> (mean of mean_column over ok runs, None without values)} of an experiment's
+    metrics.csv; `missing` says which step should have written it."""
     groups = {}
     try:
         with open(path, newline="", encoding="utf-8") as f:
             for row in csv.DictReader(f):
                 for cls in (row["speed_class"], "all"):
-                    g = groups.setdefault(cls, {}).setdefault(row["variant"], {"runs": 0, "ok": 0, "dist": []})
+                    g = groups.setdefault(cls, {}).setdefault(row["variant"], {"runs": 0, "ok": 0, "values": []})
                     g["runs"] += 1
                     if row["status"] != "ok":
                         continue
                     g["ok"] += 1
                     for r in rates:
                         g[r] = g.get(r, 0) + int(row[r] not in ("", "nan") and float(row[r]) > 0.5)
-                    if row["min_distance_m"] not in ("", "nan"):
-                        g["dist"].append(float(row["min_distance_m"]))
+                    if row[mean_column] not in ("", "nan"):
+                        g["values"].append(float(row[mean_column]))
     except FileNotFoundError:
-        raise InputError(f"{path}: missing (did the experiment step run?)")
+        raise InputError(f"{path}: missing ({missing})")
     except (KeyError, ValueError) as e:
         raise InputError(f"{path}: column {e} missing or not a number (expected iaplan experiment's metrics.csv)")
     out = {}
@@ -168,9 +170,15 @@ def experiment_summary(path):
             entry = {"runs": g["runs"], "ok": g["ok"]}
             for r in rates:
                 entry[r + "_rate"] = g.get(r, 0) / n
-            entry["min_distance_m_mean"] = sum(g["dist"]) / len(g["dist"]) if g["dist"] else None
+            entry[mean_key] = sum(g["values"]) / len(g["values"]) if g["values"] else None
             out.setdefault(cls, {})[v] = entry
     return out
+
+
+def experiment_summary(path):
+    return rate_summary(path, ["crash", "collision", "road_departure", "at_fault_collision", "safety_violation",
+                               "lane_change_completed"], "min_distance_m", "min_distance_m_mean",
+                        "did the experiment step run?")
 
 
 def figure(md, png, caption_file=None, caption=None, base=""):
@@ -302,36 +310,10 @@ def main():
 
 
 def merge_summary(path):
-    """merge[speed_class][variant] = {runs, ok, merge_success_rate, frozen_rate, crash_rate, ...} of a merge
-    experiment's metrics.csv."""
-    rates = ["merge_success", "frozen", "crash", "collision", "road_departure", "safety_violation"]
-    groups = {}
-    try:
-        with open(path, newline="", encoding="utf-8") as f:
-            for row in csv.DictReader(f):
-                for cls in (row["speed_class"], "all"):
-                    g = groups.setdefault(cls, {}).setdefault(row["variant"], {"runs": 0, "ok": 0, "speed": []})
-                    g["runs"] += 1
-                    if row["status"] != "ok":
-                        continue
-                    g["ok"] += 1
-                    for r in rates:
-                        g[r] = g.get(r, 0) + int(float(row[r]) > 0.5)
-                    g["speed"].append(float(row["mean_speed_mps"]))
-    except FileNotFoundError:
-        raise InputError(f"{path}: missing (did the merge step run?)")
-    except (KeyError, ValueError) as e:
-        raise InputError(f"{path}: column {e} missing or not a number (expected a configs/merge.yaml experiment)")
-    out = {}
-    for cls, variants in groups.items():
-        for v, g in variants.items():
-            n = max(g["ok"], 1)
-            entry = {"runs": g["runs"], "ok": g["ok"]}
-            for r in rates:
-                entry[r + "_rate"] = g.get(r, 0) / n
-            entry["mean_speed_mps"] = sum(g["speed"]) / len(g["speed"]) if g["speed"] else None
-            out.setdefault(cls, {})[v] = entry
-    return out
+    """merge[speed_class][variant] = {runs, ok, merge_success_rate, frozen_rate, crash_rate, ...,
+    mean_speed_mps} of a merge experiment's metrics.csv."""
+    return rate_summary(path, ["merge_success", "frozen", "crash", "collision", "road_departure", "safety_violation"],
+                        "mean_speed_mps", "mean_speed_mps", "did the merge step run?")
 
 
 def merge_section(d, md):
