@@ -175,10 +175,12 @@ planner:                                  # candidate planner (paper Section IV-
   braking_min_lateral_s: 1.0              # [s] ... and takes at least this long
   braking_switch_margin_m: 1.0            # [m] more clearance another lane's braking needs to replace the incumbent's
   braking_max_escape_heading_rad: 0.1     # [rad] largest heading against the road of braking into another lane
+  lateral_start_speed_mps: 1.0            # [m/s] below it a candidate's lateral motion waits until its speed reaches it (a car cannot move sideways at a standstill; 0 = paper)
   reference_step_s: 0.1                   # [s] MPC reference sampling (divides 0.2 s)
   side_slip_coefficient: 0.02             # [s^2/m] c in |beta| <= atan(c mu g) (Eq. 9)
   safe_distance_m: 1.0                    # [m] S_saf, clearance between the vehicle boxes
   use_uncertainty: true                   # [-] false: L_ell = 0, O_saf against the predicted centre
+  region_horizon_s: 5.0                   # [s] the regions enter the distance constraint up to this time, later the mean prediction with S_saf (5.0 = the paper's whole horizon)
   zeta_longitudinal_1pm2: 0.01            # [1/m^2] zeta_1 of O_saf
   zeta_lateral_1pm2: 0.5                  # [1/m^2] zeta_2 of O_saf
   weight_safety: 0.4                      # [-] TOPSIS weight of O_saf

@@ -10,7 +10,10 @@ namespace iaplan::plan::detail {
 /// A candidate from the AV's state in `in`: speed profile from the AV's along-road speed and acceleration to
 /// target_speed (a_max `accel`, jerk `jerk`), lateral quintic from its offset, lateral speed and acceleration
 /// to target_d over lateral_time seconds after `delay`.
+/// A car cannot move sideways without moving along: from below `lateral_start_speed` [m/s] (e.g. a standstill
+/// at a lane's end) the lateral motion starts only once the speed profile reaches it, and a lane-keeping
+/// candidate whose target speed stays below it holds its lateral offset (0: no such rule).
 Candidate make_candidate(CandidateKind kind, const PlannerInput& in, double target_d, double target_speed, double delay,
-                         double lateral_time, double accel, double jerk);
+                         double lateral_time, double accel, double jerk, double lateral_start_speed = 0.0);
 
 }  // namespace iaplan::plan::detail

@@ -40,10 +40,13 @@ double box_gap_m(double ds, double dd, double hl, double hw) {
 
 // Path curvature from the road-frame kinematics: road curvature plus the curvature of the (s, d) curve.
 double path_curvature_1pm(const CandidateState& k, double road_curvature_1pm) {
-  const double v2 = k.vs_mps * k.vs_mps + k.vd_mps * k.vd_mps;
-  if (v2 < 1e-6) {
-    return road_curvature_1pm;
+  // Without speed along the road, the plan moves the car sideways (or turns it on the spot), which it cannot:
+  // unbounded curvature. Standing still has none beyond the road's.
+  if (k.vs_mps < 1e-3) {
+    const bool sideways = std::abs(k.vd_mps) > 1e-6 || std::abs(k.ad_mps2) > 1e-9;
+    return sideways ? std::numeric_limits<double>::infinity() : road_curvature_1pm;
   }
+  const double v2 = k.vs_mps * k.vs_mps + k.vd_mps * k.vd_mps;
   return road_curvature_1pm + (k.vs_mps * k.ad_mps2 - k.vd_mps * k.as_mps2) / (v2 * std::sqrt(v2));
 }
 
@@ -79,7 +82,7 @@ std::vector<Candidate> generate(const PlannerInput& in, const PlannerConfig& cfg
   const double keep_time = lateral_times(in.current_lane_centre_d_m).front();
   for (double v : speeds) {
     out.push_back(make_candidate(CandidateKind::kLaneKeep, in, in.current_lane_centre_d_m, v, 0.0, keep_time,
-                                 cfg.max_accel_mps2, cfg.max_jerk_mps3));
+                                 cfg.max_accel_mps2, cfg.max_jerk_mps3, cfg.lateral_start_speed_mps));
   }
   for (double target : in.target_lane_centres_d_m) {
     for (double v : speeds) {
@@ -89,7 +92,7 @@ std::vector<Candidate> generate(const PlannerInput& in, const PlannerConfig& cfg
             continue;
           }
           out.push_back(make_candidate(CandidateKind::kLaneChange, in, target, v, delay, time, cfg.max_accel_mps2,
-                                       cfg.max_jerk_mps3));
+                                       cfg.max_jerk_mps3, cfg.lateral_start_speed_mps));
         }
       }
     }
@@ -230,11 +233,13 @@ void evaluate_safety(Candidate& c, int index, const PlannerInput& in, const std:
                      std::vector<std::vector<uq::PreparedEllipse>>& ellipse_shapes, const PlannerConfig& cfg,
                      const vehicle::VehicleParams& veh) {
   // Eq. 10: box gap S ≥ L_ell + S_saf, L_ell the region's radius from its centre (prediction + bias) towards
-  // the AV; O_saf from the AV point to the region's nearest point.
+  // the AV (for the steps up to region_horizon_s; 0 later); O_saf from the AV point to the region's nearest point.
   const double av_hl = 0.5 * veh.length_m;
   const double av_hw = 0.5 * veh.width_m;
   constexpr double kNegligibleExponent = 50.0;
   const double zeta_min = std::min(cfg.zeta_longitudinal_1pm2, cfg.zeta_lateral_1pm2);
+  // Steps whose region enters the constraint: those at or before region_horizon_s.
+  const int region_steps = static_cast<int>(std::floor(cfg.region_horizon_s / kPredictorStep_s + 1e-9));
   double margin = std::numeric_limits<double>::infinity();
   double safety = 0.0;
   for (std::size_t h = 0; h < predictions.size(); ++h) {
@@ -276,7 +281,7 @@ void evaluate_safety(Candidate& c, int index, const PlannerInput& in, const std:
           ed = p.d_m - n.y;
         }
       }
-      margin = std::min(margin, gap - (l_ell + cfg.safe_distance_m));
+      margin = std::min(margin, gap - ((k < region_steps ? l_ell : 0.0) + cfg.safe_distance_m));
       if (!negligible) {
         safety += std::exp(-(cfg.zeta_longitudinal_1pm2 * es * es + cfg.zeta_lateral_1pm2 * ed * ed));
       }
@@ -577,10 +582,12 @@ void load(config::Section section, PlannerConfig& c) {
   section.read("braking_min_lateral_s", c.braking_min_lateral_s, Range::positive());
   section.read("braking_switch_margin_m", c.braking_switch_margin_m, Range::non_negative());
   section.read("braking_max_escape_heading_rad", c.braking_max_escape_heading_rad, Range{0.0, 1.5, true, false});
+  section.read("lateral_start_speed_mps", c.lateral_start_speed_mps, Range::non_negative());
   section.read("reference_step_s", c.reference_step_s, Range{0.0, kPredictorStep_s, true, false});
   section.read("side_slip_coefficient", c.side_slip_coefficient, Range::positive());
   section.read("safe_distance_m", c.safe_distance_m, Range::non_negative());
   section.read("use_uncertainty", c.use_uncertainty);
+  section.read("region_horizon_s", c.region_horizon_s, Range::closed(0.0, kHorizonPoints * kPredictorStep_s));
   section.read("zeta_longitudinal_1pm2", c.zeta_longitudinal_1pm2, Range::non_negative());
   section.read("zeta_lateral_1pm2", c.zeta_lateral_1pm2, Range::non_negative());
   section.read("weight_safety", c.weight_safety, Range::non_negative());

@@ -516,6 +516,87 @@ TEST(Planner, CalibratedBiasShiftsTheRegion) {
   EXPECT_EQ(b.candidates[1].rejection, RejectionReason::kSafetyDistance);
 }
 
+TEST(Planner, RegionHorizonLimitsTheRegionsInTheConstraint) {
+  // An HDV alongside in the next lane at the AV's speed (boxes 1.7 m apart across the road), its lateral 95 %
+  // region growing as 2 × 0.3 m/s × t: 3 m at 5 s. Over the whole horizon the region rejects lane keeping;
+  // with region_horizon_s = 1 s the constraint uses the region up to 1 s (0.6 m: margin 1.7 − 1 − 0.6) and
+  // the prediction with S_saf after it (margin 0.7).
+  PlannerInput in = base_input();
+  in.target_lane_centres_d_m.clear();
+  in.hdvs.push_back({scene_with_hdv(0.0, 1.5 * kLane, 20.0)});
+  PlannerConfig cfg;
+  cfg.target_speed_offsets_mps = {0.0};
+  std::vector<StepUncertainty> regions;
+  for (int k = 0; k < kHorizonPoints; ++k) {
+    const double sigma = 0.3 * (k + 1) * kPredictorStep_s;
+    regions.push_back({{0.01, 0.0, sigma * sigma}, 2.0, {0.0, 0.0}});
+  }
+  const ConstantVelocityPredictor cv(regions);
+  const PlannerResult whole = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+  ASSERT_EQ(whole.candidates[0].kind, CandidateKind::kLaneKeep);
+  EXPECT_EQ(whole.candidates[0].rejection, RejectionReason::kSafetyDistance);
+  EXPECT_NEAR(whole.candidates[0].min_distance_margin_m, 1.7 - 1.0 - 3.0, 1e-9);
+  cfg.region_horizon_s = 1.0;
+  const PlannerResult short_horizon = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+  EXPECT_TRUE(short_horizon.candidates[0].feasible());
+  EXPECT_NEAR(short_horizon.candidates[0].min_distance_margin_m, 1.7 - 1.0 - 0.6, 1e-9);
+  // O_saf still sees the regions over the whole horizon.
+  EXPECT_DOUBLE_EQ(short_horizon.candidates[0].indicators.safety, whole.candidates[0].indicators.safety);
+  cfg.region_horizon_s = 0.0;
+  const PlannerResult none = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+  EXPECT_NEAR(none.candidates[0].min_distance_margin_m, 1.7 - 1.0, 1e-9);
+}
+
+TEST(Planner, AtAStandstillTheLateralMotionWaitsForSpeed) {
+  // The AV stopped 5 cm off its lane centre (as the braking fallback leaves it at a lane's end), nothing
+  // around. A quintic timed from the standstill demands an unbounded curvature at the start: with the
+  // paper's candidates (lateral_start_speed_mps 0) every regular candidate fails the side-slip limit (lane
+  // keeping at 0 m/s too: it would move sideways without moving along) and the AV could only brake,
+  // forever. With the rule, lateral motion starts once the speed profile reaches 1 m/s, and lane keeping
+  // that stays slower holds its offset.
+  PlannerInput in = base_input(0.0);
+  in.av.d_m = 0.5 * kLane + 0.05;
+  PlannerConfig cfg = no_uncertainty();
+  cfg.lateral_start_speed_mps = 0.0;
+  const ConstantVelocityPredictor cv;
+  const PlannerResult paper = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+  EXPECT_EQ(paper.feasible_count, 0);
+  EXPECT_EQ(paper.status, PlannerStatus::kFallbackBraking);
+  cfg.lateral_start_speed_mps = 1.0;
+  const PlannerResult r = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+  EXPECT_EQ(r.status, PlannerStatus::kOk);
+  EXPECT_GT(r.feasible_count, 0);
+  int checked = 0;
+  for (const Candidate& c : r.candidates) {
+    if (c.kind == CandidateKind::kBraking) {
+      continue;
+    }
+    if (c.target_speed_mps < 1.0) {
+      if (c.kind == CandidateKind::kLaneKeep) {
+        EXPECT_DOUBLE_EQ(sample(c, 5.0).d_m, in.av.d_m);  // held
+        EXPECT_TRUE(c.feasible());
+      } else {
+        EXPECT_EQ(c.rejection, RejectionReason::kSideSlip);  // a lane change without moving along
+      }
+      continue;
+    }
+    // No lateral motion before the speed reaches 1 m/s, and the motion starts from there.
+    double t_reach = 0.0;
+    while (sample(c, t_reach).vs_mps < 1.0) {
+      t_reach += 0.05;
+    }
+    EXPECT_GE(c.start_delay_s, t_reach - 0.05 - 1e-9);
+    EXPECT_NEAR(sample(c, 0.5 * t_reach).d_m, in.av.d_m, 1e-12);
+    ++checked;
+  }
+  EXPECT_GT(checked, 0);
+  // The AV can move off again in its lane (the grid's speeds are relative to the current one: a lane change
+  // becomes feasible at speed).
+  EXPECT_TRUE(std::any_of(r.candidates.begin(), r.candidates.end(), [](const Candidate& c) {
+    return c.kind == CandidateKind::kLaneKeep && c.target_speed_mps > 1.0 && c.feasible();
+  }));
+}
+
 TEST(Planner, DistanceConstraintUsesTheClearanceBetweenTheBoxes) {
   // An HDV diagonally ahead (4.9 m along the road, 2.6 m across, same speed): the boxes are 0.4 m apart
   // along the road and 0.8 m across, 0.894 m corner to corner, so keeping the lane violates S_saf = 1 m by
@@ -535,7 +616,7 @@ TEST(Planner, DistanceConstraintUsesTheClearanceBetweenTheBoxes) {
 TEST(Planner, ConfigLoadNamesBadKeys) {
   auto doc = config::Document::from_string(
       "planner:\n  reference_step_s: 0.07\n  weight_safety: -1\n  lane_change_time_s: 4\n"
-      "  braking_lateral_share: 0\n",
+      "  braking_lateral_share: 0\n  region_horizon_s: 6\n",
       "p.yaml");
   PlannerConfig cfg;
   load(doc.root().section("planner"), cfg);
@@ -548,6 +629,7 @@ TEST(Planner, ConfigLoadNamesBadKeys) {
     EXPECT_NE(m.find("planner.weight_safety"), std::string::npos) << m;
     EXPECT_NE(m.find("planner.lane_change_time_s"), std::string::npos) << m;
     EXPECT_NE(m.find("planner.braking_lateral_share"), std::string::npos) << m;
+    EXPECT_NE(m.find("planner.region_horizon_s"), std::string::npos) << m;
   }
 }
 

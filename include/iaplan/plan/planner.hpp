@@ -46,12 +46,24 @@ struct PlannerConfig {
   double braking_switch_margin_m = 1.0;
   /// Largest angle between the direction of travel and the road that braking into another lane may need.
   double braking_max_escape_heading_rad = 0.1;
+  /// Below this speed a regular candidate's lateral motion waits until its speed profile reaches it, and lane
+  /// keeping that stays slower holds its lateral offset: a car cannot move sideways at a standstill, and a
+  /// quintic timed from one demands a curvature no side-slip limit admits (the AV stopped at a lane's end
+  /// could otherwise never move again). 0: the paper's time-parametrised candidates at every speed.
+  double lateral_start_speed_mps = 1.0;
   double reference_step_s = 0.1;        ///< MPC reference sampling; must divide the predictor step 0.2 s
   double side_slip_coefficient = 0.02;  ///< c in |β| ≤ |atan(c μ g)| (paper: 0.02)
   double safe_distance_m = 1.0;         ///< S_saf: clearance between the vehicle boxes beyond L_ell
   /// false: L_ell = 0 and O_saf uses the predicted centre. true: every prediction must carry its calibrated
   /// error regions (StepUncertainty); one that does not is a failed prediction.
   bool use_uncertainty = true;
+  /// The error regions enter the distance constraint (Eq. 10) for the predictions up to this time [s]; later
+  /// steps are checked against the prediction plus its mean error with S_saf alone (O_saf keeps the regions
+  /// over the whole horizon). 5.0 (the horizon) is the paper's constraint. A 95 % region a few seconds out
+  /// spans the HDVs that will change lanes or brake by then; held over the whole horizon it rejects every
+  /// plan beside or into dense traffic, although the planner re-plans every 0.2 s with fresh predictions
+  /// (docs/results.md, "Forced merge").
+  double region_horizon_s = 5.0;
   double zeta_longitudinal_1pm2 = 0.01;  ///< ζ1 of O_saf
   double zeta_lateral_1pm2 = 0.5;        ///< ζ2 of O_saf
   double weight_safety = 0.4;            ///< TOPSIS weight of O_saf
