@@ -5,6 +5,8 @@
 
 #include "iaplan/plan/planner.hpp"
 
+#include <vector>
+
 namespace iaplan::plan::detail {
 
 /// A candidate from the AV's state in `in`: speed profile from the AV's along-road speed and acceleration to
@@ -15,5 +17,9 @@ namespace iaplan::plan::detail {
 /// candidate whose target speed stays below it holds its lateral offset (0: no such rule).
 Candidate make_candidate(CandidateKind kind, const PlannerInput& in, double target_d, double target_speed, double delay,
                          double lateral_time, double accel, double jerk, double lateral_start_speed = 0.0);
+
+/// Step 1: the candidate set, in a fixed order (lane keeping per speed, then lane changes per target lane,
+/// speed, lateral time and delay; the braking fallbacks last; speeds by increasing |offset|).
+std::vector<Candidate> generate_candidate_set(const PlannerInput& in, const PlannerConfig& cfg);
 
 }  // namespace iaplan::plan::detail
