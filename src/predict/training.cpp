@@ -2,6 +2,8 @@
 
 #include "checkpoint.hpp"
 #include "model.hpp"
+#include "phase_loss.hpp"
+#include "recipe.hpp"
 
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
@@ -72,266 +74,27 @@ fs::path hint_model_path(const fs::path& out) {
 
 namespace {
 
+using detail::check_student_init;
+using detail::distill_batch_loss;
+using detail::effective_request;
+using detail::evaluate;
+using detail::Evaluation;
+using detail::fit_normalisation;
+using detail::mean_phase_loss;
+using detail::Phase;
+using detail::phase_loss;
+using detail::phase_name;
+using detail::PhaseLoss;
+using detail::plan_recipe;
+using detail::RecipePlan;
+using detail::takes_student_init;
+using detail::training_settings;
+
 using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-/// The loss one phase optimises.
-enum class PhaseLoss { kTeacher, kHint, kDistill };
-
-const char* phase_name(PhaseLoss loss) {
-  switch (loss) {
-    case PhaseLoss::kTeacher:
-      return "teacher";
-    case PhaseLoss::kHint:
-      return "hint";
-    case PhaseLoss::kDistill:
-      return "distill";
-  }
-  return "unknown";
-}
-
-struct Phase {
-  PhaseLoss loss = PhaseLoss::kTeacher;
-  fs::path out;
-  fs::path init;  ///< start weights (empty: fresh, seeded initialisation)
-};
-
-/// A recipe as a sequence of phases on one split.
-struct RecipePlan {
-  double validation_fraction = 0.2;
-  bool frozen_teacher = false;  ///< the phases need the teacher's outputs (hint, distill)
-  std::vector<Phase> phases;
-};
-
-/// Whether training.student_init applies: the student recipe and its stages (hint, distill, student). The
-/// baselines start as the paper defines them (teacher, HAI: random; CTF: random; finetune: the teacher), so one
-/// training config serves every stage of a comparison.
-bool takes_student_init(TrainingRecipe recipe) {
-  return recipe == TrainingRecipe::kHint || recipe == TrainingRecipe::kDistill || recipe == TrainingRecipe::kStudent;
-}
-
-/// The request as trained: training.student_init is "random" where it does not apply (so the baselines' run
-/// keys do not depend on it).
-TrainingRequest effective_request(const TrainingRequest& req) {
-  TrainingRequest out = req;
-  if (!takes_student_init(req.recipe)) out.training.student_init = "random";
-  return out;
-}
-
-/// A student_init other than "random" and --init both set the start weights. Throws InputError naming the
-/// key, its value and the stage.
-void check_student_init(const TrainingRequest& req, const std::string& name) {
-  const std::string& init = req.training.student_init;
-  if (init == "random") return;
-  const std::string what = "training.student_init '" + init + "'";
-  if (!req.init_model.empty()) {
-    throw InputError(what + " and --init both set the start weights of training stage '" + name + "'");
-  }
-}
-
-RecipePlan plan_recipe(const TrainingRequest& req, const fs::path& out) {
-  const std::string name = to_string(req.recipe);
-  const bool has_teacher = !req.teacher_model.empty();
-  const auto no_init = [&] {
-    if (!req.init_model.empty()) {
-      throw InputError("training stage '" + name + "' does not take --init (its initialisation is part of the recipe)");
-    }
-  };
-  const auto need_teacher = [&] {
-    if (!has_teacher) throw InputError("training stage '" + name + "' needs a teacher model (--teacher)");
-  };
-  const auto no_teacher = [&] {
-    if (has_teacher) {
-      throw InputError("training stage '" + name + "' trains on the data alone; --teacher is not used by it");
-    }
-  };
-  check_student_init(req, name);
-  const double student_fraction = req.training.student_validation_fraction;
-  RecipePlan plan;
-  plan.validation_fraction = student_fraction;
-  switch (req.recipe) {
-    case TrainingRecipe::kTeacher:
-      no_teacher();
-      plan.validation_fraction = req.training.validation_fraction;
-      plan.phases = {{PhaseLoss::kTeacher, out, req.init_model}};
-      break;
-    case TrainingRecipe::kHint:
-      need_teacher();
-      plan.frozen_teacher = true;
-      plan.phases = {{PhaseLoss::kHint, out, req.init_model}};
-      break;
-    case TrainingRecipe::kDistill:
-      need_teacher();
-      plan.frozen_teacher = true;
-      plan.phases = {{PhaseLoss::kDistill, out, req.init_model}};
-      break;
-    case TrainingRecipe::kStudent:
-      no_init();
-      need_teacher();
-      plan.frozen_teacher = true;
-      plan.phases = {{PhaseLoss::kHint, hint_model_path(out), {}}, {PhaseLoss::kDistill, out, hint_model_path(out)}};
-      break;
-    case TrainingRecipe::kHai:
-      no_init();
-      no_teacher();
-      plan.phases = {{PhaseLoss::kTeacher, out, {}}};
-      break;
-    case TrainingRecipe::kCtf:
-      no_init();
-      need_teacher();
-      plan.frozen_teacher = true;
-      plan.phases = {{PhaseLoss::kDistill, out, {}}};
-      break;
-    case TrainingRecipe::kFinetune:
-      no_init();
-      need_teacher();
-      plan.phases = {{PhaseLoss::kTeacher, out, req.teacher_model}};
-      break;
-  }
-  return plan;
-}
-
-json training_settings(const TrainingConfig& c) {
-  json j{{"epochs", c.epochs},
-         {"batch_size", c.batch_size},
-         {"learning_rate", c.learning_rate},
-         {"lr_decay_per_epoch", c.lr_decay_per_epoch},
-         {"weight_decay", c.weight_decay},
-         {"grad_clip_norm", c.grad_clip_norm},
-         {"early_stopping_patience", c.early_stopping_patience},
-         {"validation_fraction", c.validation_fraction},
-         {"student_validation_fraction", c.student_validation_fraction},
-         {"distill_weight", c.distill_weight},
-         {"distill_margin_m2", c.distill_margin_m2}};
-  if (c.whatif_weight > 0.0) {  // only when on: the run keys of models trained before the option stay valid
-    j["whatif_weight"] = c.whatif_weight;
-    j["whatif_accel_mps2"] = c.whatif_accel_mps2;
-    j["whatif_lateral_m"] = c.whatif_lateral_m;
-  }
-  if (c.student_init != "random") j["student_init"] = c.student_init;  // likewise for the options below
-  if (c.gate_weight > 0.0) j["gate_weight"] = c.gate_weight;
-  return j;
-}
-
 std::string file_checksum(const fs::path& path) { return path.empty() ? std::string() : fnv1a_hex(read_file(path)); }
-
-/// Offset (mean) and scale (std, floored) of a set of values.
-std::pair<torch::Tensor, torch::Tensor> offset_scale(const torch::Tensor& s, const torch::Tensor& d, double min_s,
-                                                     double min_d) {
-  auto offset = torch::stack({s.mean(), d.mean()});
-  auto scale = torch::stack({s.std().clamp_min(min_s), d.std().clamp_min(min_d)});
-  return {offset, scale};
-}
-
-/// Normalisation statistics from the training records (DESIGN.md §3 predictor frame).
-void fit_normalisation(InteractionPredictor& model, const torch::Tensor& records) {
-  torch::NoGradGuard no_grad;
-  const Batch b = batch_from_records(records);
-  auto hist = torch::cat({b.ego_history, b.target_history}, 1);  // (N, 32, 4)
-  auto fut = torch::cat({b.plan, b.target_future}, 1);           // (N, 50, 2)
-  auto s = torch::cat({hist.select(2, 0).flatten(), fut.select(2, 0).flatten()});
-  auto d = torch::cat({hist.select(2, 1).flatten(), fut.select(2, 1).flatten()});
-  auto [pos_offset, pos_scale] = offset_scale(s, d, 1.0, 0.1);
-  auto [vel_offset, vel_scale] = offset_scale(hist.select(2, 2).flatten(), hist.select(2, 3).flatten(), 0.1, 0.01);
-  auto now = b.target_history.select(1, kHistoryPoints - 1).narrow(1, 0, 2).unsqueeze(1);
-  auto steps = torch::cat({now, b.target_future}, 1);
-  auto delta = steps.narrow(1, 1, kHorizonPoints) - steps.narrow(1, 0, kHorizonPoints);
-  if (model->config().step_offset == "current_velocity") {  // deviations from the current-velocity step
-    delta = delta - b.target_history.select(1, kHistoryPoints - 1).narrow(1, 2, 2).unsqueeze(1) * kPredictorStep_s;
-  }
-  auto [delta_offset, delta_scale] =
-      offset_scale(delta.select(2, 0).flatten(), delta.select(2, 1).flatten(), 1e-3, 1e-3);
-  model->set_normalisation(pos_offset, pos_scale, vel_offset, vel_scale, delta_offset, delta_scale);
-}
-
-struct Evaluation {
-  double ade_m = 0.0;
-  double fde_m = 0.0;
-  torch::Tensor errors;  // (N, 25, 2) prediction − truth
-};
-
-Evaluation evaluate(InteractionPredictor& model, const torch::Tensor& records, int batch_size) {
-  torch::NoGradGuard no_grad;
-  model->eval();
-  std::vector<torch::Tensor> errors;
-  const auto n = records.size(0);
-  for (std::int64_t i = 0; i < n; i += batch_size) {
-    const Batch b = batch_from_records(records.narrow(0, i, std::min<std::int64_t>(batch_size, n - i)));
-    errors.push_back(model->forward(b) - b.target_future);
-  }
-  Evaluation ev;
-  ev.errors = torch::cat(errors, 0);
-  auto dist = ev.errors.norm(2, 2);  // (N, 25)
-  ev.ade_m = dist.mean().item<double>();
-  ev.fde_m = dist.select(1, kHorizonPoints - 1).mean().item<double>();
-  return ev;
-}
-
-/// The distill phase's loss on one batch: Eqs. (3)-(4), plus our additions when their weights are on: the gate
-/// regularisation (gate_weight · gate_loss against the teacher's eps on the same scenes) and what-if
-/// distillation (whatif_weight · SmoothL1 to the teacher's answers to perturbed plans). The student's forward
-/// pass is encode then decode, the same operations and random draws as forward().
-torch::Tensor distill_batch_loss(InteractionPredictor& model, InteractionPredictor& teacher, const Batch& b,
-                                 const TrainingConfig& tc) {
-  const torch::Tensor target_state = b.target_history.select(1, kHistoryPoints - 1);
-  Encoding teacher_encoding;
-  torch::Tensor teacher_prediction;
-  {
-    torch::NoGradGuard no_grad;
-    teacher_encoding = teacher->encode(b);
-    teacher_prediction = teacher->decode(teacher_encoding, target_state, b.plan);
-  }
-  const Encoding encoding = model->encode(b);
-  auto loss = distillation_loss(model->decode(encoding, target_state, b.plan), teacher_prediction, b.target_future,
-                                tc.distill_weight, tc.distill_margin_m2);  // Eqs. (3)-(4)
-  if (tc.gate_weight > 0.0) loss = loss + tc.gate_weight * gate_loss(encoding.eps, teacher_encoding.eps);
-  if (tc.whatif_weight > 0.0) {
-    Batch alternative = b;
-    alternative.plan = whatif_plans(b.plan, tc.whatif_accel_mps2, tc.whatif_lateral_m);
-    torch::Tensor teacher_answer;
-    {
-      torch::NoGradGuard no_grad;
-      teacher_answer = teacher->forward(alternative);
-    }
-    loss = loss + tc.whatif_weight * torch::smooth_l1_loss(model->forward(alternative), teacher_answer);
-  }
-  return loss;
-}
-
-/// The phase's loss on one batch (teacher may be null for the teacher loss).
-torch::Tensor phase_loss(PhaseLoss loss, InteractionPredictor& model, InteractionPredictor* teacher, const Batch& b,
-                         const TrainingConfig& tc) {
-  switch (loss) {
-    case PhaseLoss::kTeacher:
-      return torch::smooth_l1_loss(model->forward(b), b.target_future);
-    case PhaseLoss::kHint: {
-      torch::Tensor h0_teacher;
-      {
-        torch::NoGradGuard no_grad;
-        h0_teacher = (*teacher)->encode(b).h0;
-      }
-      return hint_loss(model->encode(b).h0, h0_teacher);  // Eq. (6)
-    }
-    case PhaseLoss::kDistill:
-      return distill_batch_loss(model, *teacher, b, tc);
-  }
-  throw std::logic_error("unhandled training phase");
-}
-
-double mean_phase_loss(PhaseLoss loss, InteractionPredictor& model, InteractionPredictor* teacher,
-                       const torch::Tensor& records, const TrainingConfig& tc) {
-  torch::NoGradGuard no_grad;
-  model->eval();
-  double sum = 0.0;
-  const auto n = records.size(0);
-  for (std::int64_t i = 0; i < n; i += 256) {
-    const auto count = std::min<std::int64_t>(256, n - i);
-    sum += phase_loss(loss, model, teacher, batch_from_records(records.narrow(0, i, count)), tc).item<double>() *
-           static_cast<double>(count);
-  }
-  return sum / static_cast<double>(std::max<std::int64_t>(n, 1));
-}
 
 std::vector<torch::Tensor> snapshot(InteractionPredictor& model) {
   std::vector<torch::Tensor> state;
