@@ -159,7 +159,7 @@ TEST(StudentInit, TeacherDecoderStartsTheStudentWithTheTeachersGateAndDecoder) {
   EXPECT_EQ(nlohmann::json::parse(hint.metadata.training_json)["run_key"]["training"]["student_init"],
             "teacher_decoder");
   remove_run(out);
-  fs::remove(teacher);
+  remove_run(teacher);
 }
 
 TEST(StudentInit, TeacherStartsTheStudentAsTheTeacherAndRandomAsAlgorithm1) {
@@ -183,7 +183,7 @@ TEST(StudentInit, TeacherStartsTheStudentAsTheTeacherAndRandomAsAlgorithm1) {
   EXPECT_FALSE(nlohmann::json::parse(load_model_file(out).metadata.training_json)["run_key"]["training"].contains(
       "student_init"));
   remove_run(out);
-  fs::remove(teacher);
+  remove_run(teacher);
 }
 
 // The baselines start as the paper defines them whatever the config says, so one training config serves a
@@ -208,7 +208,7 @@ TEST(StudentInit, BaselinesIgnoreItAndStartAsThePaperDefines) {
   }
   remove_run(out);
   remove_run(temp_path("never.pt"));
-  fs::remove(teacher);
+  remove_run(teacher);
 }
 
 TEST(StudentInit, RefusedWhereItCannotApplyNamingTheKey) {
@@ -230,7 +230,7 @@ TEST(StudentInit, RefusedWhereItCannotApplyNamingTheKey) {
   other_encoder.training.student_init = "teacher";
   EXPECT_TRUE(contains(training_error(data, other_encoder), "feedforward_dim: 16 vs 32"));
   remove_run(temp_path("never.pt"));
-  fs::remove(teacher);
+  remove_run(teacher);
 }
 
 TEST(GateRegularisation, GateLossIsTheMeanSquaredGateDifference) {
@@ -265,7 +265,7 @@ TEST(GateRegularisation, KeepsTheStudentsGateNearTheTeachers) {
   const double held_gap = (hm.model->encode(all).eps - eps_teacher).abs().mean().item<double>();
   EXPECT_LT(held_gap, 0.5 * plain_gap) << plain_gap << " -> " << held_gap;
   for (const auto& p : {plain, held}) remove_run(p);
-  fs::remove(teacher);
+  remove_run(teacher);
 }
 
 TEST(BranchData, JoinsTheTrainingSplitOfEveryPhaseButTheHintStage) {
@@ -297,7 +297,7 @@ TEST(BranchData, JoinsTheTrainingSplitOfEveryPhaseButTheHintStage) {
   EXPECT_TRUE(contains(msg, "training.branch_data '" + (run / "missing").string() + "'")) << msg;
   remove_run(out);
   fs::remove_all(run);
-  fs::remove(teacher);
+  remove_run(teacher);
 }
 
 TEST(BranchData, TheModelLearnsTheBranchResponses) {
@@ -326,7 +326,7 @@ TEST(BranchData, TheModelLearnsTheBranchResponses) {
   EXPECT_LT(with_ade, 0.9 * plain_ade) << plain_ade << " -> " << with_ade;
   for (const auto& p : {plain, with}) remove_run(p);
   fs::remove_all(dir);
-  fs::remove(teacher);
+  remove_run(teacher);
 }
 
 TEST(BranchData, ResumingReachesTheUninterruptedWeights) {
@@ -348,5 +348,5 @@ TEST(BranchData, ResumingReachesTheUninterruptedWeights) {
   EXPECT_TRUE(read_file(part) == read_file(full));
   for (const auto& p : {full, part}) remove_run(p);
   fs::remove_all(dir);
-  fs::remove(teacher);
+  remove_run(teacher);
 }

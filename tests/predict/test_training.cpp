@@ -34,6 +34,13 @@ fs::path temp_file(const std::string& name) {
   return fs::temp_directory_path() / ("iaplan_test_training_" + std::to_string(::getpid()) + "_" + name);
 }
 
+// A trained model file with the checkpoints and hint model training leaves next to it.
+void remove_run(const fs::path& out) {
+  for (const auto& p : {out, checkpoint_path(out), hint_model_path(out), checkpoint_path(hint_model_path(out))}) {
+    fs::remove(p);
+  }
+}
+
 Dataset tiny_data(int episodes, int stride) {
   SyntheticOptions opt;
   opt.episodes = episodes;
@@ -61,7 +68,7 @@ TEST(Training, OverfitsATinyDataset) {
   EXPECT_GT(report.first_train_loss, 0.0);
   EXPECT_LT(report.last_train_loss, report.first_train_loss / 100.0)
       << "first " << report.first_train_loss << " last " << report.last_train_loss;
-  fs::remove(out);
+  remove_run(out);
 }
 
 TEST(Training, SameSeedSameModelDifferentSeedDifferentModel) {
@@ -107,7 +114,7 @@ TEST(Training, SameSeedSameModelDifferentSeedDifferentModel) {
   ASSERT_EQ(cov.size(), static_cast<std::size_t>(kHorizonPoints));
   EXPECT_GT(cov[0].ss, 0.0);
   EXPECT_GT(cov[24].ss, cov[0].ss);
-  for (const auto& p : {a, b, c}) fs::remove(p);
+  for (const auto& p : {a, b, c}) remove_run(p);
 }
 
 TEST(Training, NoPlanInputIsStoredInTheModel) {
@@ -120,7 +127,7 @@ TEST(Training, NoPlanInputIsStoredInTheModel) {
   train_model(data, req, out);
   auto predictor = TransformerPredictor::load(out);
   EXPECT_FALSE(predictor->config().plan_input);
-  fs::remove(out);
+  remove_run(out);
 }
 
 TEST(Training, UnsplittableDataIsAnInputError) {
@@ -248,7 +255,7 @@ TEST(Training, HintThenDistillTrainTheStudent) {
   const LoadedModel distilled = load_model_file(distill);
   EXPECT_EQ(distilled.metadata.config, h.model);  // architecture from --init
   EXPECT_EQ(nlohmann::json::parse(distilled.metadata.training_json)["teacher"], teacher.string());
-  for (const auto& p : {teacher, hint, distill}) fs::remove(p);
+  for (const auto& p : {teacher, hint, distill}) remove_run(p);
 }
 
 TEST(Training, StudentStagesNeedAUsableTeacher) {
@@ -274,7 +281,7 @@ TEST(Training, StudentStagesNeedAUsableTeacher) {
   }
   h.teacher_model = temp_file("missing.pt");
   EXPECT_THROW(train_model(data, h, temp_file("x.pt")), InputError);
-  fs::remove(teacher);
+  remove_run(teacher);
 }
 
 namespace {
@@ -293,12 +300,6 @@ fs::path train_teacher(const Dataset& data, const std::string& name) {
 std::string fingerprint_of(const fs::path& model_file) {
   LoadedModel m = load_model_file(model_file);
   return parameters_fingerprint(m.model);
-}
-
-void remove_run(const fs::path& out) {
-  for (const auto& p : {out, checkpoint_path(out), hint_model_path(out), checkpoint_path(hint_model_path(out))}) {
-    fs::remove(p);
-  }
 }
 
 }  // namespace
@@ -330,7 +331,7 @@ TEST(Training, StudentRecipeDistilsFromTheHintStageWeights) {
   EXPECT_EQ(provenance["recipe"], "student");
   EXPECT_EQ(provenance["stage"], "distill");
   remove_run(out);
-  fs::remove(teacher);
+  remove_run(teacher);
 }
 
 TEST(Training, BaselineRecipesStartWhereThePaperSays) {
@@ -360,7 +361,7 @@ TEST(Training, BaselineRecipesStartWhereThePaperSays) {
   EXPECT_EQ(starts[2].parameters_fingerprint, parameters_fingerprint(fresh));
   EXPECT_EQ(nlohmann::json::parse(load_model_file(out).metadata.training_json)["recipe"], "hai");
   remove_run(out);
-  fs::remove(teacher);
+  remove_run(teacher);
 }
 
 TEST(Training, RecipesRefuseMissingOrUnusedModels) {
@@ -469,7 +470,7 @@ TEST(Training, StudentRecipeResumesInEitherPhase) {
     EXPECT_TRUE(read_file(hint_model_path(out)) == full_hint) << "stopped in phase " << stop_in_phase;
   }
   remove_run(out);
-  fs::remove(teacher);
+  remove_run(teacher);
 }
 
 TEST(Training, ResumeRefusesTheCheckpointOfAnotherRun) {
@@ -575,5 +576,5 @@ TEST(Training, WhatIfDistillationMakesTheStudentAnswerOtherPlansLikeTheTeacher) 
   const double plain_gap = (pm.model->forward(b) - answer).norm(2, 2).mean().item<double>();
   const double whatif_gap = (wm.model->forward(b) - answer).norm(2, 2).mean().item<double>();
   EXPECT_LT(whatif_gap, 0.8 * plain_gap) << plain_gap << " -> " << whatif_gap;
-  for (const auto& p : {teacher, plain, whatif}) fs::remove(p);
+  for (const auto& p : {teacher, plain, whatif}) remove_run(p);
 }
