@@ -39,6 +39,7 @@ void evaluate_kinematics(Candidate& c, const PlannerInput& in, const ReferenceLi
   bool slip_ok = true;
   bool on_road = true;
   const double half_width = 0.5 * veh.width_m;
+  const double half_length = 0.5 * veh.length_m;
   Indicators ind;
   double max_beta = 0.0;
   // Over the predictor horizon, and on to the end of the lateral manoeuvre when it ends later: a delayed
@@ -50,9 +51,12 @@ void evaluate_kinematics(Candidate& c, const PlannerInput& in, const ReferenceLi
     if (k < kHorizonPoints) {
       c.path[k] = {st.s_m, st.d_m};
       if (in.road != nullptr) {
-        const double s_line = in.origin_arc_length_m + st.s_m;
-        on_road = on_road && st.d_m - half_width >= in.road->right_edge_d_m(s_line) - 1e-6 &&
-                  st.d_m + half_width <= in.road->left_edge_d_m(s_line) + 1e-6;
+        // The centre's and the front's cross-sections: a lane's end is reached by the front bumper first.
+        const double s_centre = in.origin_arc_length_m + st.s_m;
+        for (const double s_line : {s_centre, s_centre + half_length}) {
+          on_road = on_road && st.d_m - half_width >= in.road->right_edge_d_m(s_line) - 1e-6 &&
+                    st.d_m + half_width <= in.road->left_edge_d_m(s_line) + 1e-6;
+        }
       }
     }
     const ReferenceLinePoint road = line.evaluate(in.origin_arc_length_m + st.s_m);

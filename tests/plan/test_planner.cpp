@@ -597,6 +597,28 @@ TEST(Planner, AtAStandstillTheLateralMotionWaitsForSpeed) {
   }));
 }
 
+TEST(Planner, TheFrontBumperMustNotPassTheLanesEnd) {
+  // The AV's lane ends 10 m ahead of its centre (the road keeps only lane 1 from there). Keeping the lane at
+  // 1.7 m/s brings the centre to 8.5 m at 5 s, short of the end, but the front (2.25 m ahead of it) past it:
+  // off the road (SUMO loses a car whose front runs into the end of its lane). At 1.0 m/s the front stays
+  // on the road.
+  RoadGeometry road;
+  road.reference = ReferenceLine::straight({0.0, 0.0}, 0.0, 2000.0);
+  road.lanes = {{0, kLane, 0.5 * kLane, 30.0}, {1, kLane, 1.5 * kLane, 30.0}};
+  road.sections = {{110.0, {{1, kLane, 1.5 * kLane, 30.0}}}};
+  PlannerConfig cfg = no_uncertainty();
+  cfg.target_speed_offsets_mps = {0.0};
+  const ConstantVelocityPredictor cv;
+  for (const auto& [speed, on_road] : {std::pair{1.7, false}, std::pair{1.0, true}}) {
+    PlannerInput in = base_input(speed);
+    in.target_lane_centres_d_m.clear();
+    in.road = &road;
+    const PlannerResult r = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+    ASSERT_EQ(r.candidates[0].kind, CandidateKind::kLaneKeep);
+    EXPECT_EQ(r.candidates[0].rejection, on_road ? RejectionReason::kNone : RejectionReason::kOffRoad) << speed;
+  }
+}
+
 TEST(Planner, DistanceConstraintUsesTheClearanceBetweenTheBoxes) {
   // An HDV diagonally ahead (4.9 m along the road, 2.6 m across, same speed): the boxes are 0.4 m apart
   // along the road and 0.8 m across, 0.894 m corner to corner, so keeping the lane violates S_saf = 1 m by

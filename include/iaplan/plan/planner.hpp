@@ -124,7 +124,8 @@ struct PlannerInput {
   /// Other vehicles left out as beyond the perception range (counted, not planned against).
   int hdvs_beyond_perception = 0;
   /// The road's lanes (null: no drivable-area check). With it, a candidate whose centre comes closer than half
-  /// the AV's width to the road's edge at any sample (a lane that ends, the road's side) is rejected.
+  /// the AV's width to the road's edge at any sample (a lane that ends, the road's side), or whose front passes
+  /// a lane's end, is rejected.
   const RoadGeometry* road = nullptr;
   /// A lateral manoeuvre in progress (replanning must not restart it): candidates that end at
   /// `manoeuvre_target_d_m` take `manoeuvre_time_s` for their lateral motion instead of the config's grid.
