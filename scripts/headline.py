@@ -2,7 +2,8 @@
 """The README's "Where it stands" figures from one source (issue 19): docs/headline.json.
 
   headline.py record EXPERIMENT_DIR [MERGE_EXPERIMENT_DIR]   rates per variant from the experiments' metrics.csv
-                                                             -> docs/headline.json (with the commands' dirs)
+                                                             -> docs/headline.json (with the commands' dirs;
+                                                             the merge's hand-written "note" is kept)
   headline.py readme                                         rewrites README.md between the headline markers
   headline.py check                                          exits 1 when README.md's block differs from what
                                                              docs/headline.json gives (tests/app/test_figure_scripts.sh)
@@ -63,9 +64,12 @@ def render(h):
         order = ["with_uncertainty", "no_plan_input", "cv_predictor", "teacher", "finetune", "sumo_driver"]
         names = [n for n in order if n in m] + [n for n in m if n not in order]
         parts = [f"{n} {pct(m[n]['merge_success'])}" for n in names if "merge_success" in m[n]]
+        crashes = [f"{n} {pct(m[n]['crash'])}" for n in names if "crash" in m[n]]
         text += (f"In the forced merge of `configs/merge.yaml` ({m['with_uncertainty']['runs']} encounters), merge "
-                 f"success was {', '.join(parts)}: the interaction-aware planner does not yet beat the planners "
-                 f"that cannot read the HDVs' response (issue 18, docs/results.md). ")
+                 f"success was {', '.join(parts)}; crashes {', '.join(crashes)}. ")
+        text += h["merge"].get("note", "")
+        text += " "
+
     text += h.get("note", "")
     return text.strip()
 
@@ -92,7 +96,9 @@ def main(argv):
         h = json.load(open(HEADLINE)) if os.path.exists(HEADLINE) else {}
         h["default"] = {"experiment": argv[2], "variants": rates(argv[2])}
         if len(argv) >= 4:
-            h["merge"] = {"experiment": argv[3], "variants": rates(argv[3])}
+            # The merge's note (its reading of the figures, written by hand) is kept across records.
+            note = h.get("merge", {}).get("note", "")
+            h["merge"] = {"experiment": argv[3], "variants": rates(argv[3]), "note": note}
         tmp = HEADLINE + ".tmp"
         with open(tmp, "w") as f:
             json.dump(h, f, indent=1, sort_keys=True)

@@ -92,6 +92,7 @@ def density_figure(rows, exp, out_png, variants):
     edges[-1] += 1e-9
     centres = [0.5 * (a + b) for a, b in zip(edges[:-1], edges[1:])]
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    lowest = 1.0
     for i, v in enumerate(variants):
         xs, ys, lo, hi = [], [], [], []
         for b in range(len(edges) - 1):
@@ -103,12 +104,13 @@ def density_figure(rows, exp, out_png, variants):
             lw, up = wilson(k, len(sel))
             xs.append(centres[b] + (i - len(variants) / 2) * 0.6)
             ys.append(k / len(sel))
-            lo.append(k / len(sel) - lw)
-            hi.append(up - k / len(sel))
+            lo.append(max(0.0, k / len(sel) - lw))  # rounding: Wilson's bounds at k = 0 or n are the rate itself
+            hi.append(max(0.0, up - k / len(sel)))
+            lowest = min(lowest, lw)
         ax.errorbar(xs, ys, yerr=[lo, hi], marker="o", capsize=3, label=v)
     ax.set_xlabel("target-lane density at the start [HDVs/km within 150 m of the AV] (quartile bins)")
     ax.set_ylabel("merge success")
-    ax.set_ylim(0, 1.02)
+    ax.set_ylim(max(0.0, math.floor(lowest * 20.0) / 20.0 - 0.05), 1.02)  # the intervals, not the empty scale below
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="lower left")
     fig.tight_layout()
