@@ -74,8 +74,6 @@ fs::path hint_model_path(const fs::path& out) {
 
 namespace {
 
-using detail::check_student_init;
-using detail::distill_batch_loss;
 using detail::effective_request;
 using detail::evaluate;
 using detail::Evaluation;
@@ -87,7 +85,6 @@ using detail::phase_name;
 using detail::PhaseLoss;
 using detail::plan_recipe;
 using detail::RecipePlan;
-using detail::takes_student_init;
 using detail::training_settings;
 
 using Clock = std::chrono::steady_clock;
