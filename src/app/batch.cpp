@@ -2,8 +2,8 @@
 
 #include "app/metric_fields.hpp"
 
-#include "app/resume.hpp"
-#include "app/worker_pool.hpp"
+#include "iaplan/runs/resume.hpp"
+#include "iaplan/runs/worker_pool.hpp"
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
 #include "iaplan/data/episode_csv.hpp"
@@ -34,12 +34,6 @@ nlohmann::json timing_json(const sim::EpisodeTiming& t) {
           {"mpc_solves", t.mpc_solves},
           {"mpc_solve_s", t.mpc_solve_s},
           {"mpc_max_solve_s", t.mpc_max_solve_s}};
-}
-
-std::string episode_name(int index) {
-  char name[32];
-  std::snprintf(name, sizeof name, "ep%06d", index);
-  return name;
 }
 
 nlohmann::json summarize(const sim::EpisodeResult& r, bool av_metrics) {
@@ -75,7 +69,7 @@ nlohmann::json summarize(const sim::EpisodeResult& r, bool av_metrics) {
 }
 
 sim::EpisodeResult run_and_write(const AppConfig& config, sim::AvPolicy* policy, int index, const fs::path& out) {
-  const std::string name = episode_name(index);
+  const std::string name = runs::episode_name(index);
   std::string fcd;
   if (config.sim.scenario.fcd_output) {
     fs::create_directories(out / "fcd");
@@ -203,7 +197,8 @@ BatchSummary run_batch(const AppConfig& config, const BatchOptions& options) {
                                        ? std::vector<int>{options.only_episode}
                                        : shard_indices(options.episodes, options.shard_index, options.shard_count);
   const data::RunInfo info = run_info(config, options);
-  const std::set<int> done = prepare_run_dir(out, run_identity(info), indices, options.resume, options.overwrite);
+  const std::set<int> done =
+      runs::prepare_run_dir(out, runs::run_identity(info), indices, options.resume, options.overwrite);
   const std::vector<int> todo = remaining(indices, done);
   fs::create_directories(out / "episodes");
   write_file_atomic(out / "road.json", road.to_json());
@@ -212,8 +207,8 @@ BatchSummary run_batch(const AppConfig& config, const BatchOptions& options) {
                  indices.size(), todo.size());
   }
 
-  Progress progress(static_cast<int>(todo.size()), options.progress, "episodes");
-  PoolOptions pool;
+  runs::Progress progress(static_cast<int>(todo.size()), options.progress, "episodes");
+  runs::PoolOptions pool;
   pool.jobs = options.jobs;
   pool.progress = &progress;
   pool.stop_on_signal = true;
@@ -221,7 +216,7 @@ BatchSummary run_batch(const AppConfig& config, const BatchOptions& options) {
     return run_and_write(config, policy.get(), todo[static_cast<std::size_t>(k)], out).status ==
            sim::EpisodeStatus::kOk;
   };
-  const PoolResult result = run_in_workers(static_cast<int>(todo.size()), run, pool);
+  const runs::PoolResult result = runs::run_in_workers(static_cast<int>(todo.size()), run, pool);
   throw_on_task_error(result.task_errors, options.out_dir);
 
   BatchSummary summary;
@@ -241,7 +236,7 @@ BatchSummary run_batch(const AppConfig& config, const BatchOptions& options) {
   }
   const data::Manifest manifest = assemble_manifest(info, indices, out, lost, summary);
   write_file_atomic(out / "manifest.json", manifest.to_json());
-  finish_run_dir(out);
+  runs::finish_run_dir(out);
   return summary;
 }
 
@@ -252,7 +247,7 @@ data::Manifest assemble_manifest(const data::RunInfo& info, const std::vector<in
   for (std::size_t k = 0; k < indices.size(); ++k) {
     data::EpisodeEntry e;
     e.index = indices[k];
-    e.name = episode_name(e.index);
+    e.name = runs::episode_name(e.index);
     const fs::path part = part_path(out, e.name);
     if (fs::exists(part)) {
       const auto j = nlohmann::json::parse(read_file(part));

@@ -23,7 +23,7 @@ struct BatchOptions {
   int shard_index = 0;  ///< 1-based; 0: not sharded
   int shard_count = 0;
   bool overwrite = false;
-  bool resume = false;  ///< continue the run in out_dir (app/resume.hpp)
+  bool resume = false;  ///< continue the run in out_dir (iaplan/runs/resume.hpp)
   bool progress = true;
   std::string command = "generate";
   int only_episode = -1;  ///< ≥ 0: run just this episode index (simulate --episode)
@@ -58,9 +58,6 @@ data::Manifest assemble_manifest(const data::RunInfo& info, const std::vector<in
 /// run, and left out of checksums, manifests and tables).
 nlohmann::json timing_json(const sim::EpisodeTiming& timing);
 
-/// The episode's file name stem, "ep000042".
-std::string episode_name(int index);
-
 /// Runs one episode with `policy` (null: the config's default for the mode) and writes its CSV, its
 /// prediction log (when the policy logged predictions) and its manifest part file under `out`. Never throws
 /// for an episode failure.
@@ -78,7 +75,7 @@ std::vector<int> remaining(const std::vector<int>& indices, const std::set<int>&
 void throw_on_task_error(const std::vector<int>& task_errors, const std::string& out);
 
 /// Runs the episodes of this shard with the config's policy and writes OUT/ (see data/run_output.hpp). On
-/// SIGINT/SIGTERM the workers stop, the finished episodes stay recorded (app/resume.hpp) and the summary
+/// SIGINT/SIGTERM the workers stop, the finished episodes stay recorded (iaplan/runs/resume.hpp) and the summary
 /// says so (stop_signal); no manifest is written.
 BatchSummary run_batch(const AppConfig& config, const BatchOptions& options);
 

@@ -4,7 +4,7 @@
 #include "app/app_config.hpp"
 #include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
-#include "app/worker_pool.hpp"
+#include "iaplan/runs/worker_pool.hpp"
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
 #include "iaplan/predict/compare.hpp"
@@ -71,7 +71,7 @@ struct ModelJob {
   predict::ComparedModel model;
   fs::path data;
   const predict::Dataset* dataset = nullptr;
-  WorkerJob worker;
+  runs::WorkerJob worker;
 };
 
 std::vector<std::string> split_list(const std::string& text) {
@@ -260,7 +260,7 @@ json manifest_json(const CompareArgs& a, const json& settings, const std::vector
                         {"data", j.data.string()},
                         {"model", j.model.file.string()},
                         {"log", j.worker.log.string()},
-                        {"command", job_command_line(j.worker)}});
+                        {"command", runs::job_command_line(j.worker)}});
   }
   return json{{"format", kManifestFormat},
               {"version", 1},
@@ -281,15 +281,15 @@ json manifest_json(const CompareArgs& a, const json& settings, const std::vector
 
 /// Runs `jobs` with `parallel` workers; exits 130/143 after SIGINT/SIGTERM, throws if a job failed.
 void run_jobs(const CompareArgs& a, const std::vector<const ModelJob*>& todo, int parallel) {
-  std::vector<WorkerJob> workers;
+  std::vector<runs::WorkerJob> workers;
   for (const ModelJob* j : todo) workers.push_back(j->worker);
   int done = 0;
   std::vector<std::string> failed;
-  PoolOptions pool;
+  runs::PoolOptions pool;
   pool.jobs = parallel;
   pool.stop_on_signal = true;  // the running trainings checkpoint and exit
-  pool.on_done = [&](int k, const WorkerOutcome& o) {
-    const WorkerJob& w = workers[static_cast<std::size_t>(k)];
+  pool.on_done = [&](int k, const runs::WorkerOutcome& o) {
+    const runs::WorkerJob& w = workers[static_cast<std::size_t>(k)];
     ++done;
     if (o.ok()) {
       std::fprintf(stderr, "compare-predictors: [%d/%zu] %s done\n", done, workers.size(), w.id.c_str());
@@ -297,7 +297,7 @@ void run_jobs(const CompareArgs& a, const std::vector<const ModelJob*>& todo, in
       failed.push_back(w.id + " (" + o.describe() + "; log " + w.log.string() + ")");
     }
   };
-  const PoolResult r = run_in_workers(workers, pool);
+  const runs::PoolResult r = runs::run_in_workers(workers, pool);
   if (r.stop_signal != 0) {
     std::cerr << "compare-predictors: interrupted by " << (r.stop_signal == SIGINT ? "SIGINT" : "SIGTERM")
               << "; finished models and the running jobs' checkpoints are kept. Resume with:\n  " << command_line(a)

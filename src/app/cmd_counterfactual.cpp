@@ -3,7 +3,7 @@
 #include "app/command_registry.hpp"
 #include "app/counterfactual.hpp"
 #include "app/batch.hpp"
-#include "app/resume.hpp"
+#include "iaplan/runs/resume.hpp"
 #include "iaplan/common/error.hpp"
 
 #include <cstdio>
@@ -93,7 +93,7 @@ const CommandRegistration counterfactual_command{
         options.branch_delay_s = args->branch_delay_s;
         const CounterfactualSummary s = run_counterfactual(config, options);
         if (s.stop_signal != 0) {
-          throw ExitWith(128 + s.stop_signal, "interrupted by " + signal_name(s.stop_signal) + ": " +
+          throw ExitWith(128 + s.stop_signal, "interrupted by " + runs::signal_name(s.stop_signal) + ": " +
                                                   std::to_string(s.finished) + " of " + std::to_string(args->scenes) +
                                                   " scenes are scored and recorded in " + args->out +
                                                   "/.parts (no tables yet). " + resume_hint());

@@ -3,7 +3,7 @@
 #include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
 #include "app/experiment.hpp"
-#include "app/resume.hpp"
+#include "iaplan/runs/resume.hpp"
 #include "iaplan/common/error.hpp"
 
 #include <cstdio>
@@ -104,7 +104,7 @@ const CommandRegistration experiment_command{
         }
         const ExperimentSummary s = run_experiment(config, options);
         if (s.stop_signal != 0) {
-          throw ExitWith(128 + s.stop_signal, "interrupted by " + signal_name(s.stop_signal) + ": " +
+          throw ExitWith(128 + s.stop_signal, "interrupted by " + runs::signal_name(s.stop_signal) + ": " +
                                                   std::to_string(s.finished) + " of " + std::to_string(s.total) +
                                                   " runs are complete and recorded under " + args->out +
                                                   "/runs (no tables yet). " + resume_hint());

@@ -2,7 +2,7 @@
 #include "app/batch.hpp"
 #include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
-#include "app/resume.hpp"
+#include "iaplan/runs/resume.hpp"
 #include "iaplan/common/error.hpp"
 
 #include <cstdio>
@@ -73,7 +73,7 @@ int report(const BatchSummary& s, const std::string& out) {
 /// An interrupted run: what is kept and how to continue (exit 128 + signal).
 void exit_if_interrupted(const BatchSummary& s, const std::string& out) {
   if (s.stop_signal != 0) {
-    throw ExitWith(128 + s.stop_signal, "interrupted by " + signal_name(s.stop_signal) + ": " +
+    throw ExitWith(128 + s.stop_signal, "interrupted by " + runs::signal_name(s.stop_signal) + ": " +
                                             std::to_string(s.finished) + " of " + std::to_string(s.total) +
                                             " episodes are complete and recorded in " + out +
                                             "/.parts (no manifest yet). " + resume_hint());

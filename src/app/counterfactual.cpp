@@ -3,9 +3,9 @@
 #include "app/counterfactual_report.hpp"
 
 #include "app/batch.hpp"
-#include "app/resume.hpp"
+#include "iaplan/runs/resume.hpp"
 
-#include "app/worker_pool.hpp"
+#include "iaplan/runs/worker_pool.hpp"
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
 #include "iaplan/common/statistics.hpp"
@@ -232,8 +232,8 @@ json run_identity_json(const AppConfig& config, const CounterfactualOptions& opt
 // well-formed part files of its scenes and returns their indices.
 std::set<int> prepare_dir(const fs::path& out, const json& identity, const CounterfactualOptions& options) {
   std::set<int> done;
-  if (options.resume && has_progress(out)) {
-    check_same_run(identity, read_progress(out), out / "progress.json", "--resume");
+  if (options.resume && runs::has_progress(out)) {
+    runs::check_same_run(identity, runs::read_progress(out), out / "progress.json", "--resume");
     for (int k = 0; k < options.scenes; ++k) {
       const fs::path p = part_path(out, k);
       if (!fs::exists(p) || !fs::exists(records_path(out, k))) {
@@ -248,15 +248,15 @@ std::set<int> prepare_dir(const fs::path& out, const json& identity, const Count
     }
   } else if (options.resume && fs::exists(out / "manifest.json")) {
     const json m = json::parse(read_file(out / "manifest.json"), nullptr, false);
-    check_same_run(identity, m.is_object() && m.contains("run") ? m["run"] : json::object(), out / "manifest.json",
-                   "--resume");
+    runs::check_same_run(identity, m.is_object() && m.contains("run") ? m["run"] : json::object(),
+                         out / "manifest.json", "--resume");
     // A finished run: scored again from scratch (its part files are gone), same results.
   }
   if (done.empty()) {
     fs::remove_all(out / ".parts");
   }
   fs::create_directories(out / ".parts");
-  write_progress(out, identity);
+  runs::write_progress(out, identity);
   return done;
 }
 
@@ -378,8 +378,8 @@ CounterfactualSummary run_counterfactual(const AppConfig& base, const Counterfac
   // 2. Scenes in worker processes, each writing its part file.
   pipeline::CounterfactualOptions scene_options;
   scene_options.branch_delay_s = options.branch_delay_s;
-  Progress progress(static_cast<int>(todo.size()), options.progress, "scenes");
-  PoolOptions pool;
+  runs::Progress progress(static_cast<int>(todo.size()), options.progress, "scenes");
+  runs::PoolOptions pool;
   pool.jobs = options.jobs;
   pool.progress = &progress;
   pool.stop_on_signal = true;
@@ -392,7 +392,7 @@ CounterfactualSummary run_counterfactual(const AppConfig& base, const Counterfac
     write_file_atomic(part_path(out, k), part.dump());
     return part.at("ok").get<bool>();
   };
-  const PoolResult result = run_in_workers(static_cast<int>(todo.size()), run, pool);
+  const runs::PoolResult result = runs::run_in_workers(static_cast<int>(todo.size()), run, pool);
   throw_on_task_error(result.task_errors, options.out_dir);
   CounterfactualSummary s;
   if (result.stop_signal != 0 && (!result.not_started.empty() || !result.lost.empty())) {

@@ -22,7 +22,7 @@ struct CounterfactualOptions {
   int scenes = 1;
   int jobs = 1;
   bool overwrite = false;
-  bool resume = false;  ///< continue the run in out_dir: keep the scenes already scored (app/resume.hpp)
+  bool resume = false;  ///< continue the run in out_dir: keep the scenes already scored (iaplan/runs/resume.hpp)
   bool progress = true;
   double branch_delay_s = 0.0;             ///< branching instant = the ego's lane-change request + this
   std::vector<predict::ModelSpec> models;  ///< besides the constant-velocity baseline `cv`

@@ -3,8 +3,8 @@
 #include "app/experiment_tables.hpp"
 
 #include "app/batch.hpp"
-#include "app/resume.hpp"
-#include "app/worker_pool.hpp"
+#include "iaplan/runs/resume.hpp"
+#include "iaplan/runs/worker_pool.hpp"
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
 #include "iaplan/config/reader.hpp"
@@ -71,22 +71,22 @@ json experiment_identity(const ExperimentInfo& info) {
           {"sumo_version", info.sumo_version}};
 }
 
-// Readies the experiment directory (app/resume.hpp): refuses an existing experiment unless --overwrite or
+// Readies the experiment directory (iaplan/runs/resume.hpp): refuses an existing experiment unless --overwrite or
 // --resume, and with --resume a different experiment, naming the differences.
 void prepare_experiment_dir(const fs::path& out, const ExperimentInfo& info, bool resume, bool overwrite) {
   const json identity = experiment_identity(info);
   const bool finished = fs::exists(out / "manifest.json");
-  if (resume && has_progress(out)) {
-    check_same_run(identity, read_progress(out), out / "progress.json", "--resume");
+  if (resume && runs::has_progress(out)) {
+    runs::check_same_run(identity, runs::read_progress(out), out / "progress.json", "--resume");
   } else if (resume && finished) {
-    check_same_run(identity, experiment_identity(read_experiment_info(out)), out / "manifest.json", "--resume");
-  } else if (!resume && !overwrite && (finished || has_progress(out))) {
+    runs::check_same_run(identity, experiment_identity(read_experiment_info(out)), out / "manifest.json", "--resume");
+  } else if (!resume && !overwrite && (finished || runs::has_progress(out))) {
     throw InputError("output directory '" + out.string() + "' already holds " +
                      (finished ? "an experiment (manifest.json)" : "an interrupted experiment (progress.json)") +
                      ": pass --resume to continue it" + (finished ? " (redoes its failed runs)" : "") +
                      ", --overwrite to replace it, or choose another --out");
   }
-  write_progress(out, identity);
+  runs::write_progress(out, identity);
 }
 
 }  // namespace
@@ -172,7 +172,8 @@ class ExperimentRun {
     for (int s = 0; s < scenario_count(); ++s) {
       for (int v = 0; v < variant_count(); ++v) {
         const fs::path dir = run_dir(s, v);
-        done_[s][v] = prepare_run_dir(dir, run_identity(run_info(s, v)), episodes_of(s), options_.resume, true);
+        done_[s][v] =
+            runs::prepare_run_dir(dir, runs::run_identity(run_info(s, v)), episodes_of(s), options_.resume, true);
         kept += static_cast<int>(done_[s][v].size());
         fs::create_directories(dir / "episodes");
         write_file_atomic(dir / "road.json", sim::load_road(configs_[v][s].sim).to_json());
@@ -217,13 +218,13 @@ class ExperimentRun {
         const fs::path dir = run_dir(s, v);
         write_file_atomic(dir / "manifest.json",
                           assemble_manifest(run_info(s, v), indices, dir, lost_here, counts).to_json());
-        finish_run_dir(dir);
+        runs::finish_run_dir(dir);
         summary.ok += counts.ok;
         summary.failed += counts.failed;
       }
     }
     summary.summary_markdown = write_experiment_tables(out_, info_);
-    finish_run_dir(out_);
+    runs::finish_run_dir(out_);
   }
 
   int total_runs() const { return static_cast<int>(episodes_.size()) * variant_count(); }
@@ -298,8 +299,8 @@ ExperimentSummary run_experiment(const AppConfig& config, const ExperimentOption
   if (kept > 0) {
     std::fprintf(stderr, "[iaplan] resuming: %d of %d runs complete and kept, %zu to run\n", kept, total, todo.size());
   }
-  Progress progress(static_cast<int>(todo.size()), options.progress, "runs");
-  PoolOptions pool;
+  runs::Progress progress(static_cast<int>(todo.size()), options.progress, "runs");
+  runs::PoolOptions pool;
   pool.jobs = options.jobs;
   pool.progress = &progress;
   pool.stop_on_signal = true;
@@ -307,7 +308,7 @@ ExperimentSummary run_experiment(const AppConfig& config, const ExperimentOption
     const auto [episode, v] = todo[static_cast<std::size_t>(t)];
     return experiment.run(episode, v);
   };
-  const PoolResult result = run_in_workers(static_cast<int>(todo.size()), run, pool);
+  const runs::PoolResult result = runs::run_in_workers(static_cast<int>(todo.size()), run, pool);
   throw_on_task_error(result.task_errors, options.out_dir);
   ExperimentSummary summary;
   summary.wall_s = progress.elapsed_s();

@@ -27,7 +27,7 @@ struct ExperimentOptions {
   int shard_index = 0;
   int shard_count = 0;
   bool overwrite = false;
-  bool resume = false;  ///< continue the experiment in out_dir (app/resume.hpp)
+  bool resume = false;  ///< continue the experiment in out_dir (iaplan/runs/resume.hpp)
   bool progress = true;
   std::vector<std::string> variants;  ///< empty: the config's list
   std::string scenario;               ///< non-empty: run every episode on this scenario

@@ -6,6 +6,7 @@
 #include "app/batch.hpp"
 #include "app/metric_fields.hpp"
 #include "iaplan/data/run_output.hpp"
+#include "iaplan/runs/resume.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -322,7 +323,7 @@ void write_timing_table(const fs::path& out, const std::vector<MetricRow>& rows)
   std::string csv = "episode,variant,speed_class,wall_s,policy_s,mpc_solves,mpc_mean_solve_ms,mpc_max_solve_ms\n";
   for (const MetricRow& r : rows) {
     const fs::path file =
-        experiment_run_dir(out, r.speed_class, r.variant) / "timing" / (episode_name(r.episode) + ".json");
+        experiment_run_dir(out, r.speed_class, r.variant) / "timing" / (runs::episode_name(r.episode) + ".json");
     if (!fs::exists(file)) {
       continue;
     }

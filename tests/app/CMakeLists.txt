@@ -13,7 +13,7 @@ set_tests_properties(figure_scripts PROPERTIES TIMEOUT 180 LABELS sumo)
 iaplan_test(test_cli_errors SOURCES test_cli_errors.cpp DEPS iaplan::common)
 iaplan_test(test_bad_input SOURCES test_bad_input.cpp DEPS iaplan::data nlohmann_json::nlohmann_json LABELS sumo)
 # The worker pool on its own (function tasks, a stop on SIGINT, command tasks running this test binary).
-iaplan_test(test_worker_pool SOURCES test_worker_pool.cpp ${PROJECT_SOURCE_DIR}/src/app/worker_pool.cpp)
+iaplan_test(test_worker_pool SOURCES test_worker_pool.cpp DEPS iaplan::runs)
 # Interrupt (SIGINT to the process group, SIGTERM), resume and a SIGKILLed worker, through the binary.
 iaplan_test(test_resume_cli SOURCES test_resume_cli.cpp DEPS iaplan::common nlohmann_json::nlohmann_json
   LABELS sumo TIMEOUT 300)

@@ -1,7 +1,7 @@
 // The worker pool on its own: function tasks in this process and in forked workers (results, reported
 // failures, lost workers), a clean stop on SIGINT, and command tasks (this test binary started again).
 #include "app/cli_helpers.hpp"
-#include "app/worker_pool.hpp"
+#include "iaplan/runs/worker_pool.hpp"
 
 #include <chrono>
 #include <csignal>
@@ -12,7 +12,7 @@
 #include <unistd.h>
 #include <vector>
 
-using namespace iaplan::app;
+namespace runs = iaplan::runs;
 using iaplan::test::ScratchDir;
 using iaplan::test::slurp;
 using iaplan::test::write_text;
@@ -36,14 +36,14 @@ bool marked_task(const ScratchDir& dir, int k) {
 TEST(WorkerPool, FunctionTasksRunOnceEachAndLostWorkersAreNamed) {
   for (const int jobs : {2, 3}) {
     ScratchDir dir;
-    Progress progress(8, false, "tasks");
+    runs::Progress progress(8, false, "tasks");
     std::vector<int> ended;
-    PoolOptions options;
+    runs::PoolOptions options;
     options.jobs = jobs;
     options.progress = &progress;
-    options.on_done = [&](int k, const WorkerOutcome&) { ended.push_back(k); };
+    options.on_done = [&](int k, const runs::WorkerOutcome&) { ended.push_back(k); };
     const auto run = [&](int k) { return marked_task(dir, k); };
-    const PoolResult r = run_in_workers(8, run, options);
+    const runs::PoolResult r = runs::run_in_workers(8, run, options);
     for (int k = 0; k < 8; ++k) {
       EXPECT_EQ(slurp(dir.path() / std::to_string(k)), "task " + std::to_string(k)) << k;
     }
@@ -62,10 +62,10 @@ TEST(WorkerPool, FunctionTasksRunOnceEachAndLostWorkersAreNamed) {
 TEST(WorkerPool, OneJobRunsTheTasksInThisProcess) {
   const pid_t self = ::getpid();
   std::vector<int> order;
-  Progress progress(4, false, "tasks");
-  PoolOptions options;
+  runs::Progress progress(4, false, "tasks");
+  runs::PoolOptions options;
   options.progress = &progress;
-  const PoolResult r = run_in_workers(
+  const runs::PoolResult r = runs::run_in_workers(
       4,
       [&](int k) {
         EXPECT_EQ(::getpid(), self);
@@ -81,11 +81,11 @@ TEST(WorkerPool, OneJobRunsTheTasksInThisProcess) {
 
 TEST(WorkerPool, SigintStopsStartingTasksAndIsForwardedToTheRunningOnes) {
   ScratchDir dir;
-  PoolOptions options;
+  runs::PoolOptions options;
   options.jobs = 2;
   options.stop_on_signal = true;
   // Task 0 interrupts the pool and waits to be interrupted itself; the others sleep long enough to be running.
-  const PoolResult r = run_in_workers(
+  const runs::PoolResult r = runs::run_in_workers(
       20,
       [&](int k) {
         if (k == 0) {
@@ -116,16 +116,16 @@ TEST(WorkerPool, JobHelperFailsWhenAsked) {
 
 TEST(WorkerPool, CommandTasksAreThisBinaryWithTheirArgumentsAndLogs) {
   ScratchDir dir;
-  const std::vector<WorkerJob> jobs = {
+  const std::vector<runs::WorkerJob> jobs = {
       {"passes", {"--gtest_filter=NoSuchTest"}, dir.path() / "logs" / "passes.log"},
       {"fails", {"--gtest_filter=WorkerPool.JobHelperFailsWhenAsked"}, dir.path() / "logs" / "fails.log"},
   };
-  std::vector<WorkerOutcome> outcomes(jobs.size());
-  PoolOptions options;
+  std::vector<runs::WorkerOutcome> outcomes(jobs.size());
+  runs::PoolOptions options;
   options.jobs = 2;
-  options.on_done = [&](int k, const WorkerOutcome& o) { outcomes[static_cast<std::size_t>(k)] = o; };
+  options.on_done = [&](int k, const runs::WorkerOutcome& o) { outcomes[static_cast<std::size_t>(k)] = o; };
   ::setenv("IAPLAN_TEST_POOL_FAIL", "failing on purpose", 1);  // the jobs inherit this process's environment
-  const PoolResult r = run_in_workers(jobs, options);
+  const runs::PoolResult r = runs::run_in_workers(jobs, options);
   ::unsetenv("IAPLAN_TEST_POOL_FAIL");
   EXPECT_TRUE(outcomes[0].ok());
   EXPECT_EQ(outcomes[1].exit_code, 1);
@@ -133,6 +133,6 @@ TEST(WorkerPool, CommandTasksAreThisBinaryWithTheirArgumentsAndLogs) {
   EXPECT_TRUE(r.lost.empty());
   EXPECT_NE(slurp(jobs[1].log).find("failing on purpose"), std::string::npos);
   EXPECT_FALSE(std::filesystem::exists(dir.path() / "logs" / "fails.log.part"));
-  EXPECT_EQ(job_command_line(jobs[1]), "iaplan --gtest_filter=WorkerPool.JobHelperFailsWhenAsked");
-  EXPECT_EQ(job_command_line({"q", {"train", "--out", "a b.pt", ""}, {}}), "iaplan train --out 'a b.pt' ''");
+  EXPECT_EQ(runs::job_command_line(jobs[1]), "iaplan --gtest_filter=WorkerPool.JobHelperFailsWhenAsked");
+  EXPECT_EQ(runs::job_command_line({"q", {"train", "--out", "a b.pt", ""}, {}}), "iaplan train --out 'a b.pt' ''");
 }

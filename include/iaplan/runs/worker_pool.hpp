@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-namespace iaplan::app {
+namespace iaplan::runs {
 
 /// Progress and ETA on stderr, at most twice a second.
 class Progress {
@@ -88,4 +88,4 @@ PoolResult run_in_workers(int count, const std::function<bool(int)>& run, const 
 /// status. Throws std::runtime_error if a process cannot be started.
 PoolResult run_in_workers(const std::vector<WorkerJob>& jobs, const PoolOptions& options);
 
-}  // namespace iaplan::app
+}  // namespace iaplan::runs

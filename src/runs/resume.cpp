@@ -1,14 +1,14 @@
-#include "app/resume.hpp"
+#include "iaplan/runs/resume.hpp"
 
-#include "app/batch.hpp"
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
 
 #include <csignal>
+#include <cstdio>
 #include <regex>
 #include <system_error>
 
-namespace iaplan::app {
+namespace iaplan::runs {
 namespace {
 
 namespace fs = std::filesystem;
@@ -172,4 +172,10 @@ std::string signal_name(int signo) {
   return "signal " + std::to_string(signo);
 }
 
-}  // namespace iaplan::app
+std::string episode_name(int index) {
+  char name[32];
+  std::snprintf(name, sizeof name, "ep%06d", index);
+  return name;
+}
+
+}  // namespace iaplan::runs

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-namespace iaplan::app {
+namespace iaplan::runs {
 
 /// The keys of a run that a resumed run must share with it.
 nlohmann::json run_identity(const data::RunInfo& info);
@@ -49,4 +49,7 @@ void write_progress(const std::filesystem::path& out, const nlohmann::json& iden
 /// "SIGINT", "SIGTERM" or "signal N".
 std::string signal_name(int signo);
 
-}  // namespace iaplan::app
+/// The name of episode `index`'s files in a run directory: ep000042.
+std::string episode_name(int index);
+
+}  // namespace iaplan::runs

@@ -1,4 +1,4 @@
-#include "app/worker_pool.hpp"
+#include "iaplan/runs/worker_pool.hpp"
 
 #include <fcntl.h>
 #include <spawn.h>
@@ -14,7 +14,7 @@
 #include <stdexcept>
 #include <system_error>
 
-namespace iaplan::app {
+namespace iaplan::runs {
 namespace {
 
 namespace fs = std::filesystem;
@@ -302,4 +302,4 @@ PoolResult run_in_workers(const std::vector<WorkerJob>& jobs, const PoolOptions&
   return result;
 }
 
-}  // namespace iaplan::app
+}  // namespace iaplan::runs
