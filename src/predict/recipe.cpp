@@ -18,19 +18,13 @@ const char* phase_name(PhaseLoss loss) {
   return "unknown";
 }
 
+namespace {
+
 /// Whether training.student_init applies: the student recipe and its stages (hint, distill, student). The
 /// baselines start as the paper defines them (teacher, HAI: random; CTF: random; finetune: the teacher), so one
 /// training config serves every stage of a comparison.
 bool takes_student_init(TrainingRecipe recipe) {
   return recipe == TrainingRecipe::kHint || recipe == TrainingRecipe::kDistill || recipe == TrainingRecipe::kStudent;
-}
-
-/// The request as trained: training.student_init is "random" where it does not apply (so the baselines' run
-/// keys do not depend on it).
-TrainingRequest effective_request(const TrainingRequest& req) {
-  TrainingRequest out = req;
-  if (!takes_student_init(req.recipe)) out.training.student_init = "random";
-  return out;
 }
 
 /// A student_init other than "random" and --init both set the start weights. Throws InputError naming the
@@ -42,6 +36,16 @@ void check_student_init(const TrainingRequest& req, const std::string& name) {
   if (!req.init_model.empty()) {
     throw InputError(what + " and --init both set the start weights of training stage '" + name + "'");
   }
+}
+
+}  // namespace
+
+/// The request as trained: training.student_init is "random" where it does not apply (so the baselines' run
+/// keys do not depend on it).
+TrainingRequest effective_request(const TrainingRequest& req) {
+  TrainingRequest out = req;
+  if (!takes_student_init(req.recipe)) out.training.student_init = "random";
+  return out;
 }
 
 RecipePlan plan_recipe(const TrainingRequest& req, const fs::path& out) {

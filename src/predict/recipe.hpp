@@ -33,15 +33,8 @@ struct RecipePlan {
 
 const char* phase_name(PhaseLoss loss);
 
-/// Whether training.student_init applies: the student recipe and its stages (hint, distill, student); the
-/// baselines start as the paper defines them.
-bool takes_student_init(TrainingRecipe recipe);
-
 /// The request as trained: training.student_init is "random" where it does not apply.
 TrainingRequest effective_request(const TrainingRequest& req);
-
-/// Throws InputError when training.student_init and --init both set the start weights.
-void check_student_init(const TrainingRequest& req, const std::string& name);
 
 /// The recipe's phases for output `out`; throws InputError for a teacher, --init or student_init the recipe
 /// does not take (or lacks).
