@@ -24,9 +24,9 @@ include(IaplanHelpers)
 
 # One library per pipeline stage (STYLE.md). A stage is added when its directory exists, so the layout
 # grows one issue at a time without editing this list.
-set(IAPLAN_STAGES common config vehicle uq plan control predict sim data runs pipeline)
+set(IAPLAN_STAGES common config vehicle uq plan control predict sim data runs pipeline experiment)
 if(NOT IAPLAN_WITH_TORCH)
-  list(REMOVE_ITEM IAPLAN_STAGES predict pipeline)
+  list(REMOVE_ITEM IAPLAN_STAGES predict pipeline experiment)
   set(IAPLAN_BUILD_BENCH OFF)
 endif()
 foreach(stage IN LISTS IAPLAN_STAGES)

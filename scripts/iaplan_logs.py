@@ -2,7 +2,7 @@
 
 Every reader checks what it needs and raises InputError with a message that names the file, the line or
 the column, so that the scripts can print it and exit non-zero. Formats: docs/scenario.md (episode CSV,
-manifest.json, road.json), include/iaplan/data/prediction_log.hpp (prediction log), src/app/experiment.hpp
+manifest.json, road.json), include/iaplan/data/prediction_log.hpp (prediction log), include/iaplan/experiment/experiment.hpp
 (experiment layout, metrics.csv).
 """
 

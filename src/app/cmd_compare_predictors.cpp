@@ -1,7 +1,7 @@
 // iaplan compare-predictors: the transfer-learning comparison of the paper's Figs. 9 and 11 over seeds and
 // student-data sizes (docs/predictor.md, "Comparing predictors"). Every model is trained by an `iaplan train`
 // worker process; the table scores them all on one test set.
-#include "app/app_config.hpp"
+#include "iaplan/experiment/app_config.hpp"
 #include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
 #include "iaplan/runs/worker_pool.hpp"
@@ -118,8 +118,8 @@ json git_revision() {
 }
 
 /// What a resumed run must share with the run that wrote OUT (compared key by key).
-json run_settings(const CompareArgs& a, const AppConfig& config, const Source* teacher_data, const Source& student,
-                  const Source& test, const std::string& teacher_checksum) {
+json run_settings(const CompareArgs& a, const experiment::AppConfig& config, const Source* teacher_data,
+                  const Source& student, const Source& test, const std::string& teacher_checksum) {
   json s{{"student_data", {{"checksum", student.checksum}, {"samples", student.data.samples()}}},
          {"test", {{"checksum", test.checksum}, {"samples", test.data.samples()}}},
          {"seeds", a.seeds},
@@ -172,8 +172,8 @@ void check_output_directory(const CompareArgs& a, const json& settings) {
 }
 
 /// The request `iaplan train` builds for a job (to compute the run key a finished model must carry).
-predict::TrainingRequest training_request(const AppConfig& config, const CompareArgs& a, const std::string& recipe,
-                                          int seed, const fs::path& teacher) {
+predict::TrainingRequest training_request(const experiment::AppConfig& config, const CompareArgs& a,
+                                          const std::string& recipe, int seed, const fs::path& teacher) {
   predict::TrainingRequest req;
   req.recipe = predict::parse_training_recipe(recipe);
   req.model = config.predictor;
@@ -203,7 +203,7 @@ ModelJob make_job(const CompareArgs& a, const predict::ComparedModel& m, const f
 
 /// True if the job's model exists and was trained by exactly this job; InputError if it was trained by
 /// another run.
-bool finished(const ModelJob& job, const AppConfig& config, const CompareArgs& a, const fs::path& teacher) {
+bool finished(const ModelJob& job, const experiment::AppConfig& config, const CompareArgs& a, const fs::path& teacher) {
   if (!fs::exists(job.model.file)) return false;
   const auto predictor = predict::TransformerPredictor::load(job.model.file);
   const json provenance = json::parse(predictor->training_json());
@@ -405,7 +405,7 @@ void run(const CompareArgs& a) {
   if (a.teacher.empty() && a.teacher_data.empty()) {
     throw InputError("compare-predictors needs --teacher-data (to train the teacher) or --teacher (a trained one)");
   }
-  const AppConfig config = load_app_config(a.config);
+  const experiment::AppConfig config = experiment::load_app_config(a.config);
   std::unique_ptr<Source> teacher_data;
   if (!a.teacher_data.empty()) teacher_data = std::make_unique<Source>(read_source(a.teacher_data));
   const Source student = read_source(a.student_data);

@@ -1,8 +1,9 @@
-// iaplan counterfactual: what-if evaluation of predictors against SUMO re-simulation (app/counterfactual.hpp).
+// iaplan counterfactual: what-if evaluation of predictors against SUMO re-simulation
+// (iaplan/experiment/counterfactual.hpp).
 #include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
-#include "app/counterfactual.hpp"
-#include "app/batch.hpp"
+#include "iaplan/experiment/counterfactual.hpp"
+#include "iaplan/runs/batch.hpp"
 #include "iaplan/runs/resume.hpp"
 #include "iaplan/common/error.hpp"
 
@@ -73,14 +74,14 @@ const CommandRegistration counterfactual_command{
           ->excludes("--overwrite");
       cmd->add_flag("--quiet", args->quiet, "no progress output");
       cmd->callback([args] {
-        CounterfactualOptions options;
+        experiment::CounterfactualOptions options;
         options.scenes = args->scenes;
-        AppConfig config = load_app_config(args->config);
+        experiment::AppConfig config = experiment::load_app_config(args->config);
         if (args->seed_given) {
           config.sim.seed = args->seed;
         }
         if (!args->policy.empty()) {
-          set_policy(config, args->policy, "--policy");
+          experiment::set_policy(config, args->policy, "--policy");
         }
         for (const auto& m : args->models) {
           options.models.push_back(predict::parse_model_spec(m));
@@ -91,12 +92,12 @@ const CommandRegistration counterfactual_command{
         options.resume = args->resume;
         options.progress = !args->quiet;
         options.branch_delay_s = args->branch_delay_s;
-        const CounterfactualSummary s = run_counterfactual(config, options);
+        const experiment::CounterfactualSummary s = experiment::run_counterfactual(config, options);
         if (s.stop_signal != 0) {
           throw ExitWith(128 + s.stop_signal, "interrupted by " + runs::signal_name(s.stop_signal) + ": " +
                                                   std::to_string(s.finished) + " of " + std::to_string(args->scenes) +
                                                   " scenes are scored and recorded in " + args->out +
-                                                  "/.parts (no tables yet). " + resume_hint());
+                                                  "/.parts (no tables yet). " + runs::resume_hint());
         }
         std::cout << s.summary_markdown;
         std::fprintf(stderr, "[iaplan] counterfactual: %d scenes scored, %d failed in %.1f s -> %s/summary.md\n", s.ok,

@@ -1,7 +1,7 @@
 // iaplan merge / dataset: shard outputs into one run; episode logs into a predictor dataset.
 #include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
-#include "app/experiment.hpp"
+#include "iaplan/experiment/experiment.hpp"
 #include "iaplan/data/dataset.hpp"
 #include "iaplan/data/run_output.hpp"
 
@@ -27,8 +27,8 @@ const CommandRegistration merge_command{
           ->check(checks::existing_directory());
       cmd->callback([args] {
         std::vector<std::filesystem::path> inputs(args->inputs.begin(), args->inputs.end());
-        if (is_experiment_dir(inputs.front())) {
-          merge_experiments(inputs, args->out);
+        if (experiment::is_experiment_dir(inputs.front())) {
+          experiment::merge_experiments(inputs, args->out);
         } else {
           data::merge_runs(inputs, args->out);
         }

@@ -1,8 +1,8 @@
-// iaplan experiment: paired closed-loop experiments over variants (app/experiment.hpp).
-#include "app/batch.hpp"
+// iaplan experiment: paired closed-loop experiments over variants (iaplan/experiment/experiment.hpp).
+#include "iaplan/runs/batch.hpp"
 #include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
-#include "app/experiment.hpp"
+#include "iaplan/experiment/experiment.hpp"
 #include "iaplan/runs/resume.hpp"
 #include "iaplan/common/error.hpp"
 
@@ -80,14 +80,14 @@ const CommandRegistration experiment_command{
         if (args->jobs < 1 || args->jobs > 256) {
           throw InputError("--jobs: " + std::to_string(args->jobs) + " is not in 1..256");
         }
-        AppConfig config = load_app_config(args->config);
+        experiment::AppConfig config = experiment::load_app_config(args->config);
         if (args->seed_given) {
           config.sim.seed = args->seed;
         }
         if (!args->scenario.empty() && !std::filesystem::exists(args->scenario)) {
           throw InputError("--scenario: file '" + args->scenario + "' does not exist");
         }
-        ExperimentOptions options;
+        experiment::ExperimentOptions options;
         options.out_dir = args->out;
         options.episodes = args->episodes;
         options.jobs = args->jobs;
@@ -100,14 +100,14 @@ const CommandRegistration experiment_command{
         options.scenario = args->scenario;
         options.variants = split_list(args->variants);
         if (!args->shard.empty()) {
-          parse_shard(args->shard, options.shard_index, options.shard_count);
+          runs::parse_shard(args->shard, options.shard_index, options.shard_count);
         }
-        const ExperimentSummary s = run_experiment(config, options);
+        const experiment::ExperimentSummary s = experiment::run_experiment(config, options);
         if (s.stop_signal != 0) {
           throw ExitWith(128 + s.stop_signal, "interrupted by " + runs::signal_name(s.stop_signal) + ": " +
                                                   std::to_string(s.finished) + " of " + std::to_string(s.total) +
                                                   " runs are complete and recorded under " + args->out +
-                                                  "/runs (no tables yet). " + resume_hint());
+                                                  "/runs (no tables yet). " + runs::resume_hint());
         }
         std::cout << s.summary_markdown;
         std::fprintf(stderr, "[iaplan] experiment: %d runs ok, %d failed in %.1f s -> %s/summary.md\n", s.ok, s.failed,

@@ -1,5 +1,5 @@
 // iaplan simulate / generate: one encounter, or a batch of them by worker processes.
-#include "app/batch.hpp"
+#include "iaplan/experiment/episode_runner.hpp"
 #include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
 #include "iaplan/runs/resume.hpp"
@@ -28,8 +28,8 @@ struct RunArgs {
   bool quiet = false;
 };
 
-AppConfig config_from(const RunArgs& a) {
-  AppConfig config = load_app_config(a.config);
+experiment::AppConfig config_from(const RunArgs& a) {
+  experiment::AppConfig config = experiment::load_app_config(a.config);
   if (!a.scenario.empty()) {
     config.sim.scenario.sumocfg = a.scenario;
   }
@@ -37,7 +37,7 @@ AppConfig config_from(const RunArgs& a) {
     config.sim.seed = a.seed;
   }
   if (!a.policy.empty()) {
-    set_policy(config, a.policy, "--policy");
+    experiment::set_policy(config, a.policy, "--policy");
   }
   return config;
 }
@@ -64,19 +64,19 @@ void add_common(CLI::App* cmd, RunArgs& a) {
   cmd->add_flag("--quiet", a.quiet, "no progress output");
 }
 
-int report(const BatchSummary& s, const std::string& out) {
+int report(const runs::BatchSummary& s, const std::string& out) {
   std::fprintf(stderr, "[iaplan] done: %d ok, %d failed in %.2f s -> %s/manifest.json\n", s.ok, s.failed, s.wall_s,
                out.c_str());
   return s.ok == 0 && s.failed > 0 ? 1 : 0;
 }
 
 /// An interrupted run: what is kept and how to continue (exit 128 + signal).
-void exit_if_interrupted(const BatchSummary& s, const std::string& out) {
+void exit_if_interrupted(const runs::BatchSummary& s, const std::string& out) {
   if (s.stop_signal != 0) {
     throw ExitWith(128 + s.stop_signal, "interrupted by " + runs::signal_name(s.stop_signal) + ": " +
                                             std::to_string(s.finished) + " of " + std::to_string(s.total) +
                                             " episodes are complete and recorded in " + out +
-                                            "/.parts (no manifest yet). " + resume_hint());
+                                            "/.parts (no manifest yet). " + runs::resume_hint());
   }
 }
 
@@ -92,8 +92,8 @@ const CommandRegistration simulate_command{
         if (args->episode < 0) {
           throw InputError("--episode: " + std::to_string(args->episode) + " is not an episode index (0, 1, ...)");
         }
-        const AppConfig config = config_from(*args);
-        BatchOptions options;
+        const experiment::AppConfig config = config_from(*args);
+        runs::BatchOptions options;
         options.out_dir = args->out;
         options.episodes = args->episode + 1;
         options.only_episode = args->episode;
@@ -101,7 +101,7 @@ const CommandRegistration simulate_command{
         options.overwrite = args->overwrite;
         options.progress = false;
         options.command = "simulate";
-        const int code = report(run_batch(config, options), args->out);
+        const int code = report(experiment::run_episodes(config, options), args->out);
         if (code != 0) {
           throw std::runtime_error("the episode failed; see " + args->out + "/manifest.json for the reason");
         }
@@ -127,18 +127,18 @@ const CommandRegistration generate_command{
                       "failed episodes allowed before the exit code is 3 (default 0); the run always finishes")
           ->check(checks::integer_in(0, 100000000, "a number of episodes >= 0"));
       cmd->callback([args] {
-        BatchOptions options;
+        runs::BatchOptions options;
         if (!args->shard.empty()) {  // before the config: every command-line error first
-          parse_shard(args->shard, options.shard_index, options.shard_count);
+          runs::parse_shard(args->shard, options.shard_index, options.shard_count);
         }
-        const AppConfig config = config_from(*args);
+        const experiment::AppConfig config = config_from(*args);
         options.out_dir = args->out;
         options.episodes = args->episodes;
         options.jobs = args->jobs;
         options.overwrite = args->overwrite;
         options.resume = args->resume;
         options.progress = !args->quiet;
-        const BatchSummary summary = run_batch(config, options);
+        const runs::BatchSummary summary = experiment::run_episodes(config, options);
         exit_if_interrupted(summary, args->out);
         if (report(summary, args->out) != 0) {
           throw std::runtime_error("every episode failed; see " + args->out + "/manifest.json for the reasons");

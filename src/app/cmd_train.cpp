@@ -1,6 +1,6 @@
 // iaplan train: trains the interaction-aware predictor (the transfer-learning stages and recipes of
 // DESIGN.md §6), with a checkpoint after every epoch, --resume, and a clean stop on SIGINT/SIGTERM.
-#include "app/app_config.hpp"
+#include "iaplan/experiment/app_config.hpp"
 #include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
 #include "iaplan/predict/config.hpp"
@@ -71,7 +71,7 @@ std::string resume_command(const TrainArgs& a) {
 void run(const TrainArgs& args) {
   predict::TrainingRequest req;
   req.recipe = predict::parse_training_recipe(args.stage);
-  const AppConfig config = load_app_config(args.config);
+  const experiment::AppConfig config = experiment::load_app_config(args.config);
   req.model = config.predictor;
   req.training = config.training;
   if (args.epochs > 0) req.training.epochs = args.epochs;

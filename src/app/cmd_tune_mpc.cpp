@@ -1,7 +1,7 @@
 // iaplan tune-mpc: the paper's search for the MPC weights Q and R (Section IV-C) with NLopt on a reference
 // lane change on the nonlinear plant. Reads the `vehicle:`, `mpc:` and `tune_mpc:` sections of --config (the
 // whole file is validated, so configs/default.yaml works).
-#include "app/app_config.hpp"
+#include "iaplan/experiment/app_config.hpp"
 #include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
 
@@ -18,7 +18,7 @@ namespace iaplan::app {
 namespace {
 
 void run_tune_mpc(const std::string& path) {
-  const AppConfig config = load_app_config(path);
+  const experiment::AppConfig config = experiment::load_app_config(path);
   const vehicle::VehicleParams& vehicle = config.sim.vehicle;
   const control::MpcConfig& mpc = config.mpc;
   const control::WeightSearchConfig& search = config.tune_mpc;

@@ -1,5 +1,5 @@
 // iaplan: interaction-aware motion planning in SUMO co-simulation. Subcommands are in cmd_*.cpp.
-#include "app/batch.hpp"
+#include "iaplan/runs/batch.hpp"
 #include "app/command_registry.hpp"
 #include "iaplan/common/error.hpp"
 
@@ -86,7 +86,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "iaplan 0.1.0");
   iaplan::app::setup_all_commands(app);
-  iaplan::app::set_command_line(argc, argv);
+  iaplan::runs::set_command_line(argc, argv);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

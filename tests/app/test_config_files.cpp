@@ -1,7 +1,7 @@
 // The shipped configs load through the application's one loader; default.yaml restates the code's defaults
 // (one source of the defaults: the tests that run code defaults and the users who run default.yaml run the
 // same planner), and the keys that must agree across sections do.
-#include "app/app_config.hpp"
+#include "iaplan/experiment/app_config.hpp"
 
 #include "iaplan/common/error.hpp"
 #include "iaplan/config/reader.hpp"
@@ -31,7 +31,7 @@ std::string read_text(const std::string& path) {
 // policy with the student, the experiment's variant list). A change of a default must change both places.
 TEST(ShippedConfigs, DefaultYamlRestatesEveryCodeDefault) {
   auto doc = config::Document::from_file(std::string(IAPLAN_CONFIG_DIR) + "/default.yaml");
-  const app::AppConfig c = app::load_app_config(doc, IAPLAN_CONFIG_DIR);
+  const experiment::AppConfig c = experiment::load_app_config(doc, IAPLAN_CONFIG_DIR);
   const std::vector<std::string> allowed_prefixes = {
       "policy:",                 // the library's default AV policy is the scripted one
       "pipeline.predictor:",     // the shipped student (the library default: teacher)
@@ -67,7 +67,7 @@ TEST(ShippedConfigs, LinkedKeysMustAgree) {
   ASSERT_NE(mpc, text);
   auto doc = config::Document::from_string(mpc, "changed.yaml");
   try {
-    app::load_app_config(doc, IAPLAN_CONFIG_DIR);
+    experiment::load_app_config(doc, IAPLAN_CONFIG_DIR);
     ADD_FAILURE() << "a different mpc.fallback_decel_mps2 was accepted";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("mpc.fallback_decel_mps2"), std::string::npos) << e.what();
@@ -78,7 +78,7 @@ TEST(ShippedConfigs, LinkedKeysMustAgree) {
   ASSERT_NE(range, text);
   auto doc2 = config::Document::from_string(range, "changed.yaml");
   try {
-    app::load_app_config(doc2, IAPLAN_CONFIG_DIR);
+    experiment::load_app_config(doc2, IAPLAN_CONFIG_DIR);
     ADD_FAILURE() << "a different pipeline.interaction_range_m was accepted";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("pipeline.interaction_range_m"), std::string::npos) << e.what();
@@ -87,7 +87,7 @@ TEST(ShippedConfigs, LinkedKeysMustAgree) {
 }
 
 TEST(ShippedConfigs, DefaultLoadsAndRestatesStageDefaults) {
-  const app::AppConfig c = app::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/default.yaml");
+  const experiment::AppConfig c = experiment::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/default.yaml");
   EXPECT_EQ(c.sim.encounter.mode, "av_hdv");
   EXPECT_NE(c.sim.scenario.sumocfg.find("highway_high.sumocfg"), std::string::npos);
   EXPECT_EQ(c.mpc.weight_y, control::MpcConfig{}.weight_y);
@@ -105,7 +105,7 @@ TEST(ShippedConfigs, DefaultLoadsAndRestatesStageDefaults) {
 // configs/merge.yaml (issue 18): the forced merge, the planners that can and cannot read the HDVs' response,
 // and one TOPSIS ranking that weighs going now against waiting.
 TEST(ShippedConfigs, MergeLoadsWithTheInteractionVariants) {
-  const app::AppConfig c = app::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/merge.yaml");
+  const experiment::AppConfig c = experiment::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/merge.yaml");
   EXPECT_EQ(c.sim.encounter.kind, "lane_end");
   EXPECT_NE(c.sim.scenario.sumocfg.find("merge_high.sumocfg"), std::string::npos);
   EXPECT_TRUE(c.planner.lane_change_priority);  // justified by the measured comparison in docs/results.md
@@ -117,16 +117,17 @@ TEST(ShippedConfigs, MergeLoadsWithTheInteractionVariants) {
 }
 
 TEST(ShippedConfigs, HdvDatasetLoads) {
-  const app::AppConfig c = app::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/hdv_dataset.yaml");
+  const experiment::AppConfig c = experiment::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/hdv_dataset.yaml");
   EXPECT_EQ(c.sim.encounter.mode, "hdv_hdv");
   EXPECT_GT(c.sim.background.vehicles, 0);
 }
 
 TEST(ShippedConfigs, NgsimLikeHdvAndSimToRealLoad) {
-  const app::AppConfig like = app::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/ngsim_like_hdv.yaml");
+  const experiment::AppConfig like =
+      experiment::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/ngsim_like_hdv.yaml");
   EXPECT_EQ(like.sim.encounter.mode, "hdv_hdv");
   EXPECT_NE(like.sim.scenario.sumocfg.find("us101like.sumocfg"), std::string::npos);
-  const app::AppConfig s2r = app::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/sim_to_real.yaml");
+  const experiment::AppConfig s2r = experiment::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/sim_to_real.yaml");
   predict::PredictorConfig teacher_like;  // the hint stage needs the teacher's architecture and step reference
   teacher_like.step_offset = "current_velocity";
   EXPECT_EQ(s2r.predictor, teacher_like);

@@ -28,7 +28,8 @@ target_link_libraries(fuzz_predict_sources PRIVATE nlohmann_json::nlohmann_json)
 # The application's config loader: every section of every stage. Its sources outside the libraries linked
 # here are compiled in, so the harness needs neither libsumo (sim/) nor libtorch (predict/).
 iaplan_fuzzer(fuzz_config
-  SOURCES ${PROJECT_SOURCE_DIR}/src/app/app_config.cpp ${PROJECT_SOURCE_DIR}/src/app/experiment_config.cpp
+  SOURCES ${PROJECT_SOURCE_DIR}/src/experiment/app_config.cpp
+          ${PROJECT_SOURCE_DIR}/src/experiment/experiment_config.cpp
           ${PROJECT_SOURCE_DIR}/src/pipeline/pipeline_config.cpp ${PROJECT_SOURCE_DIR}/src/sim/sim_config.cpp
           $<TARGET_OBJECTS:fuzz_predict_sources>
   DEPS iaplan::config iaplan::vehicle iaplan::plan iaplan::control iaplan::data)

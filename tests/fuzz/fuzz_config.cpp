@@ -1,6 +1,6 @@
 // Fuzzes the application's config loader: YAML text → config::Document → every stage's section reader →
 // finish(). Bad text must end in iaplan::InputError; anything else escaping is a crash.
-#include "app/app_config.hpp"
+#include "iaplan/experiment/app_config.hpp"
 #include "iaplan/common/error.hpp"
 #include "iaplan/config/reader.hpp"
 
@@ -12,7 +12,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string text(reinterpret_cast<const char*>(data), size);
   try {
     auto doc = iaplan::config::Document::from_string(text, "fuzz.yaml");
-    iaplan::app::load_app_config(doc, "configs");
+    iaplan::experiment::load_app_config(doc, "configs");
   } catch (const iaplan::InputError&) {
   }
   return 0;

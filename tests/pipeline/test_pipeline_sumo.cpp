@@ -3,7 +3,7 @@
 // settings): the pipeline completes the lane change of a swap and of a merge, without collisions, within the
 // MPC's bounds, and fills the log's planner columns and the prediction log. Also the target's answers to a
 // cut-in (yield, contest) and the sumo_driver reference.
-#include "app/app_config.hpp"
+#include "iaplan/experiment/app_config.hpp"
 #include "iaplan/pipeline/pipeline_policy.hpp"
 #include "iaplan/pipeline/predictors.hpp"
 #include "iaplan/sim/episode.hpp"
@@ -20,8 +20,9 @@ namespace {
 std::string source(const std::string& relative) { return std::string(IAPLAN_SOURCE_DIR) + "/" + relative; }
 
 // configs/default.yaml, loaded once as `iaplan` loads it.
-const app::AppConfig& shipped() {
-  static const app::AppConfig config = app::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/default.yaml");
+const experiment::AppConfig& shipped() {
+  static const experiment::AppConfig config =
+      experiment::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/default.yaml");
   return config;
 }
 
@@ -62,9 +63,9 @@ class Recorder final : public sim::AvPolicy {
   sim::AvPolicy& inner_;
 };
 
-// The pipeline policy exactly as `iaplan` builds it from configs/default.yaml (app::make_policy).
+// The pipeline policy exactly as `iaplan` builds it from configs/default.yaml (experiment::make_policy).
 std::unique_ptr<pipeline::PipelinePolicy> shipped_pipeline() {
-  const app::AppConfig& c = shipped();
+  const experiment::AppConfig& c = shipped();
   EXPECT_EQ(c.pipeline.predictor, "student");
   return std::make_unique<pipeline::PipelinePolicy>(
       c.pipeline, c.planner, c.mpc, c.sim.vehicle,

@@ -1,9 +1,9 @@
-#include "app/metric_fields.hpp"
+#include "iaplan/experiment/metric_fields.hpp"
 
 #include <cmath>
 #include <limits>
 
-namespace iaplan::app {
+namespace iaplan::experiment {
 namespace {
 
 using M = sim::EpisodeMetrics;
@@ -122,4 +122,4 @@ sim::EpisodeMetrics metrics_from_json(const nlohmann::json& j) {
   return m;
 }
 
-}  // namespace iaplan::app
+}  // namespace iaplan::experiment

@@ -1,17 +1,17 @@
 #pragma once
-// The tables of `iaplan counterfactual` (app/counterfactual.hpp) from its part files: summary.json (ADE/FDE
-// per model over candidate, driven and responsive branches, plan sensitivity, paired differences, errors by
+// The tables of `iaplan counterfactual` (iaplan/experiment/counterfactual.hpp) from its part files: summary.json
+// (ADE/FDE per model over candidate, driven and responsive branches, plan sensitivity, paired differences, errors by
 // plan kind and plan, the worst plans) and branches.csv. counterfactual_report.hpp turns the summary into
 // summary.md.
 
-#include "app/app_config.hpp"
+#include "iaplan/experiment/app_config.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <string>
 #include <vector>
 
-namespace iaplan::app {
+namespace iaplan::experiment {
 
 struct CounterfactualTables {
   nlohmann::json summary;    ///< summary.json
@@ -27,4 +27,4 @@ CounterfactualTables counterfactual_tables(const std::vector<nlohmann::json>& pa
                                            const std::vector<std::string>& models, const AppConfig& config,
                                            int requested);
 
-}  // namespace iaplan::app
+}  // namespace iaplan::experiment

@@ -8,7 +8,7 @@
 
 #include <vector>
 
-namespace iaplan::app {
+namespace iaplan::experiment {
 
 struct MetricField {
   enum class Kind {
@@ -32,4 +32,4 @@ const std::vector<MetricField>& metric_fields();
 nlohmann::json metrics_json(const sim::EpisodeMetrics& metrics);
 sim::EpisodeMetrics metrics_from_json(const nlohmann::json& j);
 
-}  // namespace iaplan::app
+}  // namespace iaplan::experiment

@@ -1,11 +1,11 @@
-#include "app/app_config.hpp"
+#include "iaplan/experiment/app_config.hpp"
 
 #include "iaplan/common/error.hpp"
 
 #include <cstdio>
 #include <filesystem>
 
-namespace iaplan::app {
+namespace iaplan::experiment {
 namespace {
 
 std::string format_g(double v) {
@@ -70,4 +70,4 @@ void set_policy(AppConfig& config, const std::string& policy, const std::string&
   config.sim.encounter.av_driver = policy == "sumo_driver" ? "sumo" : "plant";
 }
 
-}  // namespace iaplan::app
+}  // namespace iaplan::experiment

@@ -1,9 +1,9 @@
 // The tables of `iaplan counterfactual` from its part files (one JSON object per scene, written by the
 // workers): spreads over branches with bootstrap intervals over scenes, plan sensitivity (Pearson r and slope
 // over pairs of candidates), summary.json and branches.csv.
-#include "app/counterfactual_aggregate.hpp"
+#include "experiment/counterfactual_aggregate.hpp"
 
-#include "app/counterfactual_report.hpp"
+#include "experiment/counterfactual_report.hpp"
 #include "iaplan/common/statistics.hpp"
 #include "iaplan/predict/compare.hpp"
 
@@ -14,7 +14,7 @@
 #include <utility>
 #include <vector>
 
-namespace iaplan::app {
+namespace iaplan::experiment {
 namespace {
 
 using nlohmann::json;
@@ -341,4 +341,4 @@ CounterfactualTables counterfactual_tables(const std::vector<json>& parts, const
   return t;
 }
 
-}  // namespace iaplan::app
+}  // namespace iaplan::experiment

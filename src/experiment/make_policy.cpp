@@ -1,9 +1,9 @@
 // The AV policy of a config, with its models loaded (links the predictor; app_config.cpp does not, so the
 // config loader's fuzz harness needs no libtorch).
-#include "app/app_config.hpp"
+#include "iaplan/experiment/app_config.hpp"
 #include "iaplan/common/error.hpp"
 
-namespace iaplan::app {
+namespace iaplan::experiment {
 
 std::unique_ptr<sim::AvPolicy> make_policy(const AppConfig& config) {
   if (config.policy != "pipeline" || config.sim.encounter.mode != "av_hdv") {
@@ -24,4 +24,4 @@ std::unique_ptr<sim::AvPolicy> make_policy(const AppConfig& config) {
   }
 }
 
-}  // namespace iaplan::app
+}  // namespace iaplan::experiment

@@ -1,10 +1,10 @@
-#include "app/experiment_config.hpp"
+#include "iaplan/experiment/experiment_config.hpp"
 
 #include "iaplan/config/reader.hpp"
 
 #include <filesystem>
 
-namespace iaplan::app {
+namespace iaplan::experiment {
 namespace {
 
 namespace fs = std::filesystem;
@@ -56,4 +56,4 @@ void load_experiment(config::Section root, ExperimentConfig& c, const std::strin
   }
 }
 
-}  // namespace iaplan::app
+}  // namespace iaplan::experiment

@@ -1,10 +1,10 @@
-#include "app/counterfactual_report.hpp"
+#include "experiment/counterfactual_report.hpp"
 
 #include <cmath>
 #include <cstdio>
 #include <set>
 
-namespace iaplan::app {
+namespace iaplan::experiment {
 namespace {
 
 using nlohmann::json;
@@ -197,4 +197,4 @@ std::string format_number(double v, const char* format) {
   return text;
 }
 
-}  // namespace iaplan::app
+}  // namespace iaplan::experiment

@@ -1,8 +1,8 @@
-#include "app/experiment.hpp"
+#include "iaplan/experiment/experiment.hpp"
 
-#include "app/experiment_tables.hpp"
+#include "experiment/experiment_tables.hpp"
 
-#include "app/batch.hpp"
+#include "iaplan/experiment/episode_runner.hpp"
 #include "iaplan/runs/resume.hpp"
 #include "iaplan/runs/worker_pool.hpp"
 #include "iaplan/common/error.hpp"
@@ -21,7 +21,7 @@
 #include <memory>
 #include <set>
 
-namespace iaplan::app {
+namespace iaplan::experiment {
 namespace {
 
 namespace fs = std::filesystem;
@@ -149,7 +149,7 @@ class ExperimentRun {
         variants_(checked_variants(config, options)),
         scenarios_(experiment_scenarios(config, options)),
         configs_(variants_.size()),
-        episodes_(shard_indices(options.episodes, options.shard_index, options.shard_count)) {
+        episodes_(runs::shard_indices(options.episodes, options.shard_index, options.shard_count)) {
     for (std::size_t v = 0; v < variants_.size(); ++v) {
       const AppConfig vc = variant_config(config, variants_[v], config.experiment.definitions.at(variants_[v]));
       policies_.push_back(make_policy(vc));
@@ -214,10 +214,10 @@ class ExperimentRun {
             lost_here[static_cast<int>(k)] = it->second;
           }
         }
-        BatchSummary counts;
+        runs::BatchSummary counts;
         const fs::path dir = run_dir(s, v);
         write_file_atomic(dir / "manifest.json",
-                          assemble_manifest(run_info(s, v), indices, dir, lost_here, counts).to_json());
+                          runs::assemble_manifest(run_info(s, v), indices, dir, lost_here, counts).to_json());
         runs::finish_run_dir(dir);
         summary.ok += counts.ok;
         summary.failed += counts.failed;
@@ -309,7 +309,7 @@ ExperimentSummary run_experiment(const AppConfig& config, const ExperimentOption
     return experiment.run(episode, v);
   };
   const runs::PoolResult result = runs::run_in_workers(static_cast<int>(todo.size()), run, pool);
-  throw_on_task_error(result.task_errors, options.out_dir);
+  runs::throw_on_task_error(result.task_errors, options.out_dir);
   ExperimentSummary summary;
   summary.wall_s = progress.elapsed_s();
   summary.total = total;
@@ -365,4 +365,4 @@ void merge_experiments(const std::vector<fs::path>& inputs, const fs::path& out)
   write_experiment_tables(out, merged);
 }
 
-}  // namespace iaplan::app
+}  // namespace iaplan::experiment

@@ -1,10 +1,10 @@
-#include "app/experiment_tables.hpp"
+#include "experiment/experiment_tables.hpp"
 
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
 #include "iaplan/common/statistics.hpp"
-#include "app/batch.hpp"
-#include "app/metric_fields.hpp"
+#include "iaplan/experiment/episode_runner.hpp"
+#include "iaplan/experiment/metric_fields.hpp"
 #include "iaplan/data/run_output.hpp"
 #include "iaplan/runs/resume.hpp"
 
@@ -14,7 +14,7 @@
 #include <functional>
 #include <map>
 
-namespace iaplan::app {
+namespace iaplan::experiment {
 namespace {
 
 namespace fs = std::filesystem;
@@ -368,4 +368,4 @@ std::string write_experiment_tables(const fs::path& out, const ExperimentInfo& i
   return md;
 }
 
-}  // namespace iaplan::app
+}  // namespace iaplan::experiment

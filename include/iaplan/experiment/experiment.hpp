@@ -10,15 +10,15 @@
 //                                            and speed class
 // A variant is a config difference (policy, predictor, use_uncertainty), never a branch in the loop.
 
-#include "app/app_config.hpp"
-#include "app/experiment_config.hpp"
+#include "iaplan/experiment/app_config.hpp"
+#include "iaplan/experiment/experiment_config.hpp"
 
 #include <filesystem>
 #include <map>
 #include <string>
 #include <vector>
 
-namespace iaplan::app {
+namespace iaplan::experiment {
 
 struct ExperimentOptions {
   std::string out_dir;
@@ -56,4 +56,4 @@ void merge_experiments(const std::vector<std::filesystem::path>& inputs, const s
 /// Whether `dir` holds an experiment (its manifest's format).
 bool is_experiment_dir(const std::filesystem::path& dir);
 
-}  // namespace iaplan::app
+}  // namespace iaplan::experiment

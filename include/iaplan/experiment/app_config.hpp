@@ -3,7 +3,7 @@
 // reported together (STYLE.md). Every command reads the same file, so configs/default.yaml works with all
 // of them; each command uses the sections it needs.
 
-#include "app/experiment_config.hpp"
+#include "iaplan/experiment/experiment_config.hpp"
 #include "iaplan/config/reader.hpp"
 #include "iaplan/control/mpc.hpp"
 #include "iaplan/control/weight_search.hpp"
@@ -18,7 +18,7 @@
 #include <memory>
 #include <string>
 
-namespace iaplan::app {
+namespace iaplan::experiment {
 
 struct AppConfig {
   sim::SimConfig sim;  ///< seed, scenario, encounter, driver, background, av_response, scripted_policy, vehicle
@@ -53,4 +53,4 @@ std::unique_ptr<sim::AvPolicy> make_policy(const AppConfig& config);
 /// scenario paths resolve against `config_dir`. Calls doc.finish(), so it throws the same InputError.
 AppConfig load_app_config(config::Document& doc, const std::string& config_dir);
 
-}  // namespace iaplan::app
+}  // namespace iaplan::experiment

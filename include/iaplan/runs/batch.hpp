@@ -1,20 +1,19 @@
 #pragma once
-// Batch runs of episodes by a pool of worker processes (libsumo: one simulation per process, not
-// thread-safe), with progress on stderr and a manifest at the end.
+// The batch engine: the episodes of a run (or of one shard of it) by a pool of worker processes (libsumo: one
+// simulation per process, not thread-safe), with progress on stderr, resume after a stop and a manifest at the
+// end. It knows no model and no simulation: what an episode is and writes comes from the caller (for the
+// closed loop, iaplan/experiment/episode_runner.hpp).
 
-#include "app/app_config.hpp"
 #include "iaplan/data/run_output.hpp"
-#include "iaplan/sim/episode.hpp"
-
-#include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <set>
 #include <string>
 #include <vector>
 
-namespace iaplan::app {
+namespace iaplan::runs {
 
 struct BatchOptions {
   std::string out_dir;
@@ -45,27 +44,18 @@ void parse_shard(const std::string& text, int& index, int& count);
 /// The episode indices of shard i/N (index % N == i − 1) of `episodes`; all of them when count is 0.
 std::vector<int> shard_indices(int episodes, int shard_index, int shard_count);
 
-/// The manifest's summary of one episode (with the AV's metrics when `av_metrics`).
-nlohmann::json summarize(const sim::EpisodeResult& result, bool av_metrics);
+/// The episode indices a batch with `options` runs: only_episode, or the shard's.
+std::vector<int> batch_indices(const BatchOptions& options);
 
-/// The run manifest of `indices` from the part files that run_and_write left in `out` (and removes them);
+/// Records (atomically, OUT/.parts/<episode>.json) that episode `entry` is complete: called by an episode after
+/// its own files are written. The manifest is assembled from these.
+void write_part(const std::filesystem::path& out, const data::EpisodeEntry& entry);
+
+/// The run manifest of `indices` from the part files that the episodes left in `out` (and removes them);
 /// `lost[k]` is why task k (indices[k]) has no part file.
 data::Manifest assemble_manifest(const data::RunInfo& info, const std::vector<int>& indices,
                                  const std::filesystem::path& out, const std::map<int, std::string>& lost,
                                  BatchSummary& summary);
-
-/// An episode's wall times as OUT/timing/<episode>.json stores them (machine-dependent; never read back by a
-/// run, and left out of checksums, manifests and tables).
-nlohmann::json timing_json(const sim::EpisodeTiming& timing);
-
-/// Runs one episode with `policy` (null: the config's default for the mode) and writes its CSV, its
-/// prediction log (when the policy logged predictions) and its manifest part file under `out`. Never throws
-/// for an episode failure.
-sim::EpisodeResult run_and_write(const AppConfig& config, sim::AvPolicy* policy, int index,
-                                 const std::filesystem::path& out);
-
-/// The run's provenance as its manifest records it.
-data::RunInfo run_info(const AppConfig& config, const BatchOptions& options);
 
 /// The indices not in `done`, in order.
 std::vector<int> remaining(const std::vector<int>& indices, const std::set<int>& done);
@@ -74,10 +64,19 @@ std::vector<int> remaining(const std::vector<int>& indices, const std::set<int>&
 /// that cannot be written, say), naming it and saying that finished episodes are kept for --resume.
 void throw_on_task_error(const std::vector<int>& task_errors, const std::string& out);
 
-/// Runs the episodes of this shard with the config's policy and writes OUT/ (see data/run_output.hpp). On
-/// SIGINT/SIGTERM the workers stop, the finished episodes stay recorded (iaplan/runs/resume.hpp) and the summary
-/// says so (stop_signal); no manifest is written.
-BatchSummary run_batch(const AppConfig& config, const BatchOptions& options);
+/// What a batch runs: `run_episode(index)` runs episode `index`, writes its files and its part (write_part)
+/// under the run directory and returns whether it is ok; it must not throw for the episode's own failure.
+/// `on_ready`, if given, is called once the run directory is prepared, before any episode starts.
+struct BatchWork {
+  std::function<bool(int index)> run_episode;
+  std::function<void(const std::filesystem::path& out)> on_ready;
+};
+
+/// Runs the episodes of `options` (batch_indices) in worker processes and writes OUT/manifest.json from their
+/// parts. A resumed run keeps the episodes already complete (iaplan/runs/resume.hpp). On SIGINT/SIGTERM the
+/// workers stop, the finished episodes stay recorded and the summary says so (stop_signal); no manifest is
+/// written.
+BatchSummary run_batch(const data::RunInfo& info, const BatchOptions& options, const BatchWork& work);
 
 /// The line that tells the user how a stopped run continues: the command line of this process with
 /// --resume (and without --overwrite).
@@ -86,4 +85,4 @@ std::string resume_hint();
 /// Records this process's command line for resume_hint (main()).
 void set_command_line(int argc, char** argv);
 
-}  // namespace iaplan::app
+}  // namespace iaplan::runs

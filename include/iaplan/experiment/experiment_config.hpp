@@ -9,7 +9,7 @@ namespace iaplan::config {
 class Section;
 }
 
-namespace iaplan::app {
+namespace iaplan::experiment {
 
 struct VariantSpec {
   std::string policy = "pipeline";  ///< pipeline, scripted or sumo_driver
@@ -37,4 +37,4 @@ struct ExperimentConfig {
 /// Reads `experiment:` and `variants:` of the root section; relative scenario paths against `config_dir`.
 void load_experiment(config::Section root, ExperimentConfig& config, const std::string& config_dir);
 
-}  // namespace iaplan::app
+}  // namespace iaplan::experiment

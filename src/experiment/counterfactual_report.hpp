@@ -1,17 +1,17 @@
 #pragma once
-// summary.md of `iaplan counterfactual` (app/counterfactual.hpp) from its summary.json: the ADE/FDE and plan
-// sensitivity table per model, sensitivity by the kinds of the two plans, the branches where the plan changed
-// the target's response, paired differences between the models, errors by plan kind and the worst plans.
+// summary.md of `iaplan counterfactual` (iaplan/experiment/counterfactual.hpp) from its summary.json: the ADE/FDE and
+// plan sensitivity table per model, sensitivity by the kinds of the two plans, the branches where the plan changed the
+// target's response, paired differences between the models, errors by plan kind and the worst plans.
 
-#include "app/app_config.hpp"
-#include "app/counterfactual.hpp"
+#include "iaplan/experiment/app_config.hpp"
+#include "iaplan/experiment/counterfactual.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <string>
 #include <vector>
 
-namespace iaplan::app {
+namespace iaplan::experiment {
 
 /// `v` printed with `format` ("%.3f" by default); "–" when it is not finite (tables and branches.csv).
 std::string format_number(double v, const char* format = "%.3f");
@@ -22,4 +22,4 @@ std::string counterfactual_markdown(const nlohmann::json& summary, const std::ve
                                     const AppConfig& config, const CounterfactualOptions& options,
                                     const std::vector<std::string>& failures);
 
-}  // namespace iaplan::app
+}  // namespace iaplan::experiment

@@ -9,13 +9,13 @@
 //   DIR/manifest.json  config hash, seed, scenario, SUMO version, pre-branch policy, models with checksums,
 //                      per-scene status
 
-#include "app/app_config.hpp"
+#include "iaplan/experiment/app_config.hpp"
 #include "iaplan/predict/evaluation.hpp"
 
 #include <string>
 #include <vector>
 
-namespace iaplan::app {
+namespace iaplan::experiment {
 
 struct CounterfactualOptions {
   std::string out_dir;
@@ -44,4 +44,4 @@ struct CounterfactualSummary {
 /// summary says so (stop_signal).
 CounterfactualSummary run_counterfactual(const AppConfig& config, const CounterfactualOptions& options);
 
-}  // namespace iaplan::app
+}  // namespace iaplan::experiment

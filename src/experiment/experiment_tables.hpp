@@ -1,10 +1,10 @@
 #pragma once
-// The tables of an `iaplan experiment` directory (app/experiment.hpp): metrics.csv (one row per episode and
-// variant), summary.md (rates with Wilson intervals, means with bootstrap intervals, paired differences
-// against the reference variant, per speed class) and the experiment manifest, all rebuilt from the run
-// directories, so a merged set of shards gives the tables of the unsharded run.
+// The tables of an `iaplan experiment` directory (iaplan/experiment/experiment.hpp): metrics.csv (one row per episode
+// and variant), summary.md (rates with Wilson intervals, means with bootstrap intervals, paired differences against the
+// reference variant, per speed class) and the experiment manifest, all rebuilt from the run directories, so a merged
+// set of shards gives the tables of the unsharded run.
 
-#include "app/experiment_config.hpp"
+#include "iaplan/experiment/experiment_config.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-namespace iaplan::app {
+namespace iaplan::experiment {
 
 /// What the experiment's tables need, as its manifest records it (so merged shards can be summarised
 /// without the config).
@@ -41,4 +41,4 @@ ExperimentInfo read_experiment_info(const std::filesystem::path& dir);
 /// returns summary.md.
 std::string write_experiment_tables(const std::filesystem::path& out, const ExperimentInfo& info);
 
-}  // namespace iaplan::app
+}  // namespace iaplan::experiment

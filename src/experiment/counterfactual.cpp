@@ -1,8 +1,8 @@
-#include "app/counterfactual.hpp"
-#include "app/counterfactual_aggregate.hpp"
-#include "app/counterfactual_report.hpp"
+#include "iaplan/experiment/counterfactual.hpp"
+#include "experiment/counterfactual_aggregate.hpp"
+#include "experiment/counterfactual_report.hpp"
 
-#include "app/batch.hpp"
+#include "iaplan/experiment/episode_runner.hpp"
 #include "iaplan/runs/resume.hpp"
 
 #include "iaplan/runs/worker_pool.hpp"
@@ -27,7 +27,7 @@
 #include <memory>
 #include <set>
 
-namespace iaplan::app {
+namespace iaplan::experiment {
 namespace {
 
 namespace fs = std::filesystem;
@@ -393,7 +393,7 @@ CounterfactualSummary run_counterfactual(const AppConfig& base, const Counterfac
     return part.at("ok").get<bool>();
   };
   const runs::PoolResult result = runs::run_in_workers(static_cast<int>(todo.size()), run, pool);
-  throw_on_task_error(result.task_errors, options.out_dir);
+  runs::throw_on_task_error(result.task_errors, options.out_dir);
   CounterfactualSummary s;
   if (result.stop_signal != 0 && (!result.not_started.empty() || !result.lost.empty())) {
     s.stop_signal = result.stop_signal;
@@ -429,4 +429,4 @@ CounterfactualSummary run_counterfactual(const AppConfig& base, const Counterfac
   return s;
 }
 
-}  // namespace iaplan::app
+}  // namespace iaplan::experiment
