@@ -12,6 +12,8 @@ iaplan_test(test_cli_errors SOURCES test_cli_errors.cpp DEPS iaplan::common)
 iaplan_test(test_bad_input SOURCES test_bad_input.cpp DEPS iaplan::data nlohmann_json::nlohmann_json LABELS sumo)
 # The worker pool on its own (function tasks, a stop on SIGINT, command tasks running this test binary).
 iaplan_test(test_worker_pool SOURCES test_worker_pool.cpp DEPS iaplan::runs)
+# The batch engine with plain-function episodes: manifest, lost workers, shards, resume (no SUMO, no model).
+iaplan_test(test_batch SOURCES test_batch.cpp DEPS iaplan::runs)
 # Interrupt (SIGINT to the process group, SIGTERM), resume and a SIGKILLed worker, through the binary.
 iaplan_test(test_resume_cli SOURCES test_resume_cli.cpp DEPS iaplan::common nlohmann_json::nlohmann_json
   LABELS sumo TIMEOUT 300)
