@@ -31,13 +31,13 @@ predictors:                               # model files and their calibrations (
   teacher:
     model: ../models/teacher.pt           # [path] relative to this file
     calibration: ../models/closed_loop/merge/teacher.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
-  no_plan:                                # the non-interactive ablation (variant no_plan_input)
-    model: ../models/no_plan.pt           # [path]
+  no_plan:                                # the non-interactive ablation (variant no_plan_input): the merge student's data and recipe with the plan input zeroed
+    model: ../models/no_plan_merge.pt     # [path]
     calibration: ../models/closed_loop/merge/no_plan.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
   cv:
     calibration: ../models/closed_loop/merge/cv.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
-  student:                                # hint + bounded distillation on closed-loop AV-HDV data, started from the teacher's gate and decoder (variant student)
-    model: ../models/student.pt           # [path]
+  student:                                # hint + bounded distillation on closed-loop AV-HDV data with the merge's counterfactual branches, started from the teacher's gate and decoder (variant with_uncertainty; models/README.md)
+    model: ../models/student_merge.pt     # [path]
     calibration: ../models/closed_loop/merge/student.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
   finetune:                               # the teacher fine-tuned on the same AV-HDV data (variant finetune)
     model: ../models/finetune.pt          # [path]
@@ -187,7 +187,7 @@ planner:                                  # candidate planner (paper Section IV-
   side_slip_coefficient: 0.02             # [s^2/m] c in |beta| <= atan(c mu g) (Eq. 9)
   safe_distance_m: 1.0                    # [m] S_saf, clearance between the vehicle boxes
   use_uncertainty: true                   # [-] false: L_ell = 0, O_saf against the predicted centre
-  region_horizon_s: 5.0                   # [s] the regions enter the distance constraint up to this time, later the mean prediction with S_saf (5.0 = the paper; shorter merges sooner with violations: docs/results.md, "Forced merge")
+  region_horizon_s: 4.5                   # [s] the regions enter the distance constraint up to this time, later the mean prediction with S_saf (5.0 = the paper; the trade-off of merging sooner: docs/results.md, "Forced merge")
   zeta_longitudinal_1pm2: 0.01            # [1/m^2] zeta_1 of O_saf
   zeta_lateral_1pm2: 0.5                  # [1/m^2] zeta_2 of O_saf
   weight_safety: 0.4                      # [-] TOPSIS weight of O_saf

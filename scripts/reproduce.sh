@@ -237,10 +237,13 @@ coverage "$out/coverage/student_av_test.md" "$models/student.pt" "$models/studen
 # A shipped config with every model of this run: the student and the teacher with the closed-loop
 # calibrations of steps 3 and 5, the no-plan ablation and constant velocity with theirs, in place of the
 # shipped models and of the regions fitted on the shipped configs' own closed loop (models/closed_loop/; this
-# run does not iterate them: scripts/calibrate_closed_loop.sh). No fine-tuned teacher file: its entry goes.
+# run does not iterate them: scripts/calibrate_closed_loop.sh). No fine-tuned teacher file: its entry goes. The
+# merge's own student and ablation (models/student_merge.pt, no_plan_merge.pt: trained with the merge's
+# counterfactual branches by scripts/student_levers.sh --merge) become this run's student and ablation.
 run_config() {  # SHIPPED_CONFIG DEST
   [ -f "$2" ] && return
   sed -e "s|\.\./models/closed_loop/[a-z_]*/student\.calibration\.json|$models/student.calibration.json|" \
+    -e "s|\.\./models/student_merge\.pt|$models/student.pt|" -e "s|\.\./models/no_plan_merge\.pt|$models/no_plan.pt|" \
     -e "s|\.\./models/closed_loop/[a-z_]*/teacher\.calibration\.json|$models/teacher_closed_loop.calibration.json|" \
     -e "s|\.\./models/closed_loop/[a-z_]*/no_plan\.calibration\.json|$models/no_plan.calibration.json|" \
     -e "s|\.\./models/closed_loop/[a-z_]*/cv\.calibration\.json|$models/cv.calibration.json|" \

@@ -9,7 +9,9 @@
 #
 # --merge adds the forced merge of configs/merge.yaml to the AV–HDV data (closed-loop logs with the teacher
 # driving, both speed classes, the same split sizes and their own seeds), and trains the shipped recipe
-# (student_init: teacher_decoder) and the baselines on the pooled data (cmp/merge_*; models/README.md).
+# (student_init: teacher_decoder) and the baselines on the pooled data (cmp/merge_*; models/README.md), then
+# the merge student with the merge's own counterfactual branches and its no-plan ablation (the merge models of
+# configs/merge.yaml: models/student_merge.pt, models/no_plan_merge.pt).
 #
 # Every step is skipped when its output exists (compare-predictors runs continue with --resume), so a rerun
 # after an interruption loses nothing. One job at a time, one torch thread each.
@@ -175,5 +177,26 @@ counterfactual eval_merge100 cfg/merge_abs.yaml 1 100 --model teacher="$models/t
 student_data=data/avm_train test_data=data/avm_test cf_eval=cf/eval_merge100
 compare merge_base cfg/teacher_training.yaml student,hai,ctf,finetune
 compare merge_init_decoder cfg/merge_init_decoder.yaml student --label student=student_init_decoder
-/usr/bin/python3 "$root/scripts/student_levers_table.py" "$out" merge_base merge_init_decoder > student_levers_merge.md
+# The merge's own counterfactual branches as training data (SUMO's responses to the plans the planner did not
+# choose; seeds 23/24, apart from the scoring scenes of seed 1): the shipped merge student (models/student_merge.pt
+# is seed 1) and its no-plan ablation (models/no_plan_merge.pt: the same data and recipe, plan input zeroed,
+# distilled from the no-plan teacher).
+if [ ! -f cfg/merge_closed_loop_low.yaml ]; then
+  sed "s|merge/merge_high.sumocfg|merge/merge_low.sumocfg|" cfg/merge_closed_loop.yaml > cfg/merge_closed_loop_low.yaml
+fi
+counterfactual train_merge_high cfg/merge_closed_loop.yaml 23 600
+counterfactual train_merge_low cfg/merge_closed_loop_low.yaml 24 300
+if [ ! -f cfg/merge_decoder_branches.yaml ]; then
+  { cat cfg/teacher_training.yaml; lever_keys init_decoder
+    echo "  branch_data: [$out/cf/train_merge_high, $out/cf/train_merge_low]"; } > cfg/merge_decoder_branches.yaml
+fi
+compare merge_decoder_branches cfg/merge_decoder_branches.yaml student --label student=student_merge_branches
+if [ ! -f cmp/no_plan_merge_branches.pt ]; then
+  step "train the no-plan ablation on the same data"
+  "$iaplan" train --stage student --no-plan-input --teacher "$models/no_plan.pt" \
+    --data cmp/merge_decoder_branches/data/size_0.05 --config cfg/merge_decoder_branches.yaml --seed 1 --threads 1 \
+    --epochs 15 --out cmp/no_plan_merge_branches.pt > cmp/no_plan_merge_branches.log 2>&1
+fi
+/usr/bin/python3 "$root/scripts/student_levers_table.py" "$out" merge_base merge_init_decoder merge_decoder_branches \
+  > student_levers_merge.md
 step "wrote $out/student_levers_merge.md"

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The shipped models of models/ (teacher, no-plan ablation, student, fine-tuned teacher): each loads, matches its own calibration (and a swapped pair is refused
+# The shipped models of models/ (teacher, no-plan ablation, student, fine-tuned teacher, the merge's student and
+# ablation): each loads, matches its own calibration (and a swapped pair is refused
 # naming both files), and gives the ADE/FDE recorded in models/recorded_ade.json on a small fixed test set
 # made here (real SUMO, deterministic HDV–HDV encounters), within 1 %.
 # Usage: test_shipped_models.sh IAPLAN_BINARY SOURCE_DIR SCRATCH_DIR [--record]
@@ -19,9 +20,10 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 "$iaplan" dataset --logs "$scratch/high" --logs "$scratch/low" --out "$scratch/data" 2> /dev/null
 "$iaplan" evaluate --model teacher="$src/models/teacher.pt" --model no_plan="$src/models/no_plan.pt" \
   --model student="$src/models/student.pt" --model finetune="$src/models/finetune.pt" \
+  --model student_merge="$src/models/student_merge.pt" --model no_plan_merge="$src/models/no_plan_merge.pt" \
   --data "$scratch/data" --json "$scratch/eval.json" > /dev/null
 
-for m in teacher no_plan student finetune; do
+for m in teacher no_plan student finetune student_merge no_plan_merge; do
   "$iaplan" coverage --model "$src/models/$m.pt" --calibration "$src/models/$m.calibration.json" \
     --data "$scratch/data" --out "$scratch/$m.coverage.md" > /dev/null || fail "models/$m.pt and its calibration do not match"
 done
@@ -42,7 +44,8 @@ if record:
     r = json.load(open(path))
     r["samples"] = evaluated["teacher"]["samples"]
     r["models"] = {k: {"ade_m": evaluated[k]["ade_m"], "fde_m": evaluated[k]["fde_m"]}
-                   for k in ("teacher", "no_plan", "student", "finetune", "constant_velocity")}
+                   for k in ("teacher", "no_plan", "student", "finetune", "student_merge", "no_plan_merge",
+                              "constant_velocity")}
     open(path, "w").write(json.dumps(r, indent=1) + "\n")
     print(f"recorded {path}")
     sys.exit(0)
