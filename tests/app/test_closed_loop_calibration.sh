@@ -40,17 +40,18 @@ assert per_cycle, "no prediction logs"
 assert max(per_cycle.values()) >= 2, "log_predictions: interactive logged one HDV per cycle at most"
 PY
 # Regions fitted on a run cover that run's errors: the split-conformal radius is the 95 % quantile on its odd
-# episodes, so over all of them every step stays near 0.95 (here: at least 0.9). The shipped calibration,
+# episodes, so over all of them every step stays near 0.95 (here: at least 0.9; the merge plans with
+# models/student_merge.pt). The shipped calibration,
 # fitted on other data, is evaluated on the same logs for the contrast.
 run="$scratch/ccl/iter_0/experiment/runs/high/with_uncertainty"
-"$iaplan" calibrate --model "$src/models/student.pt" --logs "$run" --out "$scratch/refit.json" 2> /dev/null
-"$iaplan" coverage --model "$src/models/student.pt" --calibration "$scratch/refit.json" --logs "$run" \
+"$iaplan" calibrate --model "$src/models/student_merge.pt" --logs "$run" --out "$scratch/refit.json" 2> /dev/null
+"$iaplan" coverage --model "$src/models/student_merge.pt" --calibration "$scratch/refit.json" --logs "$run" \
   --out "$scratch/refit_coverage.md" > /dev/null
 /usr/bin/python3 - "$scratch/refit_coverage.md.json" <<'PY'
 import json, sys
 reports = json.load(open(sys.argv[1]))
-assert list(reports) == ["transformer:student.pt"], list(reports)
-inside = reports["transformer:student.pt"]["inside_fraction"]
+assert list(reports) == ["transformer:student_merge.pt"], list(reports)
+inside = reports["transformer:student_merge.pt"]["inside_fraction"]
 assert len(inside) == 25 and min(inside) >= 0.9, inside
 PY
 
