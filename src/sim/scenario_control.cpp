@@ -106,6 +106,8 @@ void TargetResponder::update(const Snapshot& snap, SumoWorld& world) {
     ends_at_s_ = -1.0;
     if (r.kind == Kind::kContest) {
       world.set_contesting(id_, false, config_.contest_tau_factor);
+    } else if (r.kind == Kind::kYield) {
+      world.close_gap(id_);  // the yield lasts its drawn duration, reached gap or not
     }
   }
   if (respond_at_s_ >= 0.0 && t >= respond_at_s_) {

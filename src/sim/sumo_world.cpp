@@ -284,6 +284,8 @@ void SumoWorld::open_gap(const std::string& id, const std::string& reference, do
   libsumo::Vehicle::openGap(id, headway_s, 2.0, duration_s, 1.0, -1.0, reference);
 }
 
+void SumoWorld::close_gap(const std::string& id) { libsumo::Vehicle::deactivateGapControl(id); }
+
 void SumoWorld::push_av(const vehicle::State& av) {
   const PoseSumo pose = to_sumo({av.x_m, av.y_m, av.yaw_rad}, config_.vehicle.length_m);
   libsumo::Vehicle::moveToXY(kEgoId, "", -1, pose.front_x_m, pose.front_y_m, pose.angle_deg, 2);

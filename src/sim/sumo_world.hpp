@@ -91,6 +91,9 @@ class SumoWorld {
   void hold_acceleration(const std::string& id, double accel_mps2, double duration_s);
   /// SUMO's openGap: `id` opens a time headway to `reference` over the duration.
   void open_gap(const std::string& id, const std::string& reference, double headway_s, double duration_s);
+  /// Ends `id`'s gap control (SUMO counts an open_gap's duration only once the gap is reached, which never
+  /// happens when the reference has fallen behind).
+  void close_gap(const std::string& id);
   /// Pushes the AV pose for the next step (SUMO applies a move one step later, DESIGN.md §4).
   void push_av(const vehicle::State& av);
   void step();

@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -186,6 +187,28 @@ TEST(PipelineSumo, TargetYieldsOrContestsWhenTheAvCutsIn) {
   const double t = 5.0;
   EXPECT_GT(target_speed_at(contests, t), target_speed_at(none, t) + 1.0);
   EXPECT_LT(target_speed_at(yields, t), target_speed_at(none, t) - 0.3);
+}
+
+TEST(PipelineSumo, AYieldEndsWhenTheAvAbortsBehindTheTarget) {
+  // configs/merge.yaml, episode 23 (110 km/h) with its own student, as `iaplan experiment` runs it: the AV noses
+  // in ahead of the yielding target, aborts and ends up behind it. SUMO's openGap counts its duration only once
+  // the gap is reached, which never happens with the reference behind: the target used to brake to a stop and
+  // stand there for the rest of the episode, the AV stopped behind it at its lane's end. The yield now ends
+  // with its drawn duration (2–4 s after its reaction).
+  experiment::AppConfig c = experiment::load_app_config(std::string(IAPLAN_CONFIG_DIR) + "/merge.yaml");
+  c.sim.scenario.sumocfg = source("sumo_scenarios/merge/merge_high.sumocfg");
+  experiment::set_policy(c, "pipeline", "test");
+  const std::unique_ptr<sim::AvPolicy> policy = experiment::make_policy(c);
+  const sim::EpisodeResult r = sim::run_episode(c.sim, 23, policy.get());
+  ASSERT_EQ(r.status, sim::EpisodeStatus::kOk) << r.reason;
+  double slowest_after_10s = 1e9;
+  for (const VehicleRecord& row : r.rows) {
+    if (row.vehicle_id == kTargetId && row.time_s > 10.0) {
+      slowest_after_10s = std::min(slowest_after_10s, row.vx_mps);
+    }
+  }
+  EXPECT_GT(slowest_after_10s, 5.0) << "the target stands in the target lane";
+  EXPECT_TRUE(r.metrics.merge_success);
 }
 
 TEST(PipelineSumo, SumoDriverReferenceChangesLanesWithSumosModels) {
