@@ -2,6 +2,9 @@
 // one thread (the planner's per-cycle call), through predict_many's Eigen network.
 // BM_PredictorForwardTorch/<K>: the same through libtorch's ops (predict_many_torch), the baseline.
 // BM_PredictorForwardScenes/<M>, BM_PredictorForwardScenesTorch/<M>: M scenes × 32 plans in one call.
+// BM_SceneEncoderForward/<M>, BM_SceneEncoderForwardTorch/<M>: the same with the scene encoder
+// (predictor.neighbours: 8) and every scene holding 8 neighbours (issue 20: 32 plans × 3 HDVs ≤ 2 ms); the
+// pairwise rows above are its baseline in the same run.
 // Reports; asserts nothing about time.
 #include "iaplan/predict/dataset.hpp"
 #include "iaplan/predict/transformer_predictor.hpp"
@@ -23,13 +26,28 @@ struct Workload {
   std::vector<PlanPath> plans;
 };
 
-Workload make_workload(int scenes, int k) {
+Workload make_workload(int scenes, int k, int neighbours = 0) {
   predict::SyntheticOptions options;
   options.episodes = 1;
   const predict::Dataset data = predict::make_synthetic_dataset(options);
   Workload w;
-  w.predictor = predict::TransformerPredictor::create_untrained(predict::PredictorConfig{}, 1, /*threads=*/1);
-  for (int m = 0; m < scenes; ++m) w.scenes.push_back(predict::scene_of(data, 5 + 7 * m));
+  predict::PredictorConfig config;
+  config.neighbours = neighbours;
+  w.predictor = predict::TransformerPredictor::create_untrained(config, 1, /*threads=*/1);
+  for (int m = 0; m < scenes; ++m) {
+    PredictionScene scene = predict::scene_of(data, 5 + 7 * m);
+    const RoadState& target = scene.hdv_history.back();
+    for (int n = 0; n < neighbours; ++n) {  // ahead and behind in the own and both adjacent lanes, all observed
+      for (int t = 0; t < kHistoryPoints; ++t) {
+        const double back = (kHistoryPoints - 1 - t) * kPredictorStep_s;
+        scene.neighbours[n].history[t] = {
+            target.s_m + (n % 2 == 0 ? 1.0 : -1.0) * (15.0 + 5.0 * n) - target.vs_mps * back,
+            target.d_m + 3.5 * ((n / 2) % 3 - 1), target.vs_mps, 0.0};
+        scene.neighbours[n].valid[t] = true;
+      }
+    }
+    w.scenes.push_back(scene);
+  }
   for (int i = 0; i < k; ++i) {
     PlanPath p = predict::ego_future_of(data, 5);
     for (int t = 0; t < kHorizonPoints; ++t) p[t].d_m += 0.1 * i * (t + 1) / kHorizonPoints;
@@ -67,9 +85,17 @@ void BM_PredictorForwardScenes(benchmark::State& state) {
 void BM_PredictorForwardScenesTorch(benchmark::State& state) {
   run(state, make_workload(static_cast<int>(state.range(0)), 32), true);
 }
+void BM_SceneEncoderForward(benchmark::State& state) {
+  run(state, make_workload(static_cast<int>(state.range(0)), 32, 8), false);
+}
+void BM_SceneEncoderForwardTorch(benchmark::State& state) {
+  run(state, make_workload(static_cast<int>(state.range(0)), 32, 8), true);
+}
 BENCHMARK(BM_PredictorForward)->Arg(1)->Arg(8)->Arg(32)->Arg(64)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PredictorForwardTorch)->Arg(1)->Arg(8)->Arg(32)->Arg(64)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PredictorForwardScenes)->Arg(1)->Arg(3)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PredictorForwardScenesTorch)->Arg(1)->Arg(3)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SceneEncoderForward)->Arg(1)->Arg(3)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SceneEncoderForwardTorch)->Arg(1)->Arg(3)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

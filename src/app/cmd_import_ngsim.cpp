@@ -4,6 +4,8 @@
 #include "iaplan/common/error.hpp"
 #include "iaplan/data/ngsim.hpp"
 
+#include <cmath>
+#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -34,6 +36,21 @@ CLI::Validator split_check() {
       "TRAIN,VALIDATION,TEST");
 }
 
+/// --neighbour-range: a finite distance >= 0 (CLI11 prefixes the option: "--neighbour-range: -5 is not ...").
+CLI::Validator neighbour_range_check() {
+  return CLI::Validator(
+      [](std::string& value) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(value.c_str(), &end);
+        if (value.empty() || end != value.c_str() + value.size() || !std::isfinite(v) || v < 0.0) {
+          return (value.empty() ? std::string("an empty value") : value) +
+                 " is not a distance >= 0 m (0: no neighbour rows)";
+        }
+        return {};
+      },
+      ">= 0");
+}
+
 CommandRegistration reg{
     "import-ngsim", [](CLI::App& app) {
       auto args = std::make_shared<ImportArgs>();
@@ -57,6 +74,11 @@ CommandRegistration reg{
           ->check(split_check());
       cmd->add_option("--split-seed", args->options.split_seed, "Seed of the vehicle split")
           ->check(checks::unsigned_integer());
+      cmd->add_option("--neighbour-range", args->options.neighbour_range_m,
+                      "Every other vehicle within this distance of the target along the road gets rows with role BG "
+                      "(id v<Vehicle_ID>) at each step; 0: only the ego and the target [m]")
+          ->option_text("METRES")
+          ->check(neighbour_range_check());
       cmd->callback([args] {
         data::NgsimImportOptions options = args->options;
         if (!args->split.empty()) options.split = data::parse_split(args->split);
@@ -71,6 +93,12 @@ CommandRegistration reg{
         } else {
           std::cerr << s.lane_changes << " lane changes -> " << s.episodes << " episodes (" << s.skipped_no_ego
                     << " without a destination-lane neighbour, " << s.skipped_short << " too short)";
+        }
+        if (options.neighbour_range_m > 0.0) {
+          std::cerr << "; " << s.neighbour_rows << " neighbour rows (within " << options.neighbour_range_m
+                    << " m of the target)";
+        } else {
+          std::cerr << "; no neighbour rows (--neighbour-range 0)";
         }
         std::cerr << " in " << args->out << "\n";
         for (const auto& [part, count] : s.episodes_per_part) {

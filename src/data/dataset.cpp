@@ -46,6 +46,36 @@ RoadState to_road(const RoadGeometry& road, const VehicleRecord& r) {
   return {f.s_m, f.d_m, speed * std::cos(rel), speed * std::sin(rel)};
 }
 
+/// The target's neighbours at step k0 (every logged vehicle but the ego and the target, chosen by
+/// select_neighbours) with their histories at the scene's instants; a step without a row is invalid.
+void add_neighbours(const std::map<std::string, Track>& tracks, const std::string& ego_id, const std::string& target_id,
+                    const RoadGeometry& road, long k0, const RoadState& target_now, int target_lane, double origin,
+                    PredictionScene& scene) {
+  std::vector<const Track*> others;
+  std::vector<NeighbourCandidate> candidates;
+  for (const auto& [id, track] : tracks) {
+    if (id == ego_id || id == target_id) continue;
+    const auto now = track.by_step.find(k0);
+    if (now == track.by_step.end()) continue;
+    const RoadState st = to_road(road, now->second);
+    others.push_back(&track);
+    candidates.push_back({st, road.lane_at(st.s_m, st.d_m)});
+  }
+  const std::vector<int> chosen = select_neighbours(target_now, target_lane, candidates);
+  for (std::size_t n = 0; n < chosen.size(); ++n) {
+    const Track& track = *others[static_cast<std::size_t>(chosen[n])];
+    NeighbourHistory& out = scene.neighbours[n];
+    for (int i = 0; i < kHistoryPoints; ++i) {
+      const auto row = track.by_step.find(k0 - 2L * (kHistoryPoints - 1 - i));
+      if (row == track.by_step.end()) continue;
+      RoadState st = to_road(road, row->second);
+      st.s_m -= origin;
+      out.history[static_cast<std::size_t>(i)] = st;
+      out.valid[static_cast<std::size_t>(i)] = true;
+    }
+  }
+}
+
 }  // namespace
 
 int dataset_record_floats() { return layout::kRecordFloats; }
@@ -132,6 +162,7 @@ long long append_episode_windows(const std::vector<VehicleRecord>& rows, const R
       }
     }
     const int target_lane = road.lane_at(target_now.s_m, target_now.d_m);
+    add_neighbours(tracks, ego_id, target_id, road, k0, target_now, target_lane, origin, scene);
     scene.road = road.samples(std::min(ego_now.s_m, target_now.s_m) - kRoadBehind_m, origin, target_lane);
     const std::array<float, 4> meta = {static_cast<float>(ordinal), static_cast<float>(k0 * kLogStep_s),
                                        static_cast<float>(target_lane),
@@ -211,7 +242,8 @@ nlohmann::json dataset_meta(const std::vector<fs::path>& runs, const std::vector
                             const nlohmann::json& episodes) {
   nlohmann::json meta;
   meta["format"] = "iaplan-dataset";
-  meta["version"] = 1;
+  meta["version"] = layout::kFormatVersion;
+  meta["max_neighbours"] = kMaxNeighbours;
   meta["history_points"] = kHistoryPoints;
   meta["horizon_points"] = kHorizonPoints;
   meta["step_s"] = kPredictorStep_s;

@@ -19,7 +19,6 @@
 #include <random>
 #include <set>
 #include <sstream>
-#include <tuple>
 
 namespace iaplan::data {
 
@@ -384,32 +383,78 @@ std::vector<PairEpisode> all_vehicle_episodes(const std::vector<Track>& tracks, 
   return out;
 }
 
-/// The episode log in the project's format: the partner as the ego (role AV), the target as the target.
-/// x = Local_Y, y = lateral offset from the right road edge; SUMO-like kinematic vehicles (body-frame vy = 0,
-/// heading along the velocity).
-std::string episode_text(const PairEpisode& e, const std::vector<Track>& tracks) {
+/// Episode-log ids of the tracks as neighbours: "v<Vehicle_ID>", or "v<Vehicle_ID>_<k>" (k = 1, 2, ... in time
+/// order) for the tracks of a Vehicle_ID that build_tracks split at gaps. Unique, since Vehicle_IDs are whole
+/// numbers, and never kEgoId or kTargetId.
+std::vector<std::string> neighbour_ids(const std::vector<Track>& tracks) {
+  std::map<std::int64_t, int> tracks_of;
+  for (const auto& t : tracks) ++tracks_of[t.vehicle_id];
+  std::map<std::int64_t, int> seen;
+  std::vector<std::string> ids;
+  ids.reserve(tracks.size());
+  for (const auto& t : tracks) {
+    std::string id = "v" + std::to_string(t.vehicle_id);
+    if (tracks_of[t.vehicle_id] > 1) id += "_" + std::to_string(++seen[t.vehicle_id]);
+    ids.push_back(std::move(id));
+  }
+  return ids;
+}
+
+/// One row of the episode log: x = Local_Y, y = lateral offset from the right road edge; SUMO-like kinematic
+/// vehicles (body-frame vy = 0, heading along the velocity).
+VehicleRecord episode_row(const Sample& smp, double time_s, const std::string& id, Role role) {
+  VehicleRecord r;
+  r.time_s = time_s;
+  r.vehicle_id = id;
+  r.role = role;
+  r.x_m = smp.s_m;
+  r.y_m = smp.d_m;
+  r.vx_mps = std::hypot(smp.vs_mps, smp.vd_mps);
+  r.ax_mps2 = smp.acceleration_mps2;
+  r.heading_rad = smp.heading_rad;
+  r.yaw_rate_radps = smp.yaw_rate_radps;
+  r.lane_index = smp.lane_index;
+  r.length_m = smp.length_m;
+  r.width_m = smp.width_m;
+  return r;
+}
+
+/// What the neighbour rows of an episode need: the tracks present per instant, their ids, the range.
+struct NeighbourSource {
+  const PresentIndex& present;
+  const std::vector<std::string>& ids;
+  double range_m = 0.0;
+};
+
+/// What episode_text wrote besides the ego and the target.
+struct NeighbourCount {
+  std::int64_t rows = 0;
+  std::int64_t vehicles = 0;  ///< distinct tracks
+};
+
+/// The episode log in the project's format, per 0.1 s step: the partner as the ego (role AV), the target as the
+/// target (HDV), then every other track present within neighbour.range_m of the target along the road (BG, by
+/// track index: the present index lists them in that order).
+std::string episode_text(const PairEpisode& e, const std::vector<Track>& tracks, const NeighbourSource& neighbour,
+                         NeighbourCount& count) {
   std::vector<VehicleRecord> rows;
+  std::set<int> neighbours;
   for (std::int64_t t = e.t_start; t <= e.t_end; t += kStep_ms) {
-    for (const auto& [track, id, role] :
-         {std::tuple<const Track*, const char*, Role>{&tracks[e.ego], kEgoId, Role::kAv},
-          {&tracks[e.target], kTargetId, Role::kHdv}}) {
-      const Sample& smp = *track->at(t);
-      VehicleRecord r;
-      r.time_s = static_cast<double>(t - e.t_start) / 1000.0;
-      r.vehicle_id = id;
-      r.role = role;
-      r.x_m = smp.s_m;
-      r.y_m = smp.d_m;
-      r.vx_mps = std::hypot(smp.vs_mps, smp.vd_mps);
-      r.ax_mps2 = smp.acceleration_mps2;
-      r.heading_rad = smp.heading_rad;
-      r.yaw_rate_radps = smp.yaw_rate_radps;
-      r.lane_index = smp.lane_index;
-      r.length_m = smp.length_m;
-      r.width_m = smp.width_m;
-      rows.push_back(std::move(r));
+    const double time_s = static_cast<double>(t - e.t_start) / 1000.0;
+    const Sample& target = *tracks[e.target].at(t);
+    rows.push_back(episode_row(*tracks[e.ego].at(t), time_s, kEgoId, Role::kAv));
+    rows.push_back(episode_row(target, time_s, kTargetId, Role::kHdv));
+    if (neighbour.range_m <= 0.0) continue;
+    for (int other : neighbour.present.at(t)) {
+      if (other == e.ego || other == e.target) continue;
+      const Sample& smp = *tracks[other].at(t);
+      if (std::abs(smp.s_m - target.s_m) > neighbour.range_m) continue;
+      rows.push_back(episode_row(smp, time_s, neighbour.ids[static_cast<std::size_t>(other)], Role::kBackground));
+      neighbours.insert(other);
+      ++count.rows;
     }
   }
+  count.vehicles = static_cast<std::int64_t>(neighbours.size());
   return episode_csv(rows);
 }
 
@@ -431,14 +476,19 @@ std::map<std::int64_t, int> split_vehicles(const std::vector<Track>& tracks, con
 }
 
 /// One run directory in memory: the episode logs of `episodes` and their manifest.
+/// With a neighbour range, each episode's summary records it and its neighbour counts (without one, the
+/// manifest is that of the two-vehicle import); `neighbour_rows` adds the BG rows written.
 NgsimRun make_run(const std::string& part, const std::vector<const PairEpisode*>& episodes,
-                  const std::vector<Track>& tracks, const std::string& source_file_name, const std::string& source_hash,
-                  const NgsimImportOptions& o) {
+                  const std::vector<Track>& tracks, const NeighbourSource& neighbour,
+                  const std::string& source_file_name, const std::string& source_hash, const NgsimImportOptions& o,
+                  std::int64_t& neighbour_rows) {
   NgsimRun run;
   run.part = part;
   Manifest& manifest = run.manifest;
   for (const PairEpisode* e : episodes) {
-    std::string text = episode_text(*e, tracks);
+    NeighbourCount count;
+    std::string text = episode_text(*e, tracks, neighbour, count);
+    neighbour_rows += count.rows;
     EpisodeEntry entry;
     entry.index = static_cast<int>(manifest.episodes.size());
     entry.name = e->name;
@@ -451,6 +501,11 @@ NgsimRun make_run(const std::string& part, const std::vector<const PairEpisode*>
                      {"ego_vehicle_id", tracks[e->ego].vehicle_id},
                      {"global_time_start_ms", e->t_start},
                      {"duration_s", static_cast<double>(e->t_end - e->t_start) / 1000.0}};
+    if (o.neighbour_range_m > 0.0) {
+      entry.summary["neighbour_range_m"] = o.neighbour_range_m;
+      entry.summary["neighbour_rows"] = count.rows;
+      entry.summary["neighbour_vehicles"] = count.vehicles;
+    }
     entry.summary.update(e->summary);
     manifest.episodes.push_back(std::move(entry));
     run.episode_logs.emplace_back(e->name, std::move(text));
@@ -513,6 +568,12 @@ NgsimConversion convert_ngsim(const std::vector<NgsimRow>& rows, const std::stri
     throw InputError("import-ngsim: unknown --mode '" + o.mode + "' (lane-change or all)");
   }
   if (!o.split.empty() && o.split.size() != 3) throw InputError("import-ngsim: --split needs three fractions");
+  if (!std::isfinite(o.neighbour_range_m) || o.neighbour_range_m < 0.0) {
+    char range[32];
+    std::snprintf(range, sizeof range, "%g", o.neighbour_range_m);
+    throw InputError(std::string("import-ngsim: --neighbour-range ") + range +
+                     " is not a distance >= 0 m (0: no neighbour rows)");
+  }
   NgsimConversion conversion;
   NgsimImportSummary& summary = conversion.summary;
   summary.rows = static_cast<std::int64_t>(rows.size());
@@ -533,10 +594,12 @@ NgsimConversion convert_ngsim(const std::vector<NgsimRow>& rows, const std::stri
   std::vector<Track> tracks = build_tracks(rows, o, s_min, s_max);
   summary.vehicles = static_cast<std::int64_t>(tracks.size());
   derive_kinematics(tracks, approximation);
-  PresentIndex present;
+  PresentIndex present;  // track indices in increasing order per instant
   for (int i = 0; i < static_cast<int>(tracks.size()); ++i) {
     for (const auto& s : tracks[i].samples) present[s.t_ms].push_back(i);
   }
+  const std::vector<std::string> track_ids = neighbour_ids(tracks);
+  const NeighbourSource neighbour{present, track_ids, o.neighbour_range_m};
 
   // 2. Episodes of the mode.
   const std::vector<PairEpisode> episodes = o.mode == "all" ? all_vehicle_episodes(tracks, present, o, summary)
@@ -554,7 +617,8 @@ NgsimConversion convert_ngsim(const std::vector<NgsimRow>& rows, const std::stri
   if (o.split.empty()) {
     std::vector<const PairEpisode*> all;
     for (const auto& e : episodes) all.push_back(&e);
-    conversion.runs.push_back(make_run("", all, tracks, source_file_name, source_hash, o));
+    conversion.runs.push_back(
+        make_run("", all, tracks, neighbour, source_file_name, source_hash, o, summary.neighbour_rows));
     return conversion;
   }
   const auto part_of = split_vehicles(tracks, o.split, o.split_seed);
@@ -579,7 +643,8 @@ NgsimConversion convert_ngsim(const std::vector<NgsimRow>& rows, const std::stri
     split["parts"][names[p]] = {{"vehicles", ids},
                                 {"episodes", parts[p].size()},
                                 {"episodes_with_partner_from_another_part", cross_partner[p]}};
-    conversion.runs.push_back(make_run(names[p], parts[p], tracks, source_file_name, source_hash, o));
+    conversion.runs.push_back(
+        make_run(names[p], parts[p], tracks, neighbour, source_file_name, source_hash, o, summary.neighbour_rows));
     summary.episodes_per_part[names[p]] = static_cast<std::int64_t>(parts[p].size());
     summary.vehicles_per_part[names[p]] = static_cast<std::int64_t>(ids.size());
   }

@@ -15,7 +15,14 @@ const std::vector<layout::Field>& layout::fields() {
       {"road", {kRoadPoints, kRoadFloats}, kRoad},
       {"road_valid", {kRoadPoints}, kRoadValid},
       {"meta", {4}, kMeta},
+      {"neighbour_history", {kMaxNeighbours, kHistoryPoints, 4}, kNeighbourHistory},
+      {"neighbour_valid", {kMaxNeighbours, kHistoryPoints}, kNeighbourValid},
   };
+  return table;
+}
+
+const std::vector<layout::Field>& layout::fields_v1() {
+  static const std::vector<Field> table(fields().begin(), fields().begin() + 9);
   return table;
 }
 
@@ -55,6 +62,19 @@ void write_record(const PredictionScene& scene, const PlanPath& plan, const Pred
     r[layout::kRoadValid + k] = p.valid ? 1.0f : 0.0f;
   }
   for (int k = 0; k < 4; ++k) r[layout::kMeta + k] = meta[k];
+  for (std::ptrdiff_t n = 0; n < kMaxNeighbours; ++n) {
+    const NeighbourHistory& nb = scene.neighbours[n];
+    for (std::ptrdiff_t k = 0; k < kHistoryPoints; ++k) {
+      float* q = r + layout::kNeighbourHistory + (n * kHistoryPoints + k) * 4;
+      const bool valid = nb.valid[k];
+      const RoadState& st = nb.history[k];
+      q[0] = valid ? static_cast<float>(st.s_m) : 0.0f;
+      q[1] = valid ? static_cast<float>(st.d_m) : 0.0f;
+      q[2] = valid ? static_cast<float>(st.vs_mps) : 0.0f;
+      q[3] = valid ? static_cast<float>(st.vd_mps) : 0.0f;
+      r[layout::kNeighbourValid + n * kHistoryPoints + k] = valid ? 1.0f : 0.0f;
+    }
+  }
 }
 
 }  // namespace iaplan::data

@@ -1,6 +1,7 @@
 #include "iaplan/predict/config.hpp"
 
 #include "iaplan/common/error.hpp"
+#include "iaplan/common/prediction.hpp"
 #include "iaplan/common/json_read.hpp"
 
 #include <nlohmann/json.hpp>
@@ -24,6 +25,7 @@ void read_predictor_config(config::Section s, PredictorConfig& c) {
   s.read("plan_input", c.plan_input);
   s.read("decoder_input", c.decoder_input, {"concat", "sum"});
   s.read("step_offset", c.step_offset, {"mean", "current_velocity"});
+  s.read("neighbours", c.neighbours, Range::closed(0, kMaxNeighbours));
   if (c.attention_heads > 0 && c.model_dim % c.attention_heads != 0) {
     s.error("attention_heads", "a divisor of model_dim (" + std::to_string(c.model_dim) + ")");
   }
@@ -66,7 +68,8 @@ nlohmann::json as_json(const PredictorConfig& c) {
                         {"dropout", c.dropout},
                         {"plan_input", c.plan_input},
                         {"decoder_input", c.decoder_input},
-                        {"step_offset", c.step_offset}};
+                        {"step_offset", c.step_offset},
+                        {"neighbours", c.neighbours}};
 }
 }  // namespace
 
@@ -93,6 +96,8 @@ PredictorConfig predictor_config_from_json(const std::string& text, const std::s
   c.plan_input = jr::boolean(j, "plan_input", where);
   c.decoder_input = jr::string_or(j, "decoder_input", where, "sum");  // files before the option: Eq. (2) sum
   c.step_offset = jr::string_or(j, "step_offset", where, "mean");     // files before the option
+  c.neighbours = j.contains("neighbours") ? static_cast<int>(jr::integer(j, "neighbours", where, 0, kMaxNeighbours))
+                                          : 0;  // files before the scene encoder: pairwise
   if (c.model_dim % c.attention_heads != 0) {
     throw InputError(where + ": key 'attention_heads': " + std::to_string(c.attention_heads) +
                      " does not divide model_dim " + std::to_string(c.model_dim));

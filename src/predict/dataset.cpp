@@ -21,11 +21,13 @@ namespace iaplan::predict {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-static_assert(layout::kRecordFloats == 432, "record layout must match docs/dataset_format.md");
+static_assert(layout::kRecordFloatsV1 == 432 && layout::kRecordFloats == 1072,
+              "record layout must match docs/dataset_format.md");
 
 namespace {
 
-constexpr std::uint64_t kRecordBytes = static_cast<std::uint64_t>(layout::kRecordFloats) * sizeof(float);
+/// Floats per record of a format version (1: without the neighbour fields).
+int record_floats_of(std::int64_t version) { return version == 1 ? layout::kRecordFloatsV1 : layout::kRecordFloats; }
 constexpr std::int64_t kMaxSamples = std::int64_t{1} << 40;  // 1.9 PB of records: no product overflows
 
 /// "target_future[12][1]" for float `offset` of a record.
@@ -48,8 +50,10 @@ std::string field_at(int offset) {
   return "float " + std::to_string(offset);
 }
 
-/// meta.json → episodes and the sample count, every key checked (json_read names key, value and expectation).
-Dataset parse_meta(const std::string& text, const std::string& meta_name, std::int64_t& samples) {
+/// meta.json → episodes, the sample count and the format version, every key checked (json_read names key,
+/// value and expectation).
+Dataset parse_meta(const std::string& text, const std::string& meta_name, std::int64_t& samples,
+                   std::int64_t& version) {
   namespace jr = json_read;
   json meta;
   try {
@@ -62,10 +66,13 @@ Dataset parse_meta(const std::string& text, const std::string& meta_name, std::i
   if (format != "iaplan-dataset") {
     throw InputError(meta_name + ": 'format' is '" + format + "', expected 'iaplan-dataset'");
   }
-  const std::int64_t version = jr::integer(meta, "version", meta_name, 0, std::numeric_limits<std::int64_t>::max());
-  if (version != 1) {
-    throw InputError(meta_name + ": unsupported version " + std::to_string(version) + " (this build reads 1)");
+  version = jr::integer(meta, "version", meta_name, 0, std::numeric_limits<std::int64_t>::max());
+  if (version != 1 && version != layout::kFormatVersion) {
+    throw InputError(meta_name + ": unsupported version " + std::to_string(version) + " (this build reads 1 and " +
+                     std::to_string(layout::kFormatVersion) + "; rebuild the data set with `iaplan dataset` from " +
+                     "its run directories)");
   }
+  const int record_floats = record_floats_of(version);
   const auto expect = [&](const char* key, double value) {
     const double found = jr::number(meta, key, meta_name, -std::numeric_limits<double>::infinity(),
                                     std::numeric_limits<double>::infinity());
@@ -79,10 +86,11 @@ Dataset parse_meta(const std::string& text, const std::string& meta_name, std::i
   expect("horizon_points", kHorizonPoints);
   expect("step_s", kPredictorStep_s);
   expect("road_points", kRoadPoints);
-  expect("record_floats", layout::kRecordFloats);
+  expect("record_floats", record_floats);
+  if (version >= 2) expect("max_neighbours", kMaxNeighbours);
   if (meta.contains("fields")) {
     const json& fields = jr::array(meta, "fields", meta_name);
-    for (const auto& spec : layout::fields()) {
+    for (const auto& spec : version == 1 ? layout::fields_v1() : layout::fields()) {
       const auto it = std::find_if(fields.begin(), fields.end(), [&](const json& f) {
         return f.is_object() && f.contains("name") && f.at("name") == spec.name;
       });
@@ -91,7 +99,7 @@ Dataset parse_meta(const std::string& text, const std::string& meta_name, std::i
       }
       const std::string where = meta_name + ": field '" + spec.name + "'";
       const json shape = jr::array(*it, "shape", where);
-      if (jr::integer(*it, "offset", where, 0, layout::kRecordFloats) != spec.offset || shape != json(spec.shape)) {
+      if (jr::integer(*it, "offset", where, 0, record_floats) != spec.offset || shape != json(spec.shape)) {
         throw InputError(where + " has offset/shape " + it->at("offset").dump() + "/" + shape.dump() + ", expected " +
                          std::to_string(spec.offset) + "/" + json(spec.shape).dump());
       }
@@ -123,20 +131,26 @@ Dataset parse_meta(const std::string& text, const std::string& meta_name, std::i
   return data;
 }
 
-/// Checks that `bytes` bytes hold exactly `samples` records (no multiplication: no overflow).
-void check_size(std::uint64_t bytes, std::int64_t samples, const std::string& samples_name) {
-  if (bytes % kRecordBytes != 0 || bytes / kRecordBytes != static_cast<std::uint64_t>(samples)) {
+/// Checks that `bytes` bytes hold exactly `samples` records of `floats` floats (no multiplication: no overflow).
+void check_size(std::uint64_t bytes, std::int64_t samples, int floats, const std::string& samples_name) {
+  const std::uint64_t record_bytes = static_cast<std::uint64_t>(floats) * sizeof(float);
+  if (bytes % record_bytes != 0 || bytes / record_bytes != static_cast<std::uint64_t>(samples)) {
     throw InputError(samples_name + ": size " + std::to_string(bytes) + " bytes, expected " +
-                     std::to_string(static_cast<std::uint64_t>(samples) * kRecordBytes) + " (" +
-                     std::to_string(samples) + " records of " + std::to_string(layout::kRecordFloats) +
+                     std::to_string(static_cast<std::uint64_t>(samples) * record_bytes) + " (" +
+                     std::to_string(samples) + " records of " + std::to_string(floats) +
                      " float32, as meta.json says)");
   }
 }
 
-/// Copies the records and rejects NaN and infinity, naming the record, its episode and the field.
-void decode_records(Dataset& data, const std::string& raw, const std::string& samples_name) {
-  data.records.resize(raw.size() / sizeof(float));
-  std::memcpy(data.records.data(), raw.data(), data.records.size() * sizeof(float));
+/// Copies the records and rejects NaN and infinity, naming the record, its episode and the field. Records of
+/// format version 1 (`floats` = kRecordFloatsV1) are widened: their neighbour slots are empty (all invalid).
+void decode_records(Dataset& data, const std::string& raw, int floats, const std::string& samples_name) {
+  const std::size_t n = raw.size() / (sizeof(float) * static_cast<std::size_t>(floats));
+  data.records.assign(n * layout::kRecordFloats, 0.0f);
+  for (std::size_t r = 0; r < n; ++r) {
+    std::memcpy(data.records.data() + r * layout::kRecordFloats, raw.data() + r * floats * sizeof(float),
+                static_cast<std::size_t>(floats) * sizeof(float));
+  }
   for (std::size_t i = 0; i < data.records.size(); ++i) {
     if (!std::isfinite(data.records[i])) {
       const auto record = static_cast<std::int64_t>(i / layout::kRecordFloats);
@@ -160,24 +174,28 @@ Dataset read_dataset(const fs::path& dir) {
     throw InputError("dataset directory '" + dir.string() + "' does not exist");
   }
   std::int64_t samples = 0;
-  Dataset data = parse_meta(read_file(meta_path), meta_path.string(), samples);
+  std::int64_t version = 0;
+  Dataset data = parse_meta(read_file(meta_path), meta_path.string(), samples, version);
   data.source = dir.string();
   std::error_code ec;
   const auto bytes = fs::file_size(samples_path, ec);
   if (ec) {
     throw InputError("cannot read dataset file '" + samples_path.string() + "'");
   }
-  check_size(bytes, samples, samples_path.string());  // before reading a file of the wrong size
-  decode_records(data, read_file(samples_path), samples_path.string());
+  const int floats = record_floats_of(version);
+  check_size(bytes, samples, floats, samples_path.string());  // before reading a file of the wrong size
+  decode_records(data, read_file(samples_path), floats, samples_path.string());
   return data;
 }
 
 Dataset parse_dataset(const std::string& meta_text, const std::string& samples_bytes, const std::string& meta_name,
                       const std::string& samples_name) {
   std::int64_t samples = 0;
-  Dataset data = parse_meta(meta_text, meta_name, samples);
-  check_size(samples_bytes.size(), samples, samples_name);
-  decode_records(data, samples_bytes, samples_name);
+  std::int64_t version = 0;
+  Dataset data = parse_meta(meta_text, meta_name, samples, version);
+  const int floats = record_floats_of(version);
+  check_size(samples_bytes.size(), samples, floats, samples_name);
+  decode_records(data, samples_bytes, floats, samples_name);
   return data;
 }
 
@@ -193,7 +211,8 @@ void write_dataset(const fs::path& dir, const Dataset& data, const std::string& 
     episodes.push_back(std::move(entry));
   }
   const json meta = {{"format", "iaplan-dataset"},
-                     {"version", 1},
+                     {"version", layout::kFormatVersion},
+                     {"max_neighbours", kMaxNeighbours},
                      {"history_points", kHistoryPoints},
                      {"horizon_points", kHorizonPoints},
                      {"step_s", kPredictorStep_s},
@@ -290,6 +309,13 @@ PredictionScene scene_of(const Dataset& data, std::int64_t i) {
   for (std::ptrdiff_t k = 0; k < kRoadPoints; ++k) {
     const float* p = r + layout::kRoad + layout::kRoadFloats * k;
     scene.road[k] = {p[0], p[1], p[2], p[3], p[4], p[5], r[layout::kRoadValid + k] > 0.5f};
+  }
+  for (std::ptrdiff_t n = 0; n < kMaxNeighbours; ++n) {
+    for (std::ptrdiff_t k = 0; k < kHistoryPoints; ++k) {
+      const float* q = r + layout::kNeighbourHistory + (n * kHistoryPoints + k) * 4;
+      scene.neighbours[n].history[k] = {q[0], q[1], q[2], q[3]};
+      scene.neighbours[n].valid[k] = r[layout::kNeighbourValid + n * kHistoryPoints + k] > 0.5f;
+    }
   }
   return scene;
 }

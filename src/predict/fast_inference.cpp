@@ -231,6 +231,10 @@ FastNetwork::FastNetwork(const InteractionPredictor& model) : config_(model->con
   vel_scale_ = to_row(w.get("vel_scale"));
   delta_offset_ = to_row(w.get("delta_offset"));
   delta_scale_ = to_row(w.get("delta_scale"));
+  if (config_.neighbours > 0) {
+    neighbour_encoder_ = load_history_encoder(w, "neighbour_encoder", heads, model->neighbour_encoder->positional());
+    neighbour_relative_ = load_linear(w, "neighbour_relative");
+  }
 }
 
 Matrix FastNetwork::history_features(const float* history, const float* valid) const {
@@ -273,11 +277,35 @@ Matrix FastNetwork::encode_scene(const float* record) const {
   // 2. Road encoder over the road points (24 × E).
   const float* road_valid = record + layout::kRoadValid;
   const Matrix road = relu(road2_(relu(road1_(road_features(record + layout::kRoad, road_valid)))));
-  // 3. V2V: two self-attention layers over the two vehicle tokens, residual connections.
-  Matrix tokens(2, ego.cols());
-  tokens << ego, target;
-  Matrix v2v = v2v_norm1_(tokens + v2v1_(tokens, tokens, fast::KeyMask()));
-  v2v = v2v_norm2_(v2v + v2v2_(v2v, v2v, fast::KeyMask()));
+  // 3. V2V: two self-attention layers over the vehicle tokens, residual connections: the AV and the target,
+  //    and with the scene encoder the first K neighbour slots (absent ones masked as keys, their tokens zero).
+  const int k = config_.neighbours;
+  Matrix tokens = Matrix::Zero(2 + k, ego.cols());
+  tokens.row(0) = ego;
+  tokens.row(1) = target;
+  fast::KeyMask ignore_tokens;
+  if (k > 0) {
+    ignore_tokens = fast::KeyMask::Constant(2 + k, false);
+    const float* target_now = record + layout::kTargetHistory + 4 * (kHistoryPoints - 1);
+    for (int n = 0; n < k; ++n) {
+      const float* history = record + layout::kNeighbourHistory + n * kHistoryPoints * 4;
+      const float* valid = record + layout::kNeighbourValid + n * kHistoryPoints;
+      if (valid[kHistoryPoints - 1] < 0.5f) {
+        ignore_tokens(2 + n) = true;
+        continue;
+      }
+      const float* now = history + 4 * (kHistoryPoints - 1);
+      Matrix relative(1, 4);
+      for (int c = 0; c < 2; ++c) {
+        relative(0, c) = (now[c] - target_now[c]) / pos_scale_(c);
+        relative(0, 2 + c) = (now[2 + c] - target_now[2 + c]) / vel_scale_(c);
+      }
+      tokens.row(2 + n) = neighbour_encoder_(history_features(history, valid), valid) + neighbour_relative_(relative);
+    }
+  }
+  Matrix v2v = v2v_norm1_(tokens + v2v1_(tokens, tokens, ignore_tokens));
+  v2v = v2v_norm2_(v2v + v2v2_(v2v, v2v, ignore_tokens));
+  if (k > 0) v2v = Matrix(v2v.topRows(2));  // only the AV and target tokens go on
   // 4. V2R: two cross-attention blocks over the road; all road points invalid: attend over all of them and
   //    zero the output.
   fast::KeyMask ignore(kRoadPoints);

@@ -136,6 +136,8 @@ class FastNetwork {
   fast::Linear h0_projection_;
   fast::GruCell gru_;
   fast::Linear head1_, head2_;
+  fast::HistoryEncoder neighbour_encoder_;  ///< config_.neighbours > 0 only
+  fast::Linear neighbour_relative_;
   fast::RowVector pos_offset_, pos_scale_, vel_offset_, vel_scale_, delta_offset_, delta_scale_;  // (2) each
 };
 

@@ -74,6 +74,10 @@ Batch batch_from_records(const torch::Tensor& r) {
   batch.road = r.narrow(1, layout::kRoad, int64_t{kRoadPoints} * layout::kRoadFloats)
                    .view({b, kRoadPoints, layout::kRoadFloats});
   batch.road_valid = r.narrow(1, layout::kRoadValid, kRoadPoints);
+  batch.neighbour_history = r.narrow(1, layout::kNeighbourHistory, int64_t{kMaxNeighbours} * kHistoryPoints * 4)
+                                .view({b, kMaxNeighbours, kHistoryPoints, 4});
+  batch.neighbour_valid = r.narrow(1, layout::kNeighbourValid, int64_t{kMaxNeighbours} * kHistoryPoints)
+                              .view({b, kMaxNeighbours, kHistoryPoints});
   return batch;
 }
 
@@ -163,6 +167,10 @@ InteractionPredictorImpl::InteractionPredictorImpl(const PredictorConfig& c) : c
   vel_scale_ = register_buffer("vel_scale", torch::ones({2}));
   delta_offset_ = register_buffer("delta_offset", torch::zeros({2}));
   delta_scale_ = register_buffer("delta_scale", torch::ones({2}));
+  if (c.neighbours > 0) {
+    neighbour_encoder = register_module("neighbour_encoder", HistoryEncoder(c));
+    neighbour_relative = register_module("neighbour_relative", nn::Linear(4, e));
+  }
 }
 
 void InteractionPredictorImpl::set_normalisation(const torch::Tensor& pos_offset, const torch::Tensor& pos_scale,
@@ -199,10 +207,32 @@ Encoding InteractionPredictorImpl::encode(const Batch& b) {
   auto target = target_encoder(history_features(b.target_history, b.target_valid), b.target_valid);
   // 2. Road encoder over the road points → (24, B, E).
   auto road = road_encoder->forward(road_features(b.road, b.road_valid)).transpose(0, 1);
-  // 3. V2V: two self-attention layers over the two vehicle tokens, residual connections.
+  // 3. V2V: two self-attention layers over the vehicle tokens, residual connections. Pairwise: the AV and
+  //    the target. Scene encoder: also the target's first K neighbour slots (history feature + an embedding of
+  //    its state relative to the target now), absent slots masked as keys; the AV and target tokens are never
+  //    masked, so no row is fully masked. Only the AV and target outputs go on, so h0 keeps its size.
   auto tokens = torch::stack({ego, target}, 0);  // (2, B, E)
-  auto v2v = v2v_norm1(tokens + std::get<0>(v2v1->forward(tokens, tokens, tokens, torch::Tensor(), false)));
-  v2v = v2v_norm2(v2v + std::get<0>(v2v2->forward(v2v, v2v, v2v, torch::Tensor(), false)));
+  torch::Tensor key_mask;                        // undefined: no mask
+  if (config_.neighbours > 0) {
+    const std::int64_t k = config_.neighbours;
+    const auto batch = ego.size(0);
+    auto history = b.neighbour_history.narrow(1, 0, k);
+    auto valid = b.neighbour_valid.narrow(1, 0, k);
+    auto flat_valid = valid.reshape({batch * k, kHistoryPoints});
+    auto feature =
+        neighbour_encoder(history_features(history.reshape({batch * k, kHistoryPoints, 4}), flat_valid), flat_valid)
+            .view({batch, k, -1});
+    auto present = valid.select(2, kHistoryPoints - 1) > 0.5;  // (B, K)
+    auto presence = present.to(feature.scalar_type()).unsqueeze(2);
+    auto relative = history.select(2, kHistoryPoints - 1) - b.target_history.select(1, kHistoryPoints - 1).unsqueeze(1);
+    relative = torch::cat({relative.narrow(2, 0, 2) / pos_scale_, relative.narrow(2, 2, 2) / vel_scale_}, 2);
+    feature = (feature + neighbour_relative(relative * presence)) * presence;
+    tokens = torch::cat({tokens, feature.transpose(0, 1)}, 0);  // (2 + K, B, E)
+    key_mask = torch::cat({torch::zeros({batch, 2}, present.options()), present.logical_not()}, 1);
+  }
+  auto v2v = v2v_norm1(tokens + std::get<0>(v2v1->forward(tokens, tokens, tokens, key_mask, false)));
+  v2v = v2v_norm2(v2v + std::get<0>(v2v2->forward(v2v, v2v, v2v, key_mask, false)));
+  v2v = v2v.narrow(0, 0, 2);
   // 4. V2R: two cross-attention blocks, query = V2V output, key/value = road features. A scene whose road
   //    points are all invalid attends over all (zeroed) points and its V2R output is zeroed, never NaN.
   auto mask = b.road_valid < 0.5;
@@ -299,6 +329,10 @@ std::vector<torch::Tensor> encoder_parameters(InteractionPredictor& m) {
            m->ego_encoder.ptr(), m->target_encoder.ptr(), m->road_encoder.ptr(), m->v2v1.ptr(), m->v2v2.ptr(),
            m->v2v_norm1.ptr(), m->v2v_norm2.ptr(), m->v2r1.ptr(), m->v2r2.ptr()}) {
     for (const auto& p : module->parameters()) out.push_back(p);
+  }
+  if (m->neighbour_encoder) {
+    for (const auto& p : m->neighbour_encoder->parameters()) out.push_back(p);
+    for (const auto& p : m->neighbour_relative->parameters()) out.push_back(p);
   }
   return out;
 }

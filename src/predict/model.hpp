@@ -21,14 +21,16 @@ void set_compute_threads(int threads);
 
 /// Raw inputs in physical units (metres, m/s) in the predictor frame; B = batch.
 struct Batch {
-  torch::Tensor ego_history;     ///< (B, 16, 4) s, d, vs, vd
-  torch::Tensor target_history;  ///< (B, 16, 4)
-  torch::Tensor ego_valid;       ///< (B, 16) 1 observed / 0 not
-  torch::Tensor target_valid;    ///< (B, 16)
-  torch::Tensor road;            ///< (B, 24, 6) s, centre_d, left_d, right_d, speed_limit, curvature
-  torch::Tensor road_valid;      ///< (B, 24)
-  torch::Tensor plan;            ///< (B, 25, 2) AV plan (ego future) s, d
-  torch::Tensor target_future;   ///< (B, 25, 2) ground truth (undefined for inference batches)
+  torch::Tensor ego_history;        ///< (B, 16, 4) s, d, vs, vd
+  torch::Tensor target_history;     ///< (B, 16, 4)
+  torch::Tensor ego_valid;          ///< (B, 16) 1 observed / 0 not
+  torch::Tensor target_valid;       ///< (B, 16)
+  torch::Tensor road;               ///< (B, 24, 6) s, centre_d, left_d, right_d, speed_limit, curvature
+  torch::Tensor road_valid;         ///< (B, 24)
+  torch::Tensor plan;               ///< (B, 25, 2) AV plan (ego future) s, d
+  torch::Tensor target_future;      ///< (B, 25, 2) ground truth (undefined for inference batches)
+  torch::Tensor neighbour_history;  ///< (B, 8, 16, 4) the target's neighbours (kMaxNeighbours slots)
+  torch::Tensor neighbour_valid;    ///< (B, 8, 16); a slot is present where its last step is valid
 };
 
 /// The whole dataset as one (N, 432) float tensor (a copy).
@@ -112,6 +114,10 @@ class InteractionPredictorImpl : public torch::nn::Module {
   torch::nn::Linear h0_projection{nullptr};
   torch::nn::GRUCell gru{nullptr};
   torch::nn::Sequential head{nullptr};
+  // The scene encoder (config().neighbours > 0 only; registered last, so a pairwise network's parameters and
+  // their seeded initialisation are those of the model before the option).
+  HistoryEncoder neighbour_encoder{nullptr};
+  torch::nn::Linear neighbour_relative{nullptr};  ///< (Δs, Δd, Δvs, Δvd) to the target now → token offset
 
  private:
   torch::Tensor history_features(const torch::Tensor& history, const torch::Tensor& valid) const;

@@ -33,6 +33,15 @@ bool scene_finite(const PredictionScene& scene) {
       return false;
     }
   }
+  for (const NeighbourHistory& n : scene.neighbours) {  // only observed steps are read
+    for (int k = 0; k < kHistoryPoints; ++k) {
+      const RoadState& s = n.history[k];
+      if (n.valid[k] &&
+          !(std::isfinite(s.s_m) && std::isfinite(s.d_m) && std::isfinite(s.vs_mps) && std::isfinite(s.vd_mps))) {
+        return false;
+      }
+    }
+  }
   return true;
 }
 

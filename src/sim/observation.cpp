@@ -36,12 +36,37 @@ AvObservation make_observation(const Snapshot& snap, const SumoWorld& world, con
   const double origin = ego.frenet.s_m;
   PredictionScene av_only;
   fill_history(world.vehicle(kEgoId).history, origin, av_only.av_history, av_only.av_history_valid);
-  // The scene of one AV–HDV pair: both histories and the road along the HDV's lane (as in the data sets).
+  // Every HDV's state now and lane: the neighbour candidates of each scene.
+  std::vector<const OtherVehicle*> hdvs;
+  std::vector<NeighbourCandidate> candidates;
+  for (const auto& [id, o] : snap.vehicles) {
+    if (id == kEgoId) continue;
+    const auto& history = world.vehicle(id).history;
+    hdvs.push_back(&o);
+    candidates.push_back({history.empty() ? RoadState{o.frenet.s_m, o.frenet.d_m, 0.0, 0.0} : history.back(),
+                          road.lane_at(o.frenet.s_m, o.frenet.d_m)});
+  }
+  // The scene of one AV–HDV pair: both histories, the road along the HDV's lane, and the HDV's neighbours
+  // (the other HDVs, chosen by select_neighbours as the data sets choose them).
   auto scene_with = [&](const OtherVehicle& other) {
     PredictionScene scene = av_only;
     fill_history(world.vehicle(other.id).history, origin, scene.hdv_history, scene.hdv_history_valid);
-    scene.road = road.samples(std::min(ego.frenet.s_m, other.frenet.s_m) - kRoadBehind_m, origin,
-                              road.lane_at(other.frenet.s_m, other.frenet.d_m));
+    const int lane = road.lane_at(other.frenet.s_m, other.frenet.d_m);
+    scene.road = road.samples(std::min(ego.frenet.s_m, other.frenet.s_m) - kRoadBehind_m, origin, lane);
+    std::vector<NeighbourCandidate> others;
+    std::vector<const OtherVehicle*> ids;
+    for (std::size_t i = 0; i < hdvs.size(); ++i) {
+      if (hdvs[i]->id == other.id) continue;
+      others.push_back(candidates[i]);
+      ids.push_back(hdvs[i]);
+    }
+    const auto& history = world.vehicle(other.id).history;
+    const RoadState now = history.empty() ? RoadState{other.frenet.s_m, other.frenet.d_m, 0.0, 0.0} : history.back();
+    const std::vector<int> chosen = select_neighbours(now, lane, others);
+    for (std::size_t n = 0; n < chosen.size(); ++n) {
+      NeighbourHistory& out = scene.neighbours[n];
+      fill_history(world.vehicle(ids[static_cast<std::size_t>(chosen[n])]->id).history, origin, out.history, out.valid);
+    }
     return scene;
   };
   for (const auto& [id, o] : snap.vehicles) {

@@ -226,7 +226,7 @@ TEST(BadInput, DatasetsNameFileKeyAndRecord) {
   write_text(samples_path, samples.substr(0, samples.size() - 1000));
   expect_rejected(train,
                   {samples_path + ": size " + std::to_string(samples.size() - 1000) + " bytes, expected " +
-                   std::to_string(samples.size()) + " (10 records of 432 float32, as meta.json says)"},
+                   std::to_string(samples.size()) + " (10 records of 1072 float32, as meta.json says)"},
                   model);
   auto j = nlohmann::json::parse(meta);
   j["samples"] = 9;
@@ -241,7 +241,7 @@ TEST(BadInput, DatasetsNameFileKeyAndRecord) {
   write_text(meta_path, meta);
   std::string nan_samples = samples;
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  std::memcpy(nan_samples.data() + (7 * 432 + 3) * sizeof(float), &nan, sizeof nan);
+  std::memcpy(nan_samples.data() + (7 * 1072 + 3) * sizeof(float), &nan, sizeof nan);
   write_text(samples_path, nan_samples);
   expect_rejected(train, {samples_path + ": record 7 (episode 'ep000000'), field ego_history[0][3]: non-finite value"},
                   model);

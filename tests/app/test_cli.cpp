@@ -165,11 +165,12 @@ TEST(Cli, DatasetFromHdvHdvLogsHasDocumentedLayout) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto meta = nlohmann::json::parse(slurp(dir / "ds/meta.json"));
   EXPECT_EQ(meta["format"], "iaplan-dataset");
-  EXPECT_EQ(meta["record_floats"], 432);
+  EXPECT_EQ(meta["version"], 2);
+  EXPECT_EQ(meta["record_floats"], 1072);
   EXPECT_EQ(meta["episodes"].size(), 4u);
   // 25 s episodes logged at 0.1 ... 25.0 s: windows at t0 = 3.1 ... 19.9 s every 0.2 s = 85 per episode.
   EXPECT_EQ(meta["samples"], 4 * 85);
-  EXPECT_EQ(std::filesystem::file_size(dir / "ds/samples.f32"), 4u * 85u * 432u * 4u);
+  EXPECT_EQ(std::filesystem::file_size(dir / "ds/samples.f32"), 4u * 85u * 1072u * 4u);
   long first = 0;
   for (const auto& e : meta["episodes"]) {
     EXPECT_EQ(e["first_sample"], first);

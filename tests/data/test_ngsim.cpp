@@ -114,12 +114,24 @@ TEST_F(Ngsim, WhitespaceFormGivesOneLaneChangeEpisode) {
   EXPECT_EQ(ep.checksum, fnv1a_hex(csv));
 
   const auto rows = read_episode_csv(episode_csv_path(dir_ / "out", ep.name));
-  EXPECT_EQ(rows.size(), 2u * 120u);  // both vehicles over 0 ... 11.9 s; vehicle 2's missing frames interpolated
-  int av = 0;
+  // Both vehicles over 0 ... 11.9 s (vehicle 2's missing frames interpolated), and vehicle 3, always within
+  // 40 ft of the target, as a neighbour wherever it is tracked: its two tracks (40 and 60 steps).
+  EXPECT_EQ(rows.size(), 2u * 120u + 100u);
+  std::map<Role, int> by_role;
+  std::map<std::string, int> by_id;
   for (const auto& r : rows) {
-    av += r.role == Role::kAv ? 1 : 0;
+    ++by_role[r.role];
+    ++by_id[r.vehicle_id];
   }
-  EXPECT_EQ(av, 120);
+  EXPECT_EQ(by_role[Role::kAv], 120);
+  EXPECT_EQ(by_role[Role::kHdv], 120);
+  EXPECT_EQ(by_role[Role::kBackground], 100);
+  EXPECT_EQ(by_id["v3_1"], 40);
+  EXPECT_EQ(by_id["v3_2"], 60);
+  EXPECT_EQ(summary.neighbour_rows, 100);
+  EXPECT_EQ(ep.summary["neighbour_rows"], 100);
+  EXPECT_EQ(ep.summary["neighbour_vehicles"], 2);
+  EXPECT_EQ(ep.summary["neighbour_range_m"], 60.0);
   // First ego row: t = 0, x = 80 ft, lane 1 centre at 30 ft from the right edge, 52 ft/s, 15 ft long.
   const VehicleRecord& first = rows[0];
   EXPECT_EQ(first.vehicle_id, kEgoId);
@@ -375,6 +387,120 @@ TEST_F(Ngsim, BadSplitsAndModesNameTheOption) {
   NgsimImportOptions options;
   options.mode = "every";
   EXPECT_THROW(import_ngsim(dir_ / "all.txt", dir_ / "x", options), InputError);
+}
+
+namespace {
+
+/// scenario() (vehicle 1 changes to lane 1 with vehicle 2 there as its ego; vehicle 3 in lane 3, split at its
+/// hole) and two more vehicles in lane 3: vehicle 4 always 300 ft (91.4 m) ahead of the target; vehicle 5
+/// starts 300 ft ahead at 30 ft/s and falls back by 20 ft/s, so it is within 60 m (196.85 ft) of the target
+/// from t = 5.2 s (196 ft; 198 ft = 60.35 m at 5.1 s). Its distance to the ego is 20 + 2t ft larger: 62.7 m at
+/// 5.2 s, so the range is measured from the target.
+std::vector<Row> neighbour_scenario() {
+  std::vector<Row> rows = scenario();
+  const long long t0 = 1118846979700;
+  for (int f = 0; f < 120; ++f) {
+    const double t = f * 0.1;
+    rows.push_back({4, f + 1, t0 + f * 100LL, 30.0, 400.0 + 50.0 * t, 50.0, 3});
+    rows.push_back({5, f + 1, t0 + f * 100LL, 30.0, 400.0 + 30.0 * t, 30.0, 3});
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST_F(Ngsim, NeighboursWithinRangeOfTheTargetGetBackgroundRows) {
+  write_file_atomic(dir_ / "n.txt", whitespace_form(neighbour_scenario()));
+  const auto summary = import_ngsim(dir_ / "n.txt", dir_ / "n");
+  const Manifest manifest = Manifest::read(dir_ / "n");
+  ASSERT_EQ(manifest.episodes.size(), 1u);
+  const EpisodeEntry& ep = manifest.episodes[0];
+  EXPECT_EQ(ep.summary["ego_vehicle_id"], 2);
+  const auto rows = read_episode_csv(episode_csv_path(dir_ / "n", ep.name));
+  // Vehicle 3's two tracks (40 + 60 steps) and vehicle 5 from 5.2 s to 11.9 s (68 steps); never vehicle 4.
+  std::map<std::string, int> steps;
+  const VehicleRecord* first_v5 = nullptr;
+  for (const auto& r : rows) {
+    if (r.role != Role::kBackground) continue;
+    ++steps[r.vehicle_id];
+    if (r.vehicle_id == "v5" && first_v5 == nullptr) first_v5 = &r;
+  }
+  EXPECT_EQ(steps, (std::map<std::string, int>{{"v3_1", 40}, {"v3_2", 60}, {"v5", 68}}));
+  EXPECT_EQ(summary.neighbour_rows, 168);
+  EXPECT_EQ(ep.summary["neighbour_rows"], 168);
+  EXPECT_EQ(ep.summary["neighbour_vehicles"], 3);
+  // Vehicle 5's first row, converted like the ego's and the target's: Local_Y 400 + 30 · 5.2 = 556 ft, lane 3
+  // (centre 30 ft from the left edge, 6 ft from the right edge: our lane 0), 30 ft/s.
+  ASSERT_NE(first_v5, nullptr);
+  EXPECT_NEAR(first_v5->time_s, 5.2, 1e-9);
+  EXPECT_NEAR(first_v5->x_m, 556.0 * kFt, 1e-3);
+  EXPECT_NEAR(first_v5->y_m, 6.0 * kFt, 1e-3);
+  EXPECT_NEAR(first_v5->vx_mps, 30.0 * kFt, 1e-3);
+  EXPECT_NEAR(first_v5->heading_rad, 0.0, 1e-9);
+  EXPECT_EQ(first_v5->lane_index, 0);
+  EXPECT_NEAR(first_v5->length_m, 15.0 * kFt, 1e-2);
+  // Per step: ego, target, then the neighbours by track (v3_2 before v5), time never decreasing.
+  std::vector<std::string> at_7s;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    if (i > 0) EXPECT_GE(rows[i].time_s, rows[i - 1].time_s);
+    if (std::abs(rows[i].time_s - 7.0) < 1e-6) at_7s.push_back(rows[i].vehicle_id);
+  }
+  EXPECT_EQ(at_7s, (std::vector<std::string>{kEgoId, kTargetId, "v3_2", "v5"}));
+  // The dataset builder reads the log as before (its windows come from the ego and the target).
+  EXPECT_EQ(build_dataset(dir_ / "n", dir_ / "ds", DatasetOptions{}).samples, 20);
+}
+
+TEST_F(Ngsim, ZeroNeighbourRangeWritesTheTwoVehicleImportByteForByte) {
+  // The checksums are those of the import before neighbour rows existed (commit 63d3cc3), for this input.
+  write_file_atomic(dir_ / "n.txt", whitespace_form(neighbour_scenario()));
+  NgsimImportOptions options;
+  options.neighbour_range_m = 0.0;
+  const auto summary = import_ngsim(dir_ / "n.txt", dir_ / "n", options);
+  EXPECT_EQ(summary.neighbour_rows, 0);
+  const Manifest manifest = Manifest::read(dir_ / "n");
+  ASSERT_EQ(manifest.episodes.size(), 1u);
+  EXPECT_EQ(manifest.episodes[0].checksum, "0c9888a82e797dd7");
+  EXPECT_FALSE(manifest.episodes[0].summary.contains("neighbour_range_m"));
+  EXPECT_EQ(fnv1a_hex(read_file(dir_ / "n" / "manifest.json")), "385cfabf54ef2d5d");
+  for (const auto& r : read_episode_csv(episode_csv_path(dir_ / "n", manifest.episodes[0].name))) {
+    EXPECT_NE(r.role, Role::kBackground);
+  }
+  // The same in --mode all (every episode's checksum is in the manifest).
+  write_file_atomic(dir_ / "a.txt", whitespace_form(all_mode_scenario()));
+  options.mode = "all";
+  import_ngsim(dir_ / "a.txt", dir_ / "a", options);
+  EXPECT_EQ(fnv1a_hex(read_file(dir_ / "a" / "manifest.json")), "c5f51c791a05fa88");
+  // With a range, the ego and target rows are those of the two-vehicle log, in the same order.
+  options.neighbour_range_m = 60.0;
+  import_ngsim(dir_ / "a.txt", dir_ / "a60", options);
+  const Manifest two = Manifest::read(dir_ / "a");
+  const Manifest all = Manifest::read(dir_ / "a60");
+  ASSERT_EQ(all.episodes.size(), two.episodes.size());
+  for (std::size_t i = 0; i < all.episodes.size(); ++i) {
+    std::vector<VehicleRecord> pair;
+    for (auto& r : read_episode_csv(episode_csv_path(dir_ / "a60", all.episodes[i].name))) {
+      if (r.role != Role::kBackground) pair.push_back(std::move(r));
+    }
+    EXPECT_EQ(fnv1a_hex(episode_csv(pair)), two.episodes[i].checksum) << all.episodes[i].name;
+    // Three vehicles, so each episode's third vehicle is its only neighbour (all within 60 m).
+    EXPECT_EQ(all.episodes[i].summary["neighbour_vehicles"], 1) << all.episodes[i].name;
+  }
+}
+
+TEST_F(Ngsim, NeighbourRangeMustBeAFiniteDistance) {
+  write_file_atomic(dir_ / "n.txt", whitespace_form(scenario()));
+  for (double bad : {-1.0, std::nan(""), HUGE_VAL}) {
+    NgsimImportOptions options;
+    options.neighbour_range_m = bad;
+    try {
+      import_ngsim(dir_ / "n.txt", dir_ / "bad", options);
+      ADD_FAILURE() << bad;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("--neighbour-range"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("is not a distance >= 0 m"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "bad"));
 }
 
 TEST(NgsimText, OutOfRangeAndNonFiniteValuesNameLineColumnAndValue) {

@@ -184,3 +184,40 @@ TEST(DatasetWindows, DuplicateRowsAndMissingVehiclesAreNamed) {
         << e.what();
   }
 }
+
+// Known answer: the window's neighbour slots hold the target's leader in its lane first, then the vehicle in
+// the lane to its left, then the rest by distance; vehicles beyond 60 m and the ego are not neighbours; a
+// vehicle that enters the log late has its early steps invalid.
+TEST(DatasetWindows, NeighboursAreTheTargetsLeaderThenTheAdjacentLaneThenByDistance) {
+  std::vector<VehicleRecord> rows;
+  for (int k = 0; k <= 100; ++k) {
+    const double t = 0.1 * k;
+    rows.push_back(row(t, "ego", Role::kAv, 2.0 * k));
+    rows.push_back(row(t, "target", Role::kHdv, 2.0 * k - 5.0));
+    rows.push_back(row(t, "far", Role::kBackground, 2.0 * k + 70.0));              // 75 m ahead of the target
+    rows.push_back(row(t, "behind", Role::kBackground, 2.0 * k - 13.0));           // 8 m behind, own lane
+    rows.push_back(row(t, "leader", Role::kBackground, 2.0 * k + 25.0));           // 30 m ahead, own lane
+    VehicleRecord left = row(t, "left", Role::kBackground, 2.0 * k - 5.0 + 40.0);  // 40 m ahead, lane 1
+    left.y_m = 5.25;
+    rows.push_back(left);
+    if (t >= 2.5) rows.push_back(row(t, "late", Role::kBackground, 2.0 * k - 5.0 + 3.0));  // alongside, from 2.5 s
+  }
+  std::vector<float> records;
+  ASSERT_EQ(append_episode_windows(rows, straight_road(), DatasetOptions{}, 0, "ep.csv", records), 11);
+  const float* r = records.data();  // t0 = 3.0 s: ego at s = 60, the frame's origin
+  const auto s_now = [&](int slot) { return r[layout::kNeighbourHistory + (slot * kHistoryPoints + 15) * 4]; };
+  const auto valid = [&](int slot, int step) { return r[layout::kNeighbourValid + slot * kHistoryPoints + step]; };
+  // Own lane: "late" is level with the target (3 m ahead, the nearest leader), then the follower "behind";
+  // lane 1: "left"; the rest by distance: "leader" (30 m). "far" is out of range.
+  EXPECT_FLOAT_EQ(s_now(0), 55.0f + 3.0f - 60.0f);   // late
+  EXPECT_FLOAT_EQ(s_now(1), 60.0f - 13.0f - 60.0f);  // behind
+  EXPECT_FLOAT_EQ(s_now(2), 55.0f + 40.0f - 60.0f);  // left
+  EXPECT_FLOAT_EQ(s_now(3), 60.0f + 25.0f - 60.0f);  // leader
+  EXPECT_EQ(valid(4, 15), 0.0f);                     // "far" and the ego are not neighbours
+  // "late" was logged from 2.5 s: the window's steps at 0.0 … 2.4 s are invalid, 2.6 … 3.0 s valid.
+  EXPECT_EQ(valid(0, 0), 0.0f);
+  EXPECT_EQ(valid(0, 12), 0.0f);
+  EXPECT_EQ(valid(0, 13), 1.0f);
+  EXPECT_EQ(valid(1, 0), 1.0f);
+  EXPECT_FLOAT_EQ(r[layout::kNeighbourHistory + (1 * kHistoryPoints + 15) * 4 + 2], 20.0f);  // vs
+}

@@ -47,10 +47,82 @@ TEST(Dataset, SyntheticWriteReadRoundTrip) {
   EXPECT_EQ(back.episodes[2].first_sample, data.episodes[2].first_sample);
   EXPECT_EQ(back.episodes[1].name, "syn000001");
   const auto meta = nlohmann::json::parse(read_file(dir / "meta.json"));
-  EXPECT_EQ(meta["record_floats"], 432);
+  EXPECT_EQ(meta["version"], 2);
+  EXPECT_EQ(meta["record_floats"], 1072);
+  EXPECT_EQ(meta["max_neighbours"], 8);
   EXPECT_EQ(meta["fields"][6]["name"], "road");
   EXPECT_EQ(meta["fields"][6]["offset"], 260);
+  EXPECT_EQ(meta["fields"][9]["name"], "neighbour_history");
+  EXPECT_EQ(meta["fields"][9]["offset"], 432);
+  EXPECT_EQ(meta["fields"][10]["name"], "neighbour_valid");
+  EXPECT_EQ(meta["fields"][10]["offset"], 944);
   fs::remove_all(dir);
+}
+
+TEST(Dataset, NeighboursRoundTripThroughTheRecord) {
+  const Dataset data = make_synthetic_dataset(SyntheticOptions{});
+  PredictionScene scene = scene_of(data, 3);
+  scene.neighbours[2].history[15] = {12.5, 3.5, 29.0, -0.25};
+  scene.neighbours[2].valid[15] = true;
+  scene.neighbours[2].history[3] = {99.0, 99.0, 99.0, 99.0};  // not observed: written as zeros
+  std::vector<float> record(layout::kRecordFloats);
+  write_record(scene, ego_future_of(data, 3), target_future_of(data, 3), {0, 0, 0, 0}, record.data());
+  Dataset one;
+  one.records = record;
+  one.episodes.push_back({"e", 0, 1, "av_hdv", "e"});
+  const PredictionScene back = scene_of(one, 0);
+  EXPECT_TRUE(back.neighbours[2].present());
+  EXPECT_FALSE(back.neighbours[1].present());
+  EXPECT_FLOAT_EQ(back.neighbours[2].history[15].s_m, 12.5f);
+  EXPECT_FLOAT_EQ(back.neighbours[2].history[15].vd_mps, -0.25f);
+  EXPECT_FALSE(back.neighbours[2].valid[3]);
+  EXPECT_EQ(back.neighbours[2].history[3].s_m, 0.0);
+  EXPECT_EQ(record[layout::kNeighbourValid + 2 * kHistoryPoints + 15], 1.0f);
+}
+
+// A data set written before the scene encoder (format version 1, 432 floats a record) is still read: every
+// field as written, the neighbour slots empty.
+TEST(Dataset, VersionOneDataSetsAreReadWithEmptyNeighbourSlots) {
+  SyntheticOptions options;
+  options.episodes = 2;
+  const Dataset data = make_synthetic_dataset(options);
+  nlohmann::json fields = nlohmann::json::array();
+  for (const auto& f : layout::fields_v1())
+    fields.push_back({{"name", f.name}, {"shape", f.shape}, {"offset", f.offset}});
+  nlohmann::json episodes = nlohmann::json::array();
+  for (const auto& e : data.episodes) {
+    episodes.push_back({{"name", e.name}, {"first_sample", e.first_sample}, {"samples", e.samples}, {"kind", e.kind}});
+  }
+  const nlohmann::json meta = {{"format", "iaplan-dataset"}, {"version", 1},     {"history_points", 16},
+                               {"horizon_points", 25},       {"step_s", 0.2},    {"road_points", 24},
+                               {"record_floats", 432},       {"fields", fields}, {"samples", data.samples()},
+                               {"episodes", episodes}};
+  std::string bytes;
+  for (std::int64_t i = 0; i < data.samples(); ++i) {
+    bytes.append(reinterpret_cast<const char*>(data.record(i)), 432 * sizeof(float));
+  }
+  const Dataset back = parse_dataset(meta.dump(), bytes, "v1/meta.json", "v1/samples.f32");
+  ASSERT_EQ(back.samples(), data.samples());
+  EXPECT_EQ(back.records, data.records);  // the synthetic records have no neighbours either
+  // A version-1 file with the new record size is refused, naming the key.
+  nlohmann::json wrong = meta;
+  wrong["record_floats"] = 1072;
+  try {
+    parse_dataset(wrong.dump(), bytes, "v1/meta.json", "v1/samples.f32");
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("'record_floats'"), std::string::npos) << e.what();
+  }
+  nlohmann::json future = meta;
+  future["version"] = 3;
+  try {
+    parse_dataset(future.dump(), bytes, "v1/meta.json", "v1/samples.f32");
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("unsupported version 3 (this build reads 1 and 2; rebuild the data set"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(Dataset, SyntheticIsDeterministicAndSeedDependent) {
@@ -180,7 +252,7 @@ TEST(Dataset, FromMemoryEveryKeyAndSizeIsChecked) {
       {"/episodes/1/samples", -1, "ds/meta.json: episodes[1]: key 'samples': expected an integer in [0, "},
       {"/episodes/0/name", 5, "ds/meta.json: episodes[0]: key 'name': expected a string, found 5"},
       {"/episodes/1/first_sample", 3, "episodes[1] ('syn000001') starts at sample 3, expected "},
-      {"/fields/2/offset", "x", "field 'ego_history_valid': key 'offset': expected an integer in [0, 432]"},
+      {"/fields/2/offset", "x", "field 'ego_history_valid': key 'offset': expected an integer in [0, 1072]"},
       {"/episodes", nlohmann::json::object(), "ds/meta.json: key 'episodes': expected an array, found {}"},
   };
   for (const auto& c : cases) {

@@ -168,6 +168,80 @@ TEST(FastInference, UntrainedArchitecturesMatchTorch) {
   }
 }
 
+namespace {
+
+/// `scene` with `count` neighbours around its target (ahead and behind in the own and adjacent lanes), the
+/// i-th observed only for its last 16 − i steps.
+PredictionScene with_neighbours(PredictionScene scene, int count) {
+  const RoadState& target = scene.hdv_history.back();
+  for (int n = 0; n < count; ++n) {
+    NeighbourHistory& nb = scene.neighbours[n];
+    const double ds = (n % 2 == 0 ? 1.0 : -1.0) * (12.0 + 4.0 * n);
+    const double dd = 3.5 * ((n / 2) % 3 - 1);
+    for (int k = 0; k < kHistoryPoints; ++k) {
+      const double back = (kHistoryPoints - 1 - k) * kPredictorStep_s;
+      const double speed = target.vs_mps - 1.0 + 0.5 * n;
+      nb.history[k] = {target.s_m + ds - speed * back, target.d_m + dd, speed, 0.0};
+      nb.valid[k] = k >= n;
+    }
+  }
+  return scene;
+}
+
+PredictorConfig scene_config(int neighbours) {
+  PredictorConfig c = untrained_config();
+  c.neighbours = neighbours;
+  return c;
+}
+
+}  // namespace
+
+// The scene encoder on both paths: every number of present neighbours (none, some partly observed, every slot),
+// and a model with fewer slots than the scene holds. Its predictions move with a neighbour; the pairwise
+// model's do not.
+TEST(FastInference, SceneEncoderMatchesTorch) {
+  const std::vector<PredictionScene> base = test_scenes();
+  std::vector<PredictionScene> scenes;
+  for (std::size_t i = 0; i < base.size(); i += 2) scenes.push_back(with_neighbours(base[i], static_cast<int>(i % 9)));
+  std::uint64_t seed = 31;
+  for (int k : {8, 3}) {
+    const auto predictor = TransformerPredictor::create_untrained(scene_config(k), seed++);
+    const double worst = compare_paths(*predictor, scenes);
+    std::cout << "scene encoder, " << k << " slots: max |fast - torch| = " << worst << " m\n";
+    EXPECT_LE(worst, kTolerance_m) << k;
+  }
+  const auto scene_model = TransformerPredictor::create_untrained(scene_config(8), 5);
+  const auto pairwise = TransformerPredictor::create_untrained(untrained_config(), 5);
+  const std::vector<PlanPath> plans = test_plans(base[0], 4);
+  const PredictionScene alone = base[0];
+  const PredictionScene crowded = with_neighbours(base[0], 4);
+  const auto moved = [&](const TransformerPredictor& p) {
+    const auto a = p.predict_many({alone}, plans), b = p.predict_many({crowded}, plans);
+    return std::abs(a[0].hdv[0][24].s_m - b[0].hdv[0][24].s_m) + std::abs(a[0].hdv[0][24].d_m - b[0].hdv[0][24].d_m);
+  };
+  EXPECT_GT(moved(*scene_model), 1e-3) << "the scene encoder ignores the neighbours";
+  EXPECT_EQ(moved(*pairwise), 0.0) << "the pairwise model reads the neighbours";
+  // Absent slots are masked: filling an absent slot's (unobserved) numbers changes nothing.
+  PredictionScene noise = crowded;
+  noise.neighbours[6].history.fill({1e3, -1e3, 50.0, 9.0});
+  const auto a = scene_model->predict_many({crowded}, plans), b = scene_model->predict_many({noise}, plans);
+  EXPECT_EQ(a[0].hdv[0][24].s_m, b[0].hdv[0][24].s_m);
+}
+
+// A scene model survives its file: same architecture, same predictions after save and load.
+TEST(FastInference, SceneModelFileRoundTrip) {
+  const auto predictor = TransformerPredictor::create_untrained(scene_config(8), 77);
+  const fs::path file = temp_file("scene.pt");
+  predictor->save(file);
+  const auto back = TransformerPredictor::load(file);
+  fs::remove(file);
+  EXPECT_EQ(back->config().neighbours, 8);
+  const PredictionScene scene = with_neighbours(test_scenes()[4], 5);
+  const std::vector<PlanPath> plans = test_plans(scene, 3);
+  const auto a = predictor->predict_many({scene}, plans), b = back->predict_many({scene}, plans);
+  for (int t = 0; t < kHorizonPoints; ++t) EXPECT_EQ(a[0].hdv[2][t].s_m, b[0].hdv[2][t].s_m);
+}
+
 TEST(FastInference, ShippedModelsMatchTorch) {
   const std::vector<PredictionScene> scenes = test_scenes();
   for (const char* model : {"teacher.pt", "student.pt", "no_plan.pt"}) {

@@ -17,6 +17,10 @@ inline constexpr double kPredictorStep_s = 0.2;
 inline constexpr int kRoadPoints = 24;  ///< road samples per scene
 inline constexpr double kRoadSpacing_m = 10.0;
 inline constexpr double kRoadBehind_m = 30.0;  ///< first road sample this far behind the rearmost vehicle
+/// Neighbours of the target HDV a scene can hold (the scene encoder's K ≤ this; docs/dataset_format.md).
+inline constexpr int kMaxNeighbours = 8;
+/// A vehicle is a neighbour of the target only within this longitudinal distance of it now.
+inline constexpr double kNeighbourRange_m = 60.0;
 
 /// A point in the road-aligned predictor frame.
 struct RoadPoint2 {
@@ -45,6 +49,13 @@ struct RoadSample {
   bool valid = false;
 };
 
+/// The history of one neighbour of the target HDV (a vehicle other than the AV and the target).
+struct NeighbourHistory {
+  std::array<RoadState, kHistoryPoints> history{};  ///< oldest first, as the scene's histories
+  std::array<bool, kHistoryPoints> valid{};         ///< all false: no neighbour in this slot
+  bool present() const { return valid[kHistoryPoints - 1]; }
+};
+
 /// Everything the predictor observes about one AV–HDV pair at one instant.
 struct PredictionScene {
   std::array<RoadState, kHistoryPoints> av_history{};  ///< oldest first; last entry is "now"
@@ -52,7 +63,23 @@ struct PredictionScene {
   std::array<bool, kHistoryPoints> av_history_valid{};  ///< false where the vehicle was not yet observed
   std::array<bool, kHistoryPoints> hdv_history_valid{};
   std::array<RoadSample, kRoadPoints> road{};
+  /// The target HDV's neighbours in the order of select_neighbours (a slot is present when observed now);
+  /// the pairwise predictor ignores them, the scene encoder reads the first PredictorConfig::neighbours.
+  std::array<NeighbourHistory, kMaxNeighbours> neighbours{};
 };
+
+/// A vehicle that may be a neighbour of the target: its state now and its lane index (−1 off the road).
+struct NeighbourCandidate {
+  RoadState now;
+  int lane = -1;
+};
+
+/// The target's neighbours among `candidates` (which exclude the AV and the target), at most `k`, within
+/// kNeighbourRange_m longitudinally: first the nearest leader and follower in the target's own lane, then in
+/// the lane to its left and to its right (the slots of CS-LSTM's grid nearest the target), then the remaining
+/// candidates by distance in (s, d). Returns indices into `candidates`; deterministic (ties by index).
+std::vector<int> select_neighbours(const RoadState& target, int target_lane,
+                                   const std::vector<NeighbourCandidate>& candidates, int k = kMaxNeighbours);
 
 /// A candidate AV plan as the predictor sees it: positions at t = 0.2 s ... 5.0 s.
 using PlanPath = std::array<RoadPoint2, kHorizonPoints>;

@@ -34,6 +34,10 @@ struct NgsimImportOptions {
   /// OUT/test run directories and OUT/split.json.
   std::vector<double> split;
   std::uint64_t split_seed = 1;  ///< seed of the vehicle split
+  /// Every other track present at a step within this longitudinal distance of the target gets a row with role
+  /// BG (id "v<Vehicle_ID>", "v<Vehicle_ID>_<k>" for the k-th track of a Vehicle_ID split at gaps); 0: none
+  /// (the episode CSVs and manifests are then those of the two-vehicle import, byte for byte).
+  double neighbour_range_m = 60.0;
 };
 
 /// One NGSIM row in SI units, as read.
@@ -69,6 +73,7 @@ struct NgsimImportSummary {
   std::int64_t episodes = 0;        ///< written
   std::int64_t skipped_no_ego = 0;  ///< lane changes without a neighbour in the destination lane
   std::int64_t skipped_short = 0;   ///< lane changes whose common window with the ego is too short
+  std::int64_t neighbour_rows = 0;  ///< BG rows written (all episodes, all parts)
   int lane_count = 0;
   double lane_width_m = 0.0;
   // --mode all:
@@ -103,7 +108,8 @@ struct NgsimConversion {
 /// tracks on the 100 ms grid, then the episodes of options.mode (one per lane change with its destination-lane
 /// neighbour, or every vehicle with its most relevant neighbour), optionally split by vehicle. `source` names
 /// the input in messages; `source_file_name` and `source_hash` go into the manifests. Throws InputError for
-/// rows from several locations, lane centres that give no road, or bad options.
+/// rows from several locations, lane centres that give no road, or bad options (an unknown mode, a split
+/// without three fractions, a neighbour range that is not a finite number >= 0).
 NgsimConversion convert_ngsim(const std::vector<NgsimRow>& rows, const std::string& source,
                               const std::string& source_file_name, const std::string& source_hash,
                               const NgsimImportOptions& options = {});

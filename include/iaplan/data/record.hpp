@@ -22,7 +22,12 @@ inline constexpr int kRoad = kTargetFuture + kHorizonPoints * 2;               /
 inline constexpr int kRoadFloats = 6;
 inline constexpr int kRoadValid = kRoad + kRoadPoints * kRoadFloats;  // 24
 inline constexpr int kMeta = kRoadValid + kRoadPoints;                // 4
-inline constexpr int kRecordFloats = kMeta + 4;                       // 432
+inline constexpr int kRecordFloatsV1 = kMeta + 4;                     // 432: format version 1 ends here
+inline constexpr int kNeighbourHistory = kRecordFloatsV1;             // 8×16×4
+inline constexpr int kNeighbourValid = kNeighbourHistory + kMaxNeighbours * kHistoryPoints * 4;  // 8×16
+inline constexpr int kRecordFloats = kNeighbourValid + kMaxNeighbours * kHistoryPoints;          // 1072
+/// The dataset format version this build writes (version 1: the first kRecordFloatsV1 floats, no neighbours).
+inline constexpr int kFormatVersion = 2;
 
 /// One named field of the record: its shape and float offset, as listed in meta.json's "fields".
 struct Field {
@@ -33,6 +38,8 @@ struct Field {
 
 /// Every field of the record in order (the one table behind the writer, the reader and meta.json).
 const std::vector<Field>& fields();
+/// The fields of format version 1 (the same offsets; no neighbour fields).
+const std::vector<Field>& fields_v1();
 }  // namespace layout
 
 /// Writes a scene, plan and target future into one record (inverse of predict::scene_of, ego_future_of and

@@ -30,6 +30,10 @@ struct PredictorConfig {
   /// from the target's current velocity, ΔX̂(t') = v_HDV(t)·Δt + head(h(t')) — constant velocity is the
   /// network's starting point, whatever the speed range of the training data (docs/predictor.md).
   std::string step_offset = "mean";
+  /// Scene encoder (issue 20; not in the paper, its "future work"): how many of the target's neighbours
+  /// (PredictionScene::neighbours, at most kMaxNeighbours) join the AV and the target in the V2V attention.
+  /// 0: the pairwise model of the paper (model files before the option load as 0 and predict as before).
+  int neighbours = 0;
 
   bool operator==(const PredictorConfig& other) const;
   bool operator!=(const PredictorConfig& other) const { return !(*this == other); }
