@@ -57,13 +57,21 @@ int choose_braking(const std::vector<Candidate>& candidates, int first, const Pl
     }
   }
   // An escape into another lane must stay within the heading limit: at low speed a lane change squeezed
-  // into the stopping time is a swerve the MPC cannot arrest in the next lane.
+  // into the stopping time is a swerve the MPC cannot arrest in the next lane. The kept manoeuvre's lane is
+  // no exception: an abort that has carried the AV across the line would otherwise be finished as such a
+  // swerve, and the AV stop yawed to the road, where no candidate passes the side-slip check again (the
+  // failed merges at 60 km/h, docs/results.md). It then brakes in the lane it is in.
+  const auto swerves = [&](const Candidate& c) {
+    return c.rejection == RejectionReason::kSideSlip || largest_heading_rad(c) > cfg.braking_max_escape_heading_rad;
+  };
+  if (incumbent != first && swerves(candidates[incumbent])) {
+    incumbent = first;
+  }
   int best = incumbent;
   double best_margin = candidates[incumbent].min_distance_margin_m + cfg.braking_switch_margin_m;
   for (int i = first; i < static_cast<int>(candidates.size()); ++i) {
     const Candidate& c = candidates[i];
-    if (i == incumbent || c.rejection == RejectionReason::kSideSlip ||
-        largest_heading_rad(c) > cfg.braking_max_escape_heading_rad) {
+    if (i == incumbent || swerves(c)) {
       continue;
     }
     // Braking that stays on the road beats braking off it (in a lane that ends before the AV stops).

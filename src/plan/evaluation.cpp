@@ -50,6 +50,7 @@ void evaluate_kinematics(Candidate& c, const PlannerInput& in, const ReferenceLi
     const CandidateState st = sample(c, (k + 1) * kPredictorStep_s);
     if (k < kHorizonPoints) {
       c.path[k] = {st.s_m, st.d_m};
+      c.path_yaw_rad[k] = std::atan2(st.vd_mps, std::max(st.vs_mps, 0.0));
       if (in.road != nullptr) {
         // The centre's and the front's cross-sections: a lane's end is reached by the front bumper first.
         const double s_centre = in.origin_arc_length_m + st.s_m;
@@ -110,7 +111,13 @@ void evaluate_safety(Candidate& c, int index, const PlannerInput& in, const std:
       const double dist = std::sqrt(ds * ds + dd * dd);
       const double ux = dist > 0.0 ? ds / dist : 1.0;
       const double uy = dist > 0.0 ? dd / dist : 0.0;
-      const double gap = box_gap_m(ds, dd, av_hl + hl, av_hw + hw);
+      // The AV's box turned by its direction of travel, as the road-aligned box around it: during a lane
+      // change its front corner reaches past the road-aligned box (0.35 m at 0.16 rad, the violation of
+      // merge episode 463, docs/results.md).
+      const double yaw = std::abs(c.path_yaw_rad[k]);
+      const double av_hl_k = av_hl * std::cos(yaw) + av_hw * std::sin(yaw);
+      const double av_hw_k = av_hl * std::sin(yaw) + av_hw * std::cos(yaw);
+      const double gap = box_gap_m(ds, dd, av_hl_k + hl, av_hw_k + hw);
       double l_ell = 0.0;
       double es = ds;
       double ed = dd;

@@ -331,6 +331,34 @@ TEST(Planner, BrakingFallbackKeepsTheManoeuvreInProgressUnlessAnotherLaneHasMuch
   EXPECT_EQ(r.chosen, own);
 }
 
+TEST(Planner, BrakingFallbackDoesNotFinishAManoeuvreAsASwerve) {
+  // At 5 m/s the braking into the manoeuvre's lane must cover 3 m sideways within the stop (about 1 s): far
+  // over the escape heading limit. The kept manoeuvre gets no exemption: the AV brakes in its own lane (merge
+  // episodes at 60 km/h, where the exemption left the AV stopped askew, docs/results.md).
+  PlannerConfig cfg = no_uncertainty();
+  cfg.braking_decel_mps2 = 8.0;
+  PlannerInput in = base_input(5.0);
+  in.av.d_m = 0.5 * kLane + 0.3;
+  in.hdvs.push_back({scene_with_hdv(7.0, 0.5 * kLane, 1.0)});
+  in.hdvs.push_back({scene_with_hdv(7.0, 1.5 * kLane, 1.0)});
+  in.manoeuvre_target_d_m = 1.5 * kLane;
+  in.manoeuvre_time_s = 4.0;
+  const ConstantVelocityPredictor cv;
+  const PlannerResult r = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+  ASSERT_EQ(r.status, PlannerStatus::kFallbackBraking) << r.message;
+  ASSERT_GE(r.chosen, 0);
+  const Candidate& chosen = r.candidates[static_cast<std::size_t>(r.chosen)];
+  EXPECT_EQ(chosen.kind, CandidateKind::kBraking);
+  EXPECT_NEAR(chosen.target_d_m, in.current_lane_centre_d_m, 1e-9) << "braked into the manoeuvre's lane";
+  for (const Candidate& c : r.candidates) {
+    if (c.kind == CandidateKind::kBraking && std::abs(c.target_d_m - 1.5 * kLane) < 1e-9) {
+      double worst = 0.0;
+      for (double yaw : c.path_yaw_rad) worst = std::max(worst, std::abs(yaw));
+      EXPECT_GT(worst, cfg.braking_max_escape_heading_rad);  // the swerve it avoided
+    }
+  }
+}
+
 class FailingPredictor final : public HdvPredictor {
  public:
   PredictionResult predict(const PredictionScene&, const std::vector<PlanPath>&) const override {
@@ -633,6 +661,44 @@ TEST(Planner, DistanceConstraintUsesTheClearanceBetweenTheBoxes) {
   ASSERT_EQ(r.candidates[0].kind, CandidateKind::kLaneKeep);
   EXPECT_EQ(r.candidates[0].rejection, RejectionReason::kSafetyDistance);
   EXPECT_NEAR(r.candidates[0].min_distance_margin_m, std::hypot(0.4, 0.8) - 1.0, 1e-9);
+}
+
+TEST(Planner, DistanceConstraintTurnsTheAvBoxWithItsDirectionOfTravel) {
+  // An HDV level with the AV two lanes to the left, at the same speed, while the AV changes lane towards it:
+  // at every sample the lateral clearance is that of the AV's box turned by its direction of travel (its
+  // road-aligned bounding box), so the margin is below the road-aligned one during the manoeuvre.
+  PlannerInput in = base_input();
+  in.target_lane_centres_d_m = {1.5 * kLane};
+  in.hdvs.push_back({scene_with_hdv(0.0, 2.5 * kLane + 0.2, 20.0)});
+  PlannerConfig cfg = no_uncertainty();
+  cfg.target_speed_offsets_mps = {0.0};
+  cfg.lane_change_times_s = {3.0};
+  cfg.start_delays_s = {0.0};
+  const ConstantVelocityPredictor cv;
+  const vehicle::VehicleParams veh;
+  const PlannerResult r = plan_cycle(in, cv, straight(), cfg, veh);
+  const auto it = std::find_if(r.candidates.begin(), r.candidates.end(),
+                               [](const Candidate& c) { return c.kind == CandidateKind::kLaneChange; });
+  ASSERT_NE(it, r.candidates.end());
+  const Candidate& c = *it;
+  const double hl = 0.5 * veh.length_m, hw = 0.5 * veh.width_m;
+  double expected = std::numeric_limits<double>::infinity(), aligned = expected, largest_yaw = 0.0;
+  for (int k = 0; k < kHorizonPoints; ++k) {
+    const double yaw = std::abs(c.path_yaw_rad[k]);
+    largest_yaw = std::max(largest_yaw, yaw);
+    const double lateral = std::abs(2.5 * kLane + 0.2 - c.path[k].d_m) - hw;  // the HDV's half width = the AV's
+    const double along = std::abs(c.path[k].s_m - 20.0 * (k + 1) * kPredictorStep_s) - hl;
+    const auto gap = [&](double av_hl, double av_hw) {
+      return std::hypot(std::max(0.0, along + hl - av_hl - hl), std::max(0.0, lateral - av_hw));
+    };
+    expected =
+        std::min(expected, gap(hl * std::cos(yaw) + hw * std::sin(yaw), hl * std::sin(yaw) + hw * std::cos(yaw)) -
+                               cfg.safe_distance_m);
+    aligned = std::min(aligned, gap(hl, hw) - cfg.safe_distance_m);
+  }
+  EXPECT_GT(largest_yaw, 0.05);
+  EXPECT_NEAR(c.min_distance_margin_m, expected, 1e-9);
+  EXPECT_LT(c.min_distance_margin_m, aligned - 1e-3);  // the closest sample is still turning (0.894 vs 0.900 m)
 }
 
 TEST(Planner, ConfigLoadNamesBadKeys) {

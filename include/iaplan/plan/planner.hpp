@@ -168,6 +168,9 @@ struct Candidate {
   SpeedProfile longitudinal{0.0, 0.0, 0.0, 1.0, 1.0};
   QuinticLateral lateral{0.0, 0.0, 0.0, 0.0, 1.0};
   PlanPath path{};  ///< positions at t = 0.2 … 5.0 s, sent to the predictor
+  /// The direction of travel relative to the road at the same instants, atan2(vd, vs) [rad]: the AV's box is
+  /// turned by it in the distance constraint.
+  std::array<double, kHorizonPoints> path_yaw_rad{};
   Indicators indicators;
   double max_abs_side_slip_rad = 0.0;
   double min_distance_margin_m = 0.0;  ///< min over samples and HDVs of S − (L_ell + S_saf); < 0 violates
