@@ -225,6 +225,7 @@ json run_identity_json(const AppConfig& config, const CounterfactualOptions& opt
           {"scenes", options.scenes},
           {"branch_delay_s", options.branch_delay_s},
           {"models", m},
+          {"record_floats", data::layout::kRecordFloats},  // part files of another record layout are not resumed
           {"sumo_version", sim::sumo_version()}};
 }
 

@@ -61,6 +61,8 @@ TEST(CliErrors, NegativeAndMalformedCountsNameOptionAndValue) {
       {"import-ngsim --in EXISTING --out DIR/out --split 0.7,0.2",
        {"--split: '0.7,0.2': expected three fractions TRAIN,VALIDATION,TEST that sum to 1"}},
       {"import-ngsim --in EXISTING --out DIR/out --split 0.7,x,0.2", {"--split: '0.7,x,0.2': 'x' is not a fraction"}},
+      {"import-ngsim --in EXISTING --out DIR/out --neighbour-range -5",
+       {"--neighbour-range: -5 is not a distance >= 0 m (0: no neighbour rows)"}},
       {"import-ngsim --in EXISTING --out DIR/out --split-seed -1",
        {"--split-seed: -1 is not an integer in [0, 18446744073709551615]"}},
       {"compare-predictors --student-data DIR --test DIR --teacher-data DIR --out DIR/out --seeds 0",
