@@ -10,7 +10,7 @@
 #        [--seed S] [--heldout-seed S] [--jobs J] [--iaplan BIN] [--install DIR] [--variants A,B,...]
 #
 # Variants and the predictors they calibrate: with_uncertainty -> the config's pipeline.predictor,
-# no_plan_input -> no_plan, cv_predictor -> cv, teacher -> teacher, finetune -> finetune (those of the config's
+# no_plan_input -> no_plan, cv_predictor -> cv, teacher -> teacher, finetune -> finetune, scene -> scene (those of the config's
 # experiment.variants, or of --variants).
 # OUT/iter_K/ holds each iteration's config, experiment and calibrations, OUT/heldout/ the held-out run,
 # OUT/summary.md the coverage table. --install DIR copies the final calibrations to DIR/<entry>.calibration.json.
@@ -67,13 +67,13 @@ fi
 variants_line=",$(echo "$variants_line" | tr -d ' '),"
 interactive_entry="$(awk '/^pipeline:/ {p=1; next} p && /^[^ #]/ {p=0} p && /^  predictor:/ {print $2; exit}' "$config")"
 declare -A entry_of=([with_uncertainty]="$interactive_entry" [no_plan_input]=no_plan [cv_predictor]=cv [teacher]=teacher
-  [finetune]=finetune)
+  [finetune]=finetune [scene]=scene)
 variants=()
-for v in with_uncertainty no_plan_input cv_predictor teacher finetune; do
+for v in with_uncertainty no_plan_input cv_predictor teacher finetune scene; do
   if [[ "$variants_line" == *",$v,"* ]]; then variants+=("$v"); fi
 done
 [ "${#variants[@]}" -gt 0 ] || {
-  echo "calibrate_closed_loop.sh: $config: experiment.variants has none of with_uncertainty, no_plan_input, cv_predictor, teacher, finetune" >&2
+  echo "calibrate_closed_loop.sh: $config: experiment.variants has none of with_uncertainty, no_plan_input, cv_predictor, teacher, finetune, scene" >&2
   exit 2
 }
 

@@ -11,11 +11,16 @@ namespace fs = std::filesystem;
 
 std::map<std::string, VariantSpec> built_in_variants() {
   return {
-      {"with_uncertainty", {"pipeline", "", true}}, {"without_uncertainty", {"pipeline", "", false}},
-      {"cv_predictor", {"pipeline", "cv", true}},   {"no_plan_input", {"pipeline", "no_plan", true}},
-      {"teacher", {"pipeline", "teacher", true}},   {"student", {"pipeline", "student", true}},
-      {"finetune", {"pipeline", "finetune", true}}, {"sumo_driver", {"sumo_driver", "", false}},
+      {"with_uncertainty", {"pipeline", "", true}},
+      {"without_uncertainty", {"pipeline", "", false}},
+      {"cv_predictor", {"pipeline", "cv", true}},
+      {"no_plan_input", {"pipeline", "no_plan", true}},
+      {"teacher", {"pipeline", "teacher", true}},
+      {"student", {"pipeline", "student", true}},
+      {"finetune", {"pipeline", "finetune", true}},
+      {"sumo_driver", {"sumo_driver", "", false}},
       {"scripted", {"scripted", "", false}},
+      {"scene", {"pipeline", "scene", true}},  // the scene encoder (issue 20): predictors.scene
   };
 }
 

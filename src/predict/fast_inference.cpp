@@ -286,15 +286,15 @@ Matrix FastNetwork::encode_scene(const float* record) const {
   fast::KeyMask ignore_tokens;
   if (k > 0) {
     ignore_tokens = fast::KeyMask::Constant(2 + k, false);
-    const float* target_now = record + layout::kTargetHistory + 4 * (kHistoryPoints - 1);
+    const float* target_now = record + layout::kTargetHistory + std::ptrdiff_t{4} * (kHistoryPoints - 1);
     for (int n = 0; n < k; ++n) {
-      const float* history = record + layout::kNeighbourHistory + n * kHistoryPoints * 4;
-      const float* valid = record + layout::kNeighbourValid + n * kHistoryPoints;
+      const float* history = record + layout::kNeighbourHistory + std::ptrdiff_t{n} * kHistoryPoints * 4;
+      const float* valid = record + layout::kNeighbourValid + std::ptrdiff_t{n} * kHistoryPoints;
       if (valid[kHistoryPoints - 1] < 0.5f) {
         ignore_tokens(2 + n) = true;
         continue;
       }
-      const float* now = history + 4 * (kHistoryPoints - 1);
+      const float* now = history + std::ptrdiff_t{4} * (kHistoryPoints - 1);
       Matrix relative(1, 4);
       for (int c = 0; c < 2; ++c) {
         relative(0, c) = (now[c] - target_now[c]) / pos_scale_(c);
