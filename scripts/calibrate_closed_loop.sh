@@ -8,12 +8,15 @@
 #
 #   bash scripts/calibrate_closed_loop.sh [--config FILE] [--out DIR] [--episodes N] [--iterations K]
 #        [--seed S] [--heldout-seed S] [--jobs J] [--iaplan BIN] [--install DIR] [--variants A,B,...]
+#        [--pool K]
 #
 # Variants and the predictors they calibrate: with_uncertainty -> the config's pipeline.predictor,
 # no_plan_input -> no_plan, cv_predictor -> cv, teacher -> teacher, finetune -> finetune, scene -> scene (those of the config's
 # experiment.variants, or of --variants).
 # OUT/iter_K/ holds each iteration's config, experiment and calibrations, OUT/heldout/ the held-out run,
 # OUT/summary.md the coverage table. --install DIR copies the final calibrations to DIR/<entry>.calibration.json.
+# --pool K (default 1): each refit uses the logs of the last K iterations together, a damped iteration for a
+# planner whose coverage oscillates between runs (smaller regions, bolder runs, larger errors, larger regions).
 # Every step is skipped when its output exists, so a rerun after an interruption continues.
 set -euo pipefail
 
@@ -28,6 +31,7 @@ jobs="$(nproc)"
 iaplan="$root/build/src/app/iaplan"
 install=""
 variants_arg=""
+pool=1
 while [ $# -gt 0 ]; do
   case "$1" in
     --config) config=$2; shift 2 ;;
@@ -40,13 +44,15 @@ while [ $# -gt 0 ]; do
     --iaplan) iaplan=$2; shift 2 ;;
     --install) install=$2; shift 2 ;;
     --variants) variants_arg=$2; shift 2 ;;
-    -h | --help) sed -n '2,17p' "$0"; exit 0 ;;
+    --pool) pool=$2; shift 2 ;;
+    -h | --help) sed -n '2,20p' "$0"; exit 0 ;;
     *) echo "calibrate_closed_loop.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
 [ -f "$config" ] || { echo "calibrate_closed_loop.sh: --config '$config' is not a file" >&2; exit 2; }
 [ -x "$iaplan" ] || { echo "calibrate_closed_loop.sh: --iaplan '$iaplan' is not an executable" >&2; exit 2; }
-for n in "$episodes" "$iterations" "$seed" "$heldout_seed" "$jobs"; do
+[ "$pool" -ge 1 ] 2>/dev/null || { echo "calibrate_closed_loop.sh: --pool '$pool' is not a count >= 1" >&2; exit 2; }
+for n in "$episodes" "$iterations" "$seed" "$heldout_seed" "$jobs" "$pool"; do
   [[ "$n" =~ ^[0-9]+$ ]] || { echo "calibrate_closed_loop.sh: '$n' is not a non-negative integer" >&2; exit 2; }
 done
 [ "$episodes" -ge 4 ] || { echo "calibrate_closed_loop.sh: --episodes $episodes: at least 4" >&2; exit 2; }
@@ -147,7 +153,7 @@ summary="$out/summary.md"
   echo
   echo "Per-step coverage of the 95 % regions of every interactive HDV's prediction (for the chosen plan), on the"
   echo "run made with them; target 0.93–0.97 at every step. Iteration 0 runs the config's own calibrations."
-  echo "Command: \`bash scripts/calibrate_closed_loop.sh --config $(basename "$config") --episodes $episodes --iterations $iterations --seed $seed --heldout-seed $heldout_seed$([ -n "$variants_arg" ] && echo " --variants $variants_arg")\`."
+  echo "Command: \`bash scripts/calibrate_closed_loop.sh --config $(basename "$config") --episodes $episodes --iterations $iterations --seed $seed --heldout-seed $heldout_seed$([ -n "$variants_arg" ] && echo " --variants $variants_arg")$([ "$pool" != 1 ] && echo " --pool $pool")\`."
   echo
   echo "| run | variant | predictions | min step | max step | mean |"
   echo "|---|---|---:|---:|---:|---:|"
@@ -169,7 +175,10 @@ for ((k = 0; k < iterations; k++)); do
                               p && /^  [a-z_]+:/ {q=0} q && $1 == "model:" {print $2; exit}' "$dir/config.yaml")"
       [ -n "$model" ] || model=cv
       logs=()
-      for cls in "$dir"/experiment/runs/*/; do [ -d "$cls/$v" ] && logs+=(--logs "$cls/$v"); done
+      for ((j = k - pool + 1; j <= k; j++)); do
+        [ "$j" -ge 0 ] || continue
+        for cls in "$out/iter_$j"/experiment/runs/*/; do [ -d "$cls/$v" ] && logs+=(--logs "$cls/$v"); done
+      done
       "$iaplan" calibrate --model "$model" "${logs[@]}" --out "$cal" 2> "$dir/$e.calibrate.log" ||
         { cat "$dir/$e.calibrate.log" >&2; exit 1; }
     fi

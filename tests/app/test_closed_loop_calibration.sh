@@ -56,11 +56,15 @@ assert len(inside) == 25 and min(inside) >= 0.9, inside
 PY
 
 # The variants come from the bracketed list (configs/default.yaml's comment names others) or from --variants.
+# --pool 2: the second refit is fitted on the logs of both iterations.
 bash "$src/scripts/calibrate_closed_loop.sh" --config "$src/configs/default.yaml" --out "$scratch/ccl_default" \
-  --episodes 4 --iterations 1 --jobs 1 --iaplan "$iaplan" --variants cv_predictor > /dev/null 2> "$scratch/ccl_default.err" ||
+  --episodes 4 --iterations 2 --pool 2 --jobs 1 --iaplan "$iaplan" --variants cv_predictor > /dev/null \
+  2> "$scratch/ccl_default.err" ||
   fail "calibrate_closed_loop.sh --variants cv_predictor failed: $(tail -5 "$scratch/ccl_default.err")"
+grep -q "iter_0/experiment/runs/.*iter_1/experiment/runs/" "$scratch/ccl_default/iter_1/cv.calibrate.log" ||
+  fail "--pool 2: the second refit did not use both iterations' logs: $(cat "$scratch/ccl_default/iter_1/cv.calibrate.log")"
 rows="$(grep -c '^| \(iteration\|held-out\)' "$scratch/ccl_default/summary.md")"
-[ "$rows" -eq 2 ] && [ "$(grep -c '| cv_predictor |' "$scratch/ccl_default/summary.md")" -eq 2 ] ||
+[ "$rows" -eq 3 ] && [ "$(grep -c '| cv_predictor |' "$scratch/ccl_default/summary.md")" -eq 3 ] ||
   fail "--variants cv_predictor: expected only cv_predictor rows in $(cat "$scratch/ccl_default/summary.md")"
 grep -q "^  variants: \[cv_predictor\]" "$scratch/ccl_default/iter_0/config.yaml" ||
   fail "the derived config does not run exactly --variants"
