@@ -8,7 +8,7 @@
 #
 #   bash scripts/calibrate_closed_loop.sh [--config FILE] [--out DIR] [--episodes N] [--iterations K]
 #        [--seed S] [--heldout-seed S] [--jobs J] [--iaplan BIN] [--install DIR] [--variants A,B,...]
-#        [--pool K]
+#        [--pool K] [--speed-edges E1,E2,...]
 #
 # Variants and the predictors they calibrate: with_uncertainty -> the config's pipeline.predictor,
 # no_plan_input -> no_plan, cv_predictor -> cv, teacher -> teacher, finetune -> finetune, scene -> scene (those of the config's
@@ -17,6 +17,9 @@
 # OUT/summary.md the coverage table. --install DIR copies the final calibrations to DIR/<entry>.calibration.json.
 # --pool K (default 1): each refit uses the logs of the last K iterations together, a damped iteration for a
 # planner whose coverage oscillates between runs (smaller regions, bolder runs, larger errors, larger regions).
+# --speed-edges LIST: each refit is a Mondrian calibration with regions per class of the HDV's speed (iaplan
+# calibrate --speed-edges), so that the coverage holds per class and not only on the mix. The summary gives
+# each scenario's coverage beside the pooled one.
 # Every step is skipped when its output exists, so a rerun after an interruption continues.
 set -euo pipefail
 
@@ -32,6 +35,7 @@ iaplan="$root/build/src/app/iaplan"
 install=""
 variants_arg=""
 pool=1
+speed_edges=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --config) config=$2; shift 2 ;;
@@ -45,7 +49,8 @@ while [ $# -gt 0 ]; do
     --install) install=$2; shift 2 ;;
     --variants) variants_arg=$2; shift 2 ;;
     --pool) pool=$2; shift 2 ;;
-    -h | --help) sed -n '2,20p' "$0"; exit 0 ;;
+    --speed-edges) speed_edges=$2; shift 2 ;;
+    -h | --help) sed -n '2,23p' "$0"; exit 0 ;;
     *) echo "calibrate_closed_loop.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -102,12 +107,12 @@ derive() {  # DEST [ENTRY=FILE ...]
 }
 
 # The coverage of each variant's logged predictions (its predictor, every interactive HDV) in one experiment:
-# the per-step inside fractions, both speed classes pooled, as "variant min max mean" lines.
-coverage_of() {  # EXPERIMENT_DIR
-  local dir=$1
+# the per-step inside fractions, the scenarios pooled (or only CLASS), as "variant min max mean" lines.
+coverage_of() {  # EXPERIMENT_DIR [CLASS]
+  local dir=$1 only=${2:-*}
   for v in "${variants[@]}"; do
     local reports=()
-    for cls in "$dir"/runs/*/; do
+    for cls in "$dir"/runs/$only/; do
       [ -d "$cls/$v" ] || continue
       local md="$cls/$v/coverage.md"
       [ -f "$md.json" ] || "$iaplan" coverage --logs "$cls/$v" --out "$md" > /dev/null
@@ -137,6 +142,14 @@ summary_rows() {  # LABEL EXPERIMENT_DIR
   coverage_of "$2" | while read -r v n lo hi mean; do
     echo "| $1 | $v | $n | $lo | $hi | $mean |" >> "$summary.tmp"
   done
+  local classes=("$2"/runs/*/)
+  [ "${#classes[@]}" -gt 1 ] || return 0
+  for cls in "${classes[@]}"; do
+    local name; name="$(basename "$cls")"
+    coverage_of "$2" "$name" | while read -r v n lo hi mean; do
+      echo "| $1, $name | $v | $n | $lo | $hi | $mean |" >> "$summary.tmp"
+    done
+  done
 }
 
 run_experiment() {  # CONFIG DIR SEED
@@ -153,7 +166,7 @@ summary="$out/summary.md"
   echo
   echo "Per-step coverage of the 95 % regions of every interactive HDV's prediction (for the chosen plan), on the"
   echo "run made with them; target 0.93–0.97 at every step. Iteration 0 runs the config's own calibrations."
-  echo "Command: \`bash scripts/calibrate_closed_loop.sh --config $(basename "$config") --episodes $episodes --iterations $iterations --seed $seed --heldout-seed $heldout_seed$([ -n "$variants_arg" ] && echo " --variants $variants_arg")$([ "$pool" != 1 ] && echo " --pool $pool")\`."
+  echo "Command: \`bash scripts/calibrate_closed_loop.sh --config $(basename "$config") --episodes $episodes --iterations $iterations --seed $seed --heldout-seed $heldout_seed$([ -n "$variants_arg" ] && echo " --variants $variants_arg")$([ "$pool" != 1 ] && echo " --pool $pool")$([ -n "$speed_edges" ] && echo " --speed-edges $speed_edges")\`."
   echo
   echo "| run | variant | predictions | min step | max step | mean |"
   echo "|---|---|---:|---:|---:|---:|"
@@ -179,7 +192,8 @@ for ((k = 0; k < iterations; k++)); do
         [ "$j" -ge 0 ] || continue
         for cls in "$out/iter_$j"/experiment/runs/*/; do [ -d "$cls/$v" ] && logs+=(--logs "$cls/$v"); done
       done
-      "$iaplan" calibrate --model "$model" "${logs[@]}" --out "$cal" 2> "$dir/$e.calibrate.log" ||
+      "$iaplan" calibrate --model "$model" "${logs[@]}" $([ -n "$speed_edges" ] && echo --speed-edges "$speed_edges") \
+        --out "$cal" 2> "$dir/$e.calibrate.log" ||
         { cat "$dir/$e.calibrate.log" >&2; exit 1; }
     fi
     next+=("$e=$cal")

@@ -20,6 +20,26 @@ const char* to_string(PredictionStatus status) {
   return "unknown";
 }
 
+int ErrorRegions::speed_class(double speed_mps) const {
+  if (classes.empty() || !std::isfinite(speed_mps)) {
+    return 0;
+  }
+  return static_cast<int>(std::upper_bound(speed_edges_mps.begin(), speed_edges_mps.end(), speed_mps) -
+                          speed_edges_mps.begin());
+}
+
+const std::vector<StepUncertainty>& ErrorRegions::for_speed(double speed_mps) const {
+  if (classes.empty() || !std::isfinite(speed_mps)) {
+    return pooled;
+  }
+  return classes[static_cast<std::size_t>(speed_class(speed_mps))];
+}
+
+double hdv_speed_mps(const PredictionScene& scene) {
+  const RoadState& now = scene.hdv_history[kHistoryPoints - 1];
+  return std::hypot(now.vs_mps, now.vd_mps);
+}
+
 std::vector<PredictionResult> HdvPredictor::predict_many(const std::vector<PredictionScene>& scenes,
                                                          const std::vector<PlanPath>& plans) const {
   std::vector<PredictionResult> results;

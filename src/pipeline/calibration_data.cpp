@@ -31,7 +31,15 @@ void append_errors(const PredictionResult& r, const predict::Dataset& data, std:
     }
     out.errors.push_back(e);
     out.episode.push_back(episode);
+    out.speed_mps.push_back(hdv_speed_mps(predict::scene_of(data, first + static_cast<std::int64_t>(j))));
   }
+}
+
+bool same_regions(const std::vector<StepUncertainty>& a, const std::vector<StepUncertainty>& b) {
+  return std::equal(a.begin(), a.end(), b.begin(), b.end(), [](const StepUncertainty& x, const StepUncertainty& y) {
+    return x.radius == y.radius && x.covariance.ss == y.covariance.ss && x.covariance.sd == y.covariance.sd &&
+           x.covariance.dd == y.covariance.dd && x.bias.s_m == y.bias.s_m && x.bias.d_m == y.bias.d_m;
+  });
 }
 
 bool same_directory(const std::string& a, const std::string& b) {
@@ -97,12 +105,18 @@ uq::Calibration calibrate(const PredictorFiles& files, const predict::Dataset& d
   const DatasetErrors all = prediction_errors(files, data);
   std::vector<uq::TrajectoryError> fit;
   std::vector<uq::TrajectoryError> quantile;
+  std::vector<double> fit_speed;
+  std::vector<double> quantile_speed;
   for (std::size_t i = 0; i < all.errors.size(); ++i) {
-    (all.episode[i] % 2 == 0 ? fit : quantile).push_back(all.errors[i]);
+    const bool even = all.episode[i] % 2 == 0;
+    (even ? fit : quantile).push_back(all.errors[i]);
+    (even ? fit_speed : quantile_speed).push_back(all.speed_mps[i]);
   }
   if (options.method != uq::CalibrationMethod::kConformalPerStep) {
     fit.insert(fit.end(), quantile.begin(), quantile.end());
+    fit_speed.insert(fit_speed.end(), quantile_speed.begin(), quantile_speed.end());
     quantile.clear();
+    quantile_speed.clear();
   }
   if (fit.size() < 3 || (options.method == uq::CalibrationMethod::kConformalPerStep && quantile.empty())) {
     throw InputError("calibration data '" + data.source + "' has too few windows (" +
@@ -112,10 +126,7 @@ uq::Calibration calibrate(const PredictorFiles& files, const predict::Dataset& d
   c.predictor = cv ? "constant_velocity" : fs::path(files.model).filename().string();
   c.model_checksum = cv ? "" : predictor_identity(files);
   c.data_source = data.source;
-  c.options = options;
-  c.samples_fit = static_cast<std::int64_t>(fit.size());
-  c.samples_quantile = static_cast<std::int64_t>(quantile.size());
-  c.steps = uq::fit_step_uncertainty(fit, quantile, options);
+  uq::fit_calibration(fit, fit_speed, quantile, quantile_speed, options, "calibration data '" + data.source + "'", c);
   return c;
 }
 
@@ -131,10 +142,13 @@ std::map<std::string, LoggedErrors> closed_loop_errors(const fs::path& run_dir) 
     if (entry.status != "ok" || !fs::exists(log_path)) {
       continue;
     }
-    // Positions of every vehicle by step number (time / 0.1 s).
+    // Positions and speeds of every vehicle by step number (time / 0.1 s).
     std::map<std::pair<std::string, long>, Point2> where;
+    std::map<std::pair<std::string, long>, double> speed;
     for (const VehicleRecord& r : data::read_episode_csv(data::episode_csv_path(run_dir, entry.name))) {
-      where[{r.vehicle_id, std::lround(r.time_s / 0.1)}] = {r.x_m, r.y_m};
+      const std::pair<std::string, long> at{r.vehicle_id, std::lround(r.time_s / 0.1)};
+      where[at] = {r.x_m, r.y_m};
+      speed[at] = std::hypot(r.vx_mps, r.vy_mps);
     }
     for (const data::LoggedPrediction& p : data::read_prediction_log(log_path)) {
       if (p.regions.size() != static_cast<std::size_t>(kHorizonPoints)) {
@@ -150,11 +164,19 @@ std::map<std::string, LoggedErrors> closed_loop_errors(const fs::path& run_dir) 
           e[k] = {f.s_m - p.origin_s_m - p.predicted[k].s_m, f.d_m - p.predicted[k].d_m};
         }
       }
-      if (complete) {
+      const auto now = speed.find({p.hdv_id, std::lround(p.time_s / 0.1)});
+      if (complete && now != speed.end()) {
         LoggedErrors& group = out[p.predictor];
         group.errors.push_back(e);
         group.episode.push_back(index);
-        group.regions = p.regions;
+        group.speed_mps.push_back(now->second);
+        const auto set =
+            std::find_if(group.region_sets.begin(), group.region_sets.end(),
+                         [&](const std::vector<StepUncertainty>& r) { return same_regions(r, p.regions); });
+        group.region_of.push_back(static_cast<int>(set - group.region_sets.begin()));
+        if (set == group.region_sets.end()) {
+          group.region_sets.push_back(p.regions);
+        }
       }
     }
   }
@@ -168,6 +190,8 @@ uq::Calibration calibrate_on_logs(const PredictorFiles& files, const std::vector
       cv ? std::string("constant_velocity") : "transformer:" + fs::path(files.model).filename().string();
   std::vector<uq::TrajectoryError> fit;
   std::vector<uq::TrajectoryError> quantile;
+  std::vector<double> fit_speed;
+  std::vector<double> quantile_speed;
   std::string sources;
   for (const fs::path& run : runs) {
     const std::map<std::string, LoggedErrors> logged = closed_loop_errors(run);
@@ -182,13 +206,17 @@ uq::Calibration calibrate_on_logs(const PredictorFiles& files, const std::vector
                        "); run the pipeline policy with this predictor");
     }
     for (std::size_t i = 0; i < it->second.errors.size(); ++i) {
-      (it->second.episode[i] % 2 == 0 ? fit : quantile).push_back(it->second.errors[i]);
+      const bool even = it->second.episode[i] % 2 == 0;
+      (even ? fit : quantile).push_back(it->second.errors[i]);
+      (even ? fit_speed : quantile_speed).push_back(it->second.speed_mps[i]);
     }
     sources += (sources.empty() ? "" : " + ") + run.string();
   }
   if (options.method != uq::CalibrationMethod::kConformalPerStep) {
     fit.insert(fit.end(), quantile.begin(), quantile.end());
+    fit_speed.insert(fit_speed.end(), quantile_speed.begin(), quantile_speed.end());
     quantile.clear();
+    quantile_speed.clear();
   }
   if (fit.size() < 3 || (options.method == uq::CalibrationMethod::kConformalPerStep && quantile.empty())) {
     throw InputError("calibrate --logs " + sources + ": too few logged predictions of " + logged_name + " (" +
@@ -198,10 +226,7 @@ uq::Calibration calibrate_on_logs(const PredictorFiles& files, const std::vector
   c.predictor = cv ? "constant_velocity" : fs::path(files.model).filename().string();
   c.model_checksum = cv ? "" : predictor_identity(files);
   c.data_source = "closed-loop logs: " + sources;
-  c.options = options;
-  c.samples_fit = static_cast<std::int64_t>(fit.size());
-  c.samples_quantile = static_cast<std::int64_t>(quantile.size());
-  c.steps = uq::fit_step_uncertainty(fit, quantile, options);
+  uq::fit_calibration(fit, fit_speed, quantile, quantile_speed, options, "calibrate --logs " + sources, c);
   return c;
 }
 

@@ -43,15 +43,15 @@ uq::Calibration read_matching_calibration(const std::string& name, const Predict
 }
 
 std::shared_ptr<const HdvPredictor> load_predictor(const std::string& name, const PredictorFiles& files, int threads) {
-  std::vector<StepUncertainty> regions;
+  ErrorRegions regions;
   if (!files.calibration.empty()) {
-    regions = read_matching_calibration(name, files).steps;
+    regions = uq::error_regions(read_matching_calibration(name, files));
   }
   if (is_constant_velocity(files)) {
     return std::make_shared<plan::ConstantVelocityPredictor>(regions);
   }
   auto model = predict::TransformerPredictor::load(files.model, nullptr, threads);
-  model->set_step_uncertainty(regions);
+  model->set_error_regions(regions);
   return std::shared_ptr<const HdvPredictor>(std::move(model));
 }
 

@@ -6,9 +6,13 @@
 
 namespace iaplan::plan {
 
-ConstantVelocityPredictor::ConstantVelocityPredictor(std::vector<StepUncertainty> step_uncertainty)
-    : step_uncertainty_(std::move(step_uncertainty)) {
-  assert(step_uncertainty_.empty() || static_cast<int>(step_uncertainty_.size()) == kHorizonPoints);
+ConstantVelocityPredictor::ConstantVelocityPredictor(std::vector<StepUncertainty> step_uncertainty) {
+  assert(step_uncertainty.empty() || static_cast<int>(step_uncertainty.size()) == kHorizonPoints);
+  regions_.pooled = std::move(step_uncertainty);
+}
+
+ConstantVelocityPredictor::ConstantVelocityPredictor(ErrorRegions regions) : regions_(std::move(regions)) {
+  assert(regions_.empty() || static_cast<int>(regions_.pooled.size()) == kHorizonPoints);
 }
 
 PredictionResult ConstantVelocityPredictor::predict(const PredictionScene& scene,
@@ -36,7 +40,7 @@ PredictionResult ConstantVelocityPredictor::predict(const PredictionScene& scene
     path[k] = {now.s_m + now.vs_mps * t, now.d_m + now.vd_mps * t};
   }
   result.hdv.assign(plans.size(), path);
-  result.step_uncertainty = step_uncertainty_;
+  result.step_uncertainty = regions_.for_speed(hdv_speed_mps(scene));
   return result;
 }
 

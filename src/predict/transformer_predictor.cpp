@@ -11,7 +11,7 @@ namespace iaplan::predict {
 struct TransformerPredictor::Impl {
   LoadedModel loaded;
   std::unique_ptr<FastNetwork> fast;  // the same weights as Eigen matrices (predict_many); rebuilt with them
-  std::vector<StepUncertainty> step_uncertainty;  // from an attached calibration; empty: none
+  ErrorRegions regions;               // from an attached calibration; empty: none
 };
 
 namespace {
@@ -150,7 +150,9 @@ std::vector<PredictionResult> predict_batch(const TransformerPredictor::Impl& im
     }
     const auto store = [&](const float* out) {
       for (std::int64_t i = 0; i < m_count; ++i) {
-        results[batch_members[i]] = to_result(out + i * k * kOutputFloats, k, impl.step_uncertainty);
+        const PredictionScene& scene = scenes[batch_members[i]];
+        results[batch_members[i]] =
+            to_result(out + i * k * kOutputFloats, k, impl.regions.for_speed(hdv_speed_mps(scene)));
       }
     };
     if (network == Network::kTorch) {
@@ -225,7 +227,7 @@ PredictionResult TransformerPredictor::predict_records(const Dataset& data, std:
     c10::InferenceMode guard;
     auto records = torch::from_blob(const_cast<float*>(data.record(first)), {count, layout::kRecordFloats});
     const auto out = impl_->loaded.model->forward(batch_from_records(records)).contiguous();
-    return to_result(out.data_ptr<float>(), count, impl_->step_uncertainty);
+    return to_result(out.data_ptr<float>(), count, impl_->regions.pooled);
   } catch (const std::exception& e) {
     result.status = PredictionStatus::kModelError;
     result.message = e.what();
@@ -238,10 +240,13 @@ void TransformerPredictor::save(const std::filesystem::path& path) const {
 }
 
 void TransformerPredictor::set_step_uncertainty(std::vector<StepUncertainty> steps) {
-  impl_->step_uncertainty = std::move(steps);
+  impl_->regions = ErrorRegions{};
+  impl_->regions.pooled = std::move(steps);
 }
 
-bool TransformerPredictor::has_uncertainty() const { return !impl_->step_uncertainty.empty(); }
+void TransformerPredictor::set_error_regions(ErrorRegions regions) { impl_->regions = std::move(regions); }
+
+bool TransformerPredictor::has_uncertainty() const { return !impl_->regions.empty(); }
 
 const std::vector<Covariance2>& TransformerPredictor::validation_covariance() const {
   return impl_->loaded.metadata.step_covariance;

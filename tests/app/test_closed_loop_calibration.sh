@@ -55,6 +55,61 @@ inside = reports["transformer:student_merge.pt"]["inside_fraction"]
 assert len(inside) == 25 and min(inside) >= 0.9, inside
 PY
 
+# Regions per speed class (a Mondrian calibration) on both scenarios' logs: a version-2 file with a class
+# below and one above 24 m/s, each fitted on errors of its own class, each covering its own scenario's errors
+# (the 60 km/h HDVs all fall below the edge, the 110 km/h ones mostly above).
+runs="$scratch/ccl/iter_0/experiment/runs"
+"$iaplan" calibrate --model "$src/models/student_merge.pt" --logs "$runs/low/with_uncertainty" \
+  --logs "$runs/high/with_uncertainty" --speed-edges 24 --out "$scratch/mondrian.json" 2> "$scratch/mondrian.err" ||
+  fail "calibrate --speed-edges 24 failed: $(cat "$scratch/mondrian.err")"
+grep -q "speed class \[24, inf) m/s" "$scratch/mondrian.err" || fail "no per-class counts in $(cat "$scratch/mondrian.err")"
+for cls in low high; do
+  "$iaplan" coverage --model "$src/models/student_merge.pt" --calibration "$scratch/mondrian.json" \
+    --logs "$runs/$cls/with_uncertainty" --out "$scratch/mondrian_$cls.md" > /dev/null
+done
+/usr/bin/python3 - "$scratch/mondrian.json" "$scratch/mondrian_low.md.json" "$scratch/mondrian_high.md.json" <<'PY'
+import json, sys
+c = json.load(open(sys.argv[1]))
+assert c["version"] == 2 and c["speed_edges_mps"] == [24.0], (c["version"], c.get("speed_edges_mps"))
+classes = c["speed_classes"]
+assert len(classes) == 2 and classes[1]["max_speed_mps"] is None, classes
+assert all(k["samples_fit"] >= 20 and k["samples_quantile"] >= 20 for k in classes)
+# the 110 km/h class has the larger longitudinal regions at 5 s
+assert classes[1]["steps"][24]["covariance_m2"][0] > classes[0]["steps"][24]["covariance_m2"][0], classes
+for f in sys.argv[2:]:
+    inside = json.load(open(f))["transformer:student_merge.pt"]["inside_fraction"]
+    assert min(inside) >= 0.9, (f, inside)
+PY
+# The predictor reports its class's regions in the closed loop: a run with the Mondrian file logs two sets.
+derived="$scratch/mondrian_merge.yaml"
+sed -e "s|: \.\./|: $src/configs/../|g" \
+  -e "s|^\(    calibration:\) .*closed_loop/merge/student.calibration.json.*|\1 $scratch/mondrian.json|" \
+  "$src/configs/merge.yaml" > "$derived"
+"$iaplan" experiment --config "$derived" --episodes 2 --variants with_uncertainty --jobs 1 --quiet \
+  --out "$scratch/mondrian_run" > /dev/null 2>&1 || fail "experiment with the Mondrian calibration failed"
+/usr/bin/python3 - "$scratch/mondrian_run/runs" "$scratch/mondrian.json" <<'PY'
+import csv, glob, json, sys
+c = json.load(open(sys.argv[2]))
+radius = {round(k["steps"][0]["radius"], 4): i for i, k in enumerate(c["speed_classes"])}
+seen = set()
+for f in glob.glob(sys.argv[1] + "/*/with_uncertainty/predictions/*.csv"):
+    for row in csv.DictReader(open(f)):
+        if row["step"] == "1" and row["radius"] and row["predictor"] == "transformer:student_merge.pt":
+            seen.add(radius.get(round(float(row["radius"]), 4), "pooled"))
+assert seen == {0, 1}, seen
+PY
+set +e
+msg="$("$iaplan" calibrate --model cv --logs "$runs/low/cv_predictor" --speed-edges 24,10 --out "$scratch/z.json" 2>&1)"
+code=$?
+msg2="$("$iaplan" calibrate --model cv --logs "$runs/low/cv_predictor" --speed-edges 24 --out "$scratch/z.json" 2>&1)"
+code2=$?
+set -e
+[ "$code" -eq 2 ] && echo "$msg" | grep -q -- "--speed-edges: speed edge 2 (10 m/s)" ||
+  fail "descending --speed-edges: exit $code, $msg"
+[ "$code2" -eq 2 ] && echo "$msg2" | grep -q "speed class \[24, inf) m/s has 0 fit" ||
+  fail "an empty speed class: exit $code2, $msg2"
+[ ! -e "$scratch/z.json" ] || fail "a refused calibration left $scratch/z.json"
+
 # The variants come from the bracketed list (configs/default.yaml's comment names others) or from --variants.
 # --pool 2: the second refit is fitted on the logs of both iterations.
 bash "$src/scripts/calibrate_closed_loop.sh" --config "$src/configs/default.yaml" --out "$scratch/ccl_default" \
@@ -63,9 +118,11 @@ bash "$src/scripts/calibrate_closed_loop.sh" --config "$src/configs/default.yaml
   fail "calibrate_closed_loop.sh --variants cv_predictor failed: $(tail -5 "$scratch/ccl_default.err")"
 grep -q "iter_0/experiment/runs/.*iter_1/experiment/runs/" "$scratch/ccl_default/iter_1/cv.calibrate.log" ||
   fail "--pool 2: the second refit did not use both iterations' logs: $(cat "$scratch/ccl_default/iter_1/cv.calibrate.log")"
-rows="$(grep -c '^| \(iteration\|held-out\)' "$scratch/ccl_default/summary.md")"
-[ "$rows" -eq 3 ] && [ "$(grep -c '| cv_predictor |' "$scratch/ccl_default/summary.md")" -eq 3 ] ||
-  fail "--variants cv_predictor: expected only cv_predictor rows in $(cat "$scratch/ccl_default/summary.md")"
+# One pooled row per run and one per scenario (the default config has a low and a high one).
+rows="$(grep -c '^| \(iteration [0-9]*\|held-out (seed [0-9]*)\) |' "$scratch/ccl_default/summary.md")"
+class_rows="$(grep -c '^| \(iteration [0-9]*\|held-out (seed [0-9]*)\), \(low\|high\) |' "$scratch/ccl_default/summary.md")"
+[ "$rows" -eq 3 ] && [ "$class_rows" -eq 6 ] && [ "$(grep -c '| cv_predictor |' "$scratch/ccl_default/summary.md")" -eq 9 ] ||
+  fail "--variants cv_predictor: expected only cv_predictor rows, pooled and per scenario, in $(cat "$scratch/ccl_default/summary.md")"
 grep -q "^  variants: \[cv_predictor\]" "$scratch/ccl_default/iter_0/config.yaml" ||
   fail "the derived config does not run exactly --variants"
 

@@ -185,6 +185,32 @@ TEST(Planner, ErrorEllipseRejectsCandidateOnlyWithUncertainty) {
   EXPECT_GT(with.candidates[0].indicators.safety, without.candidates[0].indicators.safety);
 }
 
+// Regions per speed class: the same HDV 12 m ahead is a conflict for the lane change when its class's
+// longitudinal σ is 3 m (a fast class) and none when it is 0.3 m (a slow one); the predictor picks the class
+// by the HDV's speed now.
+TEST(Planner, SpeedClassRegionsFollowTheHdvsSpeed) {
+  ErrorRegions regions;
+  regions.pooled = uq::gaussian_regions(std::vector<Covariance2>(kHorizonPoints, Covariance2{1.0, 0.0, 0.04}), 0.95);
+  regions.speed_edges_mps = {18.0};
+  regions.classes = {uq::gaussian_regions(std::vector<Covariance2>(kHorizonPoints, Covariance2{0.09, 0.0, 0.04}), 0.95),
+                     uq::gaussian_regions(std::vector<Covariance2>(kHorizonPoints, Covariance2{9.0, 0.0, 0.04}), 0.95)};
+  const ConstantVelocityPredictor cv(regions);
+  const PlanPath plan{};
+  EXPECT_DOUBLE_EQ(cv.predict(scene_with_hdv(12.0, 1.5 * kLane, 20.0), {plan}).step_uncertainty[3].covariance.ss, 9.0);
+  EXPECT_DOUBLE_EQ(cv.predict(scene_with_hdv(12.0, 1.5 * kLane, 15.0), {plan}).step_uncertainty[3].covariance.ss, 0.09);
+
+  PlannerConfig cfg;
+  cfg.target_speed_offsets_mps = {0.0};
+  cfg.start_delays_s = {0.0};
+  PlannerInput fast = base_input();
+  fast.hdvs.push_back({scene_with_hdv(12.0, 1.5 * kLane, 20.0)});
+  EXPECT_EQ(plan_cycle(fast, cv, straight(), cfg, vehicle::VehicleParams{}).candidates[1].rejection,
+            RejectionReason::kSafetyDistance);
+  PlannerInput slow = base_input(17.0);  // AV and HDV at 17 m/s: the slow class's small regions
+  slow.hdvs.push_back({scene_with_hdv(12.0, 1.5 * kLane, 17.0)});
+  EXPECT_TRUE(plan_cycle(slow, cv, straight(), cfg, vehicle::VehicleParams{}).candidates[1].feasible());
+}
+
 TEST(Planner, MirroredScenarioGivesMirroredChoice) {
   PlannerInput left = base_input();
   left.hdvs.push_back({scene_with_hdv(30.0, 0.5 * kLane, 12.0)});

@@ -167,5 +167,105 @@ TEST(Calibration, FileRoundTripAndNamedErrors) {
   EXPECT_NE(message(method).find("'magic' is not a calibration method"), std::string::npos) << message(method);
 }
 
+// Two speed classes whose errors differ by a factor 3 (a slow and a fast road). A pooled fit sizes one region
+// for the mix: it over-covers the quiet class and under-covers the other. The Mondrian fit (speed edges) gives
+// each class its own regions, and each holds the stated coverage on held-out errors of its class.
+std::vector<TrajectoryError> scaled(std::vector<TrajectoryError> errors, double factor) {
+  for (auto& e : errors) {
+    for (auto& p : e) {
+      p = {p.s_m * factor, p.d_m * factor};
+    }
+  }
+  return errors;
+}
+
+TEST(Calibration, SpeedClassesHoldTheCoveragePerClassWhereThePooledFitDoesNot) {
+  const auto slow_fit = gaussian_errors(2000, 21);
+  const auto slow_quantile = gaussian_errors(2000, 22);
+  const auto fast_fit = scaled(gaussian_errors(2000, 23), 3.0);
+  const auto fast_quantile = scaled(gaussian_errors(2000, 24), 3.0);
+  std::vector<TrajectoryError> fit = slow_fit;
+  fit.insert(fit.end(), fast_fit.begin(), fast_fit.end());
+  std::vector<TrajectoryError> quantile = slow_quantile;
+  quantile.insert(quantile.end(), fast_quantile.begin(), fast_quantile.end());
+  std::vector<double> fit_speed(fit.size(), 16.0);
+  std::fill(fit_speed.begin() + 2000, fit_speed.end(), 30.0);
+  const std::vector<double>& quantile_speed = fit_speed;
+
+  CalibrationOptions options;
+  options.speed_edges_mps = {24.0};
+  Calibration c;
+  fit_calibration(fit, fit_speed, quantile, quantile_speed, options, "test", c);
+  ASSERT_EQ(c.speed_classes.size(), 2U);
+  EXPECT_EQ(c.speed_classes[0].samples_fit, 2000);
+  EXPECT_DOUBLE_EQ(c.speed_classes[1].min_speed_mps, 24.0);
+  EXPECT_TRUE(std::isinf(c.speed_classes[1].max_speed_mps));
+
+  const ErrorRegions regions = error_regions(c);
+  const auto slow_test = gaussian_errors(4000, 25);
+  const auto fast_test = scaled(gaussian_errors(4000, 26), 3.0);
+  for (int k : {0, 12, 24}) {
+    EXPECT_NEAR(coverage(slow_test, regions.for_speed(10.0)).inside_fraction[k], 0.95, 0.015) << k;
+    EXPECT_NEAR(coverage(fast_test, regions.for_speed(30.0)).inside_fraction[k], 0.95, 0.015) << k;
+    EXPECT_GT(coverage(slow_test, c.steps).inside_fraction[k], 0.985) << k;  // pooled: the wrong size per class
+    EXPECT_LT(coverage(fast_test, c.steps).inside_fraction[k], 0.93) << k;
+  }
+  // The boundary belongs to the upper class; a non-finite speed gets the pooled regions.
+  EXPECT_EQ(regions.speed_class(23.999), 0);
+  EXPECT_EQ(regions.speed_class(24.0), 1);
+  EXPECT_EQ(&regions.for_speed(std::nan("")), &regions.pooled);
+
+  // Mixed regions: the coverage of each error against its own set, weighted by the errors.
+  std::vector<TrajectoryError> both = slow_test;
+  both.insert(both.end(), fast_test.begin(), fast_test.end());
+  std::vector<int> set_of(both.size(), 0);
+  std::fill(set_of.begin() + 4000, set_of.end(), 1);
+  const CoverageReport mixed = coverage(both, regions.classes, set_of);
+  EXPECT_EQ(mixed.samples, 8000);
+  EXPECT_NEAR(mixed.inside_fraction[5],
+              0.5 * (coverage(slow_test, regions.classes[0]).inside_fraction[5] +
+                     coverage(fast_test, regions.classes[1]).inside_fraction[5]),
+              1e-12);
+
+  // Round trip: version 2 with the classes; a class too small to calibrate is refused naming it.
+  c.predictor = "student.pt";
+  const std::string text = to_json(c);
+  EXPECT_NE(text.find("\"version\": 2"), std::string::npos);
+  const Calibration back = calibration_from_json(text, "c.json");
+  ASSERT_EQ(back.speed_classes.size(), 2U);
+  EXPECT_EQ(back.options.speed_edges_mps, std::vector<double>{24.0});
+  EXPECT_DOUBLE_EQ(back.speed_classes[1].steps[9].radius, c.speed_classes[1].steps[9].radius);
+  EXPECT_TRUE(std::isinf(back.speed_classes[1].max_speed_mps));
+  options.speed_edges_mps = {24.0, 40.0};
+  try {
+    fit_calibration(fit, fit_speed, quantile, quantile_speed, options, "logs X", c);
+    ADD_FAILURE() << "an empty speed class was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("logs X: speed class [40, inf) m/s has 0 fit"), std::string::npos) << e.what();
+  }
+  options.speed_edges_mps = {24.0, 20.0};
+  EXPECT_THROW(fit_calibration(fit, fit_speed, quantile, quantile_speed, options, "x", c), InputError);
+  std::string bad = text;
+  bad.replace(bad.find("\"speed_edges_mps\": ["), 20, "\"speed_edges_mps\": [-3, ");
+  try {
+    calibration_from_json(bad, "bad.json");
+    ADD_FAILURE() << "a negative edge was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.json: 'speed_edges_mps'"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Calibration, WithoutSpeedClassesTheFileStaysVersionOne) {
+  Calibration c;
+  c.predictor = "cv";
+  fit_calibration(gaussian_errors(100, 31), std::vector<double>(100, 5.0), gaussian_errors(100, 32),
+                  std::vector<double>(100, 5.0), c.options, "x", c);
+  EXPECT_TRUE(c.speed_classes.empty());
+  EXPECT_NE(to_json(c).find("\"version\": 1"), std::string::npos);
+  const ErrorRegions r = error_regions(c);
+  EXPECT_TRUE(r.classes.empty());
+  EXPECT_EQ(&r.for_speed(30.0), &r.pooled);
+}
+
 }  // namespace
 }  // namespace iaplan::uq

@@ -15,12 +15,13 @@
 
 namespace iaplan::pipeline {
 
-/// Errors truth − prediction of the predictor (no calibration needed) on every record of `data`, and the
-/// index of the episode each record belongs to. Throws InputError for unusable model files, and
+/// Errors truth − prediction of the predictor (no calibration needed) on every record of `data`, the index
+/// of the episode each record belongs to, and the target's speed now. Throws InputError for unusable model files, and
 /// std::runtime_error if the predictor fails on a record.
 struct DatasetErrors {
   std::vector<uq::TrajectoryError> errors;
-  std::vector<int> episode;  ///< data.episodes index of each error
+  std::vector<int> episode;       ///< data.episodes index of each error
+  std::vector<double> speed_mps;  ///< the target HDV's speed at the window's "now" (speed classes)
 };
 DatasetErrors prediction_errors(const PredictorFiles& files, const predict::Dataset& data);
 
@@ -36,20 +37,23 @@ uq::Calibration calibrate(const PredictorFiles& files, const predict::Dataset& d
 uq::Calibration read_matching_calibration(const std::string& name, const PredictorFiles& files);
 
 /// The closed loop's errors of one run directory, per predictor that answered (its name → errors and the
-/// regions it reported). Instants whose 5 s horizon runs past the episode's end are skipped.
+/// regions it reported with each). Instants whose 5 s horizon runs past the episode's end are skipped.
 struct LoggedErrors {
   std::vector<uq::TrajectoryError> errors;
-  std::vector<StepUncertainty> regions;  ///< the regions logged with them (constant per predictor)
-  std::vector<int> episode;              ///< per error: the index of its episode in the run's manifest
+  std::vector<std::vector<StepUncertainty>> region_sets;  ///< the distinct regions logged (one per speed class)
+  std::vector<int> region_of;                             ///< per error: its logged regions, an index into region_sets
+  std::vector<int> episode;                               ///< per error: the index of its episode in the run's manifest
+  std::vector<double> speed_mps;  ///< per error: the HDV's speed at the prediction instant (from the episode log)
 };
 std::map<std::string, LoggedErrors> closed_loop_errors(const std::filesystem::path& run_dir);
 
 /// The split-conformal calibration of a predictor on the closed loop's own logs (pipeline runs of `generate`
 /// or `experiment`, ideally with log_predictions: interactive): the errors of every logged prediction made
 /// by this predictor (model file name, or constant velocity), covariance and bias on the even-numbered
-/// episodes of each run, the radius on the odd ones. The planner's behaviour shapes these errors, so the
-/// calibration is iterated with the runs it protects (scripts/calibrate_closed_loop.sh). Throws InputError
-/// if a run has no prediction log of this predictor or there are too few errors.
+/// episodes of each run, the radius on the odd ones; with options.speed_edges_mps also per speed class of
+/// the HDV's speed at the prediction instant (a Mondrian calibration). The planner's behaviour shapes these errors, so
+/// the calibration is iterated with the runs it protects (scripts/calibrate_closed_loop.sh). Throws InputError if a run
+/// has no prediction log of this predictor or there are too few errors.
 uq::Calibration calibrate_on_logs(const PredictorFiles& files, const std::vector<std::filesystem::path>& runs,
                                   const uq::CalibrationOptions& options);
 

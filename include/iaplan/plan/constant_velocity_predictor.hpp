@@ -9,20 +9,22 @@
 namespace iaplan::plan {
 
 /// Predicts that the HDV keeps its current velocity (s and d rates of the last history sample), whatever the
-/// AV plans. Optionally reports fixed per-step error regions (its own calibration, `iaplan calibrate --model
+/// AV plans. Optionally reports per-step error regions (its own calibration, `iaplan calibrate --model
 /// cv`) for the planner's uncertainty constraint.
 class ConstantVelocityPredictor final : public HdvPredictor {
  public:
   /// `step_uncertainty` empty (no uncertainty) or kHorizonPoints entries.
   explicit ConstantVelocityPredictor(std::vector<StepUncertainty> step_uncertainty = {});
+  /// Regions conditioned on the HDV's speed: each scene gets those of its HDV's speed class.
+  explicit ConstantVelocityPredictor(ErrorRegions regions);
 
   /// kInvalidInput if there are no plans, the HDV's current sample is not valid, or it is non-finite.
   PredictionResult predict(const PredictionScene& scene, const std::vector<PlanPath>& plans) const override;
   std::string name() const override { return "constant_velocity"; }
-  bool has_uncertainty() const override { return !step_uncertainty_.empty(); }
+  bool has_uncertainty() const override { return !regions_.empty(); }
 
  private:
-  std::vector<StepUncertainty> step_uncertainty_;
+  ErrorRegions regions_;
 };
 
 }  // namespace iaplan::plan

@@ -28,7 +28,8 @@ class TransformerPredictor final : public HdvPredictor {
   /// The HDV's response to each of the K plans, predicted in one batched pass (the encoder runs once per
   /// scene, the decoder over K). Positions in the predictor frame [m]. Returns kInvalidInput for no plans or
   /// non-finite inputs, kNonFinite if the network output is not finite, kModelError if evaluating the network
-  /// raised; never throws. `step_uncertainty` is the attached calibration's (empty without one).
+  /// raised; never throws. `step_uncertainty` is the attached calibration's for the scene's HDV speed (empty
+  /// without one).
   PredictionResult predict(const PredictionScene& scene, const std::vector<PlanPath>& plans) const override;
   /// M scenes × K plans in one batch: the encoder over M, the decoder over M·K. A scene with non-finite
   /// input fails alone (kInvalidInput); the others are unaffected. The network runs on Eigen matrices (the
@@ -46,6 +47,9 @@ class TransformerPredictor final : public HdvPredictor {
   /// Attaches calibrated error regions (kHorizonPoints entries; the caller checks that they belong to this
   /// model, see pipeline::load_predictor).
   void set_step_uncertainty(std::vector<StepUncertainty> steps);
+  /// Attaches regions conditioned on the HDV's speed: each scene's result gets those of its HDV's class
+  /// (predict_records, one result for many records, gets the pooled ones).
+  void set_error_regions(ErrorRegions regions);
 
   /// Predictions for `count` dataset records from `first`, each with its own ego future as the plan
   /// (evaluation; on libtorch's ops, efficient for the large batches of a data set). Same status rules as predict().
