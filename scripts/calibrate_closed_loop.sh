@@ -8,7 +8,7 @@
 #
 #   bash scripts/calibrate_closed_loop.sh [--config FILE] [--out DIR] [--episodes N] [--iterations K]
 #        [--seed S] [--heldout-seed S] [--jobs J] [--iaplan BIN] [--install DIR] [--variants A,B,...]
-#        [--pool K] [--speed-edges E1,E2,...]
+#        [--pool K] [--speed-limit-edges E1,E2,...]
 #
 # Variants and the predictors they calibrate: with_uncertainty -> the config's pipeline.predictor,
 # no_plan_input -> no_plan, cv_predictor -> cv, teacher -> teacher, finetune -> finetune, scene -> scene (those of the config's
@@ -17,8 +17,8 @@
 # OUT/summary.md the coverage table. --install DIR copies the final calibrations to DIR/<entry>.calibration.json.
 # --pool K (default 1): each refit uses the logs of the last K iterations together, a damped iteration for a
 # planner whose coverage oscillates between runs (smaller regions, bolder runs, larger errors, larger regions).
-# --speed-edges LIST: each refit is a Mondrian calibration with regions per class of the HDV's speed (iaplan
-# calibrate --speed-edges), so that the coverage holds per class and not only on the mix. The summary gives
+# --speed-limit-edges LIST: each refit is a Mondrian calibration with regions per class of the HDV's speed (iaplan
+# calibrate --speed-limit-edges), so that the coverage holds per class and not only on the mix. The summary gives
 # each scenario's coverage beside the pooled one.
 # Every step is skipped when its output exists, so a rerun after an interruption continues.
 set -euo pipefail
@@ -35,7 +35,7 @@ iaplan="$root/build/src/app/iaplan"
 install=""
 variants_arg=""
 pool=1
-speed_edges=""
+speed_limit_edges=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --config) config=$2; shift 2 ;;
@@ -49,7 +49,7 @@ while [ $# -gt 0 ]; do
     --install) install=$2; shift 2 ;;
     --variants) variants_arg=$2; shift 2 ;;
     --pool) pool=$2; shift 2 ;;
-    --speed-edges) speed_edges=$2; shift 2 ;;
+    --speed-limit-edges) speed_limit_edges=$2; shift 2 ;;
     -h | --help) sed -n '2,23p' "$0"; exit 0 ;;
     *) echo "calibrate_closed_loop.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
@@ -166,7 +166,7 @@ summary="$out/summary.md"
   echo
   echo "Per-step coverage of the 95 % regions of every interactive HDV's prediction (for the chosen plan), on the"
   echo "run made with them; target 0.93–0.97 at every step. Iteration 0 runs the config's own calibrations."
-  echo "Command: \`bash scripts/calibrate_closed_loop.sh --config $(basename "$config") --episodes $episodes --iterations $iterations --seed $seed --heldout-seed $heldout_seed$([ -n "$variants_arg" ] && echo " --variants $variants_arg")$([ "$pool" != 1 ] && echo " --pool $pool")$([ -n "$speed_edges" ] && echo " --speed-edges $speed_edges")\`."
+  echo "Command: \`bash scripts/calibrate_closed_loop.sh --config $(basename "$config") --episodes $episodes --iterations $iterations --seed $seed --heldout-seed $heldout_seed$([ -n "$variants_arg" ] && echo " --variants $variants_arg")$([ "$pool" != 1 ] && echo " --pool $pool")$([ -n "$speed_limit_edges" ] && echo " --speed-limit-edges $speed_limit_edges")\`."
   echo
   echo "| run | variant | predictions | min step | max step | mean |"
   echo "|---|---|---:|---:|---:|---:|"
@@ -192,7 +192,7 @@ for ((k = 0; k < iterations; k++)); do
         [ "$j" -ge 0 ] || continue
         for cls in "$out/iter_$j"/experiment/runs/*/; do [ -d "$cls/$v" ] && logs+=(--logs "$cls/$v"); done
       done
-      "$iaplan" calibrate --model "$model" "${logs[@]}" $([ -n "$speed_edges" ] && echo --speed-edges "$speed_edges") \
+      "$iaplan" calibrate --model "$model" "${logs[@]}" $([ -n "$speed_limit_edges" ] && echo --speed-limit-edges "$speed_limit_edges") \
         --out "$cal" 2> "$dir/$e.calibrate.log" ||
         { cat "$dir/$e.calibrate.log" >&2; exit 1; }
     fi

@@ -54,18 +54,19 @@ struct CalibrateArgs {
   std::string method = "conformal_per_step";
   std::string bias = "shift_centre";
   double confidence = 0.95;
-  std::vector<double> speed_edges_mps;
+  std::vector<double> speed_limit_edges_mps;
 };
 
-/// Error i of `errors` scored against the calibration's regions for speed_mps[i] (its class, or the pooled).
+/// Error i of `errors` scored against the calibration's regions for speed_limit_mps[i] (its class, or the
+/// pooled ones).
 uq::CoverageReport coverage_by_speed(const std::vector<uq::TrajectoryError>& errors,
-                                     const std::vector<double>& speed_mps, const uq::Calibration& calibration) {
+                                     const std::vector<double>& speed_limit_mps, const uq::Calibration& calibration) {
   const ErrorRegions regions = uq::error_regions(calibration);
   std::vector<std::vector<StepUncertainty>> sets =
       regions.classes.empty() ? std::vector<std::vector<StepUncertainty>>{regions.pooled} : regions.classes;
   std::vector<int> set_of(errors.size(), 0);
   for (std::size_t i = 0; i < errors.size(); ++i) {
-    set_of[i] = regions.speed_class(speed_mps[i]);
+    set_of[i] = regions.speed_class(speed_limit_mps[i]);
   }
   return uq::coverage(errors, sets, set_of);
 }
@@ -86,9 +87,10 @@ const CommandRegistration calibrate_command{
       cmd->add_option("--method", args->method, "conformal_per_step (default), gaussian_per_step or paper_single");
       cmd->add_option("--bias", args->bias, "shift_centre (default) or in_radius");
       cmd->add_option("--confidence", args->confidence, "coverage the regions aim at (default 0.95)");
-      cmd->add_option("--speed-edges", args->speed_edges_mps,
-                      "speed classes: ascending edges [m/s] of the HDV's speed at the prediction instant, each class "
-                      "with its own regions (a Mondrian calibration; e.g. --speed-edges 24); default: one pooled fit")
+      cmd->add_option("--speed-limit-edges", args->speed_limit_edges_mps,
+                      "speed classes: ascending edges [m/s] of the speed limit of the HDV's lane where it is at the "
+                      "prediction instant, each class with its own regions (a Mondrian calibration; e.g. "
+                      "--speed-limit-edges 24); default: one pooled fit")
           ->delimiter(',');
       cmd->callback([args] {
         if (!(args->confidence > 0.0 && args->confidence < 1.0)) {
@@ -98,8 +100,8 @@ const CommandRegistration calibrate_command{
         options.method = uq::parse_calibration_method(args->method, "--method");
         options.bias = uq::parse_bias_handling(args->bias, "--bias");
         options.confidence = args->confidence;
-        uq::check_speed_edges(args->speed_edges_mps, "--speed-edges");
-        options.speed_edges_mps = args->speed_edges_mps;
+        uq::check_speed_edges(args->speed_limit_edges_mps, "--speed-limit-edges");
+        options.speed_limit_edges_mps = args->speed_limit_edges_mps;
         if (args->data.empty() == args->logs.empty()) {
           throw InputError("calibrate: give exactly one of --data DIR or --logs RUN_DIR (repeatable)");
         }
@@ -116,8 +118,8 @@ const CommandRegistration calibrate_command{
                      static_cast<long long>(c.samples_quantile), c.data_source.c_str(), to_string(options.method),
                      to_string(options.bias), args->out.c_str());
         for (const uq::SpeedClassCalibration& sc : c.speed_classes) {
-          std::fprintf(stderr, "[iaplan]   speed class [%g, %g) m/s: %lld + %lld windows\n", sc.min_speed_mps,
-                       sc.max_speed_mps, static_cast<long long>(sc.samples_fit),
+          std::fprintf(stderr, "[iaplan]   speed class [%g, %g) m/s: %lld + %lld windows\n", sc.min_speed_limit_mps,
+                       sc.max_speed_limit_mps, static_cast<long long>(sc.samples_fit),
                        static_cast<long long>(sc.samples_quantile));
         }
       });
@@ -157,7 +159,7 @@ const CommandRegistration coverage_command{
           const uq::Calibration c = pipeline::read_matching_calibration(args->model, files);
           const predict::Dataset data = predict::read_dataset(args->data);
           const pipeline::DatasetErrors errors = pipeline::prediction_errors(files, data);
-          reports.emplace_back(c.predictor, coverage_by_speed(errors.errors, errors.speed_mps, c));
+          reports.emplace_back(c.predictor, coverage_by_speed(errors.errors, errors.speed_limit_mps, c));
           write_reports(reports, "Coverage of " + args->calibration + " on " + args->data, args->out);
         } else {
           // With --calibration: that calibration's regions on the logged errors of --model's predictions (a
@@ -174,7 +176,7 @@ const CommandRegistration coverage_command{
             if (!calibration) {
               reports.emplace_back(name, uq::coverage(logged.errors, logged.region_sets, logged.region_of));
             } else if (name == logged_name) {
-              reports.emplace_back(name, coverage_by_speed(logged.errors, logged.speed_mps, *calibration));
+              reports.emplace_back(name, coverage_by_speed(logged.errors, logged.speed_limit_mps, *calibration));
             }
           }
           if (reports.empty()) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <utility>
 
 namespace iaplan {
@@ -20,24 +21,33 @@ const char* to_string(PredictionStatus status) {
   return "unknown";
 }
 
-int ErrorRegions::speed_class(double speed_mps) const {
-  if (classes.empty() || !std::isfinite(speed_mps)) {
+int ErrorRegions::speed_class(double speed_limit_mps) const {
+  if (classes.empty() || !std::isfinite(speed_limit_mps)) {
     return 0;
   }
-  return static_cast<int>(std::upper_bound(speed_edges_mps.begin(), speed_edges_mps.end(), speed_mps) -
-                          speed_edges_mps.begin());
+  return static_cast<int>(
+      std::upper_bound(speed_limit_edges_mps.begin(), speed_limit_edges_mps.end(), speed_limit_mps) -
+      speed_limit_edges_mps.begin());
 }
 
-const std::vector<StepUncertainty>& ErrorRegions::for_speed(double speed_mps) const {
-  if (classes.empty() || !std::isfinite(speed_mps)) {
+const std::vector<StepUncertainty>& ErrorRegions::for_speed_limit(double speed_limit_mps) const {
+  if (classes.empty() || !std::isfinite(speed_limit_mps)) {
     return pooled;
   }
-  return classes[static_cast<std::size_t>(speed_class(speed_mps))];
+  return classes[static_cast<std::size_t>(speed_class(speed_limit_mps))];
 }
 
-double hdv_speed_mps(const PredictionScene& scene) {
-  const RoadState& now = scene.hdv_history[kHistoryPoints - 1];
-  return std::hypot(now.vs_mps, now.vd_mps);
+double hdv_speed_limit_mps(const PredictionScene& scene) {
+  const double s = scene.hdv_history[kHistoryPoints - 1].s_m;
+  double best = std::numeric_limits<double>::infinity();
+  double limit = std::numeric_limits<double>::quiet_NaN();
+  for (const RoadSample& r : scene.road) {
+    if (r.valid && std::abs(r.s_m - s) < best) {
+      best = std::abs(r.s_m - s);
+      limit = r.speed_limit_mps;
+    }
+  }
+  return limit;
 }
 
 std::vector<PredictionResult> HdvPredictor::predict_many(const std::vector<PredictionScene>& scenes,

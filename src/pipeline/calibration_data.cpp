@@ -31,7 +31,7 @@ void append_errors(const PredictionResult& r, const predict::Dataset& data, std:
     }
     out.errors.push_back(e);
     out.episode.push_back(episode);
-    out.speed_mps.push_back(hdv_speed_mps(predict::scene_of(data, first + static_cast<std::int64_t>(j))));
+    out.speed_limit_mps.push_back(hdv_speed_limit_mps(predict::scene_of(data, first + static_cast<std::int64_t>(j))));
   }
 }
 
@@ -110,7 +110,7 @@ uq::Calibration calibrate(const PredictorFiles& files, const predict::Dataset& d
   for (std::size_t i = 0; i < all.errors.size(); ++i) {
     const bool even = all.episode[i] % 2 == 0;
     (even ? fit : quantile).push_back(all.errors[i]);
-    (even ? fit_speed : quantile_speed).push_back(all.speed_mps[i]);
+    (even ? fit_speed : quantile_speed).push_back(all.speed_limit_mps[i]);
   }
   if (options.method != uq::CalibrationMethod::kConformalPerStep) {
     fit.insert(fit.end(), quantile.begin(), quantile.end());
@@ -142,13 +142,10 @@ std::map<std::string, LoggedErrors> closed_loop_errors(const fs::path& run_dir) 
     if (entry.status != "ok" || !fs::exists(log_path)) {
       continue;
     }
-    // Positions and speeds of every vehicle by step number (time / 0.1 s).
+    // Positions of every vehicle by step number (time / 0.1 s).
     std::map<std::pair<std::string, long>, Point2> where;
-    std::map<std::pair<std::string, long>, double> speed;
     for (const VehicleRecord& r : data::read_episode_csv(data::episode_csv_path(run_dir, entry.name))) {
-      const std::pair<std::string, long> at{r.vehicle_id, std::lround(r.time_s / 0.1)};
-      where[at] = {r.x_m, r.y_m};
-      speed[at] = std::hypot(r.vx_mps, r.vy_mps);
+      where[{r.vehicle_id, std::lround(r.time_s / 0.1)}] = {r.x_m, r.y_m};
     }
     for (const data::LoggedPrediction& p : data::read_prediction_log(log_path)) {
       if (p.regions.size() != static_cast<std::size_t>(kHorizonPoints)) {
@@ -164,12 +161,13 @@ std::map<std::string, LoggedErrors> closed_loop_errors(const fs::path& run_dir) 
           e[k] = {f.s_m - p.origin_s_m - p.predicted[k].s_m, f.d_m - p.predicted[k].d_m};
         }
       }
-      const auto now = speed.find({p.hdv_id, std::lround(p.time_s / 0.1)});
-      if (complete && now != speed.end()) {
+      const auto now = where.find({p.hdv_id, std::lround(p.time_s / 0.1)});
+      if (complete && now != where.end()) {
+        const Frenet at = road.reference.to_frenet(now->second);
         LoggedErrors& group = out[p.predictor];
         group.errors.push_back(e);
         group.episode.push_back(index);
-        group.speed_mps.push_back(now->second);
+        group.speed_limit_mps.push_back(road.lane(at.s_m, road.nearest_lane(at.s_m, at.d_m)).speed_limit_mps);
         const auto set =
             std::find_if(group.region_sets.begin(), group.region_sets.end(),
                          [&](const std::vector<StepUncertainty>& r) { return same_regions(r, p.regions); });
@@ -208,7 +206,7 @@ uq::Calibration calibrate_on_logs(const PredictorFiles& files, const std::vector
     for (std::size_t i = 0; i < it->second.errors.size(); ++i) {
       const bool even = it->second.episode[i] % 2 == 0;
       (even ? fit : quantile).push_back(it->second.errors[i]);
-      (even ? fit_speed : quantile_speed).push_back(it->second.speed_mps[i]);
+      (even ? fit_speed : quantile_speed).push_back(it->second.speed_limit_mps[i]);
     }
     sources += (sources.empty() ? "" : " + ") + run.string();
   }

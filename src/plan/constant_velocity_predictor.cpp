@@ -40,7 +40,7 @@ PredictionResult ConstantVelocityPredictor::predict(const PredictionScene& scene
     path[k] = {now.s_m + now.vs_mps * t, now.d_m + now.vd_mps * t};
   }
   result.hdv.assign(plans.size(), path);
-  result.step_uncertainty = regions_.for_speed(hdv_speed_mps(scene));
+  result.step_uncertainty = regions_.for_speed_limit(hdv_speed_limit_mps(scene));
   return result;
 }
 

@@ -152,7 +152,7 @@ std::vector<PredictionResult> predict_batch(const TransformerPredictor::Impl& im
       for (std::int64_t i = 0; i < m_count; ++i) {
         const PredictionScene& scene = scenes[batch_members[i]];
         results[batch_members[i]] =
-            to_result(out + i * k * kOutputFloats, k, impl.regions.for_speed(hdv_speed_mps(scene)));
+            to_result(out + i * k * kOutputFloats, k, impl.regions.for_speed_limit(hdv_speed_limit_mps(scene)));
       }
     };
     if (network == Network::kTorch) {

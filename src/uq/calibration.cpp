@@ -195,7 +195,7 @@ ErrorRegions error_regions(const Calibration& calibration) {
   ErrorRegions r;
   r.pooled = calibration.steps;
   if (!calibration.speed_classes.empty()) {
-    r.speed_edges_mps = calibration.options.speed_edges_mps;
+    r.speed_limit_edges_mps = calibration.options.speed_limit_edges_mps;
     for (const SpeedClassCalibration& c : calibration.speed_classes) {
       r.classes.push_back(c.steps);
     }
@@ -215,40 +215,41 @@ void check_speed_edges(const std::vector<double>& edges_mps, const std::string& 
   }
 }
 
-void fit_calibration(const std::vector<TrajectoryError>& fit, const std::vector<double>& fit_speed_mps,
-                     const std::vector<TrajectoryError>& quantile, const std::vector<double>& quantile_speed_mps,
+void fit_calibration(const std::vector<TrajectoryError>& fit, const std::vector<double>& fit_speed_limit_mps,
+                     const std::vector<TrajectoryError>& quantile, const std::vector<double>& quantile_speed_limit_mps,
                      const CalibrationOptions& options, const std::string& what, Calibration& out) {
-  check_speed_edges(options.speed_edges_mps, what);
+  check_speed_edges(options.speed_limit_edges_mps, what);
   out.options = options;
   out.samples_fit = static_cast<std::int64_t>(fit.size());
   out.samples_quantile = static_cast<std::int64_t>(quantile.size());
   out.steps = fit_step_uncertainty(fit, quantile, options);
   out.speed_classes.clear();
-  if (options.speed_edges_mps.empty()) {
+  if (options.speed_limit_edges_mps.empty()) {
     return;
   }
   ErrorRegions classes;
-  classes.speed_edges_mps = options.speed_edges_mps;
-  classes.classes.resize(options.speed_edges_mps.size() + 1);
+  classes.speed_limit_edges_mps = options.speed_limit_edges_mps;
+  classes.classes.resize(options.speed_limit_edges_mps.size() + 1);
   const std::size_t n_classes = classes.classes.size();
   std::vector<std::vector<TrajectoryError>> class_fit(n_classes);
   std::vector<std::vector<TrajectoryError>> class_quantile(n_classes);
   for (std::size_t i = 0; i < fit.size(); ++i) {
-    class_fit[static_cast<std::size_t>(classes.speed_class(fit_speed_mps[i]))].push_back(fit[i]);
+    class_fit[static_cast<std::size_t>(classes.speed_class(fit_speed_limit_mps[i]))].push_back(fit[i]);
   }
   for (std::size_t i = 0; i < quantile.size(); ++i) {
-    class_quantile[static_cast<std::size_t>(classes.speed_class(quantile_speed_mps[i]))].push_back(quantile[i]);
+    class_quantile[static_cast<std::size_t>(classes.speed_class(quantile_speed_limit_mps[i]))].push_back(quantile[i]);
   }
   const bool conformal = options.method == CalibrationMethod::kConformalPerStep;
   for (std::size_t c = 0; c < n_classes; ++c) {
     SpeedClassCalibration sc;
-    sc.min_speed_mps = c == 0 ? 0.0 : options.speed_edges_mps[c - 1];
-    sc.max_speed_mps = c + 1 < n_classes ? options.speed_edges_mps[c] : std::numeric_limits<double>::infinity();
+    sc.min_speed_limit_mps = c == 0 ? 0.0 : options.speed_limit_edges_mps[c - 1];
+    sc.max_speed_limit_mps =
+        c + 1 < n_classes ? options.speed_limit_edges_mps[c] : std::numeric_limits<double>::infinity();
     sc.samples_fit = static_cast<std::int64_t>(class_fit[c].size());
     sc.samples_quantile = static_cast<std::int64_t>(class_quantile[c].size());
     if (sc.samples_fit < kMinClassSamples || (conformal && sc.samples_quantile < kMinClassSamples)) {
       char range[96];
-      std::snprintf(range, sizeof range, "[%g, %g) m/s", sc.min_speed_mps, sc.max_speed_mps);
+      std::snprintf(range, sizeof range, "[%g, %g) m/s", sc.min_speed_limit_mps, sc.max_speed_limit_mps);
       throw InputError(what + ": speed class " + range + " has " + std::to_string(sc.samples_fit) + " fit and " +
                        std::to_string(sc.samples_quantile) + " quantile errors; each class needs at least " +
                        std::to_string(kMinClassSamples) + " in each half (use fewer speed edges or more data)");
@@ -335,15 +336,16 @@ std::string to_json(const Calibration& c) {
             {"samples_fit", c.samples_fit},      {"samples_quantile", c.samples_quantile},
             {"step_s", kPredictorStep_s},        {"steps", steps}};
   if (!c.speed_classes.empty()) {  // version 2: regions per speed class (older builds refuse the file)
-    j["speed_edges_mps"] = c.options.speed_edges_mps;
+    j["speed_limit_edges_mps"] = c.options.speed_limit_edges_mps;
     json classes = json::array();
     for (const SpeedClassCalibration& sc : c.speed_classes) {
       json class_steps = json::array();
       for (const auto& s : sc.steps) {
         class_steps.push_back(uncertainty_json(s));
       }
-      classes.push_back({{"min_speed_mps", sc.min_speed_mps},
-                         {"max_speed_mps", std::isfinite(sc.max_speed_mps) ? json(sc.max_speed_mps) : json(nullptr)},
+      classes.push_back({{"min_speed_limit_mps", sc.min_speed_limit_mps},
+                         {"max_speed_limit_mps",
+                          std::isfinite(sc.max_speed_limit_mps) ? json(sc.max_speed_limit_mps) : json(nullptr)},
                          {"samples_fit", sc.samples_fit},
                          {"samples_quantile", sc.samples_quantile},
                          {"steps", class_steps}});
@@ -393,24 +395,24 @@ Calibration calibration_from_json(const std::string& text, const std::string& so
     key = "steps";
     c.steps = parse_steps(j.at(key), source, key);
     if (version == 2) {
-      key = "speed_edges_mps";
-      c.options.speed_edges_mps = j.at(key).get<std::vector<double>>();
-      check_speed_edges(c.options.speed_edges_mps, source + ": 'speed_edges_mps'");
-      if (c.options.speed_edges_mps.empty()) {
-        throw InputError(source + ": version 2 needs at least one speed edge in 'speed_edges_mps'");
+      key = "speed_limit_edges_mps";
+      c.options.speed_limit_edges_mps = j.at(key).get<std::vector<double>>();
+      check_speed_edges(c.options.speed_limit_edges_mps, source + ": 'speed_limit_edges_mps'");
+      if (c.options.speed_limit_edges_mps.empty()) {
+        throw InputError(source + ": version 2 needs at least one speed edge in 'speed_limit_edges_mps'");
       }
       key = "speed_classes";
       const json& classes = j.at(key);
-      if (!classes.is_array() || classes.size() != c.options.speed_edges_mps.size() + 1) {
-        throw InputError(source + ": 'speed_classes' must hold one entry more than 'speed_edges_mps' (" +
-                         std::to_string(c.options.speed_edges_mps.size() + 1) + ")");
+      if (!classes.is_array() || classes.size() != c.options.speed_limit_edges_mps.size() + 1) {
+        throw InputError(source + ": 'speed_classes' must hold one entry more than 'speed_limit_edges_mps' (" +
+                         std::to_string(c.options.speed_limit_edges_mps.size() + 1) + ")");
       }
       for (std::size_t i = 0; i < classes.size(); ++i) {
         key = "speed_classes[" + std::to_string(i) + "]";
         SpeedClassCalibration sc;
-        sc.min_speed_mps = i == 0 ? 0.0 : c.options.speed_edges_mps[i - 1];
-        sc.max_speed_mps =
-            i + 1 < classes.size() ? c.options.speed_edges_mps[i] : std::numeric_limits<double>::infinity();
+        sc.min_speed_limit_mps = i == 0 ? 0.0 : c.options.speed_limit_edges_mps[i - 1];
+        sc.max_speed_limit_mps =
+            i + 1 < classes.size() ? c.options.speed_limit_edges_mps[i] : std::numeric_limits<double>::infinity();
         sc.samples_fit = classes[i].at("samples_fit").get<std::int64_t>();
         sc.samples_quantile = classes[i].at("samples_quantile").get<std::int64_t>();
         sc.steps = parse_steps(classes[i].at("steps"), source, key + ".steps");

@@ -186,28 +186,42 @@ TEST(Planner, ErrorEllipseRejectsCandidateOnlyWithUncertainty) {
 }
 
 // Regions per speed class: the same HDV 12 m ahead is a conflict for the lane change when its class's
-// longitudinal σ is 3 m (a fast class) and none when it is 0.3 m (a slow one); the predictor picks the class
-// by the HDV's speed now.
-TEST(Planner, SpeedClassRegionsFollowTheHdvsSpeed) {
+// longitudinal σ is 3 m (the fast road's class) and none when it is 0.3 m (the slow road's); the predictor picks
+// the class by the speed limit of the HDV's lane where it is (the road sample nearest it).
+PredictionScene on_road(PredictionScene scene, double speed_limit_mps) {
+  for (int k = 0; k < kRoadPoints; ++k) {
+    scene.road[k].s_m = -30.0 + kRoadSpacing_m * k;
+    scene.road[k].speed_limit_mps = k == 4 ? speed_limit_mps : 99.0;  // s = 10 m, the sample nearest s = 12 m
+    scene.road[k].valid = true;
+  }
+  return scene;
+}
+
+TEST(Planner, SpeedClassRegionsFollowTheHdvsRoad) {
   ErrorRegions regions;
   regions.pooled = uq::gaussian_regions(std::vector<Covariance2>(kHorizonPoints, Covariance2{1.0, 0.0, 0.04}), 0.95);
-  regions.speed_edges_mps = {18.0};
+  regions.speed_limit_edges_mps = {25.0, 50.0};
   regions.classes = {uq::gaussian_regions(std::vector<Covariance2>(kHorizonPoints, Covariance2{0.09, 0.0, 0.04}), 0.95),
-                     uq::gaussian_regions(std::vector<Covariance2>(kHorizonPoints, Covariance2{9.0, 0.0, 0.04}), 0.95)};
+                     uq::gaussian_regions(std::vector<Covariance2>(kHorizonPoints, Covariance2{9.0, 0.0, 0.04}), 0.95),
+                     uq::gaussian_regions(std::vector<Covariance2>(kHorizonPoints, Covariance2{4.0, 0.0, 0.04}), 0.95)};
   const ConstantVelocityPredictor cv(regions);
   const PlanPath plan{};
-  EXPECT_DOUBLE_EQ(cv.predict(scene_with_hdv(12.0, 1.5 * kLane, 20.0), {plan}).step_uncertainty[3].covariance.ss, 9.0);
-  EXPECT_DOUBLE_EQ(cv.predict(scene_with_hdv(12.0, 1.5 * kLane, 15.0), {plan}).step_uncertainty[3].covariance.ss, 0.09);
+  const auto ss = [&](const PredictionScene& scene) {
+    return cv.predict(scene, {plan}).step_uncertainty[3].covariance.ss;
+  };
+  EXPECT_DOUBLE_EQ(ss(on_road(scene_with_hdv(12.0, 1.5 * kLane, 20.0), 30.6)), 9.0);
+  EXPECT_DOUBLE_EQ(ss(on_road(scene_with_hdv(12.0, 1.5 * kLane, 20.0), 16.7)), 0.09);
+  EXPECT_DOUBLE_EQ(ss(scene_with_hdv(12.0, 1.5 * kLane, 20.0)), 1.0);  // no road sample: the pooled regions
 
   PlannerConfig cfg;
   cfg.target_speed_offsets_mps = {0.0};
   cfg.start_delays_s = {0.0};
   PlannerInput fast = base_input();
-  fast.hdvs.push_back({scene_with_hdv(12.0, 1.5 * kLane, 20.0)});
+  fast.hdvs.push_back({on_road(scene_with_hdv(12.0, 1.5 * kLane, 20.0), 30.6)});
   EXPECT_EQ(plan_cycle(fast, cv, straight(), cfg, vehicle::VehicleParams{}).candidates[1].rejection,
             RejectionReason::kSafetyDistance);
-  PlannerInput slow = base_input(17.0);  // AV and HDV at 17 m/s: the slow class's small regions
-  slow.hdvs.push_back({scene_with_hdv(12.0, 1.5 * kLane, 17.0)});
+  PlannerInput slow = base_input();
+  slow.hdvs.push_back({on_road(scene_with_hdv(12.0, 1.5 * kLane, 20.0), 16.7)});
   EXPECT_TRUE(plan_cycle(slow, cv, straight(), cfg, vehicle::VehicleParams{}).candidates[1].feasible());
 }
 

@@ -193,27 +193,27 @@ TEST(Calibration, SpeedClassesHoldTheCoveragePerClassWhereThePooledFitDoesNot) {
   const std::vector<double>& quantile_speed = fit_speed;
 
   CalibrationOptions options;
-  options.speed_edges_mps = {24.0};
+  options.speed_limit_edges_mps = {24.0};  // speed limits: the slow road 16, the fast one 30 m/s
   Calibration c;
   fit_calibration(fit, fit_speed, quantile, quantile_speed, options, "test", c);
   ASSERT_EQ(c.speed_classes.size(), 2U);
   EXPECT_EQ(c.speed_classes[0].samples_fit, 2000);
-  EXPECT_DOUBLE_EQ(c.speed_classes[1].min_speed_mps, 24.0);
-  EXPECT_TRUE(std::isinf(c.speed_classes[1].max_speed_mps));
+  EXPECT_DOUBLE_EQ(c.speed_classes[1].min_speed_limit_mps, 24.0);
+  EXPECT_TRUE(std::isinf(c.speed_classes[1].max_speed_limit_mps));
 
   const ErrorRegions regions = error_regions(c);
   const auto slow_test = gaussian_errors(4000, 25);
   const auto fast_test = scaled(gaussian_errors(4000, 26), 3.0);
   for (int k : {0, 12, 24}) {
-    EXPECT_NEAR(coverage(slow_test, regions.for_speed(10.0)).inside_fraction[k], 0.95, 0.015) << k;
-    EXPECT_NEAR(coverage(fast_test, regions.for_speed(30.0)).inside_fraction[k], 0.95, 0.015) << k;
+    EXPECT_NEAR(coverage(slow_test, regions.for_speed_limit(10.0)).inside_fraction[k], 0.95, 0.015) << k;
+    EXPECT_NEAR(coverage(fast_test, regions.for_speed_limit(30.0)).inside_fraction[k], 0.95, 0.015) << k;
     EXPECT_GT(coverage(slow_test, c.steps).inside_fraction[k], 0.985) << k;  // pooled: the wrong size per class
     EXPECT_LT(coverage(fast_test, c.steps).inside_fraction[k], 0.93) << k;
   }
   // The boundary belongs to the upper class; a non-finite speed gets the pooled regions.
   EXPECT_EQ(regions.speed_class(23.999), 0);
   EXPECT_EQ(regions.speed_class(24.0), 1);
-  EXPECT_EQ(&regions.for_speed(std::nan("")), &regions.pooled);
+  EXPECT_EQ(&regions.for_speed_limit(std::nan("")), &regions.pooled);
 
   // Mixed regions: the coverage of each error against its own set, weighted by the errors.
   std::vector<TrajectoryError> both = slow_test;
@@ -233,25 +233,26 @@ TEST(Calibration, SpeedClassesHoldTheCoveragePerClassWhereThePooledFitDoesNot) {
   EXPECT_NE(text.find("\"version\": 2"), std::string::npos);
   const Calibration back = calibration_from_json(text, "c.json");
   ASSERT_EQ(back.speed_classes.size(), 2U);
-  EXPECT_EQ(back.options.speed_edges_mps, std::vector<double>{24.0});
+  EXPECT_EQ(back.options.speed_limit_edges_mps, std::vector<double>{24.0});
   EXPECT_DOUBLE_EQ(back.speed_classes[1].steps[9].radius, c.speed_classes[1].steps[9].radius);
-  EXPECT_TRUE(std::isinf(back.speed_classes[1].max_speed_mps));
-  options.speed_edges_mps = {24.0, 40.0};
+  EXPECT_TRUE(std::isinf(back.speed_classes[1].max_speed_limit_mps));
+  options.speed_limit_edges_mps = {24.0, 40.0};
   try {
     fit_calibration(fit, fit_speed, quantile, quantile_speed, options, "logs X", c);
     ADD_FAILURE() << "an empty speed class was accepted";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("logs X: speed class [40, inf) m/s has 0 fit"), std::string::npos) << e.what();
   }
-  options.speed_edges_mps = {24.0, 20.0};
+  options.speed_limit_edges_mps = {24.0, 20.0};
   EXPECT_THROW(fit_calibration(fit, fit_speed, quantile, quantile_speed, options, "x", c), InputError);
   std::string bad = text;
-  bad.replace(bad.find("\"speed_edges_mps\": ["), 20, "\"speed_edges_mps\": [-3, ");
+  const std::string key = "\"speed_limit_edges_mps\": [";
+  bad.replace(bad.find(key), key.size(), key + "-3, ");
   try {
     calibration_from_json(bad, "bad.json");
     ADD_FAILURE() << "a negative edge was accepted";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("bad.json: 'speed_edges_mps'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("bad.json: 'speed_limit_edges_mps'"), std::string::npos) << e.what();
   }
 }
 
@@ -264,7 +265,7 @@ TEST(Calibration, WithoutSpeedClassesTheFileStaysVersionOne) {
   EXPECT_NE(to_json(c).find("\"version\": 1"), std::string::npos);
   const ErrorRegions r = error_regions(c);
   EXPECT_TRUE(r.classes.empty());
-  EXPECT_EQ(&r.for_speed(30.0), &r.pooled);
+  EXPECT_EQ(&r.for_speed_limit(30.0), &r.pooled);
 }
 
 }  // namespace

@@ -68,9 +68,9 @@ struct PredictionScene {
   std::array<NeighbourHistory, kMaxNeighbours> neighbours{};
 };
 
-/// The target HDV's speed now [m/s]: the norm of its last history sample's (vs, vd); what ErrorRegions
-/// classes by.
-double hdv_speed_mps(const PredictionScene& scene);
+/// The speed limit of the target HDV's lane at its position now [m/s] (the scene's valid road sample nearest
+/// it; NaN without one): what ErrorRegions classes by.
+double hdv_speed_limit_mps(const PredictionScene& scene);
 
 /// A vehicle that may be a neighbour of the target: its state now and its lane index (−1 off the road).
 struct NeighbourCandidate {
@@ -108,21 +108,21 @@ struct StepUncertainty {
   RoadPoint2 bias;         ///< mean error, truth − prediction [m]
 };
 
-/// A predictor's calibrated regions, optionally conditioned on the HDV's speed (a Mondrian split-conformal
-/// calibration, uq/calibration.hpp): class i holds the HDVs whose speed now lies in [edge[i-1], edge[i])
-/// (the first from 0, the last without bound), each class with regions fitted on its own errors, so that the
-/// stated coverage holds per class and not only on the mix the calibration saw. Without classes every HDV
-/// gets `pooled`.
+/// A predictor's calibrated regions, optionally conditioned on the road (a Mondrian split-conformal
+/// calibration, uq/calibration.hpp): class i holds the HDVs whose lane's speed limit at their position lies
+/// in [edge[i-1], edge[i]) (the first from 0, the last without bound), each class with regions fitted on its
+/// own errors, so that the stated coverage holds per class and not only on the mix the calibration saw.
+/// Without classes every HDV gets `pooled`.
 struct ErrorRegions {
   std::vector<StepUncertainty> pooled;                ///< empty (no uncertainty) or kHorizonPoints entries
-  std::vector<double> speed_edges_mps;                ///< ascending class edges [m/s]; empty: no classes
-  std::vector<std::vector<StepUncertainty>> classes;  ///< speed_edges_mps.size() + 1 entries, or none
+  std::vector<double> speed_limit_edges_mps;          ///< ascending class edges [m/s]; empty: no classes
+  std::vector<std::vector<StepUncertainty>> classes;  ///< speed_limit_edges_mps.size() + 1 entries, or none
 
   bool empty() const { return pooled.empty(); }
-  /// The regions of an HDV moving at `speed_mps` (`pooled` without classes or for a non-finite speed).
-  const std::vector<StepUncertainty>& for_speed(double speed_mps) const;
-  /// The class index of a speed (0 without classes).
-  int speed_class(double speed_mps) const;
+  /// The regions of an HDV in a lane with this speed limit (`pooled` without classes or for a non-finite one).
+  const std::vector<StepUncertainty>& for_speed_limit(double speed_limit_mps) const;
+  /// The class index of a speed limit (0 without classes).
+  int speed_class(double speed_limit_mps) const;
 };
 
 enum class PredictionStatus {

@@ -16,12 +16,12 @@
 namespace iaplan::pipeline {
 
 /// Errors truth − prediction of the predictor (no calibration needed) on every record of `data`, the index
-/// of the episode each record belongs to, and the target's speed now. Throws InputError for unusable model files, and
-/// std::runtime_error if the predictor fails on a record.
+/// of the episode each record belongs to, and the speed limit of the target's lane now. Throws InputError for unusable
+/// model files, and std::runtime_error if the predictor fails on a record.
 struct DatasetErrors {
   std::vector<uq::TrajectoryError> errors;
-  std::vector<int> episode;       ///< data.episodes index of each error
-  std::vector<double> speed_mps;  ///< the target HDV's speed at the window's "now" (speed classes)
+  std::vector<int> episode;             ///< data.episodes index of each error
+  std::vector<double> speed_limit_mps;  ///< of the target's lane at its position "now" (speed classes)
 };
 DatasetErrors prediction_errors(const PredictorFiles& files, const predict::Dataset& data);
 
@@ -43,17 +43,17 @@ struct LoggedErrors {
   std::vector<std::vector<StepUncertainty>> region_sets;  ///< the distinct regions logged (one per speed class)
   std::vector<int> region_of;                             ///< per error: its logged regions, an index into region_sets
   std::vector<int> episode;                               ///< per error: the index of its episode in the run's manifest
-  std::vector<double> speed_mps;  ///< per error: the HDV's speed at the prediction instant (from the episode log)
+  std::vector<double> speed_limit_mps;  ///< per error: of the HDV's lane where it was at the prediction instant
 };
 std::map<std::string, LoggedErrors> closed_loop_errors(const std::filesystem::path& run_dir);
 
 /// The split-conformal calibration of a predictor on the closed loop's own logs (pipeline runs of `generate`
 /// or `experiment`, ideally with log_predictions: interactive): the errors of every logged prediction made
 /// by this predictor (model file name, or constant velocity), covariance and bias on the even-numbered
-/// episodes of each run, the radius on the odd ones; with options.speed_edges_mps also per speed class of
-/// the HDV's speed at the prediction instant (a Mondrian calibration). The planner's behaviour shapes these errors, so
-/// the calibration is iterated with the runs it protects (scripts/calibrate_closed_loop.sh). Throws InputError if a run
-/// has no prediction log of this predictor or there are too few errors.
+/// episodes of each run, the radius on the odd ones; with options.speed_limit_edges_mps also per speed class of
+/// the speed limit of the HDV's lane at the prediction instant (a Mondrian calibration). The planner's behaviour shapes
+/// these errors, so the calibration is iterated with the runs it protects (scripts/calibrate_closed_loop.sh). Throws
+/// InputError if a run has no prediction log of this predictor or there are too few errors.
 uq::Calibration calibrate_on_logs(const PredictorFiles& files, const std::vector<std::filesystem::path>& runs,
                                   const uq::CalibrationOptions& options);
 

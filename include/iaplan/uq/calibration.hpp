@@ -37,18 +37,18 @@ struct CalibrationOptions {
   double confidence = 0.95;
   CalibrationMethod method = CalibrationMethod::kConformalPerStep;
   BiasHandling bias = BiasHandling::kShiftCentre;
-  /// Speed classes (a Mondrian calibration): ascending edges [m/s] of the HDV's speed at the prediction
-  /// instant; each class gets regions fitted on its own errors (ErrorRegions). Empty: one pooled fit.
-  std::vector<double> speed_edges_mps;
+  /// Speed classes (a Mondrian calibration): ascending edges [m/s] of the speed limit of the HDV's lane at the
+  /// prediction instant; each class gets regions fitted on its own errors (ErrorRegions). Empty: one pooled fit.
+  std::vector<double> speed_limit_edges_mps;
 };
 
 /// The fewest fit and quantile errors a speed class needs (the conformal rank ⌈(n+1)·0.95⌉ ≤ n needs n ≥ 19).
 inline constexpr std::int64_t kMinClassSamples = 20;
 
-/// One speed class of a calibration: [min_speed_mps, max_speed_mps) with its own regions.
+/// One speed class of a calibration: [min_speed_limit_mps, max_speed_limit_mps) with its own regions.
 struct SpeedClassCalibration {
-  double min_speed_mps = 0.0;
-  double max_speed_mps = 0.0;  ///< +infinity for the last class (written as null)
+  double min_speed_limit_mps = 0.0;
+  double max_speed_limit_mps = 0.0;  ///< +infinity for the last class (written as null)
   std::int64_t samples_fit = 0;
   std::int64_t samples_quantile = 0;
   std::vector<StepUncertainty> steps;  ///< kHorizonPoints entries
@@ -62,8 +62,8 @@ struct Calibration {
   CalibrationOptions options;
   std::int64_t samples_fit = 0;                      ///< errors the covariance and bias were fitted on
   std::int64_t samples_quantile = 0;                 ///< errors the conformal radius was taken from (0 for the others)
-  std::vector<StepUncertainty> steps;                ///< kHorizonPoints entries: the pooled fit over every speed
-  std::vector<SpeedClassCalibration> speed_classes;  ///< options.speed_edges_mps.size() + 1 classes, or none
+  std::vector<StepUncertainty> steps;                ///< kHorizonPoints entries: the pooled fit over every class
+  std::vector<SpeedClassCalibration> speed_classes;  ///< options.speed_limit_edges_mps.size() + 1 classes, or none
 };
 
 /// The regions a predictor reports with this calibration (its classes, if any, and the pooled fit).
@@ -72,13 +72,13 @@ ErrorRegions error_regions(const Calibration& calibration);
 /// Checks speed-class edges: finite, positive, strictly ascending. Throws InputError naming `what`.
 void check_speed_edges(const std::vector<double>& edges_mps, const std::string& what);
 
-/// Fits a calibration's pooled regions and, with options.speed_edges_mps, those of each speed class from the
-/// errors of each half and the HDV's speed at each error's prediction instant (fit_speed_mps and
-/// quantile_speed_mps parallel to fit and quantile). Sets steps, samples_*, options and speed_classes of `out`.
-/// Throws InputError naming `what`, the class and its counts if a class has fewer than kMinClassSamples
-/// errors in a half.
-void fit_calibration(const std::vector<TrajectoryError>& fit, const std::vector<double>& fit_speed_mps,
-                     const std::vector<TrajectoryError>& quantile, const std::vector<double>& quantile_speed_mps,
+/// Fits a calibration's pooled regions and, with options.speed_limit_edges_mps, those of each speed class from
+/// the errors of each half and the speed limit of the HDV's lane at each error's prediction instant
+/// (fit_speed_limit_mps and quantile_speed_limit_mps parallel to fit and quantile). Sets steps, samples_*, options and
+/// speed_classes of `out`. Throws InputError naming `what`, the class and its counts if a class has fewer than
+/// kMinClassSamples errors in a half.
+void fit_calibration(const std::vector<TrajectoryError>& fit, const std::vector<double>& fit_speed_limit_mps,
+                     const std::vector<TrajectoryError>& quantile, const std::vector<double>& quantile_speed_limit_mps,
                      const CalibrationOptions& options, const std::string& what, Calibration& out);
 
 /// Fits the regions. `fit` gives covariance and bias; `quantile` the conformal radius (method
