@@ -30,18 +30,18 @@ pipeline:                                 # the AV policy (predictor, planner, M
 predictors:                               # model files and their calibrations (iaplan calibrate); cv is built in
   teacher:
     model: ../models/teacher.pt           # [path] relative to this file
-    calibration: ../models/closed_loop/merge/teacher.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
+    calibration: ../models/closed_loop/merge/teacher.calibration.json  # [path] fitted on this config's own closed loop, per road speed class (calibrate_closed_loop.sh --speed-limit-edges 25)
   no_plan:                                # the non-interactive ablation (variant no_plan_input): the merge student's data and recipe with the plan input zeroed
     model: ../models/no_plan_merge.pt     # [path]
-    calibration: ../models/closed_loop/merge/no_plan.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
+    calibration: ../models/closed_loop/merge/no_plan.calibration.json  # [path] fitted on this config's own closed loop, per road speed class (calibrate_closed_loop.sh --speed-limit-edges 25)
   cv:
-    calibration: ../models/closed_loop/merge/cv.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
+    calibration: ../models/closed_loop/merge/cv.calibration.json  # [path] fitted on this config's own closed loop, per road speed class (calibrate_closed_loop.sh --speed-limit-edges 25)
   student:                                # hint + bounded distillation on closed-loop AV-HDV data with the merge's counterfactual branches, started from the teacher's gate and decoder (variant with_uncertainty; models/README.md)
     model: ../models/student_merge.pt     # [path]
-    calibration: ../models/closed_loop/merge/student.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
+    calibration: ../models/closed_loop/merge/student.calibration.json  # [path] fitted on this config's own closed loop, per road speed class (calibrate_closed_loop.sh --speed-limit-edges 25)
   finetune:                               # the teacher fine-tuned on the same AV-HDV data (variant finetune)
     model: ../models/finetune.pt          # [path]
-    calibration: ../models/closed_loop/merge/finetune.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
+    calibration: ../models/closed_loop/merge/finetune.calibration.json  # [path] fitted on this config's own closed loop, per road speed class (calibrate_closed_loop.sh --speed-limit-edges 25)
 
 scenario:
   sumocfg: ../sumo_scenarios/merge/merge_high.sumocfg  # [path] relative to this file
