@@ -32,10 +32,10 @@ predictors:                               # model files and their calibrations (
     model: ../models/no_plan.pt           # [path]
     calibration: ../models/closed_loop/default/no_plan.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
   cv:
-    calibration: ../models/closed_loop/default/cv.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
+    calibration: ../models/closed_loop/default/cv.calibration.json  # [path] fitted on this config's own closed loop, per road speed class (calibrate_closed_loop.sh --speed-limit-edges 25)
   student:                                # hint + bounded distillation on closed-loop AV-HDV data, started from the teacher's gate and decoder (variant student)
     model: ../models/student.pt           # [path]
-    calibration: ../models/closed_loop/default/student.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
+    calibration: ../models/closed_loop/default/student.calibration.json  # [path] fitted on this config's own closed loop, per road speed class (calibrate_closed_loop.sh --speed-limit-edges 25)
   finetune:                               # the teacher fine-tuned on the same AV-HDV data (variant finetune)
     model: ../models/finetune.pt          # [path]
     calibration: ../models/closed_loop/default/finetune.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
