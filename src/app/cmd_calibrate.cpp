@@ -90,7 +90,7 @@ const CommandRegistration calibrate_command{
       cmd->add_option("--speed-limit-edges", args->speed_limit_edges_mps,
                       "speed classes: ascending edges [m/s] of the speed limit of the HDV's lane where it is at the "
                       "prediction instant, each class with its own regions (a Mondrian calibration; e.g. "
-                      "--speed-limit-edges 24); default: one pooled fit")
+                      "--speed-limit-edges 25); default: one pooled fit")
           ->delimiter(',');
       cmd->callback([args] {
         if (!(args->confidence > 0.0 && args->confidence < 1.0)) {

@@ -35,6 +35,35 @@ void append_errors(const PredictionResult& r, const predict::Dataset& data, std:
   }
 }
 
+// The split-conformal halves: errors of even episodes fit covariance and bias, those of odd ones the radius
+// (the other methods fit on both), each with the speed limit its speed class is chosen by.
+struct Halves {
+  std::vector<uq::TrajectoryError> fit;
+  std::vector<uq::TrajectoryError> quantile;
+  std::vector<double> fit_speed;
+  std::vector<double> quantile_speed;
+
+  void add(int episode, const uq::TrajectoryError& e, double speed_limit_mps) {
+    const bool even = episode % 2 == 0;
+    (even ? fit : quantile).push_back(e);
+    (even ? fit_speed : quantile_speed).push_back(speed_limit_mps);
+  }
+  /// Joins the halves for the methods without a conformal radius; whether enough errors remain.
+  bool finish(const uq::CalibrationOptions& options) {
+    const bool conformal = options.method == uq::CalibrationMethod::kConformalPerStep;
+    if (!conformal) {
+      fit.insert(fit.end(), quantile.begin(), quantile.end());
+      fit_speed.insert(fit_speed.end(), quantile_speed.begin(), quantile_speed.end());
+      quantile.clear();
+      quantile_speed.clear();
+    }
+    return fit.size() >= 3 && (!conformal || !quantile.empty());
+  }
+  void fit_into(uq::Calibration& c, const uq::CalibrationOptions& options, const std::string& what) const {
+    uq::fit_calibration(fit, fit_speed, quantile, quantile_speed, options, what, c);
+  }
+};
+
 bool same_regions(const std::vector<StepUncertainty>& a, const std::vector<StepUncertainty>& b) {
   return std::equal(a.begin(), a.end(), b.begin(), b.end(), [](const StepUncertainty& x, const StepUncertainty& y) {
     return x.radius == y.radius && x.covariance.ss == y.covariance.ss && x.covariance.sd == y.covariance.sd &&
@@ -103,22 +132,11 @@ uq::Calibration calibrate(const PredictorFiles& files, const predict::Dataset& d
                      " episode(s); the split-conformal calibration needs at least 2");
   }
   const DatasetErrors all = prediction_errors(files, data);
-  std::vector<uq::TrajectoryError> fit;
-  std::vector<uq::TrajectoryError> quantile;
-  std::vector<double> fit_speed;
-  std::vector<double> quantile_speed;
+  Halves halves;
   for (std::size_t i = 0; i < all.errors.size(); ++i) {
-    const bool even = all.episode[i] % 2 == 0;
-    (even ? fit : quantile).push_back(all.errors[i]);
-    (even ? fit_speed : quantile_speed).push_back(all.speed_limit_mps[i]);
+    halves.add(all.episode[i], all.errors[i], all.speed_limit_mps[i]);
   }
-  if (options.method != uq::CalibrationMethod::kConformalPerStep) {
-    fit.insert(fit.end(), quantile.begin(), quantile.end());
-    fit_speed.insert(fit_speed.end(), quantile_speed.begin(), quantile_speed.end());
-    quantile.clear();
-    quantile_speed.clear();
-  }
-  if (fit.size() < 3 || (options.method == uq::CalibrationMethod::kConformalPerStep && quantile.empty())) {
+  if (!halves.finish(options)) {
     throw InputError("calibration data '" + data.source + "' has too few windows (" +
                      std::to_string(all.errors.size()) + ")");
   }
@@ -126,7 +144,7 @@ uq::Calibration calibrate(const PredictorFiles& files, const predict::Dataset& d
   c.predictor = cv ? "constant_velocity" : fs::path(files.model).filename().string();
   c.model_checksum = cv ? "" : predictor_identity(files);
   c.data_source = data.source;
-  uq::fit_calibration(fit, fit_speed, quantile, quantile_speed, options, "calibration data '" + data.source + "'", c);
+  halves.fit_into(c, options, "calibration data '" + data.source + "'");
   return c;
 }
 
@@ -186,10 +204,7 @@ uq::Calibration calibrate_on_logs(const PredictorFiles& files, const std::vector
   const bool cv = files.model.empty() || files.model == "constant_velocity";
   const std::string logged_name =
       cv ? std::string("constant_velocity") : "transformer:" + fs::path(files.model).filename().string();
-  std::vector<uq::TrajectoryError> fit;
-  std::vector<uq::TrajectoryError> quantile;
-  std::vector<double> fit_speed;
-  std::vector<double> quantile_speed;
+  Halves halves;
   std::string sources;
   for (const fs::path& run : runs) {
     const std::map<std::string, LoggedErrors> logged = closed_loop_errors(run);
@@ -204,27 +219,20 @@ uq::Calibration calibrate_on_logs(const PredictorFiles& files, const std::vector
                        "); run the pipeline policy with this predictor");
     }
     for (std::size_t i = 0; i < it->second.errors.size(); ++i) {
-      const bool even = it->second.episode[i] % 2 == 0;
-      (even ? fit : quantile).push_back(it->second.errors[i]);
-      (even ? fit_speed : quantile_speed).push_back(it->second.speed_limit_mps[i]);
+      halves.add(it->second.episode[i], it->second.errors[i], it->second.speed_limit_mps[i]);
     }
     sources += (sources.empty() ? "" : " + ") + run.string();
   }
-  if (options.method != uq::CalibrationMethod::kConformalPerStep) {
-    fit.insert(fit.end(), quantile.begin(), quantile.end());
-    fit_speed.insert(fit_speed.end(), quantile_speed.begin(), quantile_speed.end());
-    quantile.clear();
-    quantile_speed.clear();
-  }
-  if (fit.size() < 3 || (options.method == uq::CalibrationMethod::kConformalPerStep && quantile.empty())) {
+  if (!halves.finish(options)) {
     throw InputError("calibrate --logs " + sources + ": too few logged predictions of " + logged_name + " (" +
-                     std::to_string(fit.size() + quantile.size()) + "; both even and odd episodes need some)");
+                     std::to_string(halves.fit.size() + halves.quantile.size()) +
+                     "; both even and odd episodes need some)");
   }
   uq::Calibration c;
   c.predictor = cv ? "constant_velocity" : fs::path(files.model).filename().string();
   c.model_checksum = cv ? "" : predictor_identity(files);
   c.data_source = "closed-loop logs: " + sources;
-  uq::fit_calibration(fit, fit_speed, quantile, quantile_speed, options, "calibrate --logs " + sources, c);
+  halves.fit_into(c, options, "calibrate --logs " + sources);
   return c;
 }
 
