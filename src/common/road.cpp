@@ -33,6 +33,45 @@ double RoadGeometry::right_edge_d_m(double s_m) const {
   return here.empty() ? 0.0 : here.front().centre_d_m - 0.5 * here.front().width_m;
 }
 
+namespace {
+
+double left_of(const std::vector<LaneInfo>& lanes) {
+  return lanes.empty() ? 0.0 : lanes.back().centre_d_m + 0.5 * lanes.back().width_m;
+}
+
+double right_of(const std::vector<LaneInfo>& lanes) {
+  return lanes.empty() ? 0.0 : lanes.front().centre_d_m - 0.5 * lanes.front().width_m;
+}
+
+// The drivable edge at s: the lanes' edge there, or along a taper the linear blend from the previous layout's
+// edge to the next section's.
+template <typename Edge>
+double drivable_edge(const RoadGeometry& road, double s_m, Edge edge) {
+  const std::vector<LaneInfo>* previous = &road.lanes;
+  for (const RoadSection& section : road.sections) {
+    if (s_m < section.s_begin_m) {
+      const double taper_begin_m = section.s_begin_m - section.taper_m;
+      if (section.taper_m > 0.0 && s_m >= taper_begin_m) {
+        const double f = (s_m - taper_begin_m) / section.taper_m;
+        return (1.0 - f) * edge(*previous) + f * edge(section.lanes);
+      }
+      break;
+    }
+    previous = &section.lanes;
+  }
+  return edge(*previous);
+}
+
+}  // namespace
+
+double RoadGeometry::drivable_left_edge_d_m(double s_m) const { return drivable_edge(*this, s_m, left_of); }
+
+double RoadGeometry::drivable_right_edge_d_m(double s_m) const { return drivable_edge(*this, s_m, right_of); }
+
+bool RoadGeometry::on_road(double s_m, double d_m) const {
+  return lane_at(s_m, d_m) >= 0 && d_m >= drivable_right_edge_d_m(s_m) && d_m < drivable_left_edge_d_m(s_m);
+}
+
 int RoadGeometry::lane_at(double s_m, double d_m) const {
   for (const auto& lane : lanes_at(s_m)) {
     if (d_m >= lane.centre_d_m - 0.5 * lane.width_m && d_m < lane.centre_d_m + 0.5 * lane.width_m) {
@@ -109,7 +148,11 @@ std::string RoadGeometry::to_json() const {
   if (!sections.empty()) {
     nlohmann::json ss = nlohmann::json::array();
     for (const auto& s : sections) {
-      ss.push_back({{"s_begin_m", s.s_begin_m}, {"lanes", lanes_json(s.lanes)}});
+      nlohmann::json section = {{"s_begin_m", s.s_begin_m}, {"lanes", lanes_json(s.lanes)}};
+      if (s.taper_m > 0.0) {
+        section["taper_m"] = s.taper_m;
+      }
+      ss.push_back(section);
     }
     j["sections"] = ss;
   }
@@ -175,6 +218,9 @@ RoadGeometry RoadGeometry::from_json(const std::string& text, const std::string&
       if (!(section.s_begin_m > previous_m)) {
         throw InputError(source + ": " + key + ".s_begin_m: expected sections at increasing arc lengths > 0, found " +
                          jr::shown(sections[i]["s_begin_m"]));
+      }
+      if (sections[i].contains("taper_m")) {  // optional: files written before tapers have none
+        section.taper_m = jr::number(sections[i], "taper_m", source + ": " + key, 0.0, section.s_begin_m - previous_m);
       }
       previous_m = section.s_begin_m;
       section.lanes = read_lanes(jr::array(sections[i], "lanes", source + ": " + key), key + ".lanes");

@@ -75,8 +75,8 @@ int choose_braking(const std::vector<Candidate>& candidates, int first, const Pl
       continue;
     }
     // Braking that stays on the road beats braking off it (in a lane that ends before the AV stops).
-    const bool stays = c.rejection != RejectionReason::kOffRoad;
-    const bool best_stays = candidates[best].rejection != RejectionReason::kOffRoad;
+    const bool stays = !c.leaves_road;
+    const bool best_stays = !candidates[best].leaves_road;
     if (stays && !best_stays) {
       best = i;
       best_margin = c.min_distance_margin_m;
@@ -85,6 +85,18 @@ int choose_braking(const std::vector<Candidate>& candidates, int first, const Pl
     if (stays == best_stays && c.min_distance_margin_m > best_margin) {
       best = i;
       best_margin = c.min_distance_margin_m;
+    }
+  }
+  // When every braking without a swerve leaves the road, a swerve that stays on it is the lesser risk:
+  // leaving the road is a crash (merge episode 587, docs/results.md, where the only braking without a swerve
+  // stopped in the ending lane's taper). The one with the most room.
+  if (candidates[best].leaves_road) {
+    for (int i = first; i < static_cast<int>(candidates.size()); ++i) {
+      const Candidate& c = candidates[i];
+      if (!c.leaves_road &&
+          (candidates[best].leaves_road || c.min_distance_margin_m > candidates[best].min_distance_margin_m)) {
+        best = i;
+      }
     }
   }
   return best;

@@ -52,11 +52,12 @@ void evaluate_kinematics(Candidate& c, const PlannerInput& in, const ReferenceLi
       c.path[k] = {st.s_m, st.d_m};
       c.path_yaw_rad[k] = std::atan2(st.vd_mps, std::max(st.vs_mps, 0.0));
       if (in.road != nullptr) {
-        // The centre's and the front's cross-sections: a lane's end is reached by the front bumper first.
+        // The centre's and the front's cross-sections: a lane's end is reached by the front bumper first, and
+        // where it tapers away (a junction) its drivable width shrinks before the next layout begins.
         const double s_centre = in.origin_arc_length_m + st.s_m;
         for (const double s_line : {s_centre, s_centre + half_length}) {
-          on_road = on_road && st.d_m - half_width >= in.road->right_edge_d_m(s_line) - 1e-6 &&
-                    st.d_m + half_width <= in.road->left_edge_d_m(s_line) + 1e-6;
+          on_road = on_road && st.d_m - half_width >= in.road->drivable_right_edge_d_m(s_line) - 1e-6 &&
+                    st.d_m + half_width <= in.road->drivable_left_edge_d_m(s_line) + 1e-6;
         }
       }
     }
@@ -76,6 +77,7 @@ void evaluate_kinematics(Candidate& c, const PlannerInput& in, const ReferenceLi
   }
   c.indicators = ind;
   c.max_abs_side_slip_rad = max_beta;
+  c.leaves_road = !on_road;
   c.rejection = !slip_ok ? RejectionReason::kSideSlip : !on_road ? RejectionReason::kOffRoad : RejectionReason::kNone;
 }
 

@@ -112,7 +112,8 @@ void MetricsObserver::observe(const Snapshot& snap, const VehicleRecord& av_row,
         const Point2 corner{av.x_m + fx * av.length_m * c - fy * av.width_m * sn,
                             av.y_m + fx * av.length_m * sn + fy * av.width_m * c};
         const Frenet f = road_.reference.to_frenet(corner);
-        const double margin = std::min(road_.left_edge_d_m(f.s_m) - f.d_m, f.d_m - road_.right_edge_d_m(f.s_m));
+        const double margin =
+            std::min(road_.drivable_left_edge_d_m(f.s_m) - f.d_m, f.d_m - road_.drivable_right_edge_d_m(f.s_m));
         m_.min_road_edge_margin_m = std::min(m_.min_road_edge_margin_m, margin);
       }
     }

@@ -187,6 +187,11 @@ RoadGeometry road_from_network(const std::string& route_id) {
     RoadSection section;
     section.s_begin_m = road.reference.to_frenet(reference[at]).s_m;
     section.lanes = layouts[e].second;
+    // SUMO's junction between the edges: the previous edge's lanes end where it begins, and its shape tapers
+    // from their edges to the next edge's (a dropped lane narrows to nothing across it).
+    if (at > 0) {
+      section.taper_m = std::max(0.0, section.s_begin_m - road.reference.to_frenet(reference[at - 1]).s_m);
+    }
     road.sections.push_back(std::move(section));
     current = &road.sections.back().lanes;
   }

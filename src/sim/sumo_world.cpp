@@ -297,7 +297,7 @@ void SumoWorld::step() { libsumo::Simulation::step(); }
 AvRoadCheck SumoWorld::check_av_on_road(const vehicle::State& av) const {
   AvRoadCheck out;
   out.frenet = road_.reference.to_frenet({av.x_m, av.y_m});
-  out.on_road = road_.lane_at(out.frenet.s_m, out.frenet.d_m) >= 0;
+  out.on_road = road_.on_road(out.frenet.s_m, out.frenet.d_m);
   out.mapped_by_sumo = !libsumo::Vehicle::getLaneID(kEgoId).empty() && libsumo::Vehicle::getLaneIndex(kEgoId) >= 0;
   if (out.mapped_by_sumo) {
     const PoseWorld reported = sumo_pose(kEgoId, config_.vehicle.length_m);

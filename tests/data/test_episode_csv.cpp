@@ -3,6 +3,7 @@
 #include "iaplan/common/road.hpp"
 #include "iaplan/data/episode_csv.hpp"
 
+#include <nlohmann/json.hpp>
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -227,6 +228,55 @@ TEST(RoadJson, SectionsChangeTheLanesAlongTheRoad) {
     EXPECT_NE(std::string(e.what()).find("x/road.json: sections[1].s_begin_m: expected sections at increasing"),
               std::string::npos)
         << e.what();
+  }
+}
+
+TEST(RoadJson, ADroppedLaneTapersAwayAcrossTheJunction) {
+  // Lanes 0 and 1 until the junction at s = 96 m; from 104 m only the former lane 1. Across the taper the lane
+  // layout (and so the predictor's road features) is still the first one, but the drivable right edge rises
+  // linearly from 0 to 3.5 m: a car at the lane's centre (d 1.75) leaves the road halfway along it.
+  RoadGeometry road;
+  road.reference = ReferenceLine({{0, 0}, {300, 0}});
+  road.lanes = {{0, 3.5, 1.75, 30.0}, {1, 3.5, 5.25, 30.0}};
+  road.sections = {{104.0, {{0, 3.5, 5.25, 30.0}}, 8.0}};
+  EXPECT_DOUBLE_EQ(road.drivable_right_edge_d_m(95.0), 0.0);
+  EXPECT_DOUBLE_EQ(road.drivable_right_edge_d_m(96.0), 0.0);
+  EXPECT_DOUBLE_EQ(road.drivable_right_edge_d_m(100.0), 1.75);
+  EXPECT_DOUBLE_EQ(road.drivable_right_edge_d_m(104.0), 3.5);
+  EXPECT_DOUBLE_EQ(road.drivable_left_edge_d_m(100.0), 7.0);
+  EXPECT_DOUBLE_EQ(road.right_edge_d_m(100.0), 0.0);  // the lanes' edge: the layout before the section
+  EXPECT_EQ(road.lane_at(100.0, 1.0), 0);
+  EXPECT_TRUE(road.on_road(99.0, 1.75));
+  EXPECT_FALSE(road.on_road(101.0, 1.75));
+  EXPECT_FALSE(road.on_road(101.0, 1.0));
+  EXPECT_TRUE(road.on_road(101.0, 3.0));
+  EXPECT_FALSE(road.on_road(105.0, 3.0));
+  EXPECT_TRUE(road.on_road(105.0, 4.0));
+
+  const RoadGeometry back = RoadGeometry::from_json(road.to_json(), "road.json");
+  ASSERT_EQ(back.sections.size(), 1u);
+  EXPECT_DOUBLE_EQ(back.sections[0].taper_m, 8.0);
+  EXPECT_EQ(back.to_json(), road.to_json());
+  // A file without tapers (written before them) reads as steps.
+  std::string text = road.to_json();
+  const std::string key = "\"taper_m\": 8.0";
+  ASSERT_NE(text.find(key), std::string::npos) << text;
+  nlohmann::json without = nlohmann::json::parse(text);
+  without["sections"][0].erase("taper_m");
+  const std::string old = without.dump(1);
+  RoadGeometry stepped;
+  ASSERT_NO_THROW(stepped = RoadGeometry::from_json(old, "old/road.json")) << old;
+  EXPECT_DOUBLE_EQ(stepped.sections[0].taper_m, 0.0);
+  EXPECT_TRUE(stepped.on_road(103.0, 1.75));
+  // A taper longer than the stretch before its section is refused, naming the key.
+  std::string bad = text;
+  bad.replace(bad.find(key), key.size(), "\"taper_m\": 150.0");
+  try {
+    RoadGeometry::from_json(bad, "x/road.json");
+    FAIL() << "a taper reaching before the road's start was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("x/road.json: sections[0]"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("taper_m"), std::string::npos) << e.what();
   }
 }
 

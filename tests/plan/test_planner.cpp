@@ -399,6 +399,94 @@ TEST(Planner, BrakingFallbackDoesNotFinishAManoeuvreAsASwerve) {
   }
 }
 
+TEST(Planner, BrakingFallbackSwervesRatherThanLeaveTheRoad) {
+  // The swerve of the test above, but the AV's own lane ends just ahead: braking in it stops with the front
+  // past the end (off the road), so the AV brakes into the manoeuvre's lane in spite of the heading (merge
+  // episode 587, docs/results.md: it stopped in the ending lane's taper).
+  PlannerConfig cfg = no_uncertainty();
+  cfg.braking_decel_mps2 = 8.0;
+  PlannerInput in = base_input(5.0);
+  in.av.d_m = 0.5 * kLane + 0.3;
+  in.hdvs.push_back({scene_with_hdv(7.0, 0.5 * kLane, 1.0)});
+  in.hdvs.push_back({scene_with_hdv(7.0, 1.5 * kLane, 1.0)});
+  in.manoeuvre_target_d_m = 1.5 * kLane;
+  in.manoeuvre_time_s = 4.0;
+  RoadGeometry road;
+  road.reference = ReferenceLine::straight({0.0, 0.0}, 0.0, 2000.0);
+  road.lanes = {{0, kLane, 0.5 * kLane, 30.0}, {1, kLane, 1.5 * kLane, 30.0}};
+  in.road = &road;
+  const ConstantVelocityPredictor cv;
+  const vehicle::VehicleParams veh;
+  const PlannerResult open = plan_cycle(in, cv, straight(), cfg, veh);
+  ASSERT_DOUBLE_EQ(open.candidates[static_cast<std::size_t>(open.chosen)].target_d_m, 0.5 * kLane);  // the case above
+  // Lane 0 ends 0.5 m short of where the AV's front stops.
+  const double stop_s = in.origin_arc_length_m + open.candidates[static_cast<std::size_t>(open.chosen)].path.back().s_m;
+  road.sections = {{stop_s + 0.5 * veh.length_m - 0.5, {{0, kLane, 1.5 * kLane, 30.0}}}};
+  const PlannerResult r = plan_cycle(in, cv, straight(), cfg, veh);
+  ASSERT_EQ(r.status, PlannerStatus::kFallbackBraking) << r.message;
+  ASSERT_GE(r.chosen, 0);
+  const Candidate& chosen = r.candidates[static_cast<std::size_t>(r.chosen)];
+  EXPECT_EQ(chosen.kind, CandidateKind::kBraking);
+  EXPECT_NEAR(chosen.target_d_m, 1.5 * kLane, 1e-9);
+  EXPECT_FALSE(chosen.leaves_road);
+  for (const Candidate& c : r.candidates) {
+    if (c.kind == CandidateKind::kBraking && std::abs(c.target_d_m - 0.5 * kLane) < 1e-9) {
+      EXPECT_TRUE(c.leaves_road);  // what it avoided (its rejection names the side slip, checked first)
+    }
+  }
+}
+
+TEST(Planner, BrakingIntoALaneThatTapersAwayIsOffTheRoad) {
+  // Merge episode 995 (docs/results.md): aborting a lane change at 25 m/s, the AV (just across the line into
+  // lane 1) brakes back into its ending lane 0. The stop lies inside the junction where lane 0 tapers away:
+  // with the lane's layout running on to the next section the braking looked on the road, and the AV stopped
+  // off it. Along the taper it is off the road, and the AV brakes in lane 1 behind the slow car instead.
+  PlannerInput in = base_input(25.0);
+  in.av.d_m = 3.7;
+  in.av.vd_mps = -0.3;
+  in.current_lane_centre_d_m = 1.5 * kLane;
+  in.target_lane_centres_d_m.clear();
+  in.escape_lane_centres_d_m = {0.5 * kLane};
+  in.manoeuvre_target_d_m = 0.5 * kLane;  // the abort
+  in.manoeuvre_time_s = 3.0;
+  in.hdvs.push_back({scene_with_hdv(30.0, 1.5 * kLane, 5.0)});
+  const PlannerConfig cfg = no_uncertainty();
+  const ConstantVelocityPredictor cv;
+  RoadGeometry road;
+  road.reference = ReferenceLine::straight({0.0, 0.0}, 0.0, 2000.0);
+  road.lanes = {{0, kLane, 0.5 * kLane, 30.0}, {1, kLane, 1.5 * kLane, 30.0}};
+  in.road = &road;
+  const auto lane0_braking = [&](const PlannerResult& r) {
+    for (std::size_t i = 0; i < r.candidates.size(); ++i) {
+      if (r.candidates[i].kind == CandidateKind::kBraking &&
+          std::abs(r.candidates[i].target_d_m - 0.5 * kLane) < 1e-9) {
+        return static_cast<int>(i);
+      }
+    }
+    return -1;
+  };
+  const PlannerResult open = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+  ASSERT_EQ(open.status, PlannerStatus::kFallbackBraking) << open.message;
+  const int own = lane0_braking(open);
+  ASSERT_GE(own, 0);
+  const double stop_s = in.origin_arc_length_m + open.candidates[static_cast<std::size_t>(own)].path.back().s_m;
+  EXPECT_EQ(open.chosen, own);  // the abort goes on: more room in lane 0
+  // Lane 0 ends 4 m past the stop (the AV's centre), its front 1.75 m short of it.
+  road.sections = {{stop_s + 4.0, {{0, kLane, 1.5 * kLane, 30.0}}}};
+  const PlannerResult step = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+  EXPECT_NE(step.candidates[static_cast<std::size_t>(own)].rejection, RejectionReason::kOffRoad);
+  EXPECT_EQ(step.chosen, own);
+  // The same end across an 8 m junction, where the lane narrows from 4 m before the stop on.
+  road.sections[0].taper_m = 8.0;
+  const PlannerResult taper = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
+  ASSERT_EQ(taper.status, PlannerStatus::kFallbackBraking) << taper.message;
+  EXPECT_EQ(taper.candidates[static_cast<std::size_t>(own)].rejection, RejectionReason::kOffRoad);
+  ASSERT_GE(taper.chosen, 0);
+  const Candidate& chosen = taper.candidates[static_cast<std::size_t>(taper.chosen)];
+  EXPECT_EQ(chosen.kind, CandidateKind::kBraking);
+  EXPECT_NEAR(chosen.target_d_m, 1.5 * kLane, 1e-9);
+}
+
 class FailingPredictor final : public HdvPredictor {
  public:
   PredictionResult predict(const PredictionScene&, const std::vector<PlanPath>&) const override {

@@ -240,6 +240,12 @@ TEST(CoSim, LaneCountChangingAlongTheRouteIsReadAndDriven) {
   EXPECT_NEAR(r.road.sections[0].lanes[0].centre_d_m, -1.75, 1e-6);  // the added lane, right of the reference
   EXPECT_NEAR(r.road.sections[0].lanes[1].centre_d_m, r.road.lanes[0].centre_d_m, 1e-6);
   EXPECT_EQ(r.road.sections[1].lanes.size(), 3u);
+  // SUMO's 8 m junctions between the edges: the added lane opens across the first, the dropped one narrows
+  // away across the second.
+  EXPECT_NEAR(r.road.sections[0].taper_m, 8.0, 1e-6);
+  EXPECT_NEAR(r.road.sections[1].taper_m, 8.0, 1e-6);
+  EXPECT_NEAR(r.road.drivable_right_edge_d_m(r.road.sections[0].s_begin_m - 4.0), -1.75, 1e-6);
+  EXPECT_NEAR(r.road.drivable_right_edge_d_m(r.road.sections[1].s_begin_m - 4.0), -1.75, 1e-6);
   EXPECT_TRUE(r.ego_lane_change_done);
   EXPECT_LT(r.max_av_pose_error_m, 1e-3);
   // The AV crosses into the 4-lane section, where SUMO's index of its lane is one higher than our

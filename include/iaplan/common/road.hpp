@@ -24,6 +24,10 @@ struct LaneInfo {
 struct RoadSection {
   double s_begin_m = 0.0;
   std::vector<LaneInfo> lanes;  ///< by SUMO index on that stretch, rightmost first
+  /// The taper before it (SUMO's junction between the edges): over [s_begin_m − taper_m, s_begin_m) the lanes
+  /// are still the previous layout's, but the drivable edges move linearly from the previous layout's to this
+  /// one's (a dropped lane narrows to nothing, an added one opens). 0: the layout changes in a step.
+  double taper_m = 0.0;
 };
 
 /// The road the encounter runs on: a reference line and its lanes.
@@ -34,8 +38,14 @@ struct RoadGeometry {
 
   /// The lanes at arc length s.
   const std::vector<LaneInfo>& lanes_at(double s_m) const;
+  /// The edges of the lanes at s (the predictor's road features).
   double left_edge_d_m(double s_m = 0.0) const;
   double right_edge_d_m(double s_m = 0.0) const;
+  /// The edges of the drivable surface at s: the lanes' edges, narrowed or widened along a section's taper.
+  double drivable_left_edge_d_m(double s_m) const;
+  double drivable_right_edge_d_m(double s_m) const;
+  /// Whether (s, d) lies on the drivable surface (between the drivable edges).
+  bool on_road(double s_m, double d_m) const;
   /// SUMO index of the lane whose lateral band contains d at arc length s, or -1 off the road.
   int lane_at(double s_m, double d_m) const;
   /// The lane at the route's start (a road with one layout).

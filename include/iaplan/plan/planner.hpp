@@ -175,7 +175,8 @@ struct Candidate {
   double max_abs_side_slip_rad = 0.0;
   double min_distance_margin_m = 0.0;  ///< min over samples and HDVs of S − (L_ell + S_saf); < 0 violates
   RejectionReason rejection = RejectionReason::kNone;
-  double closeness = 0.0;  ///< TOPSIS closeness among the feasible candidates (0 if not ranked)
+  bool leaves_road = false;  ///< the AV's box leaves the road at some sample (whatever `rejection` names first)
+  double closeness = 0.0;    ///< TOPSIS closeness among the feasible candidates (0 if not ranked)
   bool feasible() const { return rejection == RejectionReason::kNone; }
 };
 
