@@ -58,6 +58,7 @@ const std::vector<MetricField>& metric_fields() {
       IAPLAN_RATE(frozen),
       IAPLAN_COUNT(aborted_manoeuvres),
       IAPLAN_QUANTITY(max_imposed_decel_mps2),
+      IAPLAN_RATE(imposed_hard_braking),
       IAPLAN_QUANTITY(mean_speed_mps),
       IAPLAN_COUNT(mpc_fallbacks),
       IAPLAN_COUNT(mpc_unchecked_constraints),
@@ -115,6 +116,9 @@ sim::EpisodeMetrics metrics_from_json(const nlohmann::json& j) {
   }
   if (!j.contains("crash")) {  // manifests written before the crash rate
     m.crash = m.collision || m.road_departure;
+  }
+  if (!j.contains("imposed_hard_braking")) {  // manifests written before the rate
+    m.imposed_hard_braking = m.max_imposed_decel_mps2 >= sim::kHardBraking_mps2;
   }
   if (!j.contains("min_road_edge_margin_m")) {
     m.min_road_edge_margin_m = std::numeric_limits<double>::quiet_NaN();

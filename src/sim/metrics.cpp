@@ -184,6 +184,7 @@ void MetricsObserver::finish(const EpisodeSpec& spec, EpisodeResult& result) con
   }
   m.merge_success = m.lane_change_completed && !m.crash;
   m.frozen = !m.crash && (stood_still_ || !m.lane_change_completed) && spec.ego_changes_lane;
+  m.imposed_hard_braking = m.max_imposed_decel_mps2 >= kHardBraking_mps2;
   m.mean_speed_mps = speed_samples_ > 0 ? speed_sum_ / speed_samples_ : 0.0;
   result.metrics = m;
 }

@@ -1,5 +1,6 @@
 iaplan_test(test_cli SOURCES test_cli.cpp DEPS iaplan::common nlohmann_json::nlohmann_json LABELS sumo)
 iaplan_test(test_config_files SOURCES test_config_files.cpp DEPS iaplan::experiment)
+iaplan_test(test_metric_fields SOURCES test_metric_fields.cpp DEPS iaplan::experiment nlohmann_json::nlohmann_json)
 iaplan_test(test_experiment_cli SOURCES test_experiment_cli.cpp DEPS iaplan::common nlohmann_json::nlohmann_json
   LABELS sumo TIMEOUT 600)
 

@@ -202,5 +202,6 @@ TEST(Encounters, LaneEndRunsInSumoWithEveryOutcomeCounted) {
     EXPECT_EQ(r.metrics.merge_success, r.metrics.lane_change_completed && !r.metrics.crash);
     EXPECT_GT(r.metrics.mean_speed_mps, 0.0);
     EXPECT_GE(r.metrics.max_imposed_decel_mps2, 0.0);
+    EXPECT_EQ(r.metrics.imposed_hard_braking, r.metrics.max_imposed_decel_mps2 >= sim::kHardBraking_mps2);
   }
 }

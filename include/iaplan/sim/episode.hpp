@@ -79,6 +79,10 @@ struct CollisionEvent {
   bool seen_by_boxes = false;  ///< our oriented-box test found the overlap
 };
 
+/// Hard braking: 3 m/s² (about 0.3 g), the usual threshold of naturalistic-driving studies for a hard-braking
+/// event; SUMO's passenger cars brake at up to 4.5 m/s² by default.
+inline constexpr double kHardBraking_mps2 = 3.0;
+
 /// What an experiment measures of the AV in one episode (docs/experiments.md defines each).
 struct EpisodeMetrics {
   bool crash = false;               ///< a collision or a road departure (the headline safety rate)
@@ -114,6 +118,8 @@ struct EpisodeMetrics {
   int aborted_manoeuvres = 0;
   /// The largest deceleration of an HDV whose nearest leader in its lane was the AV [m/s², positive].
   double max_imposed_decel_mps2 = 0.0;
+  /// max_imposed_decel_mps2 reached kHardBraking_mps2: the AV made an HDV behind it brake hard.
+  bool imposed_hard_braking = false;
   double mean_speed_mps = 0.0;  ///< the AV's mean speed (progress)
   int mpc_fallbacks = 0;        ///< steps whose command came from the MPC's fallback
   /// Soft constraints the MPC's screening left out and its commanded sequence violates (summed over steps)
