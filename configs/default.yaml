@@ -27,7 +27,7 @@ pipeline:                                 # the AV policy (predictor, planner, M
 predictors:                               # model files and their calibrations (iaplan calibrate); cv is built in
   teacher:
     model: ../models/teacher.pt           # [path] relative to this file
-    calibration: ../models/closed_loop/default/teacher.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
+    calibration: ../models/closed_loop/default/teacher.calibration.json  # [path] fitted on this config's own closed loop, per road speed class (calibrate_closed_loop.sh --speed-limit-edges 25)
   no_plan:                                # the non-interactive ablation (variant no_plan_input)
     model: ../models/no_plan.pt           # [path]
     calibration: ../models/closed_loop/default/no_plan.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
@@ -38,7 +38,7 @@ predictors:                               # model files and their calibrations (
     calibration: ../models/closed_loop/default/student.calibration.json  # [path] fitted on this config's own closed loop, per road speed class (calibrate_closed_loop.sh --speed-limit-edges 25)
   finetune:                               # the teacher fine-tuned on the same AV-HDV data (variant finetune)
     model: ../models/finetune.pt          # [path]
-    calibration: ../models/closed_loop/default/finetune.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
+    calibration: ../models/closed_loop/default/finetune.calibration.json  # [path] fitted on this config's own closed loop, per road speed class (calibrate_closed_loop.sh --speed-limit-edges 25)
 
 scenario:
   sumocfg: ../sumo_scenarios/highway3/highway_high.sumocfg  # [path] relative to this file
