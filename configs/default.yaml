@@ -30,7 +30,7 @@ predictors:                               # model files and their calibrations (
     calibration: ../models/closed_loop/default/teacher.calibration.json  # [path] fitted on this config's own closed loop, per road speed class (calibrate_closed_loop.sh --speed-limit-edges 25)
   no_plan:                                # the non-interactive ablation (variant no_plan_input)
     model: ../models/no_plan.pt           # [path]
-    calibration: ../models/closed_loop/default/no_plan.calibration.json  # [path] fitted on this config's own closed loop (scripts/calibrate_closed_loop.sh)
+    calibration: ../models/closed_loop/default/no_plan.calibration.json  # [path] fitted on this config's own closed loop, per road speed class (calibrate_closed_loop.sh --speed-limit-edges 25)
   cv:
     calibration: ../models/closed_loop/default/cv.calibration.json  # [path] fitted on this config's own closed loop, per road speed class (calibrate_closed_loop.sh --speed-limit-edges 25)
   student:                                # hint + bounded distillation on closed-loop AV-HDV data, started from the teacher's gate and decoder (variant student)
