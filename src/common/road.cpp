@@ -23,16 +23,6 @@ const std::vector<LaneInfo>& RoadGeometry::lanes_at(double s_m) const {
   return *current;
 }
 
-double RoadGeometry::left_edge_d_m(double s_m) const {
-  const auto& here = lanes_at(s_m);
-  return here.empty() ? 0.0 : here.back().centre_d_m + 0.5 * here.back().width_m;
-}
-
-double RoadGeometry::right_edge_d_m(double s_m) const {
-  const auto& here = lanes_at(s_m);
-  return here.empty() ? 0.0 : here.front().centre_d_m - 0.5 * here.front().width_m;
-}
-
 namespace {
 
 double left_of(const std::vector<LaneInfo>& lanes) {
@@ -63,6 +53,10 @@ double drivable_edge(const RoadGeometry& road, double s_m, Edge edge) {
 }
 
 }  // namespace
+
+double RoadGeometry::left_edge_d_m(double s_m) const { return left_of(lanes_at(s_m)); }
+
+double RoadGeometry::right_edge_d_m(double s_m) const { return right_of(lanes_at(s_m)); }
 
 double RoadGeometry::drivable_left_edge_d_m(double s_m) const { return drivable_edge(*this, s_m, left_of); }
 

@@ -371,18 +371,42 @@ TEST(Planner, BrakingFallbackKeepsTheManoeuvreInProgressUnlessAnotherLaneHasMuch
   EXPECT_EQ(r.chosen, own);
 }
 
-TEST(Planner, BrakingFallbackDoesNotFinishAManoeuvreAsASwerve) {
-  // At 5 m/s the braking into the manoeuvre's lane must cover 3 m sideways within the stop (about 1 s): far
-  // over the escape heading limit. The kept manoeuvre gets no exemption: the AV brakes in its own lane (merge
-  // episodes at 60 km/h, where the exemption left the AV stopped askew, docs/results.md).
+namespace {
+
+// At 5 m/s, 0.3 m off its lane's centre, a lane change into lane 1 in progress, cars almost standing 7 m ahead in
+// both lanes: nothing is feasible, and braking into lane 1 is a swerve (with hard braking, 8 m/s^2).
+PlannerConfig swerve_config() {
   PlannerConfig cfg = no_uncertainty();
   cfg.braking_decel_mps2 = 8.0;
+  return cfg;
+}
+
+PlannerInput swerve_input() {
   PlannerInput in = base_input(5.0);
   in.av.d_m = 0.5 * kLane + 0.3;
   in.hdvs.push_back({scene_with_hdv(7.0, 0.5 * kLane, 1.0)});
   in.hdvs.push_back({scene_with_hdv(7.0, 1.5 * kLane, 1.0)});
   in.manoeuvre_target_d_m = 1.5 * kLane;
   in.manoeuvre_time_s = 4.0;
+  return in;
+}
+
+// Lanes 0 and 1 on a straight 2 km road (sections added by the test).
+RoadGeometry two_lane_road() {
+  RoadGeometry road;
+  road.reference = ReferenceLine::straight({0.0, 0.0}, 0.0, 2000.0);
+  road.lanes = {{0, kLane, 0.5 * kLane, 30.0}, {1, kLane, 1.5 * kLane, 30.0}};
+  return road;
+}
+
+}  // namespace
+
+TEST(Planner, BrakingFallbackDoesNotFinishAManoeuvreAsASwerve) {
+  // At 5 m/s the braking into the manoeuvre's lane must cover 3 m sideways within the stop (about 1 s): far
+  // over the escape heading limit. The kept manoeuvre gets no exemption: the AV brakes in its own lane (merge
+  // episodes at 60 km/h, where the exemption left the AV stopped askew, docs/results.md).
+  const PlannerConfig cfg = swerve_config();
+  const PlannerInput in = swerve_input();
   const ConstantVelocityPredictor cv;
   const PlannerResult r = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
   ASSERT_EQ(r.status, PlannerStatus::kFallbackBraking) << r.message;
@@ -403,17 +427,9 @@ TEST(Planner, BrakingFallbackSwervesRatherThanLeaveTheRoad) {
   // The swerve of the test above, but the AV's own lane ends just ahead: braking in it stops with the front
   // past the end (off the road), so the AV brakes into the manoeuvre's lane in spite of the heading (merge
   // episode 587, docs/results.md: it stopped in the ending lane's taper).
-  PlannerConfig cfg = no_uncertainty();
-  cfg.braking_decel_mps2 = 8.0;
-  PlannerInput in = base_input(5.0);
-  in.av.d_m = 0.5 * kLane + 0.3;
-  in.hdvs.push_back({scene_with_hdv(7.0, 0.5 * kLane, 1.0)});
-  in.hdvs.push_back({scene_with_hdv(7.0, 1.5 * kLane, 1.0)});
-  in.manoeuvre_target_d_m = 1.5 * kLane;
-  in.manoeuvre_time_s = 4.0;
-  RoadGeometry road;
-  road.reference = ReferenceLine::straight({0.0, 0.0}, 0.0, 2000.0);
-  road.lanes = {{0, kLane, 0.5 * kLane, 30.0}, {1, kLane, 1.5 * kLane, 30.0}};
+  const PlannerConfig cfg = swerve_config();
+  PlannerInput in = swerve_input();
+  RoadGeometry road = two_lane_road();
   in.road = &road;
   const ConstantVelocityPredictor cv;
   const vehicle::VehicleParams veh;
@@ -452,9 +468,7 @@ TEST(Planner, BrakingIntoALaneThatTapersAwayIsOffTheRoad) {
   in.hdvs.push_back({scene_with_hdv(30.0, 1.5 * kLane, 5.0)});
   const PlannerConfig cfg = no_uncertainty();
   const ConstantVelocityPredictor cv;
-  RoadGeometry road;
-  road.reference = ReferenceLine::straight({0.0, 0.0}, 0.0, 2000.0);
-  road.lanes = {{0, kLane, 0.5 * kLane, 30.0}, {1, kLane, 1.5 * kLane, 30.0}};
+  RoadGeometry road = two_lane_road();
   in.road = &road;
   const auto lane0_braking = [&](const PlannerResult& r) {
     for (std::size_t i = 0; i < r.candidates.size(); ++i) {
@@ -758,9 +772,7 @@ TEST(Planner, TheFrontBumperMustNotPassTheLanesEnd) {
   // 1.7 m/s brings the centre to 8.5 m at 5 s, short of the end, but the front (2.25 m ahead of it) past it:
   // off the road (SUMO loses a car whose front runs into the end of its lane). At 1.0 m/s the front stays
   // on the road.
-  RoadGeometry road;
-  road.reference = ReferenceLine::straight({0.0, 0.0}, 0.0, 2000.0);
-  road.lanes = {{0, kLane, 0.5 * kLane, 30.0}, {1, kLane, 1.5 * kLane, 30.0}};
+  RoadGeometry road = two_lane_road();
   road.sections = {{110.0, {{1, kLane, 1.5 * kLane, 30.0}}}};
   PlannerConfig cfg = no_uncertainty();
   cfg.target_speed_offsets_mps = {0.0};
