@@ -166,6 +166,60 @@ set -e
 [ "$status" -ne 0 ] || fail "sim_to_real_by_relation.py accepted a missing dataset"
 echo "$message" | grep -q "nowhere" || fail "unexpected message: $message"
 
+# scene_by_neighbours.py --split leader on gen_all's windows rewritten with known answers: the first third has the
+# partner ahead in the target's lane, the second a neighbour ahead within half a lane (partner in another lane),
+# the rest no leader (partner behind, a neighbour ahead but a lane over, one ahead beyond 60 m). The groups must
+# have exactly those windows, and their scores must add up to the whole set's.
+"$python" - gen_all leaders <<'PY'
+import json, os, shutil, sys, numpy as np
+src, dst = sys.argv[1], sys.argv[2]
+meta = json.load(open(os.path.join(src, "meta.json")))
+off = {f["name"]: f["offset"] for f in meta["fields"]}
+rec = np.fromfile(os.path.join(src, "samples.f32"), dtype="<f4").reshape(-1, meta["record_floats"]).copy()
+n = rec.shape[0]
+third = n // 3
+for i in range(n):
+    t_now = rec[i, off["target_history"] + 60:off["target_history"] + 64]
+    rec[i, off["neighbour_history"]:off["neighbour_valid"] + 128] = 0.0
+    m = off["meta"]
+    e_now = off["ego_history"] + 60
+    if i < third:  # the partner leads in the target's lane
+        rec[i, m + 3] = rec[i, m + 2]
+        rec[i, e_now] = t_now[0] + 25.0
+    else:  # the partner is in another lane, or behind
+        rec[i, m + 3] = rec[i, m + 2] + 1
+        rec[i, e_now] = t_now[0] + (25.0 if i < 2 * third else -25.0)
+    slots = [(30.0, 0.8)] if third <= i < 2 * third else [(20.0, 3.5), (75.0, 0.0)]
+    for k, (ds, dd) in enumerate(slots):
+        h = off["neighbour_history"] + k * 64 + 60
+        rec[i, h:h + 4] = [t_now[0] + ds, t_now[1] + dd, t_now[2], t_now[3]]
+        rec[i, off["neighbour_valid"] + k * 16 + 15] = 1.0
+os.makedirs(dst, exist_ok=True)
+rec.tofile(os.path.join(dst, "samples.f32"))
+shutil.copy(os.path.join(src, "meta.json"), os.path.join(dst, "meta.json"))
+json.dump({"leader": 2 * third, "no leader": n - 2 * third}, open("leaders_expected.json", "w"))
+PY
+"$python" "$scripts/scene_by_neighbours.py" --iaplan "$iaplan" --data leaders --out by_leader --split leader \
+  --model one=m.pt >/dev/null || fail "scene_by_neighbours.py --split leader exited with $?"
+check_png by_leader/by_leader.png
+"$iaplan" evaluate --model one=m.pt --data leaders --json leaders_whole.json --threads 1 >/dev/null 2>&1
+"$python" - by_leader/by_leader.json leaders_expected.json leaders_whole.json <<'PY' || fail "scene_by_neighbours.py --split leader: wrong groups"
+import json, sys
+got, expected, whole = (json.load(open(p)) for p in sys.argv[1:4])
+assert sorted(got) == sorted(expected), (sorted(got), sorted(expected))
+for g, n in expected.items():
+    assert got[g]["one"]["samples"] == n, (g, got[g]["one"]["samples"], n)
+fde = sum(got[g]["one"]["fde_m"] * got[g]["one"]["samples"] for g in got) / sum(expected.values())
+assert abs(fde - whole["models"]["one"]["fde_m"]) < 1e-3 * max(1.0, fde), (fde, whole["models"]["one"]["fde_m"])
+PY
+set +e
+message="$("$python" "$scripts/scene_by_neighbours.py" --iaplan "$iaplan" --data leaders --out bad_leader --split leader \
+  --lane-width-m 0 --model one=m.pt 2>&1)"
+status=$?
+set -e
+[ "$status" -ne 0 ] || fail "scene_by_neighbours.py accepted --lane-width-m 0"
+echo "$message" | grep -q "lane-width-m" || fail "unexpected message: $message"
+
 # headline.py: the README's figures are docs/headline.json's; a changed figure is caught, then rewritten.
 mkdir -p headline/docs
 cp "$source_dir/README.md" headline/
