@@ -26,6 +26,7 @@ void read_predictor_config(config::Section s, PredictorConfig& c) {
   s.read("decoder_input", c.decoder_input, {"concat", "sum"});
   s.read("step_offset", c.step_offset, {"mean", "current_velocity"});
   s.read("neighbours", c.neighbours, Range::closed(0, kMaxNeighbours));
+  s.read("neighbour_dropout", c.neighbour_dropout, {0.0, 1.0, false, true});
   if (c.attention_heads > 0 && c.model_dim % c.attention_heads != 0) {
     s.error("attention_heads", "a divisor of model_dim (" + std::to_string(c.model_dim) + ")");
   }
@@ -69,7 +70,8 @@ nlohmann::json as_json(const PredictorConfig& c) {
                         {"plan_input", c.plan_input},
                         {"decoder_input", c.decoder_input},
                         {"step_offset", c.step_offset},
-                        {"neighbours", c.neighbours}};
+                        {"neighbours", c.neighbours},
+                        {"neighbour_dropout", c.neighbour_dropout}};
 }
 }  // namespace
 
@@ -98,6 +100,8 @@ PredictorConfig predictor_config_from_json(const std::string& text, const std::s
   c.step_offset = jr::string_or(j, "step_offset", where, "mean");     // files before the option
   c.neighbours = j.contains("neighbours") ? static_cast<int>(jr::integer(j, "neighbours", where, 0, kMaxNeighbours))
                                           : 0;  // files before the scene encoder: pairwise
+  c.neighbour_dropout = j.contains("neighbour_dropout") ? jr::number(j, "neighbour_dropout", where, 0.0, 0.999999)
+                                                        : 0.0;  // files before the option
   if (c.model_dim % c.attention_heads != 0) {
     throw InputError(where + ": key 'attention_heads': " + std::to_string(c.attention_heads) +
                      " does not divide model_dim " + std::to_string(c.model_dim));

@@ -223,6 +223,10 @@ Encoding InteractionPredictorImpl::encode(const Batch& b) {
         neighbour_encoder(history_features(history.reshape({batch * k, kHistoryPoints, 4}), flat_valid), flat_valid)
             .view({batch, k, -1});
     auto present = valid.select(2, kHistoryPoints - 1) > 0.5;  // (B, K)
+    if (is_training() && config_.neighbour_dropout > 0.0) {
+      // Hide each present slot with probability neighbour_dropout (torch's generator: the run's seed).
+      present = present.logical_and(torch::rand(present.sizes()) >= config_.neighbour_dropout);
+    }
     auto presence = present.to(feature.scalar_type()).unsqueeze(2);
     auto relative = history.select(2, kHistoryPoints - 1) - b.target_history.select(1, kHistoryPoints - 1).unsqueeze(1);
     relative = torch::cat({relative.narrow(2, 0, 2) / pos_scale_, relative.narrow(2, 2, 2) / vel_scale_}, 2);

@@ -125,11 +125,14 @@ TEST_F(Cli, BadInputsExitTwoNamingTheCulprit) {
   CliRun r = run("evaluate --model x=" + path("bad.pt") + " --data " + path("data") + " --json " + path("e.json"));
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find(path("bad.pt")), std::string::npos) << r.output;
-  write_file_atomic(path("cfg.yaml"), "predictor:\n  model_dim: 10\n  attention_heads: 4\ntraining:\n  epoch: 3\n");
+  write_file_atomic(
+      path("cfg.yaml"),
+      "predictor:\n  model_dim: 10\n  attention_heads: 4\n  neighbour_dropout: 1.0\ntraining:\n  epoch: 3\n");
   r = run("train --data " + path("data") + " --out " + path("m.pt") + " --config " + path("cfg.yaml"));
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("predictor.attention_heads"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("training.epoch"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("predictor.neighbour_dropout"), std::string::npos) << r.output;
   r = run("train --data " + path("nodata") + " --out " + path("m.pt"));
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("nodata"), std::string::npos) << r.output;

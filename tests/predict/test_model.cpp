@@ -224,3 +224,47 @@ TEST(PredictorModel, StepOffsetCurrentVelocityStartsFromConstantVelocity) {
     }
   }
 }
+
+// Neighbour dropout (training only): with every present slot hidden, a training-mode forward equals the one
+// of the same scenes without neighbours; at inference it changes nothing; with a share of the slots hidden the
+// output lies strictly between (some rows change, the seed fixes which).
+TEST(PredictorModel, NeighbourDropoutHidesSlotsInTrainingOnly) {
+  PredictorConfig c = small_config();
+  c.neighbours = 8;
+  const Dataset data = small_data();
+  Batch with = batch_from_records(records_tensor(data).narrow(0, 0, 6));
+  for (int64_t slot = 0; slot < 3; ++slot) {  // three neighbours beside the target, observed throughout
+    auto h = with.neighbour_history.select(1, slot);
+    h.copy_(with.target_history + torch::tensor({8.0F * static_cast<float>(slot + 1) - 12.0F, 3.5F, 1.0F, 0.0F}));
+    with.neighbour_valid.select(1, slot).fill_(1.0);
+  }
+  Batch without = with;
+  without.neighbour_valid = torch::zeros_like(with.neighbour_valid);
+
+  torch::manual_seed(4);
+  InteractionPredictor keep(c);  // neighbour_dropout 0
+  c.neighbour_dropout = 0.999999;
+  torch::manual_seed(4);
+  InteractionPredictor hide(c);  // the same weights
+  hide->train();
+  keep->train();
+  const auto hidden = hide->forward(with);
+  EXPECT_TRUE(torch::allclose(hidden, keep->forward(without), 1e-5, 1e-5));
+  EXPECT_FALSE(torch::allclose(keep->forward(with), keep->forward(without), 1e-3, 1e-3));
+  hide->eval();
+  keep->eval();
+  EXPECT_TRUE(torch::allclose(hide->forward(with), keep->forward(with), 1e-6, 1e-6));
+
+  c.neighbour_dropout = 0.5;
+  torch::manual_seed(4);
+  InteractionPredictor half(c);
+  half->train();
+  torch::manual_seed(9);
+  const auto a = half->forward(with);
+  torch::manual_seed(9);
+  EXPECT_TRUE(torch::equal(a, half->forward(with)));  // the seed fixes the hidden slots
+  const auto per_row = [](const torch::Tensor& x, const torch::Tensor& y) { return (x - y).abs().amax({1, 2}); };
+  keep->train();
+  EXPECT_GT(per_row(a, keep->forward(with)).max().item<double>(), 1e-4);     // some slots were hidden
+  EXPECT_GT(per_row(a, keep->forward(without)).max().item<double>(), 1e-4);  // and some kept
+}

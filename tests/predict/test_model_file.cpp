@@ -328,6 +328,9 @@ TEST(ModelFile, ArchitectureJsonRoundTripsAndOldFilesKeepTheirMeaning) {
   PredictorConfig c;
   c.step_offset = "current_velocity";
   EXPECT_EQ(predictor_config_from_json(to_json(c), "test"), c);
+  c.neighbours = 8;
+  c.neighbour_dropout = 0.25;
+  EXPECT_EQ(predictor_config_from_json(to_json(c), "test"), c);
   // Written before decoder_input and step_offset existed: Eq. (2) as printed, steps from the data's mean.
   const PredictorConfig old = predictor_config_from_json(
       R"({"model_dim":32,"attention_heads":2,"feedforward_dim":64,"decoder_hidden":64,"head_hidden":64,)"
@@ -335,6 +338,8 @@ TEST(ModelFile, ArchitectureJsonRoundTripsAndOldFilesKeepTheirMeaning) {
       "old");
   EXPECT_EQ(old.decoder_input, "sum");
   EXPECT_EQ(old.step_offset, "mean");
+  EXPECT_EQ(old.neighbours, 0);
+  EXPECT_EQ(old.neighbour_dropout, 0.0);
   EXPECT_THROW(predictor_config_from_json(R"({"model_dim":32,"attention_heads":2,"feedforward_dim":64,)"
                                           R"("decoder_hidden":64,"head_hidden":64,"gate_hidden":32,"dropout":0.1,)"
                                           R"("plan_input":true,"step_offset":"velocity"})",

@@ -34,6 +34,10 @@ struct PredictorConfig {
   /// (PredictionScene::neighbours, at most kMaxNeighbours) join the AV and the target in the V2V attention.
   /// 0: the pairwise model of the paper (model files before the option load as 0 and predict as before).
   int neighbours = 0;
+  /// Scene encoder, training only: each present neighbour slot of a training window is hidden (masked as if
+  /// absent) with this probability, so that the network cannot lean on one scene's exact surroundings (the
+  /// scene encoder memorises them otherwise; docs/results.md). No effect at inference or with neighbours 0.
+  double neighbour_dropout = 0.0;
 
   bool operator==(const PredictorConfig& other) const;
   bool operator!=(const PredictorConfig& other) const { return !(*this == other); }
