@@ -9,7 +9,7 @@ seed: 1                                   # [-] run seed; episode seeds derive f
 policy: pipeline                          # [-] who drives the AV: pipeline, scripted or sumo_driver
 
 experiment:                               # iaplan experiment
-  variants: [with_uncertainty, no_plan_input, cv_predictor, teacher, finetune, sumo_driver]  # [-] the planners that can and cannot read the response
+  variants: [with_uncertainty, scene, no_plan_input, cv_predictor, teacher, finetune, sumo_driver]  # [-] the planners that can and cannot read the response; scene: the scene encoder (issue 20)
   reference_variant: with_uncertainty     # [-] paired differences are taken against it
   scenarios:                              # [path] speed class: scenario; episode i runs on the (i mod n)-th
     low: ../sumo_scenarios/merge/merge_low.sumocfg
@@ -42,6 +42,9 @@ predictors:                               # model files and their calibrations (
   finetune:                               # the teacher fine-tuned on the same AV-HDV data (variant finetune)
     model: ../models/finetune.pt          # [path]
     calibration: ../models/closed_loop/merge/finetune.calibration.json  # [path] fitted on this config's own closed loop, per road speed class (calibrate_closed_loop.sh --speed-limit-edges 25)
+  scene:                                  # the scene student (variant scene): the student recipe above from the scene teacher (models/teacher_scene.pt), seeing each interactive HDV's neighbours as well as the plan (models/README.md)
+    model: ../models/student_merge_scene.pt  # [path]
+    calibration: ../models/closed_loop/merge/scene.calibration.json  # [path] fitted on this config's own closed loop, per road speed class (calibrate_closed_loop.sh --speed-limit-edges 25)
 
 scenario:
   sumocfg: ../sumo_scenarios/merge/merge_high.sumocfg  # [path] relative to this file

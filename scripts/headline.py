@@ -61,7 +61,7 @@ def render(h):
     text += (". No run failed, and the results are the same on a loaded machine: nothing in a run reads a clock. ")
     if "merge" in h:
         m = h["merge"]["variants"]
-        order = ["with_uncertainty", "no_plan_input", "cv_predictor", "teacher", "finetune", "sumo_driver"]
+        order = ["with_uncertainty", "scene", "no_plan_input", "cv_predictor", "teacher", "finetune", "sumo_driver"]
         names = [n for n in order if n in m] + [n for n in m if n not in order]
         parts = [f"{n} {pct(m[n]['merge_success'])}" for n in names if "merge_success" in m[n]]
         crashes = [f"{n} {pct(m[n]['crash'])}" for n in names if "crash" in m[n]]

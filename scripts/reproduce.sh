@@ -237,7 +237,8 @@ coverage "$out/coverage/student_av_test.md" "$models/student.pt" "$models/studen
 # A shipped config with every model of this run: the student and the teacher with the closed-loop
 # calibrations of steps 3 and 5, the no-plan ablation and constant velocity with theirs, in place of the
 # shipped models and of the regions fitted on the shipped configs' own closed loop (models/closed_loop/; this
-# run does not iterate them: scripts/calibrate_closed_loop.sh). No fine-tuned teacher file: its entry goes. The
+# run does not iterate them: scripts/calibrate_closed_loop.sh). No fine-tuned teacher or scene student file (the
+# scene chain is models/README.md's, not this script's): their entries and variants go. The
 # merge's own student and ablation (models/student_merge.pt, no_plan_merge.pt: trained with the merge's
 # counterfactual branches by scripts/student_levers.sh --merge) become this run's student and ablation.
 run_config() {  # SHIPPED_CONFIG DEST
@@ -248,8 +249,8 @@ run_config() {  # SHIPPED_CONFIG DEST
     -e "s|\.\./models/closed_loop/[a-z_]*/no_plan\.calibration\.json|$models/no_plan.calibration.json|" \
     -e "s|\.\./models/closed_loop/[a-z_]*/cv\.calibration\.json|$models/cv.calibration.json|" \
     -e "s|\.\./models/|$models/|g" -e "s|\.\./sumo_scenarios/|$root/sumo_scenarios/|g" \
-    -e "s|^\(  variants: \[.*\), finetune\(.*\]\)|\1\2|" \
-    "$1" | awk '/^  finetune:/ {skip=1; next} skip && /^    / {next} {skip=0; print}' > "$2.tmp"
+    -e "s|^\(  variants: \[.*\), finetune\(.*\]\)|\1\2|" -e "s|^\(  variants: \[.*\), scene\(.*\]\)|\1\2|" \
+    "$1" | awk '/^  (finetune|scene):/ {skip=1; next} skip && /^    / {next} {skip=0; print}' > "$2.tmp"
   mv "$2.tmp" "$2"
 }
 # The config of steps 6 and 7.

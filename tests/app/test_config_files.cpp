@@ -133,3 +133,25 @@ TEST(ShippedConfigs, NgsimLikeHdvAndSimToRealLoad) {
   EXPECT_EQ(s2r.predictor, teacher_like);
   EXPECT_LT(s2r.training.epochs, predict::TrainingConfig{}.epochs);
 }
+
+// The scene chain's configs (issue 20): the teacher population differs from hdv_dataset.yaml in its background
+// traffic only, and the training config asks for the scene encoder with the teacher's step reference.
+TEST(ShippedConfigs, SceneTeacherPopulationAndTrainingLoad) {
+  const std::string dir = IAPLAN_CONFIG_DIR;
+  const experiment::AppConfig base = experiment::load_app_config(dir + "/hdv_dataset.yaml");
+  const experiment::AppConfig dense = experiment::load_app_config(dir + "/hdv_dataset_dense.yaml");
+  EXPECT_EQ(dense.sim.encounter.mode, "hdv_hdv");
+  EXPECT_GT(dense.sim.background.vehicles, base.sim.background.vehicles);
+  EXPECT_LT(dense.sim.background.min_spacing_m, base.sim.background.min_spacing_m);
+  EXPECT_EQ(dense.sim.encounter.kind, base.sim.encounter.kind);
+  EXPECT_DOUBLE_EQ(dense.sim.encounter.follow_probability, base.sim.encounter.follow_probability);
+  EXPECT_DOUBLE_EQ(dense.sim.encounter.cut_in_probability, base.sim.encounter.cut_in_probability);
+  EXPECT_EQ(dense.sim.seed, base.sim.seed);
+  const experiment::AppConfig scene = experiment::load_app_config(dir + "/teacher_training_scene.yaml");
+  EXPECT_EQ(scene.predictor.neighbours, 8);
+  EXPECT_EQ(scene.predictor.step_offset, "current_velocity");
+  EXPECT_EQ(scene.training.student_init, "teacher_decoder");
+  const experiment::AppConfig merge = experiment::load_app_config(dir + "/merge.yaml");
+  const auto& v = merge.experiment.variants;
+  EXPECT_NE(std::find(v.begin(), v.end(), "scene"), v.end());
+}

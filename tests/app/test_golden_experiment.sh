@@ -6,7 +6,7 @@
 # machine load. A deliberate change of behaviour re-records the file:
 #   bash tests/app/test_golden_experiment.sh build/src/app/iaplan . /tmp/golden --record
 # IAPLAN_GOLDEN_CONFIG=merge does the same for configs/merge.yaml (tests/golden/merge_experiment_metrics.csv,
-# 4 encounters of its six variants).
+# 4 encounters of its seven variants).
 # Usage: test_golden_experiment.sh IAPLAN_BINARY SOURCE_DIR SCRATCH_DIR [--record]
 set -euo pipefail
 iaplan="$1"

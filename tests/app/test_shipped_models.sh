@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The shipped models of models/ (teacher, no-plan ablation, student, fine-tuned teacher, the merge's student and
-# ablation): each loads, matches its own calibration (and a swapped pair is refused
+# ablation, the scene teacher and the merge's scene student): each loads, matches its own calibration (and a swapped pair is refused
 # naming both files), and gives the ADE/FDE recorded in models/recorded_ade.json on a small fixed test set
 # made here (real SUMO, deterministic HDV–HDV encounters), within 1 %.
 # Usage: test_shipped_models.sh IAPLAN_BINARY SOURCE_DIR SCRATCH_DIR [--record]
@@ -21,9 +21,10 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 "$iaplan" evaluate --model teacher="$src/models/teacher.pt" --model no_plan="$src/models/no_plan.pt" \
   --model student="$src/models/student.pt" --model finetune="$src/models/finetune.pt" \
   --model student_merge="$src/models/student_merge.pt" --model no_plan_merge="$src/models/no_plan_merge.pt" \
+  --model teacher_scene="$src/models/teacher_scene.pt" --model student_merge_scene="$src/models/student_merge_scene.pt" \
   --data "$scratch/data" --json "$scratch/eval.json" > /dev/null
 
-for m in teacher no_plan student finetune student_merge no_plan_merge; do
+for m in teacher no_plan student finetune student_merge no_plan_merge teacher_scene student_merge_scene; do
   "$iaplan" coverage --model "$src/models/$m.pt" --calibration "$src/models/$m.calibration.json" \
     --data "$scratch/data" --out "$scratch/$m.coverage.md" > /dev/null || fail "models/$m.pt and its calibration do not match"
 done
@@ -45,7 +46,7 @@ if record:
     r["samples"] = evaluated["teacher"]["samples"]
     r["models"] = {k: {"ade_m": evaluated[k]["ade_m"], "fde_m": evaluated[k]["fde_m"]}
                    for k in ("teacher", "no_plan", "student", "finetune", "student_merge", "no_plan_merge",
-                              "constant_velocity")}
+                              "teacher_scene", "student_merge_scene", "constant_velocity")}
     open(path, "w").write(json.dumps(r, indent=1) + "\n")
     print(f"recorded {path}")
     sys.exit(0)
