@@ -30,6 +30,11 @@ CommandRegistration reg{
       cmd->add_option("--seed", args->seed, "Seed")->check(checks::unsigned_integer());
       cmd->add_option("--kind", args->options.kind, "Target response: hdv_hdv (teacher data) or av_hdv")
           ->check(checks::one_of({"hdv_hdv", "av_hdv"}));
+      cmd->add_flag("--target-leader", args->options.target_leader,
+                    "Give the target a leader in its own lane (neighbour slot 0) that it follows until it merges");
+      cmd->add_option("--leader-reaction", args->options.leader_reaction_s,
+                      "With --target-leader: the target's reaction time to its leader [s] (default 1)")
+          ->check(checks::number_in(0.0, 2.0, "a reaction time in [0, 2] s"));
       cmd->callback([args] {
         predict::SyntheticOptions options = args->options;
         options.seed = args->seed;

@@ -15,6 +15,7 @@
 #include <map>
 #include <numeric>
 #include <random>
+#include <sstream>
 
 namespace iaplan::predict {
 
@@ -349,9 +350,15 @@ double uniform(std::mt19937_64& rng, double lo, double hi) {
 
 namespace {
 
-/// One synthetic episode's ego and target tracks (the ego's lane in `ego_lane`): the ego keeps its lane with
-/// piecewise-constant acceleration, the target merges in behind it and follows it.
-std::pair<Track, Track> synthetic_tracks(std::mt19937_64& rng, const SyntheticOptions& o, int steps, int& ego_lane) {
+struct SyntheticTracks {
+  Track ego, tgt;
+  Track leader;  ///< empty without SyntheticOptions::target_leader
+};
+
+/// One synthetic episode's tracks (the ego's lane in `ego_lane`): the ego keeps its lane with
+/// piecewise-constant acceleration, the target merges in behind it and follows it; with `target_leader` the
+/// target also follows its own lane's leader (random piecewise-constant acceleration) until it merges.
+SyntheticTracks synthetic_tracks(std::mt19937_64& rng, const SyntheticOptions& o, int steps, int& ego_lane) {
   constexpr double dt = kPredictorStep_s;
   const bool av = o.kind == "av_hdv";
   const double gap_gain = av ? 0.2 : 0.35;
@@ -369,14 +376,28 @@ std::pair<Track, Track> synthetic_tracks(std::mt19937_64& rng, const SyntheticOp
   const double gap_needed_m = av ? uniform(rng, 12.0, 22.0) : uniform(rng, 6.0, 14.0);
   const double time_gap_s = av ? uniform(rng, 1.4, 2.0) : uniform(rng, 0.8, 1.4);
   double lc_start = -1.0;
+  // The leader's draws come after the default generator's, so episodes without one are unchanged.
+  Track lead;
+  double s_l = 0.0, v_l = 0.0, a_l = 0.0, next_change_l = 0.0;
+  double merge_after_s = 1.0;
+  const int reaction_steps = static_cast<int>(std::lround(o.leader_reaction_s / dt));
+  if (o.target_leader) {
+    s_l = s_t + uniform(rng, 15.0, 30.0);
+    v_l = v_t + uniform(rng, -3.0, 1.0);
+    merge_after_s = uniform(rng, 5.0, 10.0);  // the target stays behind its leader for a while
+  }
   for (int k = 0; k < steps; ++k) {
     const double t = k * dt;
     if (t >= next_change) {
       a_e = uniform(rng, -2.0, 2.0);
       next_change = t + uniform(rng, 1.0, 3.0);
     }
+    if (o.target_leader && t >= next_change_l) {
+      a_l = uniform(rng, -2.5, 2.0);
+      next_change_l = t + uniform(rng, 1.0, 3.0);
+    }
     // 2. Target: merges behind the ego once the ego is far enough ahead.
-    if (lc_start < 0.0 && t > 1.0 && s_e - s_t > gap_needed_m) lc_start = t;
+    if (lc_start < 0.0 && t > merge_after_s && s_e - s_t > gap_needed_m) lc_start = t;
     double d_t = d_from, vd_t = 0.0;
     if (lc_start >= 0.0) {
       const double x = std::clamp((t - lc_start) / lc_duration_s, 0.0, 1.0);
@@ -395,6 +416,24 @@ std::pair<Track, Track> synthetic_tracks(std::mt19937_64& rng, const SyntheticOp
     // 3. Car following towards a time gap behind the ego, reacting to the ego's speed.
     const double desired_gap = 5.0 + time_gap_s * v_t;
     double a_t = gap_gain * (s_e - s_t - desired_gap) + speed_gain * (v_e - v_t);
+    if (o.target_leader) {
+      lead.s.push_back(s_l);
+      lead.d.push_back(d_from);
+      lead.vs.push_back(v_l);
+      lead.vd.push_back(0.0);
+      // Before its merge the target follows its own leader instead, with a reaction time: it answers the
+      // state of both vehicles leader_reaction_s ago. Without the delay the target's own history would
+      // reveal everything its leader does (its acceleration a function of the leader's state now), and the
+      // leader's history would add nothing a pairwise model cannot infer.
+      const auto then = static_cast<std::size_t>(std::max(0, k - reaction_steps));
+      if (lc_start < 0.0) {
+        const double gap_then = lead.s[then] - tgt.s[then] - (5.0 + time_gap_s * tgt.vs[then]);
+        a_t = gap_gain * gap_then + speed_gain * (lead.vs[then] - tgt.vs[then]);
+      }
+      if (v_l + a_l * dt < 5.0 || v_l + a_l * dt > 33.0) a_l = 0.0;
+      s_l += v_l * dt + 0.5 * a_l * dt * dt;
+      v_l += a_l * dt;
+    }
     a_t = std::clamp(a_t, -4.0, 2.5);
     if (v_e + a_e * dt < 8.0 || v_e + a_e * dt > 33.0) a_e = 0.0;
     s_e += v_e * dt + 0.5 * a_e * dt * dt;
@@ -402,13 +441,16 @@ std::pair<Track, Track> synthetic_tracks(std::mt19937_64& rng, const SyntheticOp
     s_t += v_t * dt + 0.5 * a_t * dt * dt;
     v_t = std::max(0.0, v_t + a_t * dt);
   }
-  return {ego, tgt};
+  return {ego, tgt, lead};
 }
 
 /// The episode's windows (history k-15..k, steps before 0 invalid and padded; future k+1..k+25) appended to
 /// `data` as episode `ep`.
-void append_synthetic_windows(const Track& ego, const Track& tgt, const SyntheticOptions& o, int ep, int ego_lane,
-                              int steps, Dataset& data) {
+void append_synthetic_windows(const SyntheticTracks& tracks, const SyntheticOptions& o, int ep, int ego_lane, int steps,
+                              Dataset& data) {
+  const Track& ego = tracks.ego;
+  const Track& tgt = tracks.tgt;
+  const Track& lead = tracks.leader;
   constexpr double dt = kPredictorStep_s;
   const double road_length_m = 420.0;
   DatasetEpisode episode;
@@ -427,6 +469,11 @@ void append_synthetic_windows(const Track& ego, const Track& tgt, const Syntheti
       scene.hdv_history[h] = {tgt.s[jj] - origin, tgt.d[jj], tgt.vs[jj], tgt.vd[jj]};
       scene.av_history_valid[h] = j >= 0;
       scene.hdv_history_valid[h] = j >= 0;
+      // A neighbour is in the scene when it is within range of the target now (select_neighbours' rule).
+      if (!lead.s.empty() && std::abs(lead.s[k] - tgt.s[k]) <= kNeighbourRange_m) {
+        scene.neighbours[0].history[h] = {lead.s[jj] - origin, lead.d[jj], lead.vs[jj], lead.vd[jj]};
+        scene.neighbours[0].valid[h] = j >= 0;
+      }
     }
     const double rear = std::min(ego.s[k], tgt.s[k]) - kRoadBehind_m;
     const int target_lane = static_cast<int>(std::floor(tgt.d[k] / o.lane_width_m));
@@ -457,6 +504,11 @@ void append_synthetic_windows(const Track& ego, const Track& tgt, const Syntheti
 
 Dataset make_synthetic_dataset(const SyntheticOptions& o) {
   const int steps = static_cast<int>(std::lround(o.duration_s / kPredictorStep_s)) + 1;
+  if (!(o.leader_reaction_s >= 0.0 && o.leader_reaction_s <= 2.0)) {
+    std::ostringstream msg;
+    msg << "synthetic dataset: leader reaction time " << o.leader_reaction_s << " s is not in [0, 2] s";
+    throw InputError(msg.str());
+  }
   if (o.kind != "hdv_hdv" && o.kind != "av_hdv") {
     throw InputError("synthetic dataset: unknown kind '" + o.kind + "' (hdv_hdv or av_hdv)");
   }
@@ -465,8 +517,8 @@ Dataset make_synthetic_dataset(const SyntheticOptions& o) {
   std::mt19937_64 rng(o.seed);
   for (int ep = 0; ep < o.episodes; ++ep) {
     int ego_lane = 0;
-    const auto [ego, tgt] = synthetic_tracks(rng, o, steps, ego_lane);
-    append_synthetic_windows(ego, tgt, o, ep, ego_lane, steps, data);
+    const SyntheticTracks tracks = synthetic_tracks(rng, o, steps, ego_lane);
+    append_synthetic_windows(tracks, o, ep, ego_lane, steps, data);
   }
   return data;
 }

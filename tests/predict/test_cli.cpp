@@ -47,6 +47,21 @@ class Cli : public ::testing::Test {
 
 }  // namespace
 
+TEST_F(Cli, SyntheticTargetLeaderFlagWritesTheLeadersNeighbourSlot) {
+  CliRun r = run("synthetic-dataset --out " + path("plain") + " --episodes 3 --stride 5 --seed 4");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = run("synthetic-dataset --out " + path("led") + " --episodes 3 --stride 5 --seed 4 --target-leader");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const predict::Dataset plain = predict::read_dataset(path("plain")), led = predict::read_dataset(path("led"));
+  ASSERT_EQ(led.samples(), plain.samples());
+  std::int64_t with_slot = 0;
+  for (std::int64_t i = 0; i < led.samples(); ++i) {
+    EXPECT_FALSE(predict::scene_of(plain, i).neighbours[0].present());
+    with_slot += predict::scene_of(led, i).neighbours[0].present() ? 1 : 0;
+  }
+  EXPECT_GT(with_slot, 0);
+}
+
 TEST_F(Cli, TrainThenEvaluateWritesTheDocumentedJson) {
   CliRun r = run("synthetic-dataset --out " + path("data") + " --episodes 5 --stride 5 --duration 12 --seed 4");
   ASSERT_EQ(r.exit_code, 0) << r.output;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <limits>
@@ -121,6 +122,44 @@ TEST(Dataset, VersionOneDataSetsAreReadWithEmptyNeighbourSlots) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("unsupported version 3 (this build reads 1 and 2; rebuild the data set"),
               std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(Dataset, SyntheticTargetLeaderIsNeighbourSlotZeroAheadInTheTargetsLane) {
+  SyntheticOptions opt;
+  opt.episodes = 4;
+  const Dataset plain = make_synthetic_dataset(opt);
+  opt.target_leader = true;
+  const Dataset led = make_synthetic_dataset(opt);
+  EXPECT_EQ(led.records, make_synthetic_dataset(opt).records);  // deterministic
+  EXPECT_EQ(led.samples(), plain.samples());
+  int present = 0, ahead_in_lane = 0;
+  for (std::int64_t i = 0; i < led.samples(); ++i) {
+    const PredictionScene sp = scene_of(plain, i), sl = scene_of(led, i);
+    for (const auto& nb : sp.neighbours) EXPECT_FALSE(nb.present());  // no neighbours without the option
+    for (int n = 1; n < kMaxNeighbours; ++n) EXPECT_FALSE(sl.neighbours[n].present());
+    if (!sl.neighbours[0].present()) continue;
+    ++present;
+    const RoadState& leader = sl.neighbours[0].history[kHistoryPoints - 1];
+    const RoadState& target = sl.hdv_history[kHistoryPoints - 1];
+    EXPECT_LE(std::abs(leader.s_m - target.s_m), kNeighbourRange_m);
+    // Before the target's merge (it has not left its lane centre) the leader is ahead of it in that lane.
+    if (std::abs(target.d_m - leader.d_m) < 0.01 && std::abs(target.vd_mps) < 1e-6) {
+      ++ahead_in_lane;
+      EXPECT_GT(leader.s_m, target.s_m) << "record " << i;
+    }
+  }
+  EXPECT_GT(present, led.samples() / 2);
+  EXPECT_GT(ahead_in_lane, led.samples() / 5);
+  opt.leader_reaction_s = 0.0;  // an instant answer: the same leader, another target track
+  EXPECT_NE(make_synthetic_dataset(opt).records, led.records);
+  opt.leader_reaction_s = 2.5;
+  try {
+    make_synthetic_dataset(opt);
+    ADD_FAILURE() << "no error for a 2.5 s reaction time";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("leader reaction time 2.5 s is not in [0, 2] s"), std::string::npos)
         << e.what();
   }
 }

@@ -4,12 +4,14 @@
 
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
+#include "iaplan/predict/evaluation.hpp"
 #include "iaplan/predict/training.hpp"
 #include "iaplan/predict/transformer_predictor.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <filesystem>
 
 namespace fs = std::filesystem;
@@ -577,4 +579,50 @@ TEST(Training, WhatIfDistillationMakesTheStudentAnswerOtherPlansLikeTheTeacher) 
   const double whatif_gap = (wm.model->forward(b) - answer).norm(2, 2).mean().item<double>();
   EXPECT_LT(whatif_gap, 0.8 * plain_gap) << plain_gap << " -> " << whatif_gap;
   for (const auto& p : {teacher, plain, whatif}) remove_run(p);
+}
+
+TEST(Training, SceneEncoderReadsTheLeaderThePairwiseModelCannotSee) {
+  // The scene encoder's known answer: the synthetic target follows its own leader (neighbour slot 0) with a
+  // 1 s reaction time, so its next second follows from what the leader did in the last one, which neither the
+  // target's nor the ego's history shows. The same network, data and seed with and without the neighbour
+  // slot: the scene model predicts the held-out futures better by a wide margin, and loses that margin when
+  // the leader's slot is emptied at test time, so the gain is the leader's and not the extra capacity's.
+  // (Measured over training seeds 2, 3, 4: scene / pairwise ADE 0.70-0.77, hidden / scene 1.69-1.87.)
+  SyntheticOptions opt;
+  opt.episodes = 200;
+  opt.window_stride = 8;
+  opt.target_leader = true;
+  opt.seed = 5;
+  const Dataset train = make_synthetic_dataset(opt);
+  opt.episodes = 30;
+  opt.window_stride = 3;
+  opt.seed = 6;
+  const Dataset test = make_synthetic_dataset(opt);
+  std::int64_t with_leader = 0;
+  for (std::int64_t i = 0; i < test.samples(); ++i) with_leader += scene_of(test, i).neighbours[0].present() ? 1 : 0;
+  ASSERT_GT(with_leader, test.samples() / 2);
+
+  TrainingRequest req;
+  req.model = small_config();
+  req.training.epochs = 30;
+  req.training.batch_size = 32;
+  req.training.learning_rate = 3e-3;
+  req.training.early_stopping_patience = 1000;
+  req.seed = 2;
+  const fs::path pairwise = temp_file("leader_pairwise.pt"), scene = temp_file("leader_scene.pt");
+  train_model(train, req, pairwise);
+  req.model.neighbours = 1;
+  train_model(train, req, scene);
+  const TrajectoryMetrics p = evaluate_model(test, pairwise), s = evaluate_model(test, scene);
+
+  Dataset hidden = test;  // the leader's slot emptied, as if it were out of range
+  for (std::int64_t i = 0; i < hidden.samples(); ++i) {
+    float* r = hidden.records.data() + i * layout::kRecordFloats;
+    std::fill(r + layout::kNeighbourHistory, r + layout::kNeighbourHistory + kHistoryPoints * 4, 0.0F);
+    std::fill(r + layout::kNeighbourValid, r + layout::kNeighbourValid + kHistoryPoints, 0.0F);
+  }
+  const TrajectoryMetrics h = evaluate_model(hidden, scene);
+  EXPECT_LT(s.ade_m, 0.85 * p.ade_m) << "ADE pairwise " << p.ade_m << " m, scene " << s.ade_m << " m";
+  EXPECT_GT(h.ade_m, 1.3 * s.ade_m) << "ADE scene " << s.ade_m << " m, leader hidden " << h.ade_m << " m";
+  for (const auto& f : {pairwise, scene}) remove_run(f);
 }

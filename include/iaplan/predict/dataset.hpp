@@ -89,13 +89,22 @@ struct SyntheticOptions {
   /// longer time gap, reacts more softly and waits for a larger gap before merging (the premise of the
   /// transfer stage: HDVs respond to an AV differently). Also the episodes' `kind`.
   std::string kind = "hdv_hdv";
+  /// The target also has a leader in its own lane (recorded as neighbour slot 0, the slot select_neighbours
+  /// gives it): a third vehicle with its own piecewise-constant acceleration, which the target follows with a
+  /// 1 s reaction time until it merges (not before 5–10 s). The target's future then depends on a vehicle the
+  /// pairwise model does not see (the scene encoder's known answer, tests/predict/test_training.cpp).
+  bool target_leader = false;
+  /// With target_leader: the target's reaction time to its leader [s], in [0, 2], rounded to 0.2 s steps. At
+  /// 0 the target's own history reveals its leader (its acceleration is a function of the leader's state now).
+  double leader_reaction_s = 1.0;
 };
 
 /// Two vehicles on a straight multi-lane road at 5 Hz. The ego changes its acceleration at random times
 /// (unpredictable from its history); the target HDV follows the ego's lane-centre at a desired gap with a
 /// linear car-following law and changes lane towards the ego's lane when the ego gets ahead of it, so the
 /// target's future depends on the ego's future: an interaction-aware model can learn what a history-only
-/// model cannot. Deterministic for `options.seed`. Throws InputError for an unknown `kind`.
+/// model cannot. With `target_leader`, it also answers its own leader until it merges. Deterministic for
+/// `options.seed`. Throws InputError for an unknown `kind` or a reaction time out of range.
 Dataset make_synthetic_dataset(const SyntheticOptions& options);
 
 }  // namespace iaplan::predict
