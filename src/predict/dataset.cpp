@@ -376,7 +376,7 @@ SyntheticTracks synthetic_tracks(std::mt19937_64& rng, const SyntheticOptions& o
   const double gap_needed_m = av ? uniform(rng, 12.0, 22.0) : uniform(rng, 6.0, 14.0);
   const double time_gap_s = av ? uniform(rng, 1.4, 2.0) : uniform(rng, 0.8, 1.4);
   double lc_start = -1.0;
-  // The leader's draws come after the default generator's, so episodes without one are unchanged.
+  // The leader is drawn only with target_leader, so episodes without one keep their draws and tracks.
   Track lead;
   double s_l = 0.0, v_l = 0.0, a_l = 0.0, next_change_l = 0.0;
   double merge_after_s = 1.0;
