@@ -225,7 +225,7 @@ vehicle::AffineModel StageModelCache::zero_yaw_model(const vehicle::State& op, d
   if (models_.size() >= kCapacity) {
     models_.clear();
   }
-  const vehicle::AffineModel model = zero_yaw_discretisation(static_cast<double>(bin) * bin_mps_, 0.0, 0.0, step_s, p);
+  vehicle::AffineModel model = zero_yaw_discretisation(static_cast<double>(bin) * bin_mps_, 0.0, 0.0, step_s, p);
   models_.insert(std::lower_bound(models_.begin(), models_.end(), bin,
                                   [](const auto& entry, long long key) { return entry.first < key; }),
                  {bin, model});
