@@ -79,6 +79,7 @@ driver:                                   # per-episode randomisation of the HDV
   lc_assertive: [0.8, 1.5]                # [-] LC2013 lcAssertive
   lc_cooperative: [0.5, 1.0]              # [-] LC2013 lcCooperative
   lane_change_duration_s: [2.5, 4.0]      # [s] SUMO --lanechange.duration for the episode
+  car_following_model: Krauss             # [-] SUMO's car-following model of every HDV: Krauss (reacts to the leader's present state) or EIDM (the extended IDM: acts at action points up to 0.5 s apart, estimates gap and speed with errors; ignores sigma)
 
 background:
   vehicles: 0                             # [-] background HDVs per episode

@@ -350,14 +350,15 @@ std::string episode_routes_xml(const SimConfig& config, int index) {
   auto vehicle = [&](const std::string& id, const EpisodeSpec::Driver& d, int lane, double s, double speed) {
     char buf[1024];
     std::snprintf(buf, sizeof buf,
-                  "    <vType id=\"t_%s\" length=\"%.2f\" width=\"%.2f\" minGap=\"2.5\" speedFactor=\"%.4f\" "
+                  "    <vType id=\"t_%s\" carFollowModel=\"%s\" length=\"%.2f\" width=\"%.2f\" minGap=\"2.5\" "
+                  "speedFactor=\"%.4f\" "
                   "sigma=\"%.4f\" tau=\"%.4f\" accel=\"%.4f\" decel=\"%.4f\" emergencyDecel=\"9.0\" "
                   "lcAssertive=\"%.4f\" lcCooperative=\"%.4f\"/>\n"
                   "    <vehicle id=\"%s\" type=\"t_%s\" route=\"iaplan_route\" depart=\"0\" departLane=\"%d\" "
                   "departPos=\"%.3f\" departSpeed=\"%.3f\"/>\n",
-                  id.c_str(), length, config.vehicle.width_m, d.speed_factor, d.sigma, d.tau_s, d.accel_mps2,
-                  d.decel_mps2, d.lc_assertive, d.lc_cooperative, id.c_str(), id.c_str(), lane, s + 0.5 * length,
-                  speed);
+                  id.c_str(), config.driver.car_following_model.c_str(), length, config.vehicle.width_m, d.speed_factor,
+                  d.sigma, d.tau_s, d.accel_mps2, d.decel_mps2, d.lc_assertive, d.lc_cooperative, id.c_str(),
+                  id.c_str(), lane, s + 0.5 * length, speed);
     xml += buf;
   };
   vehicle(kEgoId, spec.ego_driver, spec.ego_lane, spec.ego_start_s_m, spec.ego_speed_mps);

@@ -209,7 +209,8 @@ void check_scenario_file(const SimConfig& config) {
 
 std::vector<std::string> route_edges(const SimConfig& config) {
   check_scenario_file(config);
-  SumoSession session(sumo_arguments(config.scenario.sumocfg, config.scenario.step_length_s, 0, 3.0, 1.0, ""));
+  SumoSession session(sumo_arguments(config.scenario.sumocfg, config.scenario.step_length_s, 0, 3.0, 1.0, "",
+                                     config.driver.car_following_model));
   return libsumo::Route::getEdges(resolve_route(config.scenario.route_id));
 }
 
@@ -245,7 +246,8 @@ RoadGeometry load_road(const SimConfig& config) {
     return cache.road;
   }
   try {
-    SumoSession session(sumo_arguments(config.scenario.sumocfg, config.scenario.step_length_s, 0, 3.0, 1.0, ""));
+    SumoSession session(sumo_arguments(config.scenario.sumocfg, config.scenario.step_length_s, 0, 3.0, 1.0, "",
+                                       config.driver.car_following_model));
     cache.road = road_from_network(resolve_route(config.scenario.route_id));
   } catch (const InputError& e) {
     throw InputError("scenario '" + config.scenario.sumocfg + "': " + e.what());

@@ -35,7 +35,8 @@ SumoSession::~SumoSession() {
 }
 
 std::vector<std::string> sumo_arguments(const std::string& sumocfg, double step_length_s, unsigned seed,
-                                        double lane_change_duration_s, double end_s, const std::string& fcd_path) {
+                                        double lane_change_duration_s, double end_s, const std::string& fcd_path,
+                                        const std::string& car_following_model) {
   std::vector<std::string> args = {"-c",
                                    sumocfg,
                                    "--step-length",
@@ -61,7 +62,9 @@ std::vector<std::string> sumo_arguments(const std::string& sumocfg, double step_
                                    "--time-to-teleport",
                                    "-1",
                                    "--lanechange.duration",
-                                   number(lane_change_duration_s)};
+                                   number(lane_change_duration_s),
+                                   "--default.carfollowmodel",
+                                   car_following_model};
   if (!fcd_path.empty()) {
     args.emplace_back("--fcd-output");
     args.push_back(fcd_path);

@@ -15,8 +15,10 @@ class SumoSession {
   SumoSession& operator=(const SumoSession&) = delete;
 };
 
-/// SUMO command-line arguments for one episode.
+/// SUMO command-line arguments for one episode; `car_following_model` is every vehicle type's default
+/// (DriverConfig::car_following_model).
 std::vector<std::string> sumo_arguments(const std::string& sumocfg, double step_length_s, unsigned seed,
-                                        double lane_change_duration_s, double end_s, const std::string& fcd_path);
+                                        double lane_change_duration_s, double end_s, const std::string& fcd_path,
+                                        const std::string& car_following_model);
 
 }  // namespace iaplan::sim

@@ -69,7 +69,8 @@ SumoWorld::SumoWorld(const SimConfig& config, const EpisodeSpec& spec, const Roa
       road_(road),
       ego_(ego),
       session_(sumo_arguments(config.scenario.sumocfg, config.scenario.step_length_s, spec.sumo_seed,
-                              spec.lane_change_duration_s, config.scenario.duration_s + 1.0, fcd_path)),
+                              spec.lane_change_duration_s, config.scenario.duration_s + 1.0, fcd_path,
+                              config.driver.car_following_model)),
       route_(resolve_route(config.scenario.route_id)) {
   insert_vehicles();
 }

@@ -205,3 +205,34 @@ TEST(Encounters, LaneEndRunsInSumoWithEveryOutcomeCounted) {
     EXPECT_EQ(r.metrics.imposed_hard_braking, r.metrics.max_imposed_decel_mps2 >= sim::kHardBraking_mps2);
   }
 }
+
+// driver.car_following_model: EIDM hands every HDV to SUMO's extended IDM (action points as its reaction
+// time). The same forced-merge episodes, drawn from the same seeds, run under both models without a collision,
+// and the HDVs drive differently under EIDM; Krauss is the default and what every shipped config runs.
+TEST(Encounters, EidmDriversRunTheSameEpisodesCollisionFreeAndDriveDifferently) {
+  SimConfig krauss = lane_end_config();
+  krauss.encounter.mode = "hdv_hdv";
+  ASSERT_EQ(krauss.driver.car_following_model, "Krauss");
+  SimConfig eidm = krauss;
+  eidm.driver.car_following_model = "EIDM";
+  int differing = 0;
+  for (int index = 0; index < 3; ++index) {
+    const EpisodeResult a = run_episode(krauss, index, nullptr);
+    const EpisodeResult b = run_episode(eidm, index, nullptr);
+    ASSERT_EQ(a.status, EpisodeStatus::kOk) << a.reason;
+    ASSERT_EQ(b.status, EpisodeStatus::kOk) << b.reason;
+    EXPECT_TRUE(b.collisions.empty()) << "episode " << index;
+    EXPECT_EQ(a.spec.target_start_s_m, b.spec.target_start_s_m);  // the same draw of the encounter
+    const auto ta = rows_of(a, kTargetId);
+    const auto tb = rows_of(b, kTargetId);
+    ASSERT_FALSE(ta.empty());
+    ASSERT_FALSE(tb.empty());
+    const std::size_t n = std::min(ta.size(), tb.size());
+    double largest_m = 0.0;
+    for (std::size_t k = 0; k < n; ++k) {
+      largest_m = std::max(largest_m, std::abs(ta[k].x_m - tb[k].x_m));
+    }
+    differing += largest_m > 1.0 ? 1 : 0;
+  }
+  EXPECT_EQ(differing, 3);
+}

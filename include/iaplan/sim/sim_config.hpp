@@ -33,6 +33,10 @@ struct DriverConfig {
   Interval lc_assertive{0.8, 1.5};
   Interval lc_cooperative{0.5, 1.0};
   Interval lane_change_duration_s{2.5, 4.0};  ///< SUMO's --lanechange.duration (per episode, all HDVs)
+  /// SUMO's car-following model of every HDV (--default.carfollowmodel): "Krauss" reacts to its leader's state
+  /// of the current step; "EIDM" (the extended IDM) acts at action points up to 0.5 s apart (its reaction time,
+  /// treaction) and estimates its leader's gap and speed with errors. sigma is Krauss's dawdling only.
+  std::string car_following_model = "Krauss";
 };
 
 /// Further decisions of the ego after its first lane-change decision, at random times inside the episode, so
