@@ -332,6 +332,15 @@ EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, in
     EpisodeRng lane_end_rng(config.seed ^ 0x94D049BB133111EBULL, static_cast<std::uint64_t>(index));
     sample_lane_end(config, road, lane_end_rng, spec);
   }
+  if (config.driver.car_following_model == "EIDM") {  // a stream of its own: Krauss episodes stay as they were
+    EpisodeRng reaction_rng(config.seed ^ 0xBF58476D1CE4E5B9ULL, static_cast<std::uint64_t>(index));
+    for (EpisodeSpec::Driver* d : {&spec.ego_driver, &spec.target_driver}) {
+      d->reaction_s = draw(reaction_rng, config.driver.reaction_s);
+    }
+    for (auto& b : spec.background) {
+      b.driver.reaction_s = draw(reaction_rng, config.driver.reaction_s);
+    }
+  }
   return spec;
 }
 
@@ -349,16 +358,22 @@ std::string episode_routes_xml(const SimConfig& config, int index) {
       "\"/>\n";
   auto vehicle = [&](const std::string& id, const EpisodeSpec::Driver& d, int lane, double s, double speed) {
     char buf[1024];
+    char model[96];
+    if (config.driver.car_following_model == "EIDM") {
+      std::snprintf(model, sizeof model, "carFollowModel=\"EIDM\" treaction=\"%.3f\"", d.reaction_s);
+    } else {
+      std::snprintf(model, sizeof model, "carFollowModel=\"%s\"", config.driver.car_following_model.c_str());
+    }
     std::snprintf(buf, sizeof buf,
-                  "    <vType id=\"t_%s\" carFollowModel=\"%s\" length=\"%.2f\" width=\"%.2f\" minGap=\"2.5\" "
+                  "    <vType id=\"t_%s\" %s length=\"%.2f\" width=\"%.2f\" minGap=\"2.5\" "
                   "speedFactor=\"%.4f\" "
                   "sigma=\"%.4f\" tau=\"%.4f\" accel=\"%.4f\" decel=\"%.4f\" emergencyDecel=\"9.0\" "
                   "lcAssertive=\"%.4f\" lcCooperative=\"%.4f\"/>\n"
                   "    <vehicle id=\"%s\" type=\"t_%s\" route=\"iaplan_route\" depart=\"0\" departLane=\"%d\" "
                   "departPos=\"%.3f\" departSpeed=\"%.3f\"/>\n",
-                  id.c_str(), config.driver.car_following_model.c_str(), length, config.vehicle.width_m, d.speed_factor,
-                  d.sigma, d.tau_s, d.accel_mps2, d.decel_mps2, d.lc_assertive, d.lc_cooperative, id.c_str(),
-                  id.c_str(), lane, s + 0.5 * length, speed);
+                  id.c_str(), model, length, config.vehicle.width_m, d.speed_factor, d.sigma, d.tau_s, d.accel_mps2,
+                  d.decel_mps2, d.lc_assertive, d.lc_cooperative, id.c_str(), id.c_str(), lane, s + 0.5 * length,
+                  speed);
     xml += buf;
   };
   vehicle(kEgoId, spec.ego_driver, spec.ego_lane, spec.ego_start_s_m, spec.ego_speed_mps);

@@ -95,6 +95,7 @@ void load(config::Section root, SimConfig& c, const std::string& config_dir) {
   read(dr, "lc_cooperative", c.driver.lc_cooperative, Range::unit());
   read(dr, "lane_change_duration_s", c.driver.lane_change_duration_s, Range::closed(0.1, 20.0));
   dr.read("car_following_model", c.driver.car_following_model, {"Krauss", "EIDM"});
+  read(dr, "reaction_s", c.driver.reaction_s, Range::closed(0.1, 3.0));
 
   auto bg = root.section("background");
   bg.read("vehicles", c.background.vehicles, Range::closed(0, 500));

@@ -36,7 +36,7 @@ SumoSession::~SumoSession() {
 
 std::vector<std::string> sumo_arguments(const std::string& sumocfg, double step_length_s, unsigned seed,
                                         double lane_change_duration_s, double end_s, const std::string& fcd_path,
-                                        const std::string& car_following_model) {
+                                        const std::string& car_following_model, const std::string& additional_path) {
   std::vector<std::string> args = {"-c",
                                    sumocfg,
                                    "--step-length",
@@ -65,6 +65,10 @@ std::vector<std::string> sumo_arguments(const std::string& sumocfg, double step_
                                    number(lane_change_duration_s),
                                    "--default.carfollowmodel",
                                    car_following_model};
+  if (!additional_path.empty()) {
+    args.emplace_back("--additional-files");
+    args.push_back(additional_path);
+  }
   if (!fcd_path.empty()) {
     args.emplace_back("--fcd-output");
     args.push_back(fcd_path);

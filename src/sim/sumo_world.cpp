@@ -5,9 +5,14 @@
 
 #include <libsumo/libsumo.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <set>
 #include <stdexcept>
 
@@ -40,6 +45,45 @@ void add_vehicle(const std::string& id, const std::string& route, const std::str
                         format("%.3f", speed_mps));
 }
 
+bool eidm(const SimConfig& config) { return config.driver.car_following_model == "EIDM"; }
+
+std::string hdv_type(const SimConfig& config, const std::string& id) {
+  return eidm(config) ? std::string(kTypeHdv) + "_" + id : std::string(kTypeHdv);
+}
+
+/// EIDM: a vehicle type per SUMO-driven vehicle of the episode with its drawn reaction time (a type's
+/// car-following parameters cannot be set through libsumo), written where SUMO loads it as an additional
+/// file. Krauss: no file.
+std::string write_hdv_types(const SimConfig& config, const EpisodeSpec& spec, EgoDriver ego) {
+  if (!eidm(config)) {
+    return "";
+  }
+  std::vector<std::pair<std::string, double>> types;
+  if (ego == EgoDriver::kSumoHdv) {
+    types.emplace_back(kEgoId, spec.ego_driver.reaction_s);
+  }
+  types.emplace_back(kTargetId, spec.target_driver.reaction_s);
+  for (const auto& b : spec.background) {
+    types.emplace_back(b.id, b.driver.reaction_s);
+  }
+  static std::atomic<unsigned> counter{0};
+  const std::filesystem::path path =
+      std::filesystem::temp_directory_path() /
+      ("iaplan_types_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".add.xml");
+  std::ofstream out(path);
+  out << "<additional>\n";
+  for (const auto& [id, reaction_s] : types) {
+    out << "    <vType id=\"" << hdv_type(config, id) << "\" carFollowModel=\"EIDM\" treaction=\""
+        << format("%.3f", reaction_s) << "\"/>\n";
+  }
+  out << "</additional>\n";
+  out.close();
+  if (!out) {
+    throw std::runtime_error("cannot write the episode's vehicle types to " + path.string());
+  }
+  return path.string();
+}
+
 RoadState road_state(const RoadGeometry& road, double x, double y, double course_rad, double speed_mps,
                      Frenet* frenet_out) {
   const Frenet f = road.reference.to_frenet({x, y});
@@ -68,11 +112,19 @@ SumoWorld::SumoWorld(const SimConfig& config, const EpisodeSpec& spec, const Roa
       spec_(spec),
       road_(road),
       ego_(ego),
+      hdv_types_(write_hdv_types(config, spec, ego)),
       session_(sumo_arguments(config.scenario.sumocfg, config.scenario.step_length_s, spec.sumo_seed,
                               spec.lane_change_duration_s, config.scenario.duration_s + 1.0, fcd_path,
-                              config.driver.car_following_model)),
+                              config.driver.car_following_model, hdv_types_.path)),
       route_(resolve_route(config.scenario.route_id)) {
   insert_vehicles();
+}
+
+SumoWorld::TypeFile::~TypeFile() {
+  if (!path.empty()) {
+    std::error_code ignored;
+    std::filesystem::remove(path, ignored);
+  }
 }
 
 void SumoWorld::insert_vehicles() {
@@ -80,7 +132,17 @@ void SumoWorld::insert_vehicles() {
   // 1. Vehicle types of our own, so any scenario with a route works.
   libsumo::VehicleType::copy("DEFAULT_VEHTYPE", kTypeAv);
   libsumo::VehicleType::copy("DEFAULT_VEHTYPE", kTypeHdv);
-  for (const char* type : {kTypeAv, kTypeHdv}) {
+  std::vector<std::string> types = {kTypeAv, kTypeHdv};
+  if (eidm(config_)) {  // the HDVs' own types, loaded from hdv_types_
+    types.push_back(hdv_type(config_, kTargetId));
+    if (ego_ == EgoDriver::kSumoHdv) {
+      types.push_back(hdv_type(config_, kEgoId));
+    }
+    for (const auto& b : spec_.background) {
+      types.push_back(hdv_type(config_, b.id));
+    }
+  }
+  for (const std::string& type : types) {
     libsumo::VehicleType::setLength(type, vp.length_m);
     libsumo::VehicleType::setWidth(type, vp.width_m);
     libsumo::VehicleType::setMinGap(type, 2.5);
@@ -120,8 +182,8 @@ void SumoWorld::insert_vehicles() {
     }
     add_vehicle(id, route, type, lane, centre_s_m, length_m, speed_mps);
   };
-  place(kEgoId, route_, ego_ == EgoDriver::kSumoHdv ? kTypeHdv : kTypeAv, spec_.ego_lane, spec_.ego_start_s_m,
-        vp.length_m, spec_.ego_speed_mps);
+  place(kEgoId, route_, ego_ == EgoDriver::kSumoHdv ? hdv_type(config_, kEgoId) : kTypeAv, spec_.ego_lane,
+        spec_.ego_start_s_m, vp.length_m, spec_.ego_speed_mps);
   if (ego_ == EgoDriver::kPlantAv) {
     libsumo::Vehicle::setSpeedMode(kEgoId, 0);
     libsumo::Vehicle::setLaneChangeMode(kEgoId, 0);
@@ -131,13 +193,14 @@ void SumoWorld::insert_vehicles() {
     libsumo::Vehicle::setLaneChangeMode(kEgoId, 512 + 4);
     track(kEgoId, ego_ == EgoDriver::kSumoAv ? Role::kAv : Role::kHdv, spec_.ego_driver);
   }
-  place(kTargetId, route_, kTypeHdv, spec_.target_lane, spec_.target_start_s_m, vp.length_m, spec_.target_speed_mps);
+  place(kTargetId, route_, hdv_type(config_, kTargetId), spec_.target_lane, spec_.target_start_s_m, vp.length_m,
+        spec_.target_speed_mps);
   apply_driver(kTargetId, spec_.target_driver);
   // Cooperative changes only, TraCI requests executed when SUMO judges them safe, speed adapted to find a gap.
   libsumo::Vehicle::setLaneChangeMode(kTargetId, 512 + 4);
   track(kTargetId, Role::kHdv, spec_.target_driver);
   for (const auto& b : spec_.background) {
-    place(b.id, route_, kTypeHdv, b.lane, b.start_s_m, vp.length_m, b.speed_mps);
+    place(b.id, route_, hdv_type(config_, b.id), b.lane, b.start_s_m, vp.length_m, b.speed_mps);
     apply_driver(b.id, b.driver);
     libsumo::Vehicle::setColor(b.id, libsumo::TraCIColor(160, 160, 160, 255));
     track(b.id, Role::kBackground, b.driver);

@@ -113,6 +113,17 @@ class SumoWorld {
   const RoadGeometry& road_;
   EgoDriver ego_;
   double contest_tau_factor_ = 1.0;
+  /// EIDM: the additional file of the HDVs' vehicle types (one each, with its reaction time) that SUMO loads
+  /// with the episode; removed once the session is up. Empty with Krauss.
+  struct TypeFile {
+    std::string path;
+    TypeFile() = default;
+    explicit TypeFile(std::string p) : path(std::move(p)) {}
+    TypeFile(const TypeFile&) = delete;
+    TypeFile& operator=(const TypeFile&) = delete;
+    ~TypeFile();
+  };
+  TypeFile hdv_types_;
   SumoSession session_;
   std::string route_;
   std::map<std::string, TrackedVehicle> tracked_;

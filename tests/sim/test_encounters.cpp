@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
 
 using namespace iaplan;
 using namespace iaplan::sim;
@@ -206,33 +207,84 @@ TEST(Encounters, LaneEndRunsInSumoWithEveryOutcomeCounted) {
   }
 }
 
-// driver.car_following_model: EIDM hands every HDV to SUMO's extended IDM (action points as its reaction
-// time). The same forced-merge episodes, drawn from the same seeds, run under both models without a collision,
-// and the HDVs drive differently under EIDM; Krauss is the default and what every shipped config runs.
-TEST(Encounters, EidmDriversRunTheSameEpisodesCollisionFreeAndDriveDifferently) {
+namespace {
+
+/// The largest distance between one vehicle's positions at the same step of two runs of one episode, over
+/// every vehicle in both.
+double largest_difference_m(const EpisodeResult& a, const EpisodeResult& b) {
+  std::map<std::pair<std::string, long>, const VehicleRecord*> at;
+  for (const auto& r : a.rows) {
+    at[{r.vehicle_id, std::lround(r.time_s * 10.0)}] = &r;
+  }
+  double largest_m = -1.0;
+  for (const auto& r : b.rows) {
+    const auto it = at.find({r.vehicle_id, std::lround(r.time_s * 10.0)});
+    if (it != at.end()) {
+      largest_m = std::max(largest_m, std::hypot(r.x_m - it->second->x_m, r.y_m - it->second->y_m));
+    }
+  }
+  return largest_m;
+}
+
+}  // namespace
+
+// driver.car_following_model: EIDM hands every HDV to SUMO's extended IDM, whose reaction time (treaction,
+// driver.reaction_s) is each HDV's own type in an additional file. The same forced-merge episodes, drawn from
+// the same seeds, run under Krauss, EIDM at 0.5 s and EIDM at 1.5 s without a collision, and the HDVs drive
+// differently under each; Krauss is the default and what every shipped config runs.
+TEST(Encounters, EidmDriversWithTheirReactionTimesRunTheSameEpisodesCollisionFree) {
   SimConfig krauss = lane_end_config();
   krauss.encounter.mode = "hdv_hdv";
   ASSERT_EQ(krauss.driver.car_following_model, "Krauss");
   SimConfig eidm = krauss;
   eidm.driver.car_following_model = "EIDM";
-  int differing = 0;
+  SimConfig slow = eidm;
+  slow.driver.reaction_s = {1.5, 1.5};
   for (int index = 0; index < 3; ++index) {
     const EpisodeResult a = run_episode(krauss, index, nullptr);
     const EpisodeResult b = run_episode(eidm, index, nullptr);
-    ASSERT_EQ(a.status, EpisodeStatus::kOk) << a.reason;
-    ASSERT_EQ(b.status, EpisodeStatus::kOk) << b.reason;
-    EXPECT_TRUE(b.collisions.empty()) << "episode " << index;
-    EXPECT_EQ(a.spec.target_start_s_m, b.spec.target_start_s_m);  // the same draw of the encounter
-    const auto ta = rows_of(a, kTargetId);
-    const auto tb = rows_of(b, kTargetId);
-    ASSERT_FALSE(ta.empty());
-    ASSERT_FALSE(tb.empty());
-    const std::size_t n = std::min(ta.size(), tb.size());
-    double largest_m = 0.0;
-    for (std::size_t k = 0; k < n; ++k) {
-      largest_m = std::max(largest_m, std::abs(ta[k].x_m - tb[k].x_m));
+    const EpisodeResult c = run_episode(slow, index, nullptr);
+    for (const EpisodeResult* r : {&a, &b, &c}) {
+      ASSERT_EQ(r->status, EpisodeStatus::kOk) << r->reason;
+      EXPECT_TRUE(r->collisions.empty()) << "episode " << index;
+      EXPECT_EQ(r->spec.target_start_s_m, a.spec.target_start_s_m);  // the same draw of the encounter
     }
-    differing += largest_m > 1.0 ? 1 : 0;
+    EXPECT_DOUBLE_EQ(c.spec.target_driver.reaction_s, 1.5);
+    const double krauss_eidm_m = largest_difference_m(a, b);
+    const double eidm_slow_m = largest_difference_m(b, c);
+    RecordProperty("episode" + std::to_string(index) + "_m",
+                   std::to_string(krauss_eidm_m) + " " + std::to_string(eidm_slow_m));
+    EXPECT_GT(krauss_eidm_m, 1.0) << "episode " << index << ": Krauss and EIDM";
+    EXPECT_GT(eidm_slow_m, 0.5) << "episode " << index << ": EIDM at 0.5 and 1.5 s";
   }
-  EXPECT_EQ(differing, 3);
+}
+
+// The reaction times come from a stream of their own: every other draw of an EIDM episode is the Krauss
+// episode's, so that the two populations differ in the drivers' model only; each HDV draws its own.
+TEST(Encounters, EidmReactionTimesAreDrawnPerHdvWithoutChangingTheEncounter) {
+  SimConfig krauss = lane_end_config();
+  krauss.encounter.mode = "hdv_hdv";
+  SimConfig eidm = krauss;
+  eidm.driver.car_following_model = "EIDM";
+  eidm.driver.reaction_s = {0.7, 1.5};
+  const RoadGeometry road = load_road(krauss);
+  for (int index = 0; index < 5; ++index) {
+    const EpisodeSpec a = sample_episode(krauss, road, index);
+    const EpisodeSpec b = sample_episode(eidm, road, index);
+    EXPECT_EQ(a.sumo_seed, b.sumo_seed);
+    EXPECT_DOUBLE_EQ(a.target_driver.tau_s, b.target_driver.tau_s);
+    EXPECT_DOUBLE_EQ(a.target_driver.reaction_s, 0.5);  // Krauss: the unused default
+    ASSERT_EQ(a.background.size(), b.background.size());
+    ASSERT_FALSE(b.background.empty());
+    std::set<double> drawn{b.ego_driver.reaction_s, b.target_driver.reaction_s};
+    for (std::size_t i = 0; i < b.background.size(); ++i) {
+      EXPECT_DOUBLE_EQ(a.background[i].start_s_m, b.background[i].start_s_m);
+      drawn.insert(b.background[i].driver.reaction_s);
+    }
+    for (double r : drawn) {
+      EXPECT_GE(r, 0.7);
+      EXPECT_LE(r, 1.5);
+    }
+    EXPECT_EQ(drawn.size(), b.background.size() + 2) << "one draw per HDV";
+  }
 }

@@ -36,6 +36,7 @@ struct EpisodeSpec {
   struct Driver {
     double speed_factor = 1.0, sigma = 0.5, tau_s = 1.0, accel_mps2 = 2.6, decel_mps2 = 4.5;
     double lc_assertive = 1.0, lc_cooperative = 1.0;
+    double reaction_s = 0.5;  ///< EIDM's treaction (DriverConfig::reaction_s); unused with Krauss
   };
   Driver ego_driver;  ///< used in hdv_hdv mode
   Driver target_driver;

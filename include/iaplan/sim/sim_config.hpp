@@ -35,8 +35,11 @@ struct DriverConfig {
   Interval lane_change_duration_s{2.5, 4.0};  ///< SUMO's --lanechange.duration (per episode, all HDVs)
   /// SUMO's car-following model of every HDV (--default.carfollowmodel): "Krauss" reacts to its leader's state
   /// of the current step; "EIDM" (the extended IDM) acts at action points up to 0.5 s apart (its reaction time,
-  /// treaction) and estimates its leader's gap and speed with errors. sigma is Krauss's dawdling only.
+  /// treaction, reaction_s) and estimates its leader's gap and speed with errors. sigma is Krauss's dawdling only.
   std::string car_following_model = "Krauss";
+  /// EIDM only: each HDV's reaction time (EIDM's treaction, the longest interval between its action points),
+  /// drawn per vehicle; Krauss has none and ignores it.
+  Interval reaction_s{0.5, 0.5};
 };
 
 /// Further decisions of the ego after its first lane-change decision, at random times inside the episode, so
