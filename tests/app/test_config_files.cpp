@@ -155,3 +155,32 @@ TEST(ShippedConfigs, SceneTeacherPopulationAndTrainingLoad) {
   const auto& v = merge.experiment.variants;
   EXPECT_NE(std::find(v.begin(), v.end(), "scene"), v.end());
 }
+
+// The merge encounter's HDV-HDV populations (issue 20): configs/merge.yaml's encounter, drivers and road with a
+// SUMO-driven ego, once with Krauss drivers and once with EIDM drivers that have reaction times; the two differ
+// in the drivers' model only.
+TEST(ShippedConfigs, MergeHdvPopulationsAreTheMergeEncounterWithAnHdvEgo) {
+  const std::string dir = IAPLAN_CONFIG_DIR;
+  const experiment::AppConfig merge = experiment::load_app_config(dir + "/merge.yaml");
+  const experiment::AppConfig krauss = experiment::load_app_config(dir + "/hdv_dataset_merge.yaml");
+  const experiment::AppConfig eidm = experiment::load_app_config(dir + "/hdv_dataset_merge_eidm.yaml");
+  EXPECT_EQ(merge.sim.encounter.mode, "av_hdv");
+  for (const experiment::AppConfig* c : {&krauss, &eidm}) {
+    EXPECT_EQ(c->sim.encounter.mode, "hdv_hdv");
+    EXPECT_EQ(c->sim.encounter.kind, "lane_end");
+    EXPECT_EQ(c->sim.scenario.sumocfg, merge.sim.scenario.sumocfg);
+    EXPECT_DOUBLE_EQ(c->sim.encounter.lane_end.platoon_vehicles.min, merge.sim.encounter.lane_end.platoon_vehicles.min);
+    EXPECT_DOUBLE_EQ(c->sim.encounter.lane_end.platoon_vehicles.max, merge.sim.encounter.lane_end.platoon_vehicles.max);
+    EXPECT_DOUBLE_EQ(c->sim.encounter.lane_end.time_gap_s.max, merge.sim.encounter.lane_end.time_gap_s.max);
+    EXPECT_DOUBLE_EQ(c->sim.encounter.gap_m.min, merge.sim.encounter.gap_m.min);
+    EXPECT_DOUBLE_EQ(c->sim.driver.sigma.max, merge.sim.driver.sigma.max);
+    EXPECT_DOUBLE_EQ(c->sim.driver.tau_s.min, merge.sim.driver.tau_s.min);
+    EXPECT_DOUBLE_EQ(c->sim.encounter.target_response.contest_probability,
+                     merge.sim.encounter.target_response.contest_probability);
+    EXPECT_EQ(c->sim.seed, krauss.sim.seed);
+  }
+  EXPECT_EQ(krauss.sim.driver.car_following_model, "Krauss");
+  EXPECT_EQ(eidm.sim.driver.car_following_model, "EIDM");
+  EXPECT_DOUBLE_EQ(eidm.sim.driver.reaction_s.min, 0.7);
+  EXPECT_DOUBLE_EQ(eidm.sim.driver.reaction_s.max, 1.5);
+}
