@@ -2,9 +2,9 @@
 # the lane that ends, in the AV's place, merging into the platoon of 4 to 8 HDVs in the target lane; the target is
 # the platoon HDV beside or just behind it, and answers its own leader in the platoon and the ego at once (yield,
 # contest or neither, encounter.target_response). The scene encoder's dense-traffic comparison with the pairwise
-# model (docs/results.md, "Scene encoder on the merge's HDV-HDV data"). The scenario, encounter, driver and
-# background sections are configs/merge.yaml's (mode: hdv_hdv aside); keys not given keep the defaults of
-# configs/default.yaml's documentation.
+# model: docs/results.md, "The merge's HDV-HDV data, with and without a reaction time". The scenario, encounter,
+# driver and background sections are configs/merge.yaml's (mode: hdv_hdv aside); keys not given keep the defaults
+# of configs/default.yaml's documentation.
 seed: 1                                   # [-] run seed
 
 scenario:

@@ -3,7 +3,8 @@
 # 0.7-1.5 s (EIDM's treaction: the longest interval between its action points; docs/scenario.md, "The HDVs'
 # car-following model"). Every other draw of an episode is hdv_dataset_merge.yaml's, so the two populations
 # differ in the drivers' model only. The scene encoder's comparison with the pairwise model on drivers whose
-# leader's state is not yet in their own history (docs/results.md, "The merge's HDV-HDV data").
+# leader's state is not yet in their own history: docs/results.md, "The merge's HDV-HDV data, with and without a
+# reaction time".
 seed: 1                                   # [-] run seed
 
 scenario:
