@@ -51,20 +51,25 @@ std::string hdv_type(const SimConfig& config, const std::string& id) {
   return eidm(config) ? std::string(kTypeHdv) + "_" + id : std::string(kTypeHdv);
 }
 
-/// EIDM: a vehicle type per SUMO-driven vehicle of the episode with its drawn reaction time (a type's
+/// The episode's SUMO-driven HDVs (the ego too when it is one) with their drivers.
+std::vector<std::pair<std::string, const EpisodeSpec::Driver*>> sumo_hdvs(const EpisodeSpec& spec, EgoDriver ego) {
+  std::vector<std::pair<std::string, const EpisodeSpec::Driver*>> hdvs;
+  if (ego == EgoDriver::kSumoHdv) {
+    hdvs.emplace_back(kEgoId, &spec.ego_driver);
+  }
+  hdvs.emplace_back(kTargetId, &spec.target_driver);
+  for (const auto& b : spec.background) {
+    hdvs.emplace_back(b.id, &b.driver);
+  }
+  return hdvs;
+}
+
+/// EIDM: a vehicle type per SUMO-driven HDV of the episode with its drawn reaction time (a type's
 /// car-following parameters cannot be set through libsumo), written where SUMO loads it as an additional
 /// file. Krauss: no file.
 std::string write_hdv_types(const SimConfig& config, const EpisodeSpec& spec, EgoDriver ego) {
   if (!eidm(config)) {
     return "";
-  }
-  std::vector<std::pair<std::string, double>> types;
-  if (ego == EgoDriver::kSumoHdv) {
-    types.emplace_back(kEgoId, spec.ego_driver.reaction_s);
-  }
-  types.emplace_back(kTargetId, spec.target_driver.reaction_s);
-  for (const auto& b : spec.background) {
-    types.emplace_back(b.id, b.driver.reaction_s);
   }
   static std::atomic<unsigned> counter{0};
   const std::filesystem::path path =
@@ -72,9 +77,9 @@ std::string write_hdv_types(const SimConfig& config, const EpisodeSpec& spec, Eg
       ("iaplan_types_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".add.xml");
   std::ofstream out(path);
   out << "<additional>\n";
-  for (const auto& [id, reaction_s] : types) {
+  for (const auto& [id, driver] : sumo_hdvs(spec, ego)) {
     out << "    <vType id=\"" << hdv_type(config, id) << "\" carFollowModel=\"EIDM\" treaction=\""
-        << format("%.3f", reaction_s) << "\"/>\n";
+        << format("%.3f", driver->reaction_s) << "\"/>\n";
   }
   out << "</additional>\n";
   out.close();
@@ -117,13 +122,15 @@ SumoWorld::SumoWorld(const SimConfig& config, const EpisodeSpec& spec, const Roa
                               spec.lane_change_duration_s, config.scenario.duration_s + 1.0, fcd_path,
                               config.driver.car_following_model, hdv_types_.path)),
       route_(resolve_route(config.scenario.route_id)) {
+  hdv_types_.remove();  // SUMO has read it
   insert_vehicles();
 }
 
-SumoWorld::TypeFile::~TypeFile() {
+void SumoWorld::TypeFile::remove() {
   if (!path.empty()) {
     std::error_code ignored;
     std::filesystem::remove(path, ignored);
+    path.clear();
   }
 }
 
@@ -134,12 +141,8 @@ void SumoWorld::insert_vehicles() {
   libsumo::VehicleType::copy("DEFAULT_VEHTYPE", kTypeHdv);
   std::vector<std::string> types = {kTypeAv, kTypeHdv};
   if (eidm(config_)) {  // the HDVs' own types, loaded from hdv_types_
-    types.push_back(hdv_type(config_, kTargetId));
-    if (ego_ == EgoDriver::kSumoHdv) {
-      types.push_back(hdv_type(config_, kEgoId));
-    }
-    for (const auto& b : spec_.background) {
-      types.push_back(hdv_type(config_, b.id));
+    for (const auto& hdv : sumo_hdvs(spec_, ego_)) {
+      types.push_back(hdv_type(config_, hdv.first));
     }
   }
   for (const std::string& type : types) {

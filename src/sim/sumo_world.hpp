@@ -121,7 +121,8 @@ class SumoWorld {
     explicit TypeFile(std::string p) : path(std::move(p)) {}
     TypeFile(const TypeFile&) = delete;
     TypeFile& operator=(const TypeFile&) = delete;
-    ~TypeFile();
+    ~TypeFile() { remove(); }
+    void remove();
   };
   TypeFile hdv_types_;
   SumoSession session_;
