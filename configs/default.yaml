@@ -86,6 +86,12 @@ background:
   min_spacing_m: 25.0                     # [m] between vehicles in one lane at insertion
   clear_zone_m: 30.0                      # [m] kept free around ego and target at insertion
   span_m: 300.0                           # [m] background placed within ±span of the ego
+  speed_changes:                          # random braking/acceleration of every HDV but the ego and the target
+    rate_per_s: 0.0                       # [1/s] expected changes per second per HDV (0: none; hdv_dataset_merge_stopgo.yaml: 0.15)
+    accel_mps2: [1.0, 3.0]                # [m/s^2] magnitude of the held acceleration (SUMO keeps the safe speed)
+    duration_s: [1.0, 3.0]                # [s] how long it is held
+    min_gap_s: 1.5                        # [s] at least this long between two changes of one HDV
+    brake_probability: 0.5                # [-] share of braking changes (the others accelerate)
 
 av_response:                              # how HDVs respond to the AV (an assumption: docs/scenario.md)
   enabled: true                           # [-]

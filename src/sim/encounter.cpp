@@ -305,6 +305,32 @@ void draw_ego_decisions(EpisodeRng& rng, EpisodeRng& follow_rng, bool cut_in, co
   }
 }
 
+/// background.speed_changes: each HDV's held accelerations, in the order of spec.background, from a stream
+/// of their own (episodes without them stay as they were).
+void draw_speed_changes(const SimConfig& config, int index, EpisodeSpec& spec) {
+  const SpeedChangeConfig& sc = config.background.speed_changes;
+  if (sc.rate_per_s <= 0.0) {
+    return;
+  }
+  EpisodeRng rng(config.seed ^ 0xD6E8FEB86659FD93ULL, static_cast<std::uint64_t>(index));
+  for (auto& b : spec.background) {
+    double t = 0.0;
+    for (;;) {
+      t += sc.min_gap_s - std::log(1.0 - rng.unit()) / sc.rate_per_s;  // exponential waiting times
+      if (t > config.scenario.duration_s - 1.0) {
+        break;
+      }
+      EpisodeSpec::Background::SpeedChange c;
+      c.time_s = t;
+      const bool brake = rng.unit() < sc.brake_probability;
+      c.accel_mps2 = (brake ? -1.0 : 1.0) * draw(rng, sc.accel_mps2);
+      c.duration_s = draw(rng, sc.duration_s);
+      b.speed_changes.push_back(c);
+      t += c.duration_s;  // the next change after this one has ended
+    }
+  }
+}
+
 }  // namespace
 
 EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, int index) {
@@ -341,6 +367,7 @@ EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, in
       b.driver.reaction_s = draw(reaction_rng, config.driver.reaction_s);
     }
   }
+  draw_speed_changes(config, index, spec);
   return spec;
 }
 

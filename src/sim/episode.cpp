@@ -88,6 +88,7 @@ EpisodeResult run_episode(const SimConfig& config, int index, AvPolicy* policy, 
     MetricsObserver metrics(config.metrics, road, spec, dt);
     EncounterTriggers triggers(config.encounter, spec, !plant_av);
     EgoDecisions decisions(config.encounter, spec, road, !plant_av);
+    SpeedChanges speed_changes(spec);
     const TargetResponseConfig& response =
         av_mode ? config.av_response.target_response : config.encounter.target_response;
     std::vector<TargetResponder> responders{TargetResponder(response, spec.target_response, kTargetId)};
@@ -118,6 +119,7 @@ EpisodeResult run_episode(const SimConfig& config, int index, AvPolicy* policy, 
       }
       triggers.fire(snap, result, world);  // 4. triggers, decisions and responses
       decisions.fire(snap, world);
+      speed_changes.fire(snap, world);
       for (TargetResponder& r : responders) {
         r.update(snap, world);
       }

@@ -95,6 +95,18 @@ int EgoDecisions::target_lane_at(double s_m) const {
   return here >= 0 ? here : road_.nearest_lane(s_m, target_d_m_);
 }
 
+void SpeedChanges::fire(const Snapshot& snap, SumoWorld& world) {
+  for (std::size_t i = 0; i < spec_.background.size(); ++i) {
+    const auto& b = spec_.background[i];
+    while (next_[i] < b.speed_changes.size() && snap.time_s >= b.speed_changes[next_[i]].time_s) {
+      const auto& c = b.speed_changes[next_[i]++];
+      if (snap.vehicles.count(b.id) != 0) {
+        world.hold_acceleration(b.id, c.accel_mps2, c.duration_s);
+      }
+    }
+  }
+}
+
 void TargetResponder::update(const Snapshot& snap, SumoWorld& world) {
   using Kind = EpisodeSpec::TargetResponse::Kind;
   const EpisodeSpec::TargetResponse& r = response_;

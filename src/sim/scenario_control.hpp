@@ -6,6 +6,7 @@
 #include "sim/sumo_world.hpp"
 
 #include <limits>
+#include <vector>
 
 namespace iaplan::sim {
 
@@ -77,6 +78,18 @@ class TargetResponder {
   double respond_at_s_ = -1.0;  // scheduled response (−1: none)
   double ends_at_s_ = -1.0;     // response in progress until then
   bool cut_in_seen_ = false;    // this cut-in has been answered or scheduled
+};
+
+/// background.speed_changes: each HDV's held accelerations at their drawn times (skipped while the HDV is not
+/// in the simulation).
+class SpeedChanges {
+ public:
+  explicit SpeedChanges(const EpisodeSpec& spec) : spec_(spec), next_(spec.background.size(), 0) {}
+  void fire(const Snapshot& snap, SumoWorld& world);
+
+ private:
+  const EpisodeSpec& spec_;
+  std::vector<std::size_t> next_;  // per background HDV: its first change not yet applied
 };
 
 /// The AV response profile: each HDV's relation to the AV (leader, follower, target-lane neighbour) within

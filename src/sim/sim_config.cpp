@@ -102,6 +102,12 @@ void load(config::Section root, SimConfig& c, const std::string& config_dir) {
   bg.read("min_spacing_m", c.background.min_spacing_m, Range::positive());
   bg.read("clear_zone_m", c.background.clear_zone_m, Range::non_negative());
   bg.read("span_m", c.background.span_m, Range::positive());
+  auto bs = bg.section("speed_changes");
+  bs.read("rate_per_s", c.background.speed_changes.rate_per_s, Range::closed(0.0, 10.0));
+  read(bs, "accel_mps2", c.background.speed_changes.accel_mps2, Range::closed(0.0, 10.0));
+  read(bs, "duration_s", c.background.speed_changes.duration_s, Range::positive());
+  bs.read("min_gap_s", c.background.speed_changes.min_gap_s, Range::non_negative());
+  bs.read("brake_probability", c.background.speed_changes.brake_probability, Range::unit());
 
   auto rp = root.section("av_response");
   rp.read("enabled", c.av_response.enabled);

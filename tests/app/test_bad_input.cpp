@@ -121,15 +121,16 @@ TEST(BadInput, ConfigErrorsInEverySectionAreReportedTogether) {
              "planner:\n  lane_change_times_s: [4.5, -1]\nmpc:\n  weight_vx: fast\ntune_mpc:\n"
              "  max_evaluations: 0\npredictor:\n  model_dim: 100000\ntraining:\n  batch_size: 1.5\n"
              "vehicle:\n  mass_kg: .nan\nscripted_polcy:\n  lane_change_time_s: 4\ndriver:\n"
-             "  car_following_model: IDM\n");
+             "  car_following_model: IDM\nbackground:\n  speed_changes:\n    brake_probability: 1.5\n");
   expect_rejected("generate --config " + cfg + " --episodes 2 --out " + out,
-                  {"invalid configuration (8 errors):", cfg + ":2: key 'planner.lane_change_times_s[1]': value '-1'",
+                  {"invalid configuration (9 errors):", cfg + ":2: key 'planner.lane_change_times_s[1]': value '-1'",
                    cfg + ":4: key 'mpc.weight_vx': value 'fast': expected a number",
                    cfg + ":6: key 'tune_mpc.max_evaluations': value '0'",
                    cfg + ":8: key 'predictor.model_dim': value '100000': expected an integer in [4, 1024]",
                    cfg + ":10: key 'training.batch_size': value '1.5': expected an integer in [1, 65536]",
                    cfg + ":12: key 'vehicle.mass_kg': value '.nan'", cfg + ":13: key 'scripted_polcy': unknown key",
-                   cfg + ":16: key 'driver.car_following_model': value 'IDM': expected one of Krauss, EIDM"},
+                   cfg + ":16: key 'driver.car_following_model': value 'IDM': expected one of Krauss, EIDM",
+                   cfg + ":19: key 'background.speed_changes.brake_probability': value '1.5'"},
                   out);
   write_text(cfg, "seed: 1\nscenario:\n  duration_s: [1, 2\n");
   expect_rejected("tune-mpc --config " + cfg, {cfg + ":4: not valid YAML"}, cfg);

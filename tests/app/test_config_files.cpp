@@ -183,4 +183,31 @@ TEST(ShippedConfigs, MergeHdvPopulationsAreTheMergeEncounterWithAnHdvEgo) {
   EXPECT_EQ(eidm.sim.driver.car_following_model, "EIDM");
   EXPECT_DOUBLE_EQ(eidm.sim.driver.reaction_s.min, 0.7);
   EXPECT_DOUBLE_EQ(eidm.sim.driver.reaction_s.max, 1.5);
+  EXPECT_EQ(krauss.sim.background.speed_changes.rate_per_s, 0.0);
+  EXPECT_EQ(eidm.sim.background.speed_changes.rate_per_s, 0.0);
+}
+
+// The stop-and-go merge population is the EIDM one with a denser platoon whose HDVs brake and accelerate at
+// random: every other key is hdv_dataset_merge_eidm.yaml's.
+TEST(ShippedConfigs, MergeStopAndGoPopulationIsTheEidmMergeInADenserPlatoonWithSpeedChanges) {
+  const std::string dir = IAPLAN_CONFIG_DIR;
+  const experiment::AppConfig eidm = experiment::load_app_config(dir + "/hdv_dataset_merge_eidm.yaml");
+  const experiment::AppConfig stopgo = experiment::load_app_config(dir + "/hdv_dataset_merge_stopgo.yaml");
+  const sim::SimConfig& e = eidm.sim;
+  const sim::SimConfig& s = stopgo.sim;
+  EXPECT_EQ(s.encounter.mode, "hdv_hdv");
+  EXPECT_EQ(s.encounter.kind, "lane_end");
+  EXPECT_EQ(s.scenario.sumocfg, e.scenario.sumocfg);
+  EXPECT_EQ(s.driver.car_following_model, "EIDM");
+  EXPECT_DOUBLE_EQ(s.driver.reaction_s.min, e.driver.reaction_s.min);
+  EXPECT_DOUBLE_EQ(s.driver.reaction_s.max, e.driver.reaction_s.max);
+  EXPECT_DOUBLE_EQ(s.driver.tau_s.min, e.driver.tau_s.min);
+  EXPECT_DOUBLE_EQ(s.encounter.gap_m.min, e.encounter.gap_m.min);
+  EXPECT_DOUBLE_EQ(s.encounter.lane_end.distance_m.max, e.encounter.lane_end.distance_m.max);
+  EXPECT_DOUBLE_EQ(s.encounter.target_response.yield_probability, e.encounter.target_response.yield_probability);
+  EXPECT_EQ(s.seed, e.seed);
+  EXPECT_GT(s.encounter.lane_end.platoon_vehicles.min, e.encounter.lane_end.platoon_vehicles.max - 1e-9);
+  EXPECT_LT(s.encounter.lane_end.time_gap_s.max, e.encounter.lane_end.time_gap_s.max);
+  EXPECT_DOUBLE_EQ(s.background.speed_changes.rate_per_s, 0.15);
+  EXPECT_DOUBLE_EQ(s.background.speed_changes.brake_probability, 0.6);
 }

@@ -288,3 +288,86 @@ TEST(Encounters, EidmReactionTimesAreDrawnPerHdvWithoutChangingTheEncounter) {
     EXPECT_EQ(drawn.size(), b.background.size() + 2) << "one draw per HDV";
   }
 }
+
+// background.speed_changes: every HDV but the ego and the target (here the forced merge's platoon) brakes or
+// accelerates at drawn times, from a stream of its own: the rest of the episode is drawn as without them, the
+// changes lie inside the episode, one HDV's do not overlap, and they come in the configured share and ranges.
+TEST(Encounters, SpeedChangesAreDrawnPerHdvWithoutChangingTheEncounter) {
+  SimConfig plain = lane_end_config();
+  plain.encounter.mode = "hdv_hdv";
+  SimConfig changing = plain;
+  SpeedChangeConfig& sc = changing.background.speed_changes;
+  sc.rate_per_s = 0.3;
+  sc.accel_mps2 = {1.5, 3.5};
+  sc.duration_s = {1.0, 3.0};
+  sc.min_gap_s = 1.5;
+  sc.brake_probability = 0.7;
+  const RoadGeometry road = load_road(plain);
+  int brakes = 0;
+  int changes = 0;
+  for (int index = 0; index < 20; ++index) {
+    const EpisodeSpec a = sample_episode(plain, road, index);
+    const EpisodeSpec b = sample_episode(changing, road, index);
+    EXPECT_EQ(a.sumo_seed, b.sumo_seed);
+    EXPECT_DOUBLE_EQ(a.target_start_s_m, b.target_start_s_m);
+    ASSERT_EQ(a.background.size(), b.background.size());
+    for (std::size_t i = 0; i < b.background.size(); ++i) {
+      EXPECT_TRUE(a.background[i].speed_changes.empty());
+      EXPECT_DOUBLE_EQ(a.background[i].start_s_m, b.background[i].start_s_m);
+      double free_from_s = 0.0;
+      for (const auto& c : b.background[i].speed_changes) {
+        EXPECT_GE(c.time_s, free_from_s + sc.min_gap_s - 1e-9) << "episode " << index;
+        EXPECT_LE(c.time_s, changing.scenario.duration_s - 1.0);
+        EXPECT_GE(std::abs(c.accel_mps2), 1.5);
+        EXPECT_LE(std::abs(c.accel_mps2), 3.5);
+        EXPECT_GE(c.duration_s, 1.0);
+        EXPECT_LE(c.duration_s, 3.0);
+        free_from_s = c.time_s + c.duration_s;
+        brakes += c.accel_mps2 < 0.0 ? 1 : 0;
+        ++changes;
+      }
+    }
+  }
+  // About 0.3 / s over 19 s less the gaps and holds: several per HDV, 6-13 HDVs per episode.
+  ASSERT_GT(changes, 200);
+  EXPECT_NEAR(static_cast<double>(brakes) / changes, 0.7, 0.08);
+}
+
+// In SUMO, a drawn braking change slows the HDV by at least most of the held deceleration times its duration
+// (SUMO's safe speed to the leader can slow it further), and the platoon stays collision free.
+TEST(Encounters, HdvSpeedChangesMakeThePlatoonBrakeInSumo) {
+  SimConfig c = lane_end_config();
+  c.encounter.mode = "hdv_hdv";
+  c.driver.car_following_model = "EIDM";
+  c.driver.reaction_s = {0.7, 1.5};
+  c.background.speed_changes.rate_per_s = 0.2;
+  c.background.speed_changes.accel_mps2 = {2.0, 3.0};
+  c.background.speed_changes.duration_s = {1.5, 2.5};
+  c.background.speed_changes.brake_probability = 1.0;
+  int checked = 0;
+  for (int index = 0; index < 3; ++index) {
+    const EpisodeResult r = run_episode(c, index, nullptr);
+    ASSERT_EQ(r.status, EpisodeStatus::kOk) << r.reason;
+    EXPECT_TRUE(r.collisions.empty()) << "episode " << index;
+    std::map<std::pair<std::string, long>, double> speed;
+    for (const auto& row : r.rows) {
+      speed[{row.vehicle_id, std::lround(row.time_s * 10.0)}] = row.vx_mps;
+    }
+    for (const auto& b : r.spec.background) {
+      for (const auto& change : b.speed_changes) {
+        const long from = static_cast<long>(std::ceil(change.time_s * 10.0 - 1e-9));
+        const long to = from + std::lround(change.duration_s * 10.0) + 1;
+        const auto v0 = speed.find({b.id, from});
+        const auto v1 = speed.find({b.id, to});
+        const double drop_mps = -change.accel_mps2 * change.duration_s;
+        if (v0 == speed.end() || v1 == speed.end() || v0->second < drop_mps + 1.0) {
+          continue;  // not on the road for the whole change, or it would stop
+        }
+        EXPECT_LE(v1->second, v0->second - 0.7 * drop_mps)
+            << b.id << " in episode " << index << " at " << change.time_s << " s";
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 10);
+}

@@ -55,6 +55,13 @@ struct EpisodeSpec {
     double speed_mps = 0.0;
     Driver driver;
     TargetResponse response;  ///< lane_end platoon HDVs answer a cut-in like the target; others never
+    /// Held accelerations (background.speed_changes), in time order.
+    struct SpeedChange {
+      double time_s = 0.0;
+      double accel_mps2 = 0.0;  ///< negative: braking
+      double duration_s = 0.0;
+    };
+    std::vector<SpeedChange> speed_changes;
   };
   std::vector<Background> background;
   double lane_end_s_m = -1.0;    ///< lane_end: arc length where the ego's lane ends (−1: other kinds)

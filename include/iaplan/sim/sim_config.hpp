@@ -124,11 +124,26 @@ struct EncounterConfig {
   TargetResponseConfig target_response{0.35, 0.25};
 };
 
+/// Random speed changes of the HDVs around the encounter (every HDV but the ego and the target: background
+/// vehicles and a lane_end platoon), the disturbances that travel upstream through dense traffic as
+/// stop-and-go waves: each HDV, from t = 0, at exponential intervals (at least min_gap_s apart), brakes (with
+/// brake_probability) or accelerates at a drawn rate held for a drawn time (SUMO setAcceleration, which keeps
+/// the safe speed to the leader), then returns to its own car following. The target's future then follows
+/// its neighbours' disturbances, which only a model that sees them can predict. Its own random stream.
+struct SpeedChangeConfig {
+  double rate_per_s = 0.0;         ///< expected changes per second per HDV (0: none)
+  Interval accel_mps2{1.0, 3.0};   ///< magnitude of the held acceleration
+  Interval duration_s{1.0, 3.0};   ///< how long it is held
+  double min_gap_s = 1.5;          ///< at least this long between two changes of one HDV
+  double brake_probability = 0.5;  ///< a change is a braking one; otherwise an acceleration
+};
+
 struct BackgroundConfig {
-  int vehicles = 0;             ///< background HDVs per episode
-  double min_spacing_m = 25.0;  ///< between any two vehicles at insertion
-  double clear_zone_m = 30.0;   ///< kept free around the ego and target at insertion
-  double span_m = 300.0;        ///< background vehicles are placed within ±span of the ego
+  int vehicles = 0;                 ///< background HDVs per episode
+  double min_spacing_m = 25.0;      ///< between any two vehicles at insertion
+  double clear_zone_m = 30.0;       ///< kept free around the ego and target at insertion
+  double span_m = 300.0;            ///< background vehicles are placed within ±span of the ego
+  SpeedChangeConfig speed_changes;  ///< of every HDV but the ego and the target (a lane_end platoon too)
 };
 
 /// Parameter changes applied to an HDV while the AV is its leader, its follower, or its target-lane
