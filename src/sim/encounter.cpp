@@ -240,6 +240,9 @@ void place_background(EpisodeRng& rng, const SimConfig& config, const RoadGeomet
   const double road_length = road.reference.length_m();
   std::vector<std::pair<int, double>> placed = {{spec.ego_lane, spec.ego_start_s_m},
                                                 {spec.target_lane, spec.target_start_s_m}};
+  for (const auto& b : spec.background) {  // a lane_end platoon
+    placed.emplace_back(b.lane, b.start_s_m);
+  }
   const BackgroundConfig& bg = config.background;
   for (int i = 0; i < bg.vehicles; ++i) {
     for (int attempt = 0; attempt < 50; ++attempt) {
@@ -348,7 +351,9 @@ EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, in
   EpisodeRng follow_rng(config.seed ^ 0x9E3779B97F4A7C15ULL, static_cast<std::uint64_t>(index));
   apply_follow(follow_rng, config, lanes, spec);
   const bool cut_in = apply_cut_in(config, index, spec);
-  place_background(rng, config, road, spec);
+  if (en.kind != "lane_end") {  // lane_end places its background around its own encounter (below)
+    place_background(rng, config, road, spec);
+  }
   // The ego's decisions and the target's disposition, each from a stream of its own.
   draw_ego_decisions(rng, follow_rng, cut_in, config, index, spec);
   const TargetResponseConfig& tr = en.mode == "av_hdv" ? config.av_response.target_response : en.target_response;
@@ -357,6 +362,9 @@ EpisodeSpec sample_episode(const SimConfig& config, const RoadGeometry& road, in
   if (en.kind == "lane_end") {
     EpisodeRng lane_end_rng(config.seed ^ 0x94D049BB133111EBULL, static_cast<std::uint64_t>(index));
     sample_lane_end(config, road, lane_end_rng, spec);
+    // Background traffic besides the platoon, from a stream of its own (configs without it stay as they were).
+    EpisodeRng background_rng(config.seed ^ 0x62A9D9ED799705F5ULL, static_cast<std::uint64_t>(index));
+    place_background(background_rng, config, road, spec);
   }
   if (config.driver.car_following_model == "EIDM") {  // a stream of its own: Krauss episodes stay as they were
     EpisodeRng reaction_rng(config.seed ^ 0xBF58476D1CE4E5B9ULL, static_cast<std::uint64_t>(index));

@@ -218,9 +218,15 @@ void SumoWorld::insert_vehicles() {
       throw std::runtime_error(std::string("SUMO could not insert '") + id + "' at its start position");
     }
   }
+  // SUMO keeps a vehicle it could not insert yet in its queue, and discards one it never can (a departure
+  // position beyond its lane, or one it could not stop from before the lane's end).
+  const auto pending_list = libsumo::Simulation::getPendingVehicles();
+  const std::set<std::string> pending(pending_list.begin(), pending_list.end());
   for (const auto& b : spec_.background) {
     if (ids.count(b.id) == 0) {
-      libsumo::Vehicle::remove(b.id);
+      if (pending.count(b.id) != 0) {
+        libsumo::Vehicle::remove(b.id);
+      }
       tracked_.erase(b.id);
     }
   }

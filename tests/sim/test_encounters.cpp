@@ -371,3 +371,56 @@ TEST(Encounters, HdvSpeedChangesMakeThePlatoonBrakeInSumo) {
   }
   EXPECT_GT(checked, 10);
 }
+
+// A forced merge in traffic: background.vehicles are placed around the lane_end encounter (its ego, target and
+// platoon), at the configured spacing and outside the clear zone, from a stream of their own: the platoon and the
+// rest of the episode are drawn as without them. In SUMO the episodes run, with the vehicles SUMO could not
+// insert dropped.
+TEST(Encounters, LaneEndPlacesBackgroundTrafficAroundItsPlatoon) {
+  SimConfig alone = lane_end_config();
+  alone.encounter.mode = "hdv_hdv";
+  SimConfig traffic = alone;
+  traffic.background.vehicles = 12;
+  const RoadGeometry road = load_road(alone);
+  int placed = 0;
+  for (int index = 0; index < 20; ++index) {
+    const EpisodeSpec a = sample_episode(alone, road, index);
+    const EpisodeSpec b = sample_episode(traffic, road, index);
+    EXPECT_EQ(a.sumo_seed, b.sumo_seed);
+    EXPECT_DOUBLE_EQ(a.ego_start_s_m, b.ego_start_s_m);
+    ASSERT_GE(b.background.size(), a.background.size());
+    for (std::size_t i = 0; i < a.background.size(); ++i) {  // the platoon comes first, as without traffic
+      EXPECT_EQ(a.background[i].id, b.background[i].id);
+      EXPECT_DOUBLE_EQ(a.background[i].start_s_m, b.background[i].start_s_m);
+    }
+    std::vector<std::pair<int, double>> all = {{b.ego_lane, b.ego_start_s_m}, {b.target_lane, b.target_start_s_m}};
+    for (const auto& v : b.background) {
+      all.emplace_back(v.lane, v.start_s_m);
+    }
+    for (std::size_t i = a.background.size(); i < b.background.size(); ++i) {
+      const auto& v = b.background[i];
+      EXPECT_EQ(v.id.rfind("bg", 0), 0U);
+      EXPECT_GE(std::abs(v.start_s_m - b.ego_start_s_m), traffic.background.clear_zone_m);
+      EXPECT_GE(std::abs(v.start_s_m - b.target_start_s_m), traffic.background.clear_zone_m);
+      for (std::size_t j = 0; j < all.size(); ++j) {
+        if (j != i + 2 && all[j].first == v.lane) {
+          EXPECT_GE(std::abs(all[j].second - v.start_s_m), traffic.background.min_spacing_m) << v.id;
+        }
+      }
+      ++placed;
+    }
+  }
+  EXPECT_GT(placed, 100);
+  // SUMO refuses some (in the ending lane too close to its end at their speed); the episode runs without them.
+  std::set<std::string> seen;
+  for (int index = 0; index < 3; ++index) {
+    const EpisodeResult r = run_episode(traffic, index, nullptr);
+    ASSERT_EQ(r.status, EpisodeStatus::kOk) << r.reason;
+    for (const auto& row : r.rows) {
+      if (row.vehicle_id.rfind("bg", 0) == 0) {
+        seen.insert(std::to_string(index) + row.vehicle_id);
+      }
+    }
+  }
+  EXPECT_GT(seen.size(), 10U);
+}
