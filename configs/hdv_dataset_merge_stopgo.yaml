@@ -1,10 +1,11 @@
 # HDV-HDV data of the forced merge in stop-and-go traffic (issue 20): configs/hdv_dataset_merge_eidm.yaml (EIDM
-# drivers reacting in 0.7-1.5 s) with a denser platoon (8-12 HDVs at 0.8-1.6 s instead of 4-8 at 1-3 s) whose
-# HDVs brake and accelerate at random times (background.speed_changes: 0.15 per second per HDV, 60 % of them
-# braking, at 1.5-3.5 m/s^2 for 1-3 s; docs/scenario.md, "Speed changes of the HDVs"). The disturbances travel
-# upstream through the platoon, so the target's future follows its leader's, which the pairwise model cannot see.
-# The ego and the target make no such changes. The scene encoder's comparison with the pairwise model:
-# docs/results.md, "The merge in stop-and-go traffic".
+# drivers reacting in 0.7-1.5 s) with a denser platoon (8-12 HDVs at 0.8-1.6 s instead of 4-8 at 1-3 s), 16
+# background HDVs in every lane within 300 m of the ego, and random speed changes of all of them
+# (background.speed_changes: 0.15 per second per HDV, 60 % of them braking, at 1.5-3.5 m/s^2 for 1-3 s;
+# docs/scenario.md, "Speed changes of the HDVs"). The disturbances travel upstream from one follower to the next,
+# so the target's future follows its leader's, which the pairwise model cannot see. The ego and the target make no
+# such changes. The scene encoder's comparison with the pairwise model: docs/results.md, "The merge in stop-and-go
+# traffic".
 seed: 1                                   # [-] run seed
 
 scenario:
@@ -54,7 +55,7 @@ driver:                                   # per-episode randomisation of the HDV
   reaction_s: [0.7, 1.5]                  # [s] each HDV's reaction time (EIDM treaction; SUMO's default 0.5)
 
 background:
-  vehicles: 0                             # [-] background HDVs per episode
+  vehicles: 16                            # [-] background HDVs per episode, in every lane (SUMO refuses some)
   min_spacing_m: 25.0                     # [m] between vehicles in one lane at insertion
   clear_zone_m: 30.0                      # [m] kept free around ego and target at insertion
   span_m: 300.0                           # [m] background placed within ±span of the ego

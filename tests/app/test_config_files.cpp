@@ -187,9 +187,9 @@ TEST(ShippedConfigs, MergeHdvPopulationsAreTheMergeEncounterWithAnHdvEgo) {
   EXPECT_EQ(eidm.sim.background.speed_changes.rate_per_s, 0.0);
 }
 
-// The stop-and-go merge population is the EIDM one with a denser platoon whose HDVs brake and accelerate at
-// random: every other key is hdv_dataset_merge_eidm.yaml's.
-TEST(ShippedConfigs, MergeStopAndGoPopulationIsTheEidmMergeInADenserPlatoonWithSpeedChanges) {
+// The stop-and-go merge population is the EIDM one with a denser platoon, background traffic, and HDVs that brake
+// and accelerate at random: every other key is hdv_dataset_merge_eidm.yaml's.
+TEST(ShippedConfigs, MergeStopAndGoPopulationIsTheEidmMergeInDenseTrafficWithSpeedChanges) {
   const std::string dir = IAPLAN_CONFIG_DIR;
   const experiment::AppConfig eidm = experiment::load_app_config(dir + "/hdv_dataset_merge_eidm.yaml");
   const experiment::AppConfig stopgo = experiment::load_app_config(dir + "/hdv_dataset_merge_stopgo.yaml");
@@ -208,6 +208,9 @@ TEST(ShippedConfigs, MergeStopAndGoPopulationIsTheEidmMergeInADenserPlatoonWithS
   EXPECT_EQ(s.seed, e.seed);
   EXPECT_GT(s.encounter.lane_end.platoon_vehicles.min, e.encounter.lane_end.platoon_vehicles.max - 1e-9);
   EXPECT_LT(s.encounter.lane_end.time_gap_s.max, e.encounter.lane_end.time_gap_s.max);
+  EXPECT_EQ(e.background.vehicles, 0);
+  EXPECT_EQ(s.background.vehicles, 16);
+  EXPECT_DOUBLE_EQ(s.background.span_m, e.background.span_m);
   EXPECT_DOUBLE_EQ(s.background.speed_changes.rate_per_s, 0.15);
   EXPECT_DOUBLE_EQ(s.background.speed_changes.brake_probability, 0.6);
 }
