@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <csignal>
@@ -12,6 +13,8 @@
 #include <sstream>
 #include <thread>
 #include <unistd.h>
+#include <utility>
+#include <vector>
 
 using namespace iaplan::test;
 namespace fs = std::filesystem;
@@ -25,6 +28,24 @@ char state_of(pid_t pid) {
   const std::string stat = slurp("/proc/" + std::to_string(pid) + "/stat");
   const auto close = stat.rfind(')');
   return close == std::string::npos || close + 2 >= stat.size() ? '?' : stat[close + 2];
+}
+
+/// When process `pid` started (clock ticks since boot; /proc/PID/stat field 22), 0 if unknown.
+unsigned long long start_time_of(pid_t pid) {
+  const std::string stat = slurp("/proc/" + std::to_string(pid) + "/stat");
+  const auto close = stat.rfind(')');
+  if (close == std::string::npos) {
+    return 0;
+  }
+  std::istringstream fields(stat.substr(close + 2));  // field 3 (state) onwards
+  std::string field;
+  for (int i = 3; i <= 22 && (fields >> field); ++i) {
+  }
+  try {
+    return std::stoull(field);
+  } catch (const std::exception&) {
+    return 0;
+  }
 }
 
 /// The worker processes of `parent` (children whose parent is it).
@@ -94,10 +115,20 @@ TEST(ResumeCli, SigkilledWorkerFailsOneEpisodeTheBatchFinishesAndResumeRedoesIt)
   ScratchDir dir;
   const pid_t pid = start_iaplan(generate(160, dir / "o"), dir / "o.log");
   await_parts(dir / "o", 10);
-  // Stop a worker that is still inside its episode (a stopped process cannot finish it), then kill it.
+  // Stop a worker that is still inside its episode (a stopped process cannot finish it), then kill it. The
+  // newest worker first: an older one may have written its episode's result already and be on its way out, and
+  // killing it then loses nothing (seen on a loaded machine, where a worker's exit takes a while).
   bool killed_one = false;
   for (int tries = 0; tries < 500 && !killed_one; ++tries) {
+    std::vector<std::pair<unsigned long long, pid_t>> workers;  // (start time, pid), newest first
     for (const pid_t worker : children_of(pid)) {
+      workers.emplace_back(start_time_of(worker), worker);
+    }
+    std::sort(workers.rbegin(), workers.rend());
+    for (const auto& [started, worker] : workers) {
+      if (state_of(worker) != 'R') {
+        continue;
+      }
       ::kill(worker, SIGSTOP);
       for (int i = 0; i < 50 && state_of(worker) != 'T' && state_of(worker) != 'Z' && state_of(worker) != '?'; ++i) {
         std::this_thread::sleep_for(std::chrono::milliseconds(1));
@@ -107,6 +138,7 @@ TEST(ResumeCli, SigkilledWorkerFailsOneEpisodeTheBatchFinishesAndResumeRedoesIt)
         killed_one = true;
         break;
       }
+      ::kill(worker, SIGCONT);  // not stopped in time: leave it running
     }
   }
   ASSERT_TRUE(killed_one);
