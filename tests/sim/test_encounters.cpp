@@ -228,6 +228,24 @@ double largest_difference_m(const EpisodeResult& a, const EpisodeResult& b) {
 
 }  // namespace
 
+namespace {
+
+/// `b` draws the encounter of `a`: the same SUMO seed, starts and target driver, and `a`'s background HDVs first,
+/// in the same places (b may add vehicles after them).
+void expect_same_encounter(const EpisodeSpec& a, const EpisodeSpec& b) {
+  EXPECT_EQ(a.sumo_seed, b.sumo_seed);
+  EXPECT_DOUBLE_EQ(a.ego_start_s_m, b.ego_start_s_m);
+  EXPECT_DOUBLE_EQ(a.target_start_s_m, b.target_start_s_m);
+  EXPECT_DOUBLE_EQ(a.target_driver.tau_s, b.target_driver.tau_s);
+  ASSERT_GE(b.background.size(), a.background.size());
+  for (std::size_t i = 0; i < a.background.size(); ++i) {
+    EXPECT_EQ(a.background[i].id, b.background[i].id);
+    EXPECT_DOUBLE_EQ(a.background[i].start_s_m, b.background[i].start_s_m);
+  }
+}
+
+}  // namespace
+
 // driver.car_following_model: EIDM hands every HDV to SUMO's extended IDM, whose reaction time (treaction,
 // driver.reaction_s) is each HDV's own type in an additional file. The same forced-merge episodes, drawn from
 // the same seeds, run under Krauss, EIDM at 0.5 s and EIDM at 1.5 s without a collision, and the HDVs drive
@@ -271,15 +289,13 @@ TEST(Encounters, EidmReactionTimesAreDrawnPerHdvWithoutChangingTheEncounter) {
   for (int index = 0; index < 5; ++index) {
     const EpisodeSpec a = sample_episode(krauss, road, index);
     const EpisodeSpec b = sample_episode(eidm, road, index);
-    EXPECT_EQ(a.sumo_seed, b.sumo_seed);
-    EXPECT_DOUBLE_EQ(a.target_driver.tau_s, b.target_driver.tau_s);
+    expect_same_encounter(a, b);
     EXPECT_DOUBLE_EQ(a.target_driver.reaction_s, 0.5);  // Krauss: the unused default
     ASSERT_EQ(a.background.size(), b.background.size());
     ASSERT_FALSE(b.background.empty());
     std::set<double> drawn{b.ego_driver.reaction_s, b.target_driver.reaction_s};
-    for (std::size_t i = 0; i < b.background.size(); ++i) {
-      EXPECT_DOUBLE_EQ(a.background[i].start_s_m, b.background[i].start_s_m);
-      drawn.insert(b.background[i].driver.reaction_s);
+    for (const auto& v : b.background) {
+      drawn.insert(v.driver.reaction_s);
     }
     for (double r : drawn) {
       EXPECT_GE(r, 0.7);
@@ -308,12 +324,10 @@ TEST(Encounters, SpeedChangesAreDrawnPerHdvWithoutChangingTheEncounter) {
   for (int index = 0; index < 20; ++index) {
     const EpisodeSpec a = sample_episode(plain, road, index);
     const EpisodeSpec b = sample_episode(changing, road, index);
-    EXPECT_EQ(a.sumo_seed, b.sumo_seed);
-    EXPECT_DOUBLE_EQ(a.target_start_s_m, b.target_start_s_m);
+    expect_same_encounter(a, b);
     ASSERT_EQ(a.background.size(), b.background.size());
     for (std::size_t i = 0; i < b.background.size(); ++i) {
       EXPECT_TRUE(a.background[i].speed_changes.empty());
-      EXPECT_DOUBLE_EQ(a.background[i].start_s_m, b.background[i].start_s_m);
       double free_from_s = 0.0;
       for (const auto& c : b.background[i].speed_changes) {
         EXPECT_GE(c.time_s, free_from_s + sc.min_gap_s - 1e-9) << "episode " << index;
@@ -386,13 +400,7 @@ TEST(Encounters, LaneEndPlacesBackgroundTrafficAroundItsPlatoon) {
   for (int index = 0; index < 20; ++index) {
     const EpisodeSpec a = sample_episode(alone, road, index);
     const EpisodeSpec b = sample_episode(traffic, road, index);
-    EXPECT_EQ(a.sumo_seed, b.sumo_seed);
-    EXPECT_DOUBLE_EQ(a.ego_start_s_m, b.ego_start_s_m);
-    ASSERT_GE(b.background.size(), a.background.size());
-    for (std::size_t i = 0; i < a.background.size(); ++i) {  // the platoon comes first, as without traffic
-      EXPECT_EQ(a.background[i].id, b.background[i].id);
-      EXPECT_DOUBLE_EQ(a.background[i].start_s_m, b.background[i].start_s_m);
-    }
+    expect_same_encounter(a, b);  // the platoon comes first, as without traffic
     std::vector<std::pair<int, double>> all = {{b.ego_lane, b.ego_start_s_m}, {b.target_lane, b.target_start_s_m}};
     for (const auto& v : b.background) {
       all.emplace_back(v.lane, v.start_s_m);
