@@ -220,6 +220,42 @@ set -e
 [ "$status" -ne 0 ] || fail "scene_by_neighbours.py accepted --lane-width-m 0"
 echo "$message" | grep -q "lane-width-m" || fail "unexpected message: $message"
 
+# plot_branch_responses.py: a known answer (per scene the largest true difference of its scored branches, each
+# branch counted once whatever the number of models), a real counterfactual run, and a broken table.
+mkdir -p known_cf
+cat >known_cf/branches.csv <<'EOF'
+scene,plan,model,status,true_difference_to_driven_m
+0,0,cv,ok,0.0
+0,1,cv,ok,0.5
+0,2,cv,ok,2.0
+0,3,cv,failed,
+0,0,m,ok,0.0
+0,1,m,ok,0.5
+0,2,m,ok,2.0
+1,0,cv,ok,0.0
+1,1,cv,ok,0.2
+1,0,m,ok,0.0
+1,1,m,ok,0.2
+EOF
+table="$("$python" "$scripts/plot_branch_responses.py" known_cf --labels known --out known_cf.png)" ||
+  fail "plot_branch_responses.py exited with $?"
+check_png known_cf.png
+[ -s known_cf.txt ] || fail "caption known_cf.txt missing"
+echo "$table" | grep -q "^| known | 2 | 5 | 1.10 | 50% |$" || fail "plot_branch_responses.py: wrong table: $table"
+"$iaplan" counterfactual --config "$source_dir/configs/default.yaml" --scenes 2 --jobs 1 --quiet --out cf2 >/dev/null 2>&1 ||
+  fail "counterfactual for plot_branch_responses.py"
+"$python" "$scripts/plot_branch_responses.py" cf2 --out cf2.png >/dev/null || fail "plot_branch_responses.py on a real run"
+check_png cf2.png
+mkdir -p broken_cf
+sed '1s/true_difference_to_driven_m/true_diff/' known_cf/branches.csv >broken_cf/branches.csv
+set +e
+message="$("$python" "$scripts/plot_branch_responses.py" broken_cf --out broken_cf.png 2>&1)"
+status=$?
+set -e
+[ "$status" -eq 2 ] || fail "plot_branch_responses.py on a broken table exited with $status, expected 2"
+echo "$message" | grep -q "broken_cf/branches.csv: missing column(s) 'true_difference_to_driven_m'" ||
+  fail "unexpected message: $message"
+
 # headline.py: the README's figures are docs/headline.json's; a changed figure is caught, then rewritten.
 mkdir -p headline/docs
 cp "$source_dir/README.md" headline/
