@@ -264,9 +264,11 @@ if "$iaplan" --help | grep -q '^  counterfactual'; then
   if [ -f "$out/counterfactual/summary.json" ]; then
     skip "$out/counterfactual"
   else
+    # The scripted AV drives up to the branching instant, so that the scenes do not depend on this run's models
+    # (docs/experiments.md, "Which scenes to compare models on").
     "$iaplan" counterfactual --config "$experiment_config" --model teacher="$models/teacher.pt" \
       --model no_plan="$models/no_plan.pt" --model student="$models/student.pt" --scenes "$cf_scenes" \
-      --jobs "$jobs" --out "$out/counterfactual" --resume --quiet > /dev/null
+      --policy scripted --jobs "$jobs" --out "$out/counterfactual" --resume --quiet > /dev/null
   fi
   # Every network and seed of step 5 scored on the branches too (no retraining: the models are kept).
   if [ -f "$out/counterfactual/branches/meta.json" ] && ! grep -q '"cf_ade_m"' "$out/compare/table.json"; then

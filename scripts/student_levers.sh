@@ -88,7 +88,8 @@ generate hdv_high_train cfg/hdv_dataset.yaml "$high" 1 700
 generate hdv_low_train cfg/hdv_dataset.yaml "$low" 2 350
 dataset hdv_train hdv_high_train hdv_low_train
 
-# ---- 3. counterfactual branches: held-out scoring scenes (the shipped config, seed 1, as docs/results.md) and
+# ---- 3. counterfactual branches: held-out scoring scenes (the shipped config, seed 1, as docs/results.md; the
+#         scripted AV drives up to the branch, so the scenes do not depend on the shipped models) and
 #         training branches on other seeds (21 and 22; the closed-loop data use 11/12, 1311/1312, 4411/4412) -----
 counterfactual() {  # NAME CONFIG SEED SCENES [--model ...]
   local name=$1 config=$2 seed=$3 scenes=$4; shift 4
@@ -97,8 +98,8 @@ counterfactual() {  # NAME CONFIG SEED SCENES [--model ...]
   "$iaplan" counterfactual --config "$config" --seed "$seed" --scenes "$scenes" --jobs 1 --quiet --resume \
     --out "cf/$name" "$@" > /dev/null
 }
-counterfactual eval_default200 cfg/default_abs.yaml 1 200 --model teacher="$models/teacher.pt"
-counterfactual eval_high cfg/closed_loop.yaml 7001 100 --model teacher="$models/teacher.pt"
+counterfactual eval_default200 cfg/default_abs.yaml 1 200 --policy scripted --model teacher="$models/teacher.pt"
+counterfactual eval_high cfg/closed_loop.yaml 7001 100 --policy scripted --model teacher="$models/teacher.pt"
 counterfactual train_high cfg/closed_loop.yaml 21 300
 counterfactual train_low cfg/closed_loop_low.yaml 22 150
 
@@ -173,7 +174,7 @@ generate merge_low_test cfg/merge_closed_loop.yaml "$mlow" 4414 30 --policy pipe
 for s in train cal test; do dataset "avm_$s" "av_high_$s" "av_low_$s" "merge_high_$s" "merge_low_$s"; done
 dataset merge_test merge_high_test merge_low_test
 # Held-out merge scenes (the shipped merge config, seed 1, as docs/results.md) for the what-if scores.
-counterfactual eval_merge100 cfg/merge_abs.yaml 1 100 --model teacher="$models/teacher.pt"
+counterfactual eval_merge100 cfg/merge_abs.yaml 1 100 --policy scripted --model teacher="$models/teacher.pt"
 student_data=data/avm_train test_data=data/avm_test cf_eval=cf/eval_merge100
 compare merge_base cfg/teacher_training.yaml student,hai,ctf,finetune
 compare merge_init_decoder cfg/merge_init_decoder.yaml student --label student=student_init_decoder
