@@ -9,6 +9,10 @@ namespace {
 
 using nlohmann::json;
 
+// Below this share of scenes where some candidate changes the target's response, the summary warns that the
+// plan-sensitivity figures rest on few scenes (the default config's pipeline-driven scenes: 6 %, scripted 31 %).
+constexpr double kFewAnsweringScenes = 0.15;
+
 std::string fmt(double v, const char* format = "%.3f") { return format_number(v, format); }
 
 std::string spread_cell(const json& spread) {
@@ -21,6 +25,33 @@ std::string spread_cell(const json& spread) {
 }
 
 std::string number_cell(const json& v) { return v.is_number() ? fmt(v.get<double>()) : std::string("–"); }
+
+// In how many scenes some candidate changed the target's response (the responsive branches' scenes, the same for
+// every model: the threshold is on the true paths), and a warning when few did: the plan sensitivity then rests on
+// those scenes, and with the pipeline policy the scenes depend on the config's own models (docs/experiments.md).
+std::string answering_scenes_note(const json& s, const AppConfig& config) {
+  const int scenes = s["scenes"]["ok"].get<int>();
+  if (scenes == 0 || !s["models"].contains("cv")) {
+    return "";
+  }
+  const int answering = s["models"]["cv"]["responsive"]["ade_m"]["scenes"].get<int>();
+  const double share = static_cast<double>(answering) / scenes;
+  char line[512];
+  std::snprintf(line, sizeof line,
+                "The target answers the plan (some candidate moves its path by more than %.1f m on average from its "
+                "path under the driven motion) in %d of %d scenes (%.0f %%).",
+                s["responsive_threshold_m"].get<double>(), answering, scenes, 100.0 * share);
+  std::string md = line;
+  if (share < kFewAnsweringScenes) {
+    md += " **Few scenes answer the plan:** the sensitivity r and slope rest on those.";
+    if (config.policy == "pipeline") {
+      md +=
+          " Before the branch the AV is driven by the config's own predictor and planner, so the scenes change "
+          "with its models; `--policy scripted` gives scenes that do not (docs/experiments.md).";
+    }
+  }
+  return md + "\n\n";
+}
 
 // Header, the ADE/FDE and sensitivity table, and why a sensitivity is undefined.
 std::string markdown_overview(const json& s, const std::vector<std::string>& models, const AppConfig& config,
@@ -35,6 +66,7 @@ std::string markdown_overview(const json& s, const std::vector<std::string>& mod
                 s["branches"]["ok"].get<int>(), s["branches"]["failed"].get<int>(), config.source.c_str(),
                 config.config_hash.c_str(), config.sim.seed, options.branch_delay_s, config.policy.c_str());
   md += head;
+  md += answering_scenes_note(s, config);
   md +=
       "Errors of the target's predicted 5 s response against SUMO's re-simulation [m]: mean ± standard deviation "
       "over branches [bootstrap 95 % interval of the mean over scenes]. *Candidates*: every planner candidate at "

@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <map>
 #include <set>
@@ -133,6 +134,57 @@ TEST(CounterfactualCli, SmallRunWritesItsTablesAndWorkersDoNotChangeThem) {
   const auto again = run_iaplan(counterfactual("2", dir / "a", "--overwrite --seed 7" + models));
   ASSERT_EQ(again.exit_code, 0) << again.output;
   EXPECT_NE(slurp(dir / "a/branches.csv"), csv);
+}
+
+// summary.md says in how many scenes some candidate moved the target (by more than the responsive threshold, the
+// largest true_difference_to_driven_m of a scene's branches in branches.csv), and warns when few did. With the
+// scripted AV the scenes do not depend on any model: of the default config's first 8 scenes (its seed), 5 answer.
+TEST(CounterfactualCli, SummarySaysInHowManyScenesTheTargetAnswersThePlanAndWarnsWhenFewDo) {
+  ScratchDir dir;
+  for (const std::string policy : {"scripted", "pipeline"}) {
+    const std::string out = dir / policy;
+    const auto r = run_iaplan(counterfactual("8", out, "--jobs 2 --policy " + policy));
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const auto summary = nlohmann::json::parse(slurp(out + "/summary.json"));
+    const double threshold = summary["responsive_threshold_m"].get<double>();
+    // Per scene, the largest true difference of its scored branches (the cv rows: one per branch).
+    std::map<std::string, double> largest;
+    const std::string csv = slurp(out + "/branches.csv");
+    std::istringstream lines(csv);
+    std::string header;
+    std::getline(lines, header);
+    std::vector<std::string> names;
+    {
+      std::istringstream cols(header);
+      for (std::string c; std::getline(cols, c, ',');) names.push_back(c);
+    }
+    const auto column = [&](const std::string& name) {
+      return static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin());
+    };
+    const std::size_t scene = column("scene"), model = column("model"), status = column("status"),
+                      diff = column("true_difference_to_driven_m");
+    ASSERT_LT(diff, names.size()) << header;
+    for (std::string line; std::getline(lines, line);) {
+      std::vector<std::string> cells;
+      std::istringstream cols(line);
+      for (std::string c; std::getline(cols, c, ',');) cells.push_back(c);
+      if (cells.at(model) != "cv" || cells.at(status) != "ok") continue;
+      double& d = largest[cells.at(scene)];
+      d = std::max(d, std::stod(cells.at(diff)));
+    }
+    int answering = 0;
+    for (const auto& [s, d] : largest) answering += d > threshold ? 1 : 0;
+    const int scenes = summary["scenes"]["ok"].get<int>();
+    ASSERT_EQ(scenes, 8) << policy;
+    if (policy == "scripted") EXPECT_EQ(answering, 5);
+    const std::string md = slurp(out + "/summary.md");
+    EXPECT_NE(md.find("in " + std::to_string(answering) + " of 8 scenes"), std::string::npos) << policy << "\n" << md;
+    const bool few = answering < 0.15 * scenes;
+    EXPECT_EQ(md.find("Few scenes answer the plan") != std::string::npos, few) << policy << "\n" << md;
+    EXPECT_EQ(md.find("`--policy scripted` gives scenes") != std::string::npos, few && policy == "pipeline")
+        << policy << "\n"
+        << md;
+  }
 }
 
 TEST(CounterfactualCli, SigtermThenResumeGivesTheUninterruptedTables) {
