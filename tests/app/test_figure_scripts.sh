@@ -28,6 +28,24 @@ check_png() {
   [ "$(head -c 8 "$1" | od -An -tx1 | tr -d ' \n')" = "89504e470d0a1a0a" ] || fail "$1 is not a PNG"
 }
 
+# A refused input: `refused STATUS PATTERN CMD...` runs CMD, which must exit with STATUS ("2", or "nonzero" for any
+# failure) and print a message matching PATTERN (grep).
+refused() {
+  local expected=$1 pattern=$2
+  shift 2
+  local message status
+  set +e
+  message="$("$@" 2>&1)"
+  status=$?
+  set -e
+  if [ "$expected" = nonzero ]; then
+    [ "$status" -ne 0 ] || fail "$(basename "$2") accepted a bad input: $*"
+  else
+    [ "$status" -eq "$expected" ] || fail "$(basename "$2") exited with $status, expected $expected: $*"
+  fi
+  echo "$message" | grep -q -- "$pattern" || fail "unexpected message: $message"
+}
+
 "$iaplan" synthetic-dataset --out ds --episodes 20 --seed 3 >/dev/null
 "$iaplan" calibrate --model cv --data ds --out cv.calibration.json >/dev/null
 
@@ -107,13 +125,8 @@ grep -q "with_uncertainty" figures/low_ep000000_trajectories.txt || fail "trajec
 mkdir -p broken
 cp -r ex/manifest.json ex/runs broken/
 sed '1s/min_distance_m/min_dist/' ex/metrics.csv >broken/metrics.csv
-set +e
-message="$("$python" "$scripts/plot_experiment.py" broken --out broken_figures 2>&1)"
-status=$?
-set -e
-[ "$status" -eq 2 ] || fail "plot_experiment.py on a broken metrics.csv exited with $status, expected 2"
-echo "$message" | grep -q "broken/metrics.csv: missing column(s) 'min_distance_m'" ||
-  fail "unexpected message: $message"
+refused 2 "broken/metrics.csv: missing column(s) 'min_distance_m'" \
+  "$python" "$scripts/plot_experiment.py" broken --out broken_figures
 
 # plot_coverage.py on the closed-loop coverage of the with_uncertainty run.
 "$iaplan" coverage --logs ex/runs/low/with_uncertainty --out coverage.md >/dev/null
@@ -159,12 +172,8 @@ for label, key in (("one", "one"), ("cv", "constant_velocity")):
     assert abs(fde - whole[key]["fde_m"]) < 1e-6 * whole[key]["fde_m"], (label, fde, whole[key]["fde_m"])
 PY
 grep -q "^### " byrel.md || fail "byrel.md has no per-relation section"
-set +e
-message="$("$python" "$scripts/sim_to_real_by_relation.py" --iaplan "$iaplan" --out bad --data x=nowhere table 2>&1)"
-status=$?
-set -e
-[ "$status" -ne 0 ] || fail "sim_to_real_by_relation.py accepted a missing dataset"
-echo "$message" | grep -q "nowhere" || fail "unexpected message: $message"
+refused nonzero "nowhere" \
+  "$python" "$scripts/sim_to_real_by_relation.py" --iaplan "$iaplan" --out bad --data x=nowhere table
 
 # scene_by_neighbours.py --split leader on gen_all's windows rewritten with known answers: the first third has the
 # partner ahead in the target's lane, the second a neighbour ahead within half a lane (partner in another lane),
@@ -212,13 +221,9 @@ for g, n in expected.items():
 fde = sum(got[g]["one"]["fde_m"] * got[g]["one"]["samples"] for g in got) / sum(expected.values())
 assert abs(fde - whole["models"]["one"]["fde_m"]) < 1e-3 * max(1.0, fde), (fde, whole["models"]["one"]["fde_m"])
 PY
-set +e
-message="$("$python" "$scripts/scene_by_neighbours.py" --iaplan "$iaplan" --data leaders --out bad_leader --split leader \
-  --lane-width-m 0 --model one=m.pt 2>&1)"
-status=$?
-set -e
-[ "$status" -ne 0 ] || fail "scene_by_neighbours.py accepted --lane-width-m 0"
-echo "$message" | grep -q "lane-width-m" || fail "unexpected message: $message"
+refused nonzero "lane-width-m" \
+  "$python" "$scripts/scene_by_neighbours.py" --iaplan "$iaplan" --data leaders --out bad_leader --split leader \
+  --lane-width-m 0 --model one=m.pt
 
 # plot_branch_responses.py: a known answer (per scene the largest true difference of its scored branches, each
 # branch counted once whatever the number of models), a real counterfactual run, and a broken table.
@@ -248,13 +253,8 @@ echo "$table" | grep -q "^| known | 2 | 5 | 1.10 | 50% |$" || fail "plot_branch_
 check_png cf2.png
 mkdir -p broken_cf
 sed '1s/true_difference_to_driven_m/true_diff/' known_cf/branches.csv >broken_cf/branches.csv
-set +e
-message="$("$python" "$scripts/plot_branch_responses.py" broken_cf --out broken_cf.png 2>&1)"
-status=$?
-set -e
-[ "$status" -eq 2 ] || fail "plot_branch_responses.py on a broken table exited with $status, expected 2"
-echo "$message" | grep -q "broken_cf/branches.csv: missing column(s) 'true_difference_to_driven_m'" ||
-  fail "unexpected message: $message"
+refused 2 "broken_cf/branches.csv: missing column(s) 'true_difference_to_driven_m'" \
+  "$python" "$scripts/plot_branch_responses.py" broken_cf --out broken_cf.png
 
 # headline.py: the README's figures are docs/headline.json's; a changed figure is caught, then rewritten.
 mkdir -p headline/docs
