@@ -39,6 +39,9 @@ struct Pearson {
   double mean_predicted = std::nan("");
   double max_predicted = 0.0;
   double slope = std::nan("");  // least-squares slope of the predicted on the true difference
+  // ... and of the true on the predicted (slope · calibration_slope = r²): 1 when the true effect is on average
+  // as large as predicted, whatever share of it the model can predict
+  double calibration_slope = std::nan("");
 };
 
 Pearson pearson(const std::vector<std::pair<double, double>>& xy) {
@@ -83,6 +86,7 @@ Pearson pearson(const std::vector<std::pair<double, double>>& xy) {
   } else {
     p.r = sxy / std::sqrt(sxx * syy);
     p.slope = sxy / sxx;
+    p.calibration_slope = sxy / syy;
   }
   return p;
 }
@@ -233,6 +237,7 @@ json pearson_json(const Pearson& p) {
           {"mean_true_difference_m", number_or_null(p.mean_true)},
           {"mean_predicted_difference_m", number_or_null(p.mean_predicted)},
           {"slope", number_or_null(p.slope)},
+          {"calibration_slope", number_or_null(p.calibration_slope)},
           {"max_predicted_difference_m", p.max_predicted}};
 }
 

@@ -72,10 +72,13 @@ std::string markdown_overview(const json& s, const std::vector<std::string>& mod
       "over branches [bootstrap 95 % interval of the mean over scenes]. *Candidates*: every planner candidate at "
       "the branching instant; *driven*: the motion the policy actually drove (the future a data set holds). "
       "Plan sensitivity: Pearson r between the predicted and the true mean distance of the target's responses to "
-      "two candidates, over all candidate pairs of all scenes.\n\n";
+      "two candidates, over all candidate pairs of all scenes; *slope*: the least-squares slope of the predicted "
+      "on the true difference; *calibration slope*: of the true on the predicted. Their product is r², so a model "
+      "that predicts the mean true effect of each pair (calibration slope 1) has slope r²: a slope below 1 can be "
+      "what the scenes leave unpredictable rather than a plan effect predicted too small.\n\n";
   md +=
-      "| model | ADE candidates | FDE candidates | ADE driven | FDE driven | sensitivity r (pairs) | slope | mean "
-      "predicted / true difference |\n|---|---|---|---|---|---|---|---|\n";
+      "| model | ADE candidates | FDE candidates | ADE driven | FDE driven | sensitivity r (pairs) | slope | "
+      "calibration slope | mean predicted / true difference |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const std::string& m : models) {
     const json& mj = s["models"][m];
     const json& sens = mj["sensitivity"];
@@ -83,8 +86,8 @@ std::string markdown_overview(const json& s, const std::vector<std::string>& mod
     md += "| " + m + " | " + spread_cell(mj["candidates"]["ade_m"]) + " | " + spread_cell(mj["candidates"]["fde_m"]) +
           " | " + spread_cell(mj["driven"]["ade_m"]) + " | " + spread_cell(mj["driven"]["fde_m"]) + " | " + r + " (" +
           std::to_string(sens["pairs"].get<int>()) + ") | " + number_cell(sens["slope"]) + " | " +
-          number_cell(sens["mean_predicted_difference_m"]) + " / " + number_cell(sens["mean_true_difference_m"]) +
-          " |\n";
+          number_cell(sens["calibration_slope"]) + " | " + number_cell(sens["mean_predicted_difference_m"]) + " / " +
+          number_cell(sens["mean_true_difference_m"]) + " |\n";
   }
   md += "\n";
   for (const std::string& m : models) {

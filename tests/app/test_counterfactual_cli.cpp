@@ -102,6 +102,13 @@ TEST(CounterfactualCli, SmallRunWritesItsTablesAndWorkersDoNotChangeThem) {
   EXPECT_EQ(summary["models"]["cv"]["sensitivity"]["max_predicted_difference_m"].get<double>(), 0.0);
   EXPECT_TRUE(summary["models"]["teacher"]["sensitivity"]["pearson_r"].is_number());
   EXPECT_GT(summary["models"]["teacher"]["sensitivity"]["max_predicted_difference_m"].get<double>(), 0.0);
+  // The two regression slopes (predicted on true, true on predicted) multiply to r²; the baselines have neither.
+  const auto& ts = summary["models"]["teacher"]["sensitivity"];
+  EXPECT_NEAR(ts["slope"].get<double>() * ts["calibration_slope"].get<double>(),
+              ts["pearson_r"].get<double>() * ts["pearson_r"].get<double>(), 1e-9);
+  EXPECT_GT(ts["calibration_slope"].get<double>(), 0.0);
+  EXPECT_TRUE(summary["models"]["cv"]["sensitivity"]["calibration_slope"].is_null());
+  EXPECT_NE(a.at("summary.md").find("| slope | calibration slope |"), std::string::npos);
   // The pairs by the kinds of their plans add up to all pairs.
   int by_kind = 0;
   for (const auto& [name, entry] : summary["models"]["teacher"]["sensitivity"]["by_pair_kind"].items()) {
