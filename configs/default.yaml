@@ -239,4 +239,6 @@ training:
   student_init: teacher_decoder # [-] student start weights: teacher_decoder = the teacher's gate and decoder (ours; plan-sensitive student, docs/predictor.md), random = Algorithm 1, teacher = all; the baselines ignore it
   gate_weight: 0.0              # [-] gate regularisation (not in the paper; 0: off): distillation adds this x mean (eps_S - eps_T)^2
   branch_data: []               # [path] counterfactual branch runs (iaplan counterfactual --out) added to the student's training split (not in the paper)
+  branch_difference_weight: 0.0 # [-] what-if difference loss on branch_data (not in the paper; 0: off): each step adds this x SmoothL1 of the predicted vs SUMO's responses to one scene's plans, each minus the scene's mean
+  branch_difference_scenes: 8   # [-] branch scenes drawn per optimiser step for that loss
   threads: 1                    # [-] torch + BLAS intra-op threads; 1 for a deterministic run (--threads)

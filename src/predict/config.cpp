@@ -55,6 +55,11 @@ void read_training_config(config::Section s, TrainingConfig& c) {
   for (const std::string& dir : c.branch_data) {
     if (dir.empty()) s.error("branch_data", "a list of non-empty directory paths");
   }
+  s.read("branch_difference_weight", c.branch_difference_weight, Range::closed(0.0, 1000.0));
+  s.read("branch_difference_scenes", c.branch_difference_scenes, Range::closed(1, 4096));
+  if (c.branch_difference_weight > 0.0 && c.branch_data.empty()) {
+    s.error("branch_difference_weight", "0 without training.branch_data (the loss needs counterfactual branches)");
+  }
   s.read("threads", c.threads, Range::closed(1, 256));
 }
 

@@ -301,6 +301,17 @@ torch::Tensor gate_loss(const torch::Tensor& student_eps, const torch::Tensor& t
   return (student_eps - teacher_eps.detach()).pow(2).mean();
 }
 
+torch::Tensor scene_centred_loss(const torch::Tensor& predicted, const torch::Tensor& truth,
+                                 const torch::Tensor& group_index, std::int64_t scenes) {
+  const auto ones = torch::ones({predicted.size(0)}, predicted.options());
+  const auto counts = torch::zeros({scenes}, predicted.options()).index_add(0, group_index, ones).clamp_min(1.0);
+  const auto centred = [&](const torch::Tensor& x) {
+    auto sums = torch::zeros({scenes, x.size(1), x.size(2)}, x.options()).index_add(0, group_index, x);
+    return x - (sums / counts.view({scenes, 1, 1})).index_select(0, group_index);
+  };
+  return torch::smooth_l1_loss(centred(predicted), centred(truth));
+}
+
 torch::Tensor whatif_plans(const torch::Tensor& plan, double accel_mps2, double lateral_m) {
   const auto b = plan.size(0);
   const auto opts = plan.options();

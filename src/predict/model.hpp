@@ -141,6 +141,13 @@ torch::Tensor hint_loss(const torch::Tensor& student_h0, const torch::Tensor& te
 /// (B, 1). Gradients flow through the student only.
 torch::Tensor gate_loss(const torch::Tensor& student_eps, const torch::Tensor& teacher_eps);
 
+/// What-if difference loss (TrainingConfig::branch_difference_weight): SmoothL1 (β = 1 m, mean over the
+/// elements) between `predicted` and `truth` (M, 25, 2) after subtracting from each its scene's mean, the
+/// scene of row i being group_index[i] in [0, scenes). A per-scene offset common to all of a scene's plans
+/// costs nothing: only how the response changes between the plans of one scene does.
+torch::Tensor scene_centred_loss(const torch::Tensor& predicted, const torch::Tensor& truth,
+                                 const torch::Tensor& group_index, std::int64_t scenes);
+
 /// The student's regression loss of Eq. (4): SmoothL1(X̂_S, X_R) (β = 1 m, mean over the elements) +
 /// What-if distillation's plans (TrainingConfig::whatif_weight): each plan (B, 25, 2) plus a speed change held
 /// over the horizon, acceleration uniform in ±accel_mps2 (Δs = ½·a·t²), and with probability 2/3 a 3 s lane

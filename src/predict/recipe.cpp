@@ -129,6 +129,10 @@ json training_settings(const TrainingConfig& c) {
   }
   if (c.student_init != "random") j["student_init"] = c.student_init;  // likewise for the options below
   if (c.gate_weight > 0.0) j["gate_weight"] = c.gate_weight;
+  if (c.branch_difference_weight > 0.0) {
+    j["branch_difference_weight"] = c.branch_difference_weight;
+    j["branch_difference_scenes"] = c.branch_difference_scenes;
+  }
   return j;
 }
 

@@ -20,6 +20,7 @@
 #include <random>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 namespace iaplan::predict {
 
@@ -120,6 +121,9 @@ struct RecipeContext {
   const torch::Tensor& train_records;
   const torch::Tensor& validation_records;
   const torch::Tensor& branch_records;  ///< training.branch_data, (0, 432) when there is none
+  /// Rows of branch_records by scene (first row, count), scenes with at least two records: the groups of the
+  /// what-if difference loss (training.branch_difference_weight).
+  const std::vector<std::pair<std::int64_t, std::int64_t>>& branch_scenes;
   std::string run_key;
 };
 
@@ -292,13 +296,34 @@ EpochProgress finish_epoch(const RecipeContext& ctx, std::size_t phase_index, Ph
   return progress;
 }
 
+/// The what-if difference loss (TrainingConfig::branch_difference_weight) on branch_difference_scenes scenes
+/// drawn from ctx.branch_scenes with `rng`: SmoothL1 between the predicted and the true responses, each minus
+/// its scene's mean over the scene's plans.
+torch::Tensor branch_difference_loss(const RecipeContext& ctx, InteractionPredictor& model, std::mt19937_64& rng) {
+  const int scenes = ctx.req.training.branch_difference_scenes;
+  std::vector<std::int64_t> rows;
+  std::vector<std::int64_t> group;
+  for (int g = 0; g < scenes; ++g) {
+    const auto& [first, count] = ctx.branch_scenes[rng() % ctx.branch_scenes.size()];
+    for (std::int64_t r = 0; r < count; ++r) {
+      rows.push_back(first + r);
+      group.push_back(g);
+    }
+  }
+  const Batch b = batch_from_records(ctx.branch_records.index_select(0, torch::tensor(rows, torch::kInt64)));
+  return scene_centred_loss(model->forward(b), b.target_future, torch::tensor(group, torch::kInt64), scenes);
+}
+
 /// One epoch's pass over the phase's training records in the order the state's generator shuffles them;
-/// the mean batch loss, or nothing when a stop was requested (the pass is abandoned).
+/// the mean batch loss (the what-if difference loss included when it is on), or nothing when a stop was
+/// requested (the pass is abandoned).
 std::optional<double> train_pass(const RecipeContext& ctx, const Phase& phase, PhaseNetworks& n,
                                  torch::optim::Adam& optimiser, PhaseState& s, const torch::Tensor& records) {
   const TrainingRequest& req = ctx.req;
   const TrainingConfig& tc = req.training;
   InteractionPredictor* teacher_net = ctx.plan.frozen_teacher ? &n.teacher.model : nullptr;
+  const bool with_difference =
+      tc.branch_difference_weight > 0.0 && phase.loss != PhaseLoss::kHint && !ctx.branch_scenes.empty();
   for (std::size_t i = s.order.size(); i > 1; --i) {
     std::swap(s.order[i - 1], s.order[s.rng() % i]);
   }
@@ -315,6 +340,7 @@ std::optional<double> train_pass(const RecipeContext& ctx, const Phase& phase, P
     const Batch b = batch_from_records(records.index_select(0, rows));
     optimiser.zero_grad();
     auto loss = phase_loss(phase.loss, n.model, teacher_net, b, tc);
+    if (with_difference) loss = loss + tc.branch_difference_weight * branch_difference_loss(ctx, n.model, s.rng);
     loss.backward();
     if (tc.grad_clip_norm > 0.0) torch::nn::utils::clip_grad_norm_(n.model->parameters(), tc.grad_clip_norm);
     optimiser.step();
@@ -450,6 +476,20 @@ torch::Tensor branch_records_tensor(const std::vector<Dataset>& sets) {
   return parts.empty() ? torch::zeros({0, layout::kRecordFloats}) : torch::cat(parts, 0);
 }
 
+/// The scenes (episodes) of the branch data sets as (first row, count) in branch_records_tensor's rows, those
+/// with at least two records (a driven motion and one branch, or more).
+std::vector<std::pair<std::int64_t, std::int64_t>> branch_scenes(const std::vector<Dataset>& sets) {
+  std::vector<std::pair<std::int64_t, std::int64_t>> out;
+  std::int64_t offset = 0;
+  for (const Dataset& d : sets) {
+    for (const DatasetEpisode& e : d.episodes) {
+      if (e.samples >= 2) out.emplace_back(offset + e.first_sample, e.samples);
+    }
+    offset += d.samples();
+  }
+  return out;
+}
+
 /// training_run_key with the branch data sets already read.
 std::string run_key_of(const Dataset& data, const TrainingRequest& req, const std::vector<Dataset>& branches) {
   const RecipePlan plan = plan_recipe(req, "model.pt");
@@ -532,8 +572,20 @@ TrainingReport train_model(const Dataset& data, const TrainingRequest& request, 
   const torch::Tensor validation_records = records_tensor(validation);
   const std::vector<Dataset> branches = read_branch_data(tc);
   const torch::Tensor branch_records = branch_records_tensor(branches);
-  const RecipeContext ctx{
-      req, data, plan, split, train_records, validation_records, branch_records, run_key_of(data, req, branches)};
+  const std::vector<std::pair<std::int64_t, std::int64_t>> scenes = branch_scenes(branches);
+  if (tc.branch_difference_weight > 0.0 && scenes.empty()) {
+    throw InputError("training.branch_difference_weight " + std::to_string(tc.branch_difference_weight) +
+                     ": training.branch_data holds no scene with two or more branches");
+  }
+  const RecipeContext ctx{req,
+                          data,
+                          plan,
+                          split,
+                          train_records,
+                          validation_records,
+                          branch_records,
+                          scenes,
+                          run_key_of(data, req, branches)};
 
   // 2. The recipe's phases in order; a phase that is interrupted ends the run.
   TrainingReport report;

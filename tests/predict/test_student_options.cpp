@@ -6,6 +6,7 @@
 #include "iaplan/common/error.hpp"
 #include "iaplan/common/files.hpp"
 #include "iaplan/config/reader.hpp"
+#include "iaplan/data/record.hpp"
 #include "iaplan/predict/training.hpp"
 
 #include <gtest/gtest.h>
@@ -337,6 +338,7 @@ TEST(BranchData, ResumingReachesTheUninterruptedWeights) {
   TrainingRequest req = student_request(TrainingRecipe::kCtf, teacher, "teacher_decoder");
   req.training.branch_data = {dir.string()};
   req.training.gate_weight = 1.0;
+  req.training.branch_difference_weight = 1.0;  // its scene draws come from the checkpointed generator
   req.training.epochs = 3;
   req.training.early_stopping_patience = 100;
   train_model(data, req, full);
@@ -349,4 +351,133 @@ TEST(BranchData, ResumingReachesTheUninterruptedWeights) {
   for (const auto& p : {full, part}) remove_run(p);
   fs::remove_all(dir);
   remove_run(teacher);
+}
+
+namespace {
+
+/// Counterfactual-like branch scenes from the records of `base`: each record becomes one scene of five
+/// branches with the same history whose AV plan changes speed by dv ∈ {−2, −1, 0, 1, 2} m/s (held over the
+/// horizon) and whose target answers with `gain` · dv of it. One episode per scene, as `iaplan counterfactual`
+/// writes them.
+Dataset plan_response_branches(const Dataset& base, double gain) {
+  Dataset out;
+  out.source = "branches";
+  for (std::int64_t r = 0; r < base.samples(); ++r) {
+    out.episodes.push_back({"scene" + std::to_string(r), out.samples(), 5, "av_hdv", {}});
+    for (int k = -2; k <= 2; ++k) {
+      std::vector<float> rec(base.record(r), base.record(r) + data::layout::kRecordFloats);
+      for (int t = 0; t < kHorizonPoints; ++t) {
+        const float shift = static_cast<float>(k) * 0.2F * static_cast<float>(t + 1);  // dv·t, dt 0.2 s
+        rec[data::layout::kEgoFuture + 2 * t] += shift;
+        rec[data::layout::kTargetFuture + 2 * t] += static_cast<float>(gain) * shift;
+      }
+      out.records.insert(out.records.end(), rec.begin(), rec.end());
+    }
+  }
+  return out;
+}
+
+/// Mean absolute error of the model's scene-centred responses (what scene_centred_loss compares) on `branches`.
+double centred_error(InteractionPredictor& model, const Dataset& branches) {
+  torch::NoGradGuard no_grad;
+  model->eval();
+  const Batch b = batch_from_records(records_tensor(branches));
+  const auto groups = torch::arange(branches.samples(), torch::kInt64).div(5, "floor");
+  const auto scenes = static_cast<std::int64_t>(branches.episodes.size());
+  auto centred = [&](const torch::Tensor& x) {
+    auto sums = torch::zeros({scenes, x.size(1), x.size(2)}).index_add(0, groups, x);
+    return x - (sums / 5.0).index_select(0, groups);
+  };
+  return (centred(model->forward(b)) - centred(b.target_future)).abs().mean().item<double>();
+}
+
+}  // namespace
+
+TEST(BranchDifference, SceneCentredLossOnlySeesTheDifferencesBetweenOneScenesPlans) {
+  // Two scenes of two and three plans; the prediction is the truth plus a per-scene offset: no loss.
+  const auto truth = torch::randn({5, 25, 2});
+  const auto group = torch::tensor({0, 0, 1, 1, 1}, torch::kInt64);
+  const auto offset = torch::tensor({3.0F, 3.0F, -7.0F, -7.0F, -7.0F}).view({5, 1, 1});
+  EXPECT_NEAR(scene_centred_loss(truth + offset, truth, group, 2).item<double>(), 0.0, 1e-6);
+  // One plan of the second scene moved by 0.3 m in s at every step: centred, that plan is off by 0.2 m and
+  // the scene's two others by −0.1 m, all below β = 1 m: SmoothL1 = 0.5 · mean of the squares over 5·25·2.
+  auto moved = truth.clone();
+  moved.select(0, 4).select(1, 0).add_(0.3);
+  const double expected = 0.5 * 25.0 * (0.2 * 0.2 + 2 * 0.1 * 0.1) / (5.0 * 25.0 * 2.0);
+  auto pred = (moved + offset).requires_grad_(true);
+  const auto loss = scene_centred_loss(pred, truth, group, 2);
+  EXPECT_NEAR(loss.item<double>(), expected, 1e-6);
+  loss.backward();
+  EXPECT_NEAR(pred.grad().select(0, 0).abs().sum().item<double>(), 0.0, 1e-7);  // the first scene is exact
+  EXPECT_GT(pred.grad().select(0, 4).abs().sum().item<double>(), 0.0);
+}
+
+TEST(BranchDifference, ConfigNamesTheKeysAndNeedsBranchData) {
+  auto good = config::Document::from_string(
+      "training:\n  branch_data: [cf/a]\n  branch_difference_weight: 2.0\n  branch_difference_scenes: 6\n",
+      "good.yaml");
+  TrainingConfig c;
+  EXPECT_EQ(c.branch_difference_weight, 0.0);  // off by default
+  read_training_config(good.root().section("training"), c);
+  good.finish();
+  EXPECT_EQ(c.branch_difference_weight, 2.0);
+  EXPECT_EQ(c.branch_difference_scenes, 6);
+
+  auto bad = config::Document::from_string(
+      "training:\n  branch_difference_weight: 1.5\n  branch_difference_scenes: 0\n", "bad.yaml");
+  TrainingConfig d;
+  read_training_config(bad.root().section("training"), d);
+  try {
+    bad.finish();
+    ADD_FAILURE() << "expected InputError";
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_TRUE(contains(msg, "bad.yaml")) << msg;
+    EXPECT_TRUE(contains(msg, "training.branch_difference_scenes")) << msg;
+    EXPECT_TRUE(contains(msg, "training.branch_difference_weight': value '1.5'")) << msg;
+    EXPECT_TRUE(contains(msg, "without training.branch_data")) << msg;  // both reported together
+  }
+}
+
+TEST(BranchDifference, TeachesHowMuchThePlanMovesTheTarget) {
+  // A world where the target answers 0.8 of the plan's speed change: the training data and the branch data
+  // are scenes of that world. With the branches only as records the teacher fits the answer among all the
+  // windows' other variation; the difference loss isolates it, so the teacher's scene-centred error on
+  // held-out scenes is lower, and its run key records the setting.
+  const Dataset data = plan_response_branches(tiny_data(8, 3, 10, "av_hdv"), 0.8);
+  const Dataset train_branches = plan_response_branches(tiny_data(3, 6, 11, "av_hdv"), 0.8);
+  const Dataset test_branches = plan_response_branches(tiny_data(2, 6, 12, "av_hdv"), 0.8);
+  const fs::path dir = temp_path("d_branches"), plain = temp_path("d_plain.pt"), with = temp_path("d_with.pt");
+  write_dataset(dir, train_branches, "test");
+  TrainingRequest req;
+  req.model = small_config();
+  req.seed = 1;
+  req.training.epochs = 12;
+  req.training.learning_rate = 1e-3;
+  req.training.batch_size = 16;
+  req.training.early_stopping_patience = 1000;
+  req.training.branch_data = {dir.string()};
+  train_model(data, req, plain);
+  req.training.branch_difference_weight = 4.0;
+  train_model(data, req, with);
+  LoadedModel pm = load_model_file(plain), wm = load_model_file(with);
+  const auto key = nlohmann::json::parse(wm.metadata.training_json)["run_key"]["training"];
+  EXPECT_EQ(key["branch_difference_weight"], 4.0);
+  EXPECT_EQ(key["branch_difference_scenes"], 8);
+  EXPECT_FALSE(nlohmann::json::parse(pm.metadata.training_json)["run_key"]["training"].contains(
+      "branch_difference_weight"));  // off: the run keys of earlier models stay valid
+  const double plain_error = centred_error(pm.model, test_branches);
+  const double with_error = centred_error(wm.model, test_branches);
+  EXPECT_LT(with_error, 0.7 * plain_error) << plain_error << " -> " << with_error;
+  // Without scenes of two or more branches the loss has nothing to compare: refused, naming the key.
+  Dataset singles;
+  for (std::int64_t r = 0; r < train_branches.samples(); r += 5) {
+    singles.episodes.push_back({"scene" + std::to_string(r), singles.samples(), 1, "av_hdv", {}});
+    singles.records.insert(singles.records.end(), train_branches.record(r),
+                           train_branches.record(r) + data::layout::kRecordFloats);
+  }
+  write_dataset(dir, singles, "test");
+  EXPECT_TRUE(contains(training_error(data, req), "training.branch_difference_weight")) << training_error(data, req);
+  for (const auto& p : {plain, with}) remove_run(p);
+  fs::remove_all(dir);
 }

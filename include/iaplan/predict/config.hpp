@@ -81,6 +81,14 @@ struct TrainingConfig {
   /// the teacher loss and distillation, not the hint stage — and never to validation or to the normalisation
   /// statistics. Relative paths are relative to the working directory.
   std::vector<std::string> branch_data;
+  /// What-if difference loss on the branch data (not in the paper; 0: off). Every optimiser step also takes
+  /// branch_difference_scenes random scenes of training.branch_data, predicts the target's response to each of
+  /// the scene's plans, and adds branch_difference_weight · SmoothL1 between the predicted and SUMO's responses
+  /// after subtracting each scene's mean response from both. Only the differences between the plans of one
+  /// scene enter it, so it supervises how much the plan moves the target (the counterfactual slope) and not
+  /// where the target goes. Needs branch_data; applies where the branch records do (not the hint stage).
+  double branch_difference_weight = 0.0;
+  int branch_difference_scenes = 8;
   int threads = 1;  ///< intra-op threads (1 for a deterministic run)
 };
 
