@@ -256,6 +256,40 @@ sed '1s/true_difference_to_driven_m/true_diff/' known_cf/branches.csv >broken_cf
 refused 2 "broken_cf/branches.csv: missing column(s) 'true_difference_to_driven_m'" \
   "$python" "$scripts/plot_branch_responses.py" broken_cf --out broken_cf.png
 
+# plan_effect_bound.py: a known answer (two runs of one scene, weights 1:2; D = (1, 3, 2) and (1, 1, 0) over
+# the candidate pairs, plan 4 completed in one run only and left out: E = (1, 5/3, 2/3), mean 10/9, r² = 0.226
+# by hand), a real run against
+# itself (no hidden draw: r 1), and refused inputs.
+"$python" - "$scratch" <<'PY'
+import json, sys, numpy as np
+from pathlib import Path
+root = Path(sys.argv[1])
+width, off = 1072, 210
+for name, s_by_plan, failed in (("bound_a", {0: 0, 1: 0, 2: 1, 3: 3, 4: 9}, []), ("bound_b", {0: 0, 1: 0, 2: 1, 3: 1}, [4])):
+    d = root / name
+    (d / "branches").mkdir(parents=True, exist_ok=True)
+    recs = np.zeros((len(s_by_plan), width), dtype=np.float32)
+    for k, p in enumerate(sorted(s_by_plan)):
+        recs[k, off:off + 50].reshape(25, 2)[:, 0] = s_by_plan[p]
+    recs.tofile(d / "branches/samples.f32")
+    meta = {"samples": len(recs), "record_floats": width,
+            "fields": [{"name": "target_future", "offset": off, "shape": [25, 2]}]}
+    (d / "branches/meta.json").write_text(json.dumps(meta))
+    rows = ["scene,plan,model,status"] + [f"0,{p},{m},ok" for m in ("cv", "x") for p in sorted(s_by_plan)]
+    rows += [f"0,{p},cv,failed" for p in failed]
+    (d / "branches.csv").write_text("\n".join(rows) + "\n")
+PY
+out="$("$python" "$scripts/plan_effect_bound.py" bound_a=1 bound_b=2)" || fail "plan_effect_bound.py exited with $?"
+echo "$out" | grep -q "^pairs completed in every run: 3 in 1 scenes$" || fail "plan_effect_bound.py: wrong pairs: $out"
+echo "$out" | grep -q "bound_a: weight 0.333, mean true difference 2.000 m" || fail "plan_effect_bound.py: run a: $out"
+echo "$out" | grep -q "r 0.475, slope 0.226 (predicted on true), mean true difference 1.111 m" ||
+  fail "plan_effect_bound.py: wrong bound: $out"
+"$python" "$scripts/plan_effect_bound.py" cf2=0.3 cf2=0.7 | grep -q "r 1.000, slope 1.000" ||
+  fail "plan_effect_bound.py: a real run against itself must give r 1"
+refused 2 "bound_missing: missing bound_missing/branches/meta.json" \
+  "$python" "$scripts/plan_effect_bound.py" bound_a=1 bound_missing=1
+refused 2 "'bound_a=x': weight 'x' is not a number" "$python" "$scripts/plan_effect_bound.py" bound_a=x
+
 # headline.py: the README's figures are docs/headline.json's; a changed figure is caught, then rewritten.
 mkdir -p headline/docs
 cp "$source_dir/README.md" headline/
