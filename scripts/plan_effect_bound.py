@@ -11,8 +11,10 @@ every candidate pair (i, j) of a scene completed in every run, the true plan dif
 the target's true paths under i and under j, as summary.json's sensitivity) is D_k in run k. With the hidden
 draw k taken with probability w_k, the best a predictor that sees only the history can do is the weighted mean
 E = sum_k w_k D_k (the draw independent of the history); over the pairs and the draw, its Pearson r with the truth is sqrt(var E / var D), the largest
-any such predictor reaches, and its least-squares slope (predicted on true) is r^2. Prints both, the pairs used,
-and each run's mean true difference.
+any such predictor reaches in expectation, and its least-squares slope (predicted on true) is r^2. Prints both,
+the pairs used and each run's mean true difference. A run of the config itself draws one value per scene, so the r
+a model reaches there varies with the draw: the script also gives the 5-95 % range of E's r over 2 000 such draws
+(a fixed generator seed, so the output is reproducible).
 """
 import json
 import os
@@ -94,12 +96,13 @@ def main(argv):
     for s, p in keys:
         if p > 0:  # candidates only (plan 0 is the driven motion)
             by_scene.setdefault(s, []).append(p)
-    D = []
+    D, scene_of = [], []
     for s in sorted(by_scene):
         plans = sorted(by_scene[s])
         for a in range(len(plans)):
             for b in range(a + 1, len(plans)):
                 D.append([np.linalg.norm(d[(s, plans[a])] - d[(s, plans[b])], axis=1).mean() for d in data])
+                scene_of.append(s)
     if len(D) < 2:
         fail("fewer than two candidate pairs completed in every run")
     D = np.array(D)  # (pairs, runs)
@@ -113,6 +116,18 @@ def main(argv):
         print(f"  {run}: weight {wk:.3f}, mean true difference {col.mean():.3f} m")
     print(f"best history-only predictor: r {np.sqrt(r2):.3f}, slope {r2:.3f} (predicted on true), "
           f"mean true difference {mean_t:.3f} m")
+    scenes = sorted(by_scene)
+    index = np.searchsorted(scenes, np.array(scene_of))
+    rng = np.random.default_rng(1)
+    rs = []
+    for _ in range(2000):
+        drawn = rng.choice(len(runs), size=len(scenes), p=w)[index]
+        truth = D[np.arange(len(D)), drawn]
+        if truth.std() > 0 and E.std() > 0:
+            rs.append(np.corrcoef(E, truth)[0, 1])
+    if rs:
+        lo, hi = np.percentile(rs, [5, 95])
+        print(f"one draw per scene: its r {lo:.3f}-{hi:.3f} (5-95 % of 2000 draws)")
 
 
 if __name__ == "__main__":

@@ -284,8 +284,11 @@ echo "$out" | grep -q "^pairs completed in every run: 3 in 1 scenes$" || fail "p
 echo "$out" | grep -q "bound_a: weight 0.333, mean true difference 2.000 m" || fail "plan_effect_bound.py: run a: $out"
 echo "$out" | grep -q "r 0.475, slope 0.226 (predicted on true), mean true difference 1.111 m" ||
   fail "plan_effect_bound.py: wrong bound: $out"
-"$python" "$scripts/plan_effect_bound.py" cf2=0.3 cf2=0.7 | grep -q "r 1.000, slope 1.000" ||
-  fail "plan_effect_bound.py: a real run against itself must give r 1"
+# one draw per scene: the single scene is run a's (r 0.655 by hand) or run b's (0.756, probability 2/3)
+echo "$out" | grep -q "one draw per scene: its r 0.655-0.756 (5-95 % of 2000 draws)" ||
+  fail "plan_effect_bound.py: wrong range over draws: $out"
+self="$("$python" "$scripts/plan_effect_bound.py" cf2=0.3 cf2=0.7)" || fail "plan_effect_bound.py on a real run"
+echo "$self" | grep -q "r 1.000, slope 1.000" || fail "plan_effect_bound.py: a real run against itself must give r 1: $self"
 refused 2 "bound_missing: missing bound_missing/branches/meta.json" \
   "$python" "$scripts/plan_effect_bound.py" bound_a=1 bound_missing=1
 refused 2 "'bound_a=x': weight 'x' is not a number" "$python" "$scripts/plan_effect_bound.py" bound_a=x
