@@ -16,6 +16,7 @@ the pairs used and each run's mean true difference. A run of the config itself d
 a model reaches there varies with the draw: the script also gives the 5-95 % range of E's r over 2 000 such draws
 (a fixed generator seed, so the output is reproducible).
 """
+import csv
 import json
 import os
 import sys
@@ -47,7 +48,6 @@ def read_run(run):
     fut = rec[:, off:off + 50].reshape(n, 25, 2).astype(np.float64)
     # The records are, per scene in scene order, the driven motion then every completed candidate in plan
     # order: the rows of one model in branches.csv with status ok give that order.
-    import csv
     rows = list(csv.DictReader(open(csv_path)))
     if not rows:
         fail(f"{csv_path}: no rows")

@@ -88,6 +88,19 @@ std::string training_error(const Dataset& data, const TrainingRequest& req) {
 
 bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
+/// The InputError message of reading `yaml`'s training: section, empty when it is accepted.
+std::string training_config_error(const std::string& yaml, const std::string& name) {
+  auto doc = config::Document::from_string(yaml, name);
+  TrainingConfig c;
+  read_training_config(doc.root().section("training"), c);
+  try {
+    doc.finish();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return {};
+}
+
 /// Every parameter of `a` whose module is in `modules` equals `b`'s; `equal` false: every one differs.
 void expect_modules(InteractionPredictor& a, InteractionPredictor& b, const std::vector<std::string>& modules,
                     bool equal) {
@@ -119,22 +132,15 @@ TEST(StudentOptions, ConfigReadsTheKeysAndNamesBadValues) {
   EXPECT_EQ(c.gate_weight, 2.5);
   EXPECT_EQ(c.branch_data, (std::vector<std::string>{"cf/a", "/abs/b"}));
 
-  auto bad = config::Document::from_string(
-      "training:\n  student_init: teachr\n  gate_weight: -1\n  branch_data: cf/a\n", "bad.yaml");
-  TrainingConfig d;
-  read_training_config(bad.root().section("training"), d);
-  try {
-    bad.finish();
-    ADD_FAILURE() << "expected InputError";
-  } catch (const InputError& e) {
-    const std::string msg = e.what();
-    EXPECT_TRUE(contains(msg, "bad.yaml")) << msg;
-    EXPECT_TRUE(contains(msg, "training.student_init")) << msg;
-    EXPECT_TRUE(contains(msg, "teachr")) << msg;
-    EXPECT_TRUE(contains(msg, "random, teacher_decoder, teacher")) << msg;
-    EXPECT_TRUE(contains(msg, "training.gate_weight")) << msg;
-    EXPECT_TRUE(contains(msg, "training.branch_data")) << msg;  // all three reported together
-  }
+  const std::string msg =
+      training_config_error("training:\n  student_init: teachr\n  gate_weight: -1\n  branch_data: cf/a\n", "bad.yaml");
+  ASSERT_FALSE(msg.empty()) << "expected InputError";
+  EXPECT_TRUE(contains(msg, "bad.yaml")) << msg;
+  EXPECT_TRUE(contains(msg, "training.student_init")) << msg;
+  EXPECT_TRUE(contains(msg, "teachr")) << msg;
+  EXPECT_TRUE(contains(msg, "random, teacher_decoder, teacher")) << msg;
+  EXPECT_TRUE(contains(msg, "training.gate_weight")) << msg;
+  EXPECT_TRUE(contains(msg, "training.branch_data")) << msg;  // all three reported together
 }
 
 TEST(StudentInit, TeacherDecoderStartsTheStudentWithTheTeachersGateAndDecoder) {
@@ -423,20 +429,13 @@ TEST(BranchDifference, ConfigNamesTheKeysAndNeedsBranchData) {
   EXPECT_EQ(c.branch_difference_weight, 2.0);
   EXPECT_EQ(c.branch_difference_scenes, 6);
 
-  auto bad = config::Document::from_string(
-      "training:\n  branch_difference_weight: 1.5\n  branch_difference_scenes: 0\n", "bad.yaml");
-  TrainingConfig d;
-  read_training_config(bad.root().section("training"), d);
-  try {
-    bad.finish();
-    ADD_FAILURE() << "expected InputError";
-  } catch (const InputError& e) {
-    const std::string msg = e.what();
-    EXPECT_TRUE(contains(msg, "bad.yaml")) << msg;
-    EXPECT_TRUE(contains(msg, "training.branch_difference_scenes")) << msg;
-    EXPECT_TRUE(contains(msg, "training.branch_difference_weight': value '1.5'")) << msg;
-    EXPECT_TRUE(contains(msg, "without training.branch_data")) << msg;  // both reported together
-  }
+  const std::string msg =
+      training_config_error("training:\n  branch_difference_weight: 1.5\n  branch_difference_scenes: 0\n", "bad.yaml");
+  ASSERT_FALSE(msg.empty()) << "expected InputError";
+  EXPECT_TRUE(contains(msg, "bad.yaml")) << msg;
+  EXPECT_TRUE(contains(msg, "training.branch_difference_scenes")) << msg;
+  EXPECT_TRUE(contains(msg, "training.branch_difference_weight': value '1.5'")) << msg;
+  EXPECT_TRUE(contains(msg, "without training.branch_data")) << msg;  // both reported together
 }
 
 TEST(BranchDifference, TeachesHowMuchThePlanMovesTheTarget) {
