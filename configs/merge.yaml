@@ -183,6 +183,8 @@ planner:                                  # candidate planner (paper Section IV-
   braking_jerk_mps3: 8.0                  # [m/s^3] braking fallback
   braking_lateral_share: 0.7              # [-] braking's lateral motion ends within this share of the time to the stop
   braking_min_lateral_s: 1.0              # [s] ... and takes at least this long
+  braking_quick_lateral_share: 0.5        # [-] each lane's braking also as a quick return, its lateral motion in this share of the regular one's (0 = off, the paper; docs/planning_control.md)
+  braking_quick_min_lateral_s: 1.5        # [s] ... taking at least this long (1 s while braking at 6 m/s^2 left the AV turned off the road's direction)
   braking_switch_margin_m: 1.0            # [m] more clearance another lane's braking needs to replace the incumbent's
   braking_max_escape_heading_rad: 0.1     # [rad] largest heading against the road of braking into another lane
   lateral_start_speed_mps: 1.0            # [m/s] below it a candidate's lateral motion waits until its speed reaches it (a car cannot move sideways at a standstill; 0 = paper)

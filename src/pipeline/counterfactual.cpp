@@ -327,6 +327,9 @@ std::vector<BranchPlan> candidate_plans(const BranchOutcome& reference, const Co
   const plan::ConstantVelocityPredictor none;
   plan::PlannerConfig config = planner;
   config.use_uncertainty = false;
+  // One braking per lane: the quick returns would add a second, near-identical braking into the target lane
+  // (at the request the AV is at rest on its lane's centre), and keep the branch sets of earlier runs.
+  config.braking_quick_lateral_share = 0.0;
   const plan::PlannerResult result = plan::plan_cycle(in, none, road.reference, config, vehicle);
 
   // The nominal offset of each target speed, in the generator's order (the clamped duplicates dropped).

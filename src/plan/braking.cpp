@@ -9,6 +9,9 @@ namespace iaplan::plan::detail {
 
 namespace {
 
+// |d - centre| [m], |ḋ| [m/s] and |d̈| [m/s²] below which a quick return would be the regular braking's path.
+constexpr double kLateralRest = 0.05;
+
 // The largest angle between the direction of travel and the road over a candidate's lateral motion.
 double largest_heading_rad(const Candidate& c) {
   double worst = 0.0;
@@ -45,15 +48,30 @@ std::vector<Candidate> braking_candidates(const PlannerInput& in, const PlannerC
                                  std::min(lateral_time_s(target), stop_limit_s), cfg.braking_decel_mps2,
                                  cfg.braking_jerk_mps3));
   }
+  if (cfg.braking_quick_lateral_share <= 0.0) {
+    return out;
+  }
+  const bool at_rest = std::abs(in.av.vd_mps) < kLateralRest && std::abs(in.av_accel_d_mps2) < kLateralRest;
+  for (double target : lanes) {
+    const double regular_s = std::min(lateral_time_s(target), stop_limit_s);
+    const double quick_s = std::max(cfg.braking_quick_min_lateral_s, cfg.braking_quick_lateral_share * regular_s);
+    if (quick_s < regular_s - 1e-6 && !(at_rest && std::abs(target - in.av.d_m) < kLateralRest)) {
+      out.push_back(make_candidate(CandidateKind::kBraking, in, target, 0.0, 0.0, quick_s, cfg.braking_decel_mps2,
+                                   cfg.braking_jerk_mps3));
+    }
+  }
   return out;
 }
 
 int choose_braking(const std::vector<Candidate>& candidates, int first, const PlannerInput& in,
                    const PlannerConfig& cfg) {
   int incumbent = first;
-  for (int i = first; i < static_cast<int>(candidates.size()); ++i) {
-    if (in.manoeuvre_time_s > 0.0 && std::abs(candidates[i].target_d_m - in.manoeuvre_target_d_m) < 1e-6) {
-      incumbent = i;
+  if (in.manoeuvre_time_s > 0.0) {
+    for (int i = first; i < static_cast<int>(candidates.size()); ++i) {
+      if (std::abs(candidates[i].target_d_m - in.manoeuvre_target_d_m) < 1e-6) {
+        incumbent = i;  // the regular braking of the manoeuvre's lane (its quick return comes later)
+        break;
+      }
     }
   }
   // An escape into another lane must stay within the heading limit: at low speed a lane change squeezed
@@ -67,8 +85,14 @@ int choose_braking(const std::vector<Candidate>& candidates, int first, const Pl
   if (incumbent != first && swerves(candidates[incumbent])) {
     incumbent = first;
   }
+  // The incumbent's lane (its regular braking and its quick return) counts the switch margin as a bonus.
+  const double incumbent_d_m = candidates[incumbent].target_d_m;
+  const auto score = [&](const Candidate& c) {
+    return c.min_distance_margin_m +
+           (std::abs(c.target_d_m - incumbent_d_m) < 1e-6 ? cfg.braking_switch_margin_m : 0.0);
+  };
   int best = incumbent;
-  double best_margin = candidates[incumbent].min_distance_margin_m + cfg.braking_switch_margin_m;
+  double best_score = score(candidates[incumbent]);
   for (int i = first; i < static_cast<int>(candidates.size()); ++i) {
     const Candidate& c = candidates[i];
     if (i == incumbent || swerves(c)) {
@@ -79,12 +103,12 @@ int choose_braking(const std::vector<Candidate>& candidates, int first, const Pl
     const bool best_stays = !candidates[best].leaves_road;
     if (stays && !best_stays) {
       best = i;
-      best_margin = c.min_distance_margin_m;
+      best_score = score(c);
       continue;
     }
-    if (stays == best_stays && c.min_distance_margin_m > best_margin) {
+    if (stays == best_stays && score(c) > best_score) {
       best = i;
-      best_margin = c.min_distance_margin_m;
+      best_score = score(c);
     }
   }
   // When every braking without a swerve leaves the road, a swerve that stays on it is the lesser risk:

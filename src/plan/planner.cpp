@@ -399,6 +399,8 @@ void load(config::Section section, PlannerConfig& c) {
   section.read("braking_jerk_mps3", c.braking_jerk_mps3, Range::positive());
   section.read("braking_lateral_share", c.braking_lateral_share, Range{0.0, 1.0, true, false});
   section.read("braking_min_lateral_s", c.braking_min_lateral_s, Range::positive());
+  section.read("braking_quick_lateral_share", c.braking_quick_lateral_share, Range{0.0, 1.0, false, true});
+  section.read("braking_quick_min_lateral_s", c.braking_quick_min_lateral_s, Range::positive());
   section.read("braking_switch_margin_m", c.braking_switch_margin_m, Range::non_negative());
   section.read("braking_max_escape_heading_rad", c.braking_max_escape_heading_rad, Range{0.0, 1.5, true, false});
   section.read("lateral_start_speed_mps", c.lateral_start_speed_mps, Range::non_negative());

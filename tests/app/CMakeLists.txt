@@ -57,6 +57,12 @@ add_test(NAME golden_merge_experiment
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_golden_experiment.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/golden_merge_experiment)
 set_tests_properties(golden_merge_experiment PROPERTIES TIMEOUT 300 LABELS sumo ENVIRONMENT IAPLAN_GOLDEN_CONFIG=merge)
+# The braking fallback's quick return on the two shipped merge episodes that need it, and their failures without
+# it (real SUMO, the shipped scene student).
+add_test(NAME merge_abort_return
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_merge_abort_return.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/merge_abort_return)
+set_tests_properties(merge_abort_return PROPERTIES TIMEOUT 120 LABELS sumo)
 # 1 000 episodes of every shipped generating config, none failed (issue 19: the data set is what was asked).
 add_test(NAME shipped_configs_generate
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_shipped_configs_generate.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}

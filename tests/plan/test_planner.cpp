@@ -53,6 +53,13 @@ PlannerConfig no_uncertainty() {
   return cfg;
 }
 
+// The paper's single braking per lane, without the quick returns (they have their own test below): the
+// braking tests that pick candidates by their place in the set.
+PlannerConfig regular_braking(PlannerConfig cfg) {
+  cfg.braking_quick_lateral_share = 0.0;
+  return cfg;
+}
+
 const ReferenceLine& straight() {
   static const ReferenceLine line = ReferenceLine::straight({0.0, 0.0}, 0.0, 2000.0);
   return line;
@@ -64,10 +71,16 @@ TEST(Planner, GeneratesTheCandidateGrid) {
   const PlannerResult r = plan_cycle(base_input(), cv, straight(), cfg, vehicle::VehicleParams{});
   EXPECT_EQ(count_kind(r, CandidateKind::kLaneKeep), 5);
   EXPECT_EQ(count_kind(r, CandidateKind::kLaneChange), 10);
-  EXPECT_EQ(count_kind(r, CandidateKind::kBraking), 2);  // in the current lane, and into the target lane
+  // Braking in the current lane, into the target lane, and into it as a quick return (none for the current
+  // lane: at rest on its centre, the quick return would be the same path).
+  EXPECT_EQ(count_kind(r, CandidateKind::kBraking), 3);
   EXPECT_EQ(r.candidates[15].kind, CandidateKind::kBraking);
   EXPECT_DOUBLE_EQ(r.candidates[15].target_d_m, 0.5 * kLane);
   EXPECT_DOUBLE_EQ(r.candidates[16].target_d_m, 1.5 * kLane);
+  EXPECT_DOUBLE_EQ(r.candidates[17].target_d_m, 1.5 * kLane);
+  EXPECT_DOUBLE_EQ(r.candidates[17].lateral_time_s,
+                   std::max(cfg.braking_quick_min_lateral_s, 0.5 * r.candidates[16].lateral_time_s));
+  EXPECT_LT(r.candidates[17].lateral_time_s, r.candidates[16].lateral_time_s);
   EXPECT_EQ(r.status, PlannerStatus::kOk);
   EXPECT_EQ(r.feasible_count, 15);
   // MPC reference: 0 … 5 s at 0.1 s, starting at the AV (world x = 100 on the straight line).
@@ -276,7 +289,7 @@ TEST(Planner, BrakingReachesTheLaneCentreBeforeTheStandstill) {
   PlannerInput in = base_input(10.0);
   in.av.d_m = 0.5 * kLane + 0.8;
   in.av.vd_mps = 0.6;  // still moving away from the centre
-  const PlannerConfig cfg = no_uncertainty();
+  const PlannerConfig cfg = regular_braking(no_uncertainty());
   const ConstantVelocityPredictor cv;
   const PlannerResult r = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
   const Candidate& brake = r.candidates[r.candidates.size() - 2];  // the current lane's
@@ -306,7 +319,7 @@ TEST(Planner, BrakingFallbackBrakesInTheLaneWithMoreRoom) {
   in.hdvs.push_back({scene_with_hdv(-60.0, 0.5 * kLane, 42.0)});
   in.hdvs.push_back({scene_with_hdv(50.0, 0.5 * kLane, 22.0)});
   in.hdvs.push_back({scene_with_hdv(55.0, 1.5 * kLane, 15.0)});
-  const PlannerConfig cfg = no_uncertainty();
+  const PlannerConfig cfg = regular_braking(no_uncertainty());
   const ConstantVelocityPredictor cv;
   const PlannerResult r = plan_cycle(in, cv, straight(), cfg, vehicle::VehicleParams{});
   ASSERT_EQ(r.status, PlannerStatus::kFallbackBraking) << r.message;
@@ -343,7 +356,7 @@ TEST(Planner, BrakingFallbackBrakesInTheLaneWithMoreRoom) {
 
 TEST(Planner, BrakingFallbackKeepsTheManoeuvreInProgressUnlessAnotherLaneHasMuchMoreRoom) {
   // Nothing is feasible (slow cars 40 m ahead in both lanes at 30 m/s), and hard braking clears both.
-  PlannerConfig cfg = no_uncertainty();
+  PlannerConfig cfg = regular_braking(no_uncertainty());
   cfg.braking_decel_mps2 = 8.0;
   PlannerInput in = base_input(30.0);
   in.av.d_m = 0.5 * kLane + 0.5;
@@ -499,6 +512,86 @@ TEST(Planner, BrakingIntoALaneThatTapersAwayIsOffTheRoad) {
   const Candidate& chosen = taper.candidates[static_cast<std::size_t>(taper.chosen)];
   EXPECT_EQ(chosen.kind, CandidateKind::kBraking);
   EXPECT_NEAR(chosen.target_d_m, 1.5 * kLane, 1e-9);
+}
+
+namespace {
+
+// Merge episode 733 of the scene student (docs/results.md, "The scene student's last violation"), in small:
+// at 30 m/s the AV aborts its lane change 0.85 m across towards lane 1, still moving that way at 0.7 m/s, with
+// a car 15 m behind in lane 1 at 30 m/s and a slower one 20 m ahead in lane 0. Nothing regular is feasible.
+PlannerInput abort_input() {
+  PlannerInput in = base_input(30.0);
+  in.av.d_m = 0.5 * kLane + 0.85;
+  in.av.vd_mps = 0.7;
+  in.manoeuvre_target_d_m = 0.5 * kLane;  // the abort, with what remains of the lane change's 4.5 s
+  in.manoeuvre_time_s = 4.3;
+  in.hdvs.push_back({scene_with_hdv(-15.0, 1.5 * kLane, 30.0)});
+  in.hdvs.push_back({scene_with_hdv(20.0, 0.5 * kLane, 20.0)});
+  return in;
+}
+
+std::vector<int> braking_into(const PlannerResult& r, double d_m) {
+  std::vector<int> out;
+  for (std::size_t i = 0; i < r.candidates.size(); ++i) {
+    if (r.candidates[i].kind == CandidateKind::kBraking && std::abs(r.candidates[i].target_d_m - d_m) < 1e-9) {
+      out.push_back(static_cast<int>(i));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(Planner, BrakingFallbackReturnsQuicklyFromAnAbortBesideAFasterCar) {
+  const ConstantVelocityPredictor cv;
+  const PlannerInput in = abort_input();
+  // Off (the paper's): one braking per lane. The return takes 0.7 of the stop, and the car behind passes the
+  // braking AV while it is still near the line.
+  const PlannerConfig off = regular_braking(no_uncertainty());
+  const PlannerResult r0 = plan_cycle(in, cv, straight(), off, vehicle::VehicleParams{});
+  ASSERT_EQ(r0.status, PlannerStatus::kFallbackBraking) << r0.message;
+  EXPECT_EQ(count_kind(r0, CandidateKind::kBraking), 2);
+  const std::vector<int> own0 = braking_into(r0, 0.5 * kLane);
+  ASSERT_EQ(own0.size(), 1u);
+  EXPECT_EQ(r0.chosen, own0[0]);
+  const double stop_s = SpeedProfile(30.0, 0.0, 0.0, off.braking_decel_mps2, off.braking_jerk_mps3).settle_time_s();
+  const double regular_s = std::min(4.3, 0.7 * stop_s);
+  EXPECT_NEAR(r0.candidates[own0[0]].lateral_time_s, regular_s, 1e-9);
+  EXPECT_LT(r0.candidates[own0[0]].min_distance_margin_m, 0.0);
+  // On (the code default and the shipped configs'): each lane's braking also as a return in half the time. Back in lane
+  // 0 before the car behind comes alongside, it keeps its clearance, and the fallback takes it (the same lane: no
+  // switch margin needed).
+  const PlannerConfig on = no_uncertainty();
+  ASSERT_DOUBLE_EQ(on.braking_quick_lateral_share, 0.5);
+  const PlannerResult r1 = plan_cycle(in, cv, straight(), on, vehicle::VehicleParams{});
+  ASSERT_EQ(r1.status, PlannerStatus::kFallbackBraking) << r1.message;
+  EXPECT_EQ(count_kind(r1, CandidateKind::kBraking), 4);
+  const std::vector<int> own1 = braking_into(r1, 0.5 * kLane);
+  ASSERT_EQ(own1.size(), 2u);
+  EXPECT_EQ(own1[0], own0[0]);  // the regular ones keep their places: the quick returns come last
+  const Candidate& regular = r1.candidates[own1[0]];
+  const Candidate& quick = r1.candidates[own1[1]];
+  EXPECT_NEAR(regular.lateral_time_s, regular_s, 1e-9);
+  EXPECT_NEAR(quick.lateral_time_s, std::max(on.braking_quick_min_lateral_s, 0.5 * regular_s), 1e-9);
+  EXPECT_NEAR(regular.min_distance_margin_m, r0.candidates[own0[0]].min_distance_margin_m, 1e-12);
+  EXPECT_GE(quick.min_distance_margin_m, 0.0);
+  EXPECT_EQ(r1.chosen, own1[1]);
+  // Late in the abort half of what remains is under the quick return's floor, which it takes instead.
+  PlannerInput late = abort_input();
+  late.manoeuvre_time_s = 2.0;
+  const PlannerResult rl = plan_cycle(late, cv, straight(), on, vehicle::VehicleParams{});
+  const std::vector<int> own_late = braking_into(rl, 0.5 * kLane);
+  ASSERT_EQ(own_late.size(), 2u);
+  EXPECT_NEAR(rl.candidates[own_late[0]].lateral_time_s, 2.0, 1e-9);
+  EXPECT_NEAR(rl.candidates[own_late[1]].lateral_time_s, on.braking_quick_min_lateral_s, 1e-9);
+  // At rest on the lane's centre a quick return is the regular braking's path: none is added for that lane.
+  PlannerInput centred = abort_input();
+  centred.av.d_m = 0.5 * kLane;
+  centred.av.vd_mps = 0.0;
+  centred.manoeuvre_time_s = 0.0;
+  const PlannerResult rc = plan_cycle(centred, cv, straight(), on, vehicle::VehicleParams{});
+  EXPECT_EQ(braking_into(rc, 0.5 * kLane).size(), 1u);
+  EXPECT_EQ(braking_into(rc, 1.5 * kLane).size(), 2u);
 }
 
 class FailingPredictor final : public HdvPredictor {
@@ -844,7 +937,7 @@ TEST(Planner, DistanceConstraintTurnsTheAvBoxWithItsDirectionOfTravel) {
 TEST(Planner, ConfigLoadNamesBadKeys) {
   auto doc = config::Document::from_string(
       "planner:\n  reference_step_s: 0.07\n  weight_safety: -1\n  lane_change_time_s: 4\n"
-      "  braking_lateral_share: 0\n  region_horizon_s: 6\n",
+      "  braking_lateral_share: 0\n  region_horizon_s: 6\n  braking_quick_lateral_share: 1\n",
       "p.yaml");
   PlannerConfig cfg;
   load(doc.root().section("planner"), cfg);
@@ -858,6 +951,7 @@ TEST(Planner, ConfigLoadNamesBadKeys) {
     EXPECT_NE(m.find("planner.lane_change_time_s"), std::string::npos) << m;
     EXPECT_NE(m.find("planner.braking_lateral_share"), std::string::npos) << m;
     EXPECT_NE(m.find("planner.region_horizon_s"), std::string::npos) << m;
+    EXPECT_NE(m.find("planner.braking_quick_lateral_share"), std::string::npos) << m;  // [0, 1): 1 is no quicker
   }
 }
 

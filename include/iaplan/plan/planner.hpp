@@ -41,6 +41,15 @@ struct PlannerConfig {
   /// move sideways while stopped), and at least braking_min_lateral_s.
   double braking_lateral_share = 0.7;
   double braking_min_lateral_s = 1.0;
+  /// > 0: each lane's braking also comes as a quicker return, its lateral motion in this share of the regular
+  /// one's (at least braking_quick_min_lateral_s), whenever the AV is off that lane's centre or moving
+  /// sideways; the fallback weighs it by its clearance like the others (an aborted lane change with a faster
+  /// car closing in behind in the other lane: docs/results.md, "The scene student's last violation"). 0: off
+  /// (the paper's single braking per lane).
+  double braking_quick_lateral_share = 0.5;
+  /// The quick return's shortest lateral motion: a 1 s return while braking at 6 m/s^2 left the AV turned
+  /// off the road's direction, drifting back across its lane (merge episode 717 of the same section).
+  double braking_quick_min_lateral_s = 1.5;
   /// Extra clearance margin another lane's braking candidate needs to replace the one that continues the
   /// manoeuvre in progress (else the current lane's).
   double braking_switch_margin_m = 1.0;
