@@ -9,9 +9,6 @@ namespace iaplan::plan::detail {
 
 namespace {
 
-// |d - centre| [m], |ḋ| [m/s] and |d̈| [m/s²] below which a quick return would be the regular braking's path.
-constexpr double kLateralRest = 0.05;
-
 // The largest angle between the direction of travel and the road over a candidate's lateral motion.
 double largest_heading_rad(const Candidate& c) {
   double worst = 0.0;
@@ -51,11 +48,11 @@ std::vector<Candidate> braking_candidates(const PlannerInput& in, const PlannerC
   if (cfg.braking_quick_lateral_share <= 0.0) {
     return out;
   }
-  const bool at_rest = std::abs(in.av.vd_mps) < kLateralRest && std::abs(in.av_accel_d_mps2) < kLateralRest;
+  const bool at_rest = at_rest_laterally(in);
   for (double target : lanes) {
     const double regular_s = std::min(lateral_time_s(target), stop_limit_s);
     const double quick_s = std::max(cfg.braking_quick_min_lateral_s, cfg.braking_quick_lateral_share * regular_s);
-    if (quick_s < regular_s - 1e-6 && !(at_rest && std::abs(target - in.av.d_m) < kLateralRest)) {
+    if (quick_s < regular_s - 1e-6 && !(at_rest && std::abs(target - in.av.d_m) < kAtRestLateral)) {
       out.push_back(make_candidate(CandidateKind::kBraking, in, target, 0.0, 0.0, quick_s, cfg.braking_decel_mps2,
                                    cfg.braking_jerk_mps3));
     }

@@ -9,8 +9,6 @@ namespace iaplan::plan::detail {
 
 namespace {
 
-constexpr double kAtRestLateral = 0.05;  // |ḋ| [m/s] and |d̈| [m/s²] below which a start delay is allowed
-
 // First time on a 0.05 s grid at which the profile's speed reaches v (the profile is monotone towards its
 // target, which is at least v).
 double time_to_reach(const SpeedProfile& profile, double v) {
@@ -62,8 +60,7 @@ std::vector<Candidate> generate_candidate_set(const PlannerInput& in, const Plan
       speeds.push_back(v);
     }
   }
-  const bool at_rest_laterally =
-      std::abs(in.av.vd_mps) < kAtRestLateral && std::abs(in.av_accel_d_mps2) < kAtRestLateral;
+  const bool at_rest = at_rest_laterally(in);
   std::vector<Candidate> out;
   out.reserve(speeds.size() *
                   (1 + in.target_lane_centres_d_m.size() * cfg.lane_change_times_s.size() * cfg.start_delays_s.size()) +
@@ -84,7 +81,7 @@ std::vector<Candidate> generate_candidate_set(const PlannerInput& in, const Plan
     for (double v : speeds) {
       for (double time : lateral_times(target)) {
         for (double delay : cfg.start_delays_s) {
-          if (delay > 0.0 && !at_rest_laterally) {
+          if (delay > 0.0 && !at_rest) {
             continue;
           }
           out.push_back(make_candidate(CandidateKind::kLaneChange, in, target, v, delay, time, cfg.max_accel_mps2,

@@ -5,6 +5,7 @@
 
 #include "iaplan/plan/planner.hpp"
 
+#include <cmath>
 #include <vector>
 
 namespace iaplan::plan::detail {
@@ -17,6 +18,13 @@ namespace iaplan::plan::detail {
 /// candidate whose target speed stays below it holds its lateral offset (0: no such rule).
 Candidate make_candidate(CandidateKind kind, const PlannerInput& in, double target_d, double target_speed, double delay,
                          double lateral_time, double accel, double jerk, double lateral_start_speed = 0.0);
+
+/// |ḋ| [m/s] and |d̈| [m/s²] (and, for braking's quick return, |d − centre| [m]) below which the AV is at rest
+/// laterally: a lane change may then start later, and a quick return would be the regular braking's path.
+constexpr double kAtRestLateral = 0.05;
+inline bool at_rest_laterally(const PlannerInput& in) {
+  return std::abs(in.av.vd_mps) < kAtRestLateral && std::abs(in.av_accel_d_mps2) < kAtRestLateral;
+}
 
 /// Step 1: the candidate set, in a fixed order (lane keeping per speed, then lane changes per target lane,
 /// speed, lateral time and delay; the braking fallbacks last; speeds by increasing |offset|).
