@@ -51,7 +51,14 @@ ReferenceLine::ReferenceLine(const std::vector<Point2>& points) {
   vertex_heading_[n - 1] = seg_heading_[n - 2];
   for (std::size_t i = 1; i + 1 < n; ++i) {
     const double turn = wrap_angle(seg_heading_[i] - seg_heading_[i - 1]);
-    vertex_heading_[i] = wrap_angle(seg_heading_[i - 1] + 0.5 * turn);
+    // The vertex tangent leans towards the longer segment (the mean of the headings weighted by the segments'
+    // lengths; equal chords, as on a sampled arc, give the plain mean). A long straight after a short one (an
+    // edge after SUMO's junction, where the road turns at a node) so stays straight: with the plain mean its
+    // Hermite curve started half the turn off its chord and bulged 3.6 m sideways over a 1.4 km edge after a
+    // 2° turn, which put the planner's lanes beside SUMO's (docs/roads.md, "The bend failure").
+    const double before = s_[i] - s_[i - 1];
+    const double after = s_[i + 1] - s_[i];
+    vertex_heading_[i] = wrap_angle(seg_heading_[i - 1] + turn * after / (before + after));
     vertex_curvature_[i] = turn / (0.5 * (s_[i + 1] - s_[i - 1]));
   }
   // Per vertex the unit tangent, per segment whether it is straight (both vertex headings along it: the

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 
@@ -86,24 +87,31 @@ std::string next_chain_lane(const std::string& from, const std::string& edge) {
   return edge + "_" + std::to_string(best);
 }
 
-// Where the chain lane itself ends (its rightmost lane merging into the next), the next lane's right edge lies
-// beside where the reference line was: the signed lateral offset [m, left positive] of `next_start` from the
-// reference line's end, along the normal of its last segment. Offsets under half a metre are junction
-// geometry, not a lane's end (0).
-double lateral_jump_m(const std::vector<Point2>& reference, Point2 next_start) {
-  if (reference.size() < 2) {
-    return 0.0;
+// Where the chain lane itself ends (its rightmost lane merging into the next), the next chain lane continues
+// another lane of the previous edge: the one whose centre line ends nearest to where the next chain lane starts.
+// The reference line then moves right of the next chain lane by that lane's offset from the previous chain lane
+// (the widths between them, left positive), so that every lane keeps its offset d across the junction. Measured
+// geometrically instead (the offset of the next lane's start along the previous edge's normal), a turn at the
+// node added the junction's length times the turn's sine (0.14 m for 2 degrees).
+double continued_lane_offset_m(const std::string& previous_chain, const std::string& next_chain) {
+  const std::string edge = libsumo::Lane::getEdgeID(previous_chain);
+  const int chain = std::stoi(previous_chain.substr(edge.size() + 1));
+  const auto start = libsumo::Lane::getShape(next_chain).value.front();
+  int nearest = chain;
+  double best = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < libsumo::Edge::getLaneNumber(edge); ++i) {
+    const auto end = libsumo::Lane::getShape(edge + "_" + std::to_string(i)).value.back();
+    const double d = std::hypot(start.x - end.x, start.y - end.y);
+    if (d < best) {
+      best = d;
+      nearest = i;
+    }
   }
-  const Point2& a = reference[reference.size() - 2];
-  const Point2& b = reference.back();
-  const double len = std::hypot(b.x_m - a.x_m, b.y_m - a.y_m);
-  if (len < 1e-9) {
-    return 0.0;
+  double offset_m = 0.0;
+  for (int i = std::min(chain, nearest); i < std::max(chain, nearest); ++i) {
+    offset_m += libsumo::Lane::getWidth(edge + "_" + std::to_string(i));
   }
-  const double lateral =
-      (-(b.y_m - a.y_m) * (next_start.x_m - b.x_m) + (b.x_m - a.x_m) * (next_start.y_m - b.y_m)) / len;
-  constexpr double kLaneEnd_m = 0.5;
-  return std::abs(lateral) >= kLaneEnd_m ? lateral : 0.0;
+  return nearest >= chain ? offset_m : -offset_m;
 }
 
 // The lanes of `edge` as offsets from the reference line, which runs `shift_m` to the right of the right edge
@@ -139,6 +147,41 @@ bool same_layout(const std::vector<LaneInfo>& a, const std::vector<LaneInfo>& b)
   return true;
 }
 
+// The largest distance [m] between SUMO's lane centre lines along the route and the same lanes in our road frame
+// (their offsets d from the reference line), sampled every 5 m along each lane's shape, with where it is. The
+// planner drives our lanes and SUMO its own: where they part, a plan to a lane's centre is a plan beside it.
+struct LaneDisagreement {
+  double distance_m = 0.0;
+  std::string lane;
+  Point2 at;
+};
+
+LaneDisagreement lane_disagreement(const RoadGeometry& road, const std::vector<std::string>& edges,
+                                   const std::vector<std::vector<LaneInfo>>& layouts) {
+  constexpr double kSample_m = 5.0;
+  LaneDisagreement worst;
+  for (std::size_t e = 0; e < edges.size(); ++e) {
+    for (const LaneInfo& lane : layouts[e]) {
+      const std::string id = edges[e] + "_" + std::to_string(lane.index);
+      const auto shape = libsumo::Lane::getShape(id).value;
+      for (std::size_t i = 0; i + 1 < shape.size(); ++i) {
+        const double len = std::hypot(shape[i + 1].x - shape[i].x, shape[i + 1].y - shape[i].y);
+        const int n = std::max(1, static_cast<int>(std::ceil(len / kSample_m)));
+        for (int k = 0; k <= n; ++k) {
+          const double f = static_cast<double>(k) / n;
+          const Point2 p{shape[i].x + f * (shape[i + 1].x - shape[i].x),
+                         shape[i].y + f * (shape[i + 1].y - shape[i].y)};
+          const double off = std::abs(road.reference.to_frenet(p).d_m - lane.centre_d_m);
+          if (off > worst.distance_m) {
+            worst = {off, id, p};
+          }
+        }
+      }
+    }
+  }
+  return worst;
+}
+
 }  // namespace
 
 RoadGeometry road_from_network(const std::string& route_id) {
@@ -157,11 +200,9 @@ RoadGeometry road_from_network(const std::string& route_id) {
   double shift_m = 0.0;  // the reference line's offset to the right of the chain lane's right edge
   for (std::size_t e = 0; e < edges.size(); ++e) {
     if (e > 0) {
+      const std::string previous = chain;
       chain = next_chain_lane(chain, edges[e]);
-      const std::vector<Point2> next = right_edge(chain, shift_m);
-      if (!next.empty()) {
-        shift_m += lateral_jump_m(reference, next.front());
-      }
+      shift_m += continued_lane_offset_m(previous, chain);
     }
     const int chain_index = std::stoi(chain.substr(edges[e].size() + 1));
     const std::size_t first_point = reference.size();
@@ -177,6 +218,23 @@ RoadGeometry road_from_network(const std::string& route_id) {
     throw InputError("route '" + route_id + "': lane shape has fewer than two points");
   }
   road.reference = ReferenceLine(reference);
+  std::vector<std::vector<LaneInfo>> edge_layouts;
+  for (const auto& layout : layouts) {
+    edge_layouts.push_back(layout.second);
+  }
+  // 0.3 m: above the sagitta of SUMO's 20 m chords on the shipped curves (0.17 m at R 300 m), below anything
+  // a planner's margin absorbs.
+  constexpr double kMaxDisagreement_m = 0.3;
+  const LaneDisagreement worst = lane_disagreement(road, edges, edge_layouts);
+  if (worst.distance_m > kMaxDisagreement_m) {
+    char text[400];
+    std::snprintf(text, sizeof text,
+                  "route '%s': the road frame built from the network puts lane '%s' %.2f m from SUMO's centre line "
+                  "at x = %.2f m, y = %.2f m (expected at most %.2f m); the road cannot be planned on",
+                  route_id.c_str(), worst.lane.c_str(), worst.distance_m, worst.at.x_m, worst.at.y_m,
+                  kMaxDisagreement_m);
+    throw InputError(text);
+  }
   road.lanes = layouts.front().second;
   const std::vector<LaneInfo>* current = &road.lanes;
   for (std::size_t e = 1; e < layouts.size(); ++e) {

@@ -138,6 +138,41 @@ TEST(ReferenceLine, CircularArcCurvatureAndOffsets) {
   }
 }
 
+// The right edge of SUMO's lane where the road turns 2° left at a node (docs/roads.md, "The bend failure"):
+// 596 m straight, an 8 m chord across the junction, 1395 m straight at 2°. The line stays on the chords of the
+// straights; with the plain mean of the headings at the vertices it bulged 1.8 m off the long one.
+TEST(ReferenceLine, ALongStraightAfterATurnAtAJunctionStaysOnItsChord) {
+  const double turn = 2.0 * kPi / 180.0;
+  const Point2 a{0.0, 0.0};
+  const Point2 b{596.0, 0.0};
+  const Point2 c{604.0, 8.0 * std::tan(0.5 * turn)};
+  const Point2 d{c.x_m + 1395.0 * std::cos(turn), c.y_m + 1395.0 * std::sin(turn)};
+  const ReferenceLine line({a, b, c, d});
+  const double chord = std::hypot(c.x_m - b.x_m, c.y_m - b.y_m);
+  const double s_c = 596.0 + chord;
+  for (double f : {0.1, 0.25, 0.5, 0.75, 0.9}) {
+    const double s = s_c + f * 1395.0;
+    const Point2 on_chord{c.x_m + f * (d.x_m - c.x_m), c.y_m + f * (d.y_m - c.y_m)};
+    const Point2 w = line.to_world(s, 0.0);
+    EXPECT_LT(std::hypot(w.x_m - on_chord.x_m, w.y_m - on_chord.y_m), 0.05) << "s = " << s;
+    EXPECT_NEAR(line.heading_rad(s), turn, 1e-3) << "s = " << s;
+    // A lane centre 5.4 m left of the line maps back to that offset.
+    EXPECT_NEAR(line.to_frenet(line.to_world(s, 5.4)).d_m, 5.4, 1e-6);
+  }
+  // Before the junction, the first straight is untouched, and the turn happens across the junction's chord.
+  EXPECT_NEAR(line.to_world(300.0, 0.0).y_m, 0.0, 0.05);
+  EXPECT_NEAR(line.heading_rad(300.0), 0.0, 1e-3);
+  EXPECT_GT(line.heading_rad(600.0), 0.2 * turn);
+  EXPECT_LT(line.heading_rad(600.0), 0.8 * turn);
+}
+
+// On equal chords (a sampled arc) the vertex heading is still the plain mean of its segments' headings.
+TEST(ReferenceLine, EqualChordsKeepTheMeanHeadingAtTheirVertex) {
+  const double turn = 0.1;
+  const ReferenceLine line({{0.0, 0.0}, {10.0, 0.0}, {10.0 + 10.0 * std::cos(turn), 10.0 * std::sin(turn)}});
+  EXPECT_NEAR(line.heading_rad(10.0), 0.5 * turn, 1e-9);
+}
+
 TEST(ReferenceLine, RejectsDegenerateInput) {
   EXPECT_THROW(ReferenceLine({{0.0, 0.0}, {0.0, 0.0}}), InputError);
   EXPECT_THROW(ReferenceLine(std::vector<Point2>{{1.0, 1.0}}), InputError);

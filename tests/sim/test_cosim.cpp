@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <numeric>
 
 using namespace iaplan;
@@ -294,5 +295,33 @@ TEST(CoSim, MissingScenarioIsAnInputErrorNamingIt) {
     FAIL() << "expected InputError";
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/road.sumocfg"), std::string::npos) << e.what();
+  }
+}
+
+// Every road of the road family (sumo_scenarios/roads/, docs/roads.md) and every shipped scenario: the road
+// frame built from the network agrees with SUMO's lane centre lines along the whole route (load_road refuses
+// a road where a lane is more than 0.3 m from SUMO's). Before the vertex headings leaned towards the longer
+// segment, the lanes after a 2° turn at a lane drop lay 1.8 m beside SUMO's, and those of the shipped curved
+// roads up to 1.7 m beside them on the straights after their curves.
+TEST(CoSim, RoadFrameAgreesWithSumoLanesOnEveryGeneratedAndShippedRoad) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> scenarios;
+  for (const auto& dir : fs::directory_iterator(std::string(IAPLAN_SCENARIO_DIR) + "/roads")) {
+    if (dir.is_directory()) {
+      scenarios.push_back((dir.path() / (dir.path().filename().string() + ".sumocfg")).string());
+    }
+  }
+  ASSERT_GE(scenarios.size(), 14u);  // 6 tuning and 8 held-out roads
+  for (const char* shipped :
+       {"/curved2/curved.sumocfg", "/narrow4to3/narrow4to3.sumocfg", "/scurve3/scurve3.sumocfg",
+        "/widen2to3/widen2to3.sumocfg", "/merge/merge_high.sumocfg", "/lanedrop/lanedrop.sumocfg"}) {
+    scenarios.push_back(std::string(IAPLAN_SCENARIO_DIR) + shipped);
+  }
+  for (const std::string& scenario : scenarios) {
+    SimConfig c = highway_config();
+    c.scenario.sumocfg = scenario;
+    c.scenario.route_id = scenario.find("curved2") != std::string::npos ? "through" : "main";
+    c.encounter.kind = "lane_end";
+    EXPECT_NO_THROW(load_road(c)) << scenario;
   }
 }

@@ -29,7 +29,8 @@ struct Frenet {
 };
 
 /// A reference line through a polyline's vertices. Between two vertices the position is the cubic Hermite
-/// curve whose tangents are the vertex headings (the mean of the adjacent segment headings), and the heading
+/// curve whose tangents are the vertex headings (the mean of the adjacent segment headings weighted by their
+/// lengths, so that a long straight beside a short segment stays straight), and the heading
 /// is that curve's own direction, so position and heading agree and offsets d ≠ 0 map smoothly (a straight
 /// segment stays linear). s is the chord length along the polyline. Curvature is the vertex heading change
 /// over the mean adjacent segment length, interpolated linearly and zero at the end vertices. Beyond either
