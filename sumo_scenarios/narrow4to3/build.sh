@@ -1,9 +1,6 @@
 #!/usr/bin/env bash
-# Regenerates narrow4to3.nod.xml/.edg.xml (gen_shape.py samples the curve) and rebuilds narrow4to3.net.xml
-# from them and the connection file (the .net.xml is committed).
+# Rebuilds narrow4to3 from its spec, narrow4to3.road.json, with the road generator (docs/roads.md): the plain files and the
+# committed narrow4to3.net.xml.
 set -euo pipefail
 cd "$(dirname "$0")"
-export SUMO_HOME="${SUMO_HOME:-/usr/share/sumo}"
-python3 gen_shape.py
-netconvert --node-files narrow4to3.nod.xml --edge-files narrow4to3.edg.xml --connection-files narrow4to3.con.xml \
-  --output-file narrow4to3.net.xml --no-turnarounds true --offset.disable-normalization true
+/usr/bin/python3 ../../scripts/make_road.py narrow4to3.road.json --check
