@@ -3,6 +3,7 @@
 #include "app/cli_checks.hpp"
 #include "app/command_registry.hpp"
 #include "iaplan/experiment/experiment.hpp"
+#include "iaplan/experiment/experiment_config.hpp"
 #include "iaplan/runs/resume.hpp"
 #include "iaplan/common/error.hpp"
 
@@ -18,6 +19,7 @@ struct ExperimentArgs {
   std::string config;
   std::string out;
   std::string scenario;
+  std::string roads;
   std::string shard;
   std::string variants;
   unsigned long long seed = 0;
@@ -61,7 +63,12 @@ const CommandRegistration experiment_command{
           "run seed (overrides the config's seed)");
       cmd->add_option("--jobs", args->jobs, "worker processes");
       cmd->add_option("--shard", args->shard, "run only shard i of N (1-based); merge with 'iaplan merge'");
-      cmd->add_option("--scenario", args->scenario, "run every encounter on this SUMO scenario (.sumocfg)");
+      auto* scenario =
+          cmd->add_option("--scenario", args->scenario, "run every encounter on this SUMO scenario (.sumocfg)");
+      cmd->add_option("--roads", args->roads,
+                      "run on a road set (e.g. sumo_scenarios/roads/heldout.json; docs/roads.md): episode i on its "
+                      "(i mod n)-th road, tables per road and pooled")
+          ->excludes(scenario);
       cmd->add_option("--variants", args->variants,
                       "comma-separated variants (default: experiment.variants), e.g. "
                       "with_uncertainty,without_uncertainty,cv_predictor,no_plan_input,sumo_driver");
@@ -83,6 +90,9 @@ const CommandRegistration experiment_command{
         experiment::AppConfig config = experiment::load_app_config(args->config);
         if (args->seed_given) {
           config.sim.seed = args->seed;
+        }
+        if (!args->roads.empty()) {
+          config.experiment.scenarios = experiment::load_road_set(args->roads);
         }
         if (!args->scenario.empty() && !std::filesystem::exists(args->scenario)) {
           throw InputError("--scenario: file '" + args->scenario + "' does not exist");

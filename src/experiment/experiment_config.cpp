@@ -26,6 +26,32 @@ std::map<std::string, VariantSpec> built_in_variants() {
 
 }  // namespace
 
+std::vector<ScenarioSpec> load_road_set(const std::string& path) {
+  config::Document doc = config::Document::from_file(path);
+  config::Section root = doc.root();
+  std::string description;
+  root.read("description", description);
+  config::Section roads = root.section("roads");
+  std::vector<ScenarioSpec> out;
+  for (const std::string& name : roads.keys()) {
+    ScenarioSpec s;
+    s.speed_class = name;
+    roads.read(name, s.sumocfg);
+    if (fs::path(s.sumocfg).is_relative()) {
+      s.sumocfg = (fs::path(path).parent_path() / s.sumocfg).lexically_normal().string();
+    }
+    if (!fs::exists(s.sumocfg)) {
+      roads.error(name, "the path of an existing .sumocfg ('" + s.sumocfg + "' does not exist)");
+    }
+    out.push_back(s);
+  }
+  if (out.empty()) {
+    root.error("roads", "a mapping of road names to .sumocfg files with at least one road");
+  }
+  doc.finish();
+  return out;
+}
+
 void load_experiment(config::Section root, ExperimentConfig& c, const std::string& config_dir) {
   using config::Range;
   c.definitions = built_in_variants();

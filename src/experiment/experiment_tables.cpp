@@ -196,6 +196,76 @@ std::string road_departures(const std::vector<const MetricRow*>& rows) {
          md;
 }
 
+// A field's value as a table cell: a rate as "events (percent)", a mean with 3 significant digits.
+std::string overview_cell(const MetricField& field, const std::vector<const MetricRow*>& ok) {
+  double sum = 0.0;
+  int n = 0;
+  for (const MetricRow* r : ok) {
+    const double v = field.get(r->m);
+    if (std::isfinite(v)) {
+      sum += field.rate() ? (v > 0.5 ? 1.0 : 0.0) : v;
+      ++n;
+    }
+  }
+  if (n == 0) {
+    return "–";
+  }
+  char buf[64];
+  if (field.rate()) {
+    std::snprintf(buf, sizeof buf, "%d (%.1f %%)", static_cast<int>(sum), 100.0 * sum / n);
+  } else {
+    std::snprintf(buf, sizeof buf, "%.3g", sum / n);
+  }
+  return buf;
+}
+
+// With more than two roads (a road set), one short table first: a row per road and variant with the outcomes
+// that the targets are stated in, then the pooled rows ("all"). The full tables per road follow.
+std::string road_overview(const std::vector<MetricRow>& rows, const std::vector<std::string>& variants,
+                          const std::vector<std::string>& groups) {
+  static const char* const kNames[] = {
+      "collision",     "safety_violation",   "road_departure",       "lane_change_completed",
+      "merge_success", "lane_change_time_s", "imposed_hard_braking", "min_distance_m"};
+  std::vector<const MetricField*> fields;
+  for (const char* name : kNames) {
+    for (const MetricField& f : metric_fields()) {
+      if (std::string(f.name) == name) {
+        fields.push_back(&f);
+      }
+    }
+  }
+  std::string md =
+      "## Per road\n\nRates as events (share of the runs that ran), means over the runs that ran.\n\n"
+      "| road | variant | ok / failed |";
+  std::string rule = "|---|---|---|";
+  for (const MetricField* f : fields) {
+    md += std::string(" ") + f->name + " |";
+    rule += "---|";
+  }
+  md += "\n" + rule + "\n";
+  for (const std::string& group : groups) {
+    for (const std::string& v : variants) {
+      std::vector<const MetricRow*> ok;
+      int failed = 0;
+      for (const MetricRow& r : rows) {
+        if ((group == "all" || r.speed_class == group) && r.variant == v) {
+          if (r.status == "ok") {
+            ok.push_back(&r);
+          } else {
+            ++failed;
+          }
+        }
+      }
+      md += "| " + group + " | " + v + " | " + std::to_string(ok.size()) + " / " + std::to_string(failed) + " |";
+      for (const MetricField* f : fields) {
+        md += " " + overview_cell(*f, ok) + " |";
+      }
+      md += "\n";
+    }
+  }
+  return md + "\n";
+}
+
 std::string summary_markdown(const std::vector<MetricRow>& rows, const std::vector<std::string>& variants,
                              const std::vector<std::string>& classes, const std::string& reference, int resamples,
                              unsigned long long seed) {
@@ -203,7 +273,7 @@ std::string summary_markdown(const std::vector<MetricRow>& rows, const std::vect
   if (classes.size() > 1) {
     groups.emplace_back("all");
   }
-  std::string md;
+  std::string md = classes.size() > 2 ? road_overview(rows, variants, groups) : "";
   for (const std::string& group : groups) {
     std::vector<const MetricRow*> in_group;
     for (const MetricRow& r : rows) {

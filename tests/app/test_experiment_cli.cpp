@@ -195,3 +195,53 @@ TEST(ExperimentCli, SigtermThenResumeGivesTheUninterruptedExperiment) {
   EXPECT_NE(other.output.find("variants: [\"with_uncertainty\",\"without_uncertainty\"] there"), std::string::npos)
       << other.output;
 }
+
+// A road set (docs/roads.md) as users run it: the shipped merge config on three roads of the family, episode i on
+// road i mod 3; summary.md starts with the per-road table (a row per road and variant, then the pooled rows) and
+// the runs sit under runs/<road>/<variant>/. The held-out set file names its eight roads.
+TEST(ExperimentCli, RoadSetRunsEachRoadAndReportsPerRoadAndPooled) {
+  ScratchDir dir;
+  const std::string roads = std::string(IAPLAN_SOURCE_DIR) + "/sumo_scenarios/roads/";
+  write_text(dir / "three.json", "{\"description\": \"three roads\", \"roads\": {\"t01\": \"" + roads +
+                                     "t01/t01.sumocfg\", \"h01\": \"" + roads + "h01/h01.sumocfg\", \"h04\": \"" +
+                                     roads + "h04/h04.sumocfg\"}}");
+  const std::string config = std::string(IAPLAN_CONFIG_DIR) + "/merge.yaml";
+  const auto r = run_iaplan(experiment(
+      config, 6, dir / "out", "--roads " + dir / "three.json" + " --variants with_uncertainty,sumo_driver --jobs 2"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string summary = slurp(dir / "out/summary.md");
+  EXPECT_NE(summary.find("## Per road"), std::string::npos) << summary;
+  for (const std::string road : {"t01", "h01", "h04", "all"}) {
+    EXPECT_NE(summary.find("| " + road + " | with_uncertainty | "), std::string::npos) << road;
+    EXPECT_NE(summary.find("## Speed class: " + road), std::string::npos) << road;
+  }
+  EXPECT_NE(summary.find("| all | sumo_driver | 6 / 0 |"), std::string::npos) << summary;
+  EXPECT_TRUE(std::filesystem::exists(dir / "out/runs/h01/with_uncertainty/episodes/ep000001.csv"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "out/runs/h01/with_uncertainty/episodes/ep000000.csv"));
+
+  const auto heldout = run_iaplan(experiment(config, 1, dir / "h",
+                                             "--roads " + roads +
+                                                 "heldout.json --shard 1/8 "
+                                                 "--variants sumo_driver"));
+  ASSERT_EQ(heldout.exit_code, 0) << heldout.output;
+  const std::string h = slurp(dir / "h/summary.md");
+  for (int i = 1; i <= 8; ++i) {
+    EXPECT_NE(h.find("## Speed class: h0" + std::to_string(i)), std::string::npos) << i;
+  }
+}
+
+TEST(ExperimentCli, BadRoadSetIsRefusedNamingTheFileAndEveryKey) {
+  ScratchDir dir;
+  write_text(dir / "bad.json", "{\"road\": {}, \"roads\": {\"x\": \"missing.sumocfg\"}}");
+  const std::string config = std::string(IAPLAN_CONFIG_DIR) + "/merge.yaml";
+  const auto r = run_iaplan(experiment(config, 2, dir / "out", "--roads " + dir / "bad.json"));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("bad.json"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("roads.x"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("missing.sumocfg"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("road"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+  const auto both = run_iaplan(experiment(config, 2, dir / "out", "--roads " + dir / "bad.json --scenario x.sumocfg"));
+  EXPECT_NE(both.exit_code, 0);
+  EXPECT_NE(both.output.find("excludes"), std::string::npos) << both.output;
+}

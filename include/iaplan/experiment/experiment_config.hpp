@@ -34,6 +34,11 @@ struct ExperimentConfig {
   std::map<std::string, VariantSpec> definitions;
 };
 
+/// A road set (`iaplan experiment --roads FILE`, docs/roads.md): `roads:` maps each road's name to its .sumocfg,
+/// relative to the file; an optional `description:`. The roads in file order, each its own class in the
+/// tables. Throws InputError naming the file and every bad key (a missing file, an unknown key, no roads).
+std::vector<ScenarioSpec> load_road_set(const std::string& path);
+
 /// Reads `experiment:` and `variants:` of the root section; relative scenario paths against `config_dir`.
 void load_experiment(config::Section root, ExperimentConfig& config, const std::string& config_dir);
 
