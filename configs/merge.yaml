@@ -187,6 +187,8 @@ planner:                                  # candidate planner (paper Section IV-
   braking_quick_min_lateral_s: 1.5        # [s] ... taking at least this long (1 s while braking at 6 m/s^2 left the AV turned off the road's direction)
   braking_switch_margin_m: 1.0            # [m] more clearance another lane's braking needs to replace the incumbent's
   braking_max_escape_heading_rad: 0.1     # [rad] largest heading against the road of braking into another lane
+  braking_escape_follower_decel_mps2: 4.0  # [m/s^2] braking into another lane leaves each HDV behind there its stopping distance at this deceleration (RSS; 0 = off, the paper; docs/roads.md)
+  braking_escape_reaction_s: 1.0         # [s] ... after this reaction time
   lateral_start_speed_mps: 1.0            # [m/s] below it a candidate's lateral motion waits until its speed reaches it (a car cannot move sideways at a standstill; 0 = paper)
   reference_step_s: 0.1                   # [s] MPC reference sampling (divides 0.2 s)
   side_slip_coefficient: 0.02             # [s^2/m] c in |beta| <= atan(c mu g) (Eq. 9)

@@ -60,8 +60,33 @@ std::vector<Candidate> braking_candidates(const PlannerInput& in, const PlannerC
   return out;
 }
 
+bool cuts_in_front_of_a_follower(const Candidate& c, const PlannerInput& in, const PlannerConfig& cfg,
+                                 double av_length_m) {
+  const double lane_offset_m = c.target_d_m - in.current_lane_centre_d_m;
+  if (cfg.braking_escape_follower_decel_mps2 <= 0.0 || std::abs(lane_offset_m) < 1e-6) {
+    return false;
+  }
+  const double v_av = std::max(0.0, in.av.vs_mps);
+  for (const HdvInput& h : in.hdvs) {
+    const RoadState& now = h.scene.hdv_history[kHistoryPoints - 1];
+    // In the lane the braking goes to (nearer its centre than the AV's lane's), and not ahead of the AV.
+    if (std::abs(now.d_m - c.target_d_m) >= 0.5 * std::abs(lane_offset_m) || now.s_m > in.av.s_m) {
+      continue;
+    }
+    const double gap_m = in.av.s_m - now.s_m - 0.5 * (av_length_m + h.length_m);
+    const double v_r = std::max(0.0, now.vs_mps);
+    const double needed_m = v_r * cfg.braking_escape_reaction_s +
+                            v_r * v_r / (2.0 * cfg.braking_escape_follower_decel_mps2) -
+                            v_av * v_av / (2.0 * cfg.braking_decel_mps2);
+    if (gap_m < needed_m) {
+      return true;
+    }
+  }
+  return false;
+}
+
 int choose_braking(const std::vector<Candidate>& candidates, int first, const PlannerInput& in,
-                   const PlannerConfig& cfg) {
+                   const PlannerConfig& cfg, double av_length_m) {
   int incumbent = first;
   if (in.manoeuvre_time_s > 0.0) {
     for (int i = first; i < static_cast<int>(candidates.size()); ++i) {
@@ -77,7 +102,8 @@ int choose_braking(const std::vector<Candidate>& candidates, int first, const Pl
   // swerve, and the AV stop yawed to the road, where no candidate passes the side-slip check again (the
   // failed merges at 60 km/h, docs/results.md). It then brakes in the lane it is in.
   const auto swerves = [&](const Candidate& c) {
-    return c.rejection == RejectionReason::kSideSlip || largest_heading_rad(c) > cfg.braking_max_escape_heading_rad;
+    return c.rejection == RejectionReason::kSideSlip || largest_heading_rad(c) > cfg.braking_max_escape_heading_rad ||
+           cuts_in_front_of_a_follower(c, in, cfg, av_length_m);
   };
   if (incumbent != first && swerves(candidates[incumbent])) {
     incumbent = first;

@@ -23,8 +23,15 @@ std::vector<Candidate> braking_candidates(const PlannerInput& in, const PlannerC
 /// The braking candidate (indices `first` … end) to follow when nothing regular is feasible: the one that
 /// continues the manoeuvre in progress (else the current lane's, at `first`), unless another within the
 /// side-slip limit and braking_max_escape_heading_rad has braking_switch_margin_m more clearance margin. A
-/// quick return into the incumbent's lane needs no such extra margin: only more than the incumbent's.
+/// quick return into the incumbent's lane needs no such extra margin: only more than the incumbent's. Braking
+/// into another lane than the AV's that would cut in front of an HDV behind there closer than its stopping
+/// distance (cuts_in_front_of_a_follower) counts as a swerve.
 int choose_braking(const std::vector<Candidate>& candidates, int first, const PlannerInput& in,
-                   const PlannerConfig& cfg);
+                   const PlannerConfig& cfg, double av_length_m);
+
+/// Whether braking candidate `c` goes into another lane than the AV's and leaves some HDV behind in that lane
+/// less than RSS's safe distance to stop behind the braking AV (PlannerConfig::braking_escape_follower_decel_mps2).
+bool cuts_in_front_of_a_follower(const Candidate& c, const PlannerInput& in, const PlannerConfig& cfg,
+                                 double av_length_m);
 
 }  // namespace iaplan::plan::detail

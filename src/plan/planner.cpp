@@ -321,7 +321,8 @@ std::vector<int> ranked_set(const PlannerResult& result, int braking, const Plan
 }
 
 // Step 5: TOPSIS over the ranked set, or the braking candidate with the most room when none is feasible.
-void choose(const PlannerInput& input, int braking, const PlannerConfig& config, PlannerResult& result) {
+void choose(const PlannerInput& input, int braking, const PlannerConfig& config, double av_length_m,
+            PlannerResult& result) {
   for (int i = 0; i < braking; ++i) {
     result.feasible_count += result.candidates[i].feasible() ? 1 : 0;
   }
@@ -329,7 +330,7 @@ void choose(const PlannerInput& input, int braking, const PlannerConfig& config,
   if (ranked.empty()) {
     result.status = PlannerStatus::kFallbackBraking;
     result.message += (result.message.empty() ? "" : "; ") + std::string("no feasible candidate; braking");
-    result.chosen = choose_braking(result.candidates, braking, input, config);
+    result.chosen = choose_braking(result.candidates, braking, input, config, av_length_m);
     return;
   }
   std::vector<std::vector<double>> matrix;
@@ -382,7 +383,7 @@ PlannerResult plan_cycle(const PlannerInput& input, const PlannerPredictors& pre
   // 3–4. Distance constraint and safety indicator.
   check_distances(input, config, vehicle, result);
   // 5. TOPSIS (or the braking fallback).
-  choose(input, braking, config, result);
+  choose(input, braking, config, vehicle.length_m, result);
   // 6. World-frame reference for the MPC.
   result.reference = world_reference(result.candidates[result.chosen], input, reference_line, config);
   return result;
@@ -403,6 +404,8 @@ void load(config::Section section, PlannerConfig& c) {
   section.read("braking_quick_min_lateral_s", c.braking_quick_min_lateral_s, Range::positive());
   section.read("braking_switch_margin_m", c.braking_switch_margin_m, Range::non_negative());
   section.read("braking_max_escape_heading_rad", c.braking_max_escape_heading_rad, Range{0.0, 1.5, true, false});
+  section.read("braking_escape_follower_decel_mps2", c.braking_escape_follower_decel_mps2, Range::non_negative());
+  section.read("braking_escape_reaction_s", c.braking_escape_reaction_s, Range::non_negative());
   section.read("lateral_start_speed_mps", c.lateral_start_speed_mps, Range::non_negative());
   section.read("reference_step_s", c.reference_step_s, Range{0.0, kPredictorStep_s, true, false});
   section.read("side_slip_coefficient", c.side_slip_coefficient, Range::positive());

@@ -1,4 +1,5 @@
 #include "iaplan/plan/constant_velocity_predictor.hpp"
+#include "plan/braking.hpp"
 #include "iaplan/plan/planner.hpp"
 #include "iaplan/uq/calibration.hpp"
 
@@ -953,6 +954,55 @@ TEST(Planner, ConfigLoadNamesBadKeys) {
     EXPECT_NE(m.find("planner.region_horizon_s"), std::string::npos) << m;
     EXPECT_NE(m.find("planner.braking_quick_lateral_share"), std::string::npos) << m;  // [0, 1): 1 is no quicker
   }
+}
+
+// Braking into another lane must leave every HDV behind in that lane its stopping distance (RSS), whatever the
+// predictions say: the AV at 30 m/s braking at 6 m/s^2 stops in 75 m; an HDV at 35 m/s reacting after 1 s and
+// braking at 4 m/s^2 needs 35 + 153.1 = 188.1 m, so the escape needs a gap of 113.1 m. The collisions of
+// docs/roads.md: the fallback braked into the next lane in front of a faster car 11 m behind.
+TEST(Planner, BrakingIntoAnotherLaneLeavesTheFollowerThereItsStoppingDistance) {
+  PlannerInput in = base_input(30.0);
+  PlannerConfig cfg = regular_braking(no_uncertainty());
+  Candidate escape;
+  escape.target_d_m = 1.5 * kLane;
+  Candidate own;
+  own.target_d_m = 0.5 * kLane;
+  const double half_lengths = 4.5;  // both 4.5 m long
+  const double needed = 35.0 * 1.0 + 35.0 * 35.0 / 8.0 - 30.0 * 30.0 / 12.0;
+  for (const double gap : {needed - 0.5, needed + 0.5}) {
+    in.hdvs = {{scene_with_hdv(-(gap + half_lengths), 1.5 * kLane, 35.0)}};
+    EXPECT_EQ(detail::cuts_in_front_of_a_follower(escape, in, cfg, 4.5), gap < needed) << gap;
+    EXPECT_FALSE(detail::cuts_in_front_of_a_follower(own, in, cfg, 4.5)) << gap;  // the AV's own lane
+  }
+  // A follower in the AV's own lane, or an HDV ahead in the other lane, does not count; 0 turns it off.
+  in.hdvs = {{scene_with_hdv(-20.0, 0.5 * kLane, 35.0)}, {scene_with_hdv(20.0, 1.5 * kLane, 35.0)}};
+  EXPECT_FALSE(detail::cuts_in_front_of_a_follower(escape, in, cfg, 4.5));
+  in.hdvs = {{scene_with_hdv(-20.0, 1.5 * kLane, 35.0)}};
+  EXPECT_TRUE(detail::cuts_in_front_of_a_follower(escape, in, cfg, 4.5));
+  cfg.braking_escape_follower_decel_mps2 = 0.0;
+  EXPECT_FALSE(detail::cuts_in_front_of_a_follower(escape, in, cfg, 4.5));
+  // In the fallback: at 35 m/s a fast car closes in behind in the AV's lane and a slow one is ahead in both
+  // lanes. The other lane has room by the predictions (its car 92 m behind at 36 m/s reaches the AV's stopping
+  // point only after the 5 s horizon), but that car needs 96 m to stop behind the braking AV. Without the check
+  // the AV brakes into its way.
+  PlannerInput fast = base_input(35.0);
+  fast.hdvs = {{scene_with_hdv(-60.0, 0.5 * kLane, 45.0)},
+               {scene_with_hdv(50.0, 0.5 * kLane, 22.0)},
+               {scene_with_hdv(55.0, 1.5 * kLane, 15.0)},
+               {scene_with_hdv(-92.0, 1.5 * kLane, 36.0)}};
+  const ConstantVelocityPredictor cv;
+  PlannerConfig on = regular_braking(no_uncertainty());
+  const PlannerResult r = plan_cycle(fast, cv, straight(), on, vehicle::VehicleParams{});
+  ASSERT_EQ(r.status, PlannerStatus::kFallbackBraking) << r.message;
+  const Candidate& into = r.candidates.back();
+  ASSERT_DOUBLE_EQ(into.target_d_m, 1.5 * kLane);
+  EXPECT_GT(into.min_distance_margin_m, r.candidates[r.candidates.size() - 2].min_distance_margin_m + 1.0);
+  EXPECT_TRUE(detail::cuts_in_front_of_a_follower(into, fast, on, 4.5));
+  EXPECT_DOUBLE_EQ(r.candidates[r.chosen].target_d_m, 0.5 * kLane);
+  PlannerConfig off = on;
+  off.braking_escape_follower_decel_mps2 = 0.0;
+  const PlannerResult o = plan_cycle(fast, cv, straight(), off, vehicle::VehicleParams{});
+  EXPECT_DOUBLE_EQ(o.candidates[o.chosen].target_d_m, 1.5 * kLane);
 }
 
 }  // namespace

@@ -55,6 +55,13 @@ struct PlannerConfig {
   double braking_switch_margin_m = 1.0;
   /// Largest angle between the direction of travel and the road that braking into another lane may need.
   double braking_max_escape_heading_rad = 0.1;
+  /// Braking into another lane than the one the AV is in must leave every HDV behind in that lane the distance
+  /// in which it can stop behind the braking AV (RSS's safe longitudinal distance): v_r rho + v_r^2 / (2 b_r) -
+  /// v_AV^2 / (2 braking_decel), with this deceleration b_r [m/s^2] and braking_escape_reaction_s rho. Else it
+  /// cuts in front of a driver who cannot answer it, whatever the predictions say (a constant-velocity
+  /// prediction has every HDV behind run into the braking AV in any lane; docs/roads.md). 0: off (the paper).
+  double braking_escape_follower_decel_mps2 = 4.0;
+  double braking_escape_reaction_s = 1.0;  ///< rho of the check above [s]
   /// Below this speed a regular candidate's lateral motion waits until its speed profile reaches it, and lane
   /// keeping that stays slower holds its lateral offset: a car cannot move sideways at a standstill, and a
   /// quintic timed from one demands a curvature no side-slip limit admits (the AV stopped at a lane's end
