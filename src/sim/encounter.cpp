@@ -34,17 +34,28 @@ namespace {
 
 constexpr double kInsertionMargin_m = 1.0;  // beyond SUMO's own insertion gap, for rounding and its step
 
-// The first lane of the route's starting layout that ends along the road: its index and where it ends (the
-// first section without a lane at its centre offset). False when every lane continues.
-bool first_ending_lane(const RoadGeometry& road, int& lane, double& end_s_m) {
+// The first lane that ends along the road: the layout it belongs to (the route's first, or a later section's:
+// an on-ramp's acceleration lane exists only from the join on), where that layout begins, the lane's index in
+// it and where it ends (the first section without a lane at its centre offset). False when every lane continues.
+struct EndingLane {
+  const std::vector<LaneInfo>* layout = nullptr;
+  double layout_begin_s_m = 0.0;
+  int lane = 0;
+  double end_s_m = 0.0;
+};
+
+bool first_ending_lane(const RoadGeometry& road, EndingLane& out) {
+  const std::vector<LaneInfo>* layout = &road.lanes;
+  double begin_s_m = 0.0;
   for (const RoadSection& section : road.sections) {
-    for (const LaneInfo& l : road.lanes) {
+    for (const LaneInfo& l : *layout) {
       if (road.lane_at(section.s_begin_m + 1e-6, l.centre_d_m) < 0) {
-        lane = l.index;
-        end_s_m = section.s_begin_m;
+        out = {layout, begin_s_m, l.index, section.s_begin_m};
         return true;
       }
     }
+    layout = &section.lanes;
+    begin_s_m = section.s_begin_m;
   }
   return false;
 }
@@ -68,15 +79,17 @@ EpisodeSpec::TargetResponse draw_response(EpisodeRng& rng, const TargetResponseC
 // the drawn time gaps, each platoon HDV with its own response to a cut-in. Its own random stream.
 void sample_lane_end(const SimConfig& config, const RoadGeometry& road, EpisodeRng& rng, EpisodeSpec& spec) {
   const EncounterConfig& en = config.encounter;
-  int lane = 0;
-  double end_s = 0.0;
-  if (!first_ending_lane(road, lane, end_s)) {
+  EndingLane ending;
+  if (!first_ending_lane(road, ending)) {
     throw InputError("scenario '" + config.scenario.sumocfg +
                      "': encounter.kind lane_end needs a lane that ends along the route, and every lane continues");
   }
-  const int lanes = static_cast<int>(road.lanes.size());
+  const std::vector<LaneInfo>& layout = *ending.layout;
+  const int lane = ending.lane;
+  const double end_s = ending.end_s_m;
+  const int lanes = static_cast<int>(layout.size());
   const int beside =
-      lane + 1 < lanes && road.lane_at(end_s + 1e-6, road.lanes[lane + 1].centre_d_m) >= 0 ? lane + 1 : lane - 1;
+      lane + 1 < lanes && road.lane_at(end_s + 1e-6, layout[lane + 1].centre_d_m) >= 0 ? lane + 1 : lane - 1;
   spec.kind = "lane_end";
   spec.lane_end_s_m = end_s;
   spec.ego_lane = lane;
@@ -86,16 +99,20 @@ void sample_lane_end(const SimConfig& config, const RoadGeometry& road, EpisodeR
   spec.ego_changes_lane = true;
   spec.target_trigger_s = std::numeric_limits<double>::infinity();  // the target keeps its lane
   double distance_m = draw(rng, en.lane_end.distance_m);
-  const double limit = road.lanes[static_cast<std::size_t>(beside)].speed_limit_mps;
-  spec.ego_speed_mps = draw(rng, en.speed_factor) * road.lanes[static_cast<std::size_t>(lane)].speed_limit_mps;
+  const double limit = layout[static_cast<std::size_t>(beside)].speed_limit_mps;
+  spec.ego_speed_mps = draw(rng, en.speed_factor) * layout[static_cast<std::size_t>(lane)].speed_limit_mps;
   // SUMO inserts a vehicle in a lane that ends at a merge only where it can stop before the merge at SUMO's
   // default deceleration (4.5 m/s²): a shorter drawn distance is raised to that, with a margin.
   constexpr double kSumoDecel_mps2 = 4.5;
   constexpr double kStopMargin_m = 20.0;
   distance_m = std::max(distance_m, spec.ego_speed_mps * spec.ego_speed_mps / (2.0 * kSumoDecel_mps2) + kStopMargin_m);
-  spec.ego_start_s_m = std::max(10.0, end_s - distance_m);
+  // The AV starts in its lane's own layout (an acceleration lane: past the join), the target beside it there.
+  constexpr double kIntoLayout_m = 20.0;
+  const double first_start_m = ending.layout_begin_s_m > 0.0 ? ending.layout_begin_s_m + kIntoLayout_m : 10.0;
+  spec.ego_start_s_m = std::max(first_start_m, end_s - distance_m);
   spec.target_speed_mps = draw(rng, en.speed_factor) * limit;
-  spec.target_start_s_m = std::max(5.0, spec.ego_start_s_m + draw(rng, en.gap_m));
+  spec.target_start_s_m = std::max(std::max(5.0, ending.layout_begin_s_m), spec.ego_start_s_m + draw(rng, en.gap_m));
+  const double beside_d_m = layout[static_cast<std::size_t>(beside)].centre_d_m;
   // The platoon: half ahead of the target, half behind, bumper gaps = time gap × speed + SUMO's minimum gap.
   const int count = static_cast<int>(draw(rng, en.lane_end.platoon_vehicles));
   constexpr double kMinGap_m = 2.5;
@@ -117,7 +134,9 @@ void sample_lane_end(const SimConfig& config, const RoadGeometry& road, EpisodeR
     }
     b.driver = draw_driver(rng, config.driver);
     b.response = draw_response(rng, config.av_response.target_response);
-    if (b.start_s_m > 5.0 && b.start_s_m < road.reference.length_m() - 50.0) {
+    // The lane at its own place (before an on-ramp's join the through lanes have other indices); none: dropped.
+    b.lane = road.lane_at(b.start_s_m, beside_d_m);
+    if (b.lane >= 0 && b.start_s_m > 5.0 && b.start_s_m < road.reference.length_m() - 50.0) {
       spec.background.push_back(b);
     }
   }

@@ -147,6 +147,54 @@ bool same_layout(const std::vector<LaneInfo>& a, const std::vector<LaneInfo>& b)
   return true;
 }
 
+// The edges the road frame follows. A route that starts on a one-lane on-ramp joins a multi-lane road (its
+// acceleration lane beside the through lanes): the frame follows that road's own edges upstream of the join
+// instead of the ramp's, so that the through lanes, where the HDVs come from, are lanes of the frame before the
+// join too (their offsets continue those after it). Upstream edges are taken while they lead into the join's
+// through lanes, the one with the most lanes first, up to 1 km. Any other route: its own edges.
+std::vector<std::string> frame_edges(const std::vector<std::string>& route) {
+  std::size_t join = 0;
+  while (join < route.size() && libsumo::Edge::getLaneNumber(route[join]) < 2) {
+    ++join;
+  }
+  if (join == 0 || join == route.size()) {
+    return route;
+  }
+  std::vector<std::string> upstream;
+  std::string into = route[join];
+  double length_m = 0.0;
+  constexpr double kUpstream_m = 1000.0;
+  const std::vector<std::string> lanes = libsumo::Lane::getIDList();
+  while (length_m < kUpstream_m) {
+    std::string best;
+    int best_lanes = 0;
+    for (const std::string& lane : lanes) {
+      const std::string edge = libsumo::Lane::getEdgeID(lane);
+      if (edge.empty() || edge[0] == ':' || edge == route[join - 1] ||
+          std::find(upstream.begin(), upstream.end(), edge) != upstream.end()) {
+        continue;
+      }
+      for (const auto& link : libsumo::Lane::getLinks(lane)) {
+        if (libsumo::Lane::getEdgeID(link.approachedLane) == into && libsumo::Edge::getLaneNumber(edge) > best_lanes) {
+          best = edge;
+          best_lanes = libsumo::Edge::getLaneNumber(edge);
+        }
+      }
+    }
+    if (best.empty()) {
+      break;
+    }
+    upstream.insert(upstream.begin(), best);
+    length_m += libsumo::Lane::getLength(best + "_0");
+    into = best;
+  }
+  if (upstream.empty()) {
+    return route;
+  }
+  upstream.insert(upstream.end(), route.begin() + static_cast<std::ptrdiff_t>(join), route.end());
+  return upstream;
+}
+
 // The largest distance [m] between SUMO's lane centre lines along the route and the same lanes in our road frame
 // (their offsets d from the reference line), sampled every 5 m along each lane's shape, with where it is. The
 // planner drives our lanes and SUMO its own: where they part, a plan to a lane's centre is a plan beside it.
@@ -185,10 +233,11 @@ LaneDisagreement lane_disagreement(const RoadGeometry& road, const std::vector<s
 }  // namespace
 
 RoadGeometry road_from_network(const std::string& route_id) {
-  const auto edges = libsumo::Route::getEdges(route_id);
-  if (edges.empty()) {
+  const auto route = libsumo::Route::getEdges(route_id);
+  if (route.empty()) {
     throw InputError("route '" + route_id + "' has no edges");
   }
+  const std::vector<std::string> edges = frame_edges(route);
   // The chain of lanes the reference line follows: lane 0 of the first edge, then whatever it connects to.
   // Its right edge is the reference line, continuous even where lanes are added or dropped on the right: where
   // the chain lane itself ends (merging into the lane beside it), the line continues at the same lateral place,

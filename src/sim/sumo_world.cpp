@@ -165,23 +165,37 @@ void SumoWorld::insert_vehicles() {
     tracked_.emplace(id, t);
   };
   // A vehicle starting beyond the route's first edge departs from its own edge on a route from there on
-  // (SUMO's departPos is a position on the first edge of the vehicle's route).
+  // (SUMO's departPos is a position on the first edge of the vehicle's route). One starting on an edge of the
+  // road frame that is not on the route (the through lanes upstream of an on-ramp's join) departs on SUMO's
+  // route from that edge to the route's last.
   const auto edges = libsumo::Route::getEdges(route_);
   auto place = [&](const std::string& id, const std::string& route, const std::string& type, int lane,
                    double centre_s_m, double length_m, double speed_mps) {
-    if (edges.size() > 1) {
+    // Inside a junction (SUMO's internal lanes take no departures) the vehicle starts just past it.
+    constexpr double kPastJunction_m = 5.0;
+    libsumo::TraCIRoadPosition at;
+    for (int k = 0; k < 5; ++k, centre_s_m += kPastJunction_m) {
       const Point2 xy = road_.reference.to_world(centre_s_m, road_.lane(centre_s_m, lane).centre_d_m);
-      const libsumo::TraCIRoadPosition at = libsumo::Simulation::convertRoad(xy.x_m, xy.y_m);
-      const auto from = std::find(edges.begin(), edges.end(), at.edgeID);
-      if (from != edges.end() && from != edges.begin()) {
-        const std::string sub_route = route + "@" + at.edgeID;
-        const auto known = libsumo::Route::getIDList();
-        if (std::find(known.begin(), known.end(), sub_route) == known.end()) {
-          libsumo::Route::add(sub_route, std::vector<std::string>(from, edges.end()));
-        }
-        add_vehicle(id, sub_route, type, at.laneIndex, at.pos, length_m, speed_mps);
-        return;
+      at = libsumo::Simulation::convertRoad(xy.x_m, xy.y_m);
+      if (at.edgeID.empty() || at.edgeID[0] != ':') {
+        break;
       }
+    }
+    const auto from = std::find(edges.begin(), edges.end(), at.edgeID);
+    std::vector<std::string> sub;
+    if (from != edges.end() && from != edges.begin()) {
+      sub.assign(from, edges.end());
+    } else if (from == edges.end() && !at.edgeID.empty() && at.edgeID[0] != ':') {
+      sub = libsumo::Simulation::findRoute(at.edgeID, edges.back()).edges;
+    }
+    if (!sub.empty()) {
+      const std::string sub_route = route + "@" + at.edgeID;
+      const auto known = libsumo::Route::getIDList();
+      if (std::find(known.begin(), known.end(), sub_route) == known.end()) {
+        libsumo::Route::add(sub_route, sub);
+      }
+      add_vehicle(id, sub_route, type, at.laneIndex, at.pos, length_m, speed_mps);
+      return;
     }
     add_vehicle(id, route, type, lane, centre_s_m, length_m, speed_mps);
   };

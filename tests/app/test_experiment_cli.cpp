@@ -198,7 +198,7 @@ TEST(ExperimentCli, SigtermThenResumeGivesTheUninterruptedExperiment) {
 
 // A road set (docs/roads.md) as users run it: the shipped merge config on three roads of the family, episode i on
 // road i mod 3; summary.md starts with the per-road table (a row per road and variant, then the pooled rows) and
-// the runs sit under runs/<road>/<variant>/. The held-out set file names its eight roads.
+// the runs sit under runs/<road>/<variant>/. The held-out set file names its ten roads.
 TEST(ExperimentCli, RoadSetRunsEachRoadAndReportsPerRoadAndPooled) {
   ScratchDir dir;
   const std::string roads = std::string(IAPLAN_SOURCE_DIR) + "/sumo_scenarios/roads/";
@@ -225,8 +225,9 @@ TEST(ExperimentCli, RoadSetRunsEachRoadAndReportsPerRoadAndPooled) {
                                                  "--variants sumo_driver"));
   ASSERT_EQ(heldout.exit_code, 0) << heldout.output;
   const std::string h = slurp(dir / "h/summary.md");
-  for (int i = 1; i <= 8; ++i) {
-    EXPECT_NE(h.find("## Speed class: h0" + std::to_string(i)), std::string::npos) << i;
+  for (int i = 1; i <= 10; ++i) {
+    const std::string road = (i < 10 ? "h0" : "h") + std::to_string(i);
+    EXPECT_NE(h.find("## Speed class: " + road), std::string::npos) << road;
   }
 }
 

@@ -325,3 +325,39 @@ TEST(CoSim, RoadFrameAgreesWithSumoLanesOnEveryGeneratedAndShippedRoad) {
     EXPECT_NO_THROW(load_road(c)) << scenario;
   }
 }
+
+// A route that starts on a one-lane on-ramp and merges through an acceleration lane (sumo_scenarios/roads/t07,
+// docs/roads.md): the road frame follows the through lanes upstream of the join, the acceleration lane lies right
+// of them (negative d) from the join to its end, and the forced merge starts the AV in it with the target and the
+// platoon beside it, those behind the join on the through lanes upstream (on SUMO's route from their edge). It was
+// refused: "the route's road has 1 lane(s); the lane-exchange encounter needs at least 2".
+TEST(CoSim, OnRampRouteMergesThroughItsAccelerationLane) {
+  SimConfig c = highway_config();
+  c.scenario.sumocfg = std::string(IAPLAN_SCENARIO_DIR) + "/roads/t07/t07.sumocfg";
+  c.scenario.duration_s = 20.0;
+  c.encounter.kind = "lane_end";
+  c.encounter.gap_m = {-15.0, 5.0};
+  c.encounter.ego_trigger_s = {0.5, 1.5};
+  int upstream = 0;
+  for (int episode = 0; episode < 4; ++episode) {
+    const EpisodeResult r = run_episode(c, episode, nullptr);
+    ASSERT_EQ(r.status, EpisodeStatus::kOk) << r.reason;
+    ASSERT_EQ(r.road.lanes.size(), 2u);  // the through lanes where the frame begins, not the ramp
+    ASSERT_EQ(r.road.sections.size(), 2u);
+    const RoadSection& accel = r.road.sections[0];
+    ASSERT_EQ(accel.lanes.size(), 3u);
+    EXPECT_NEAR(accel.lanes[0].centre_d_m, -1.8, 1e-6);  // the acceleration lane
+    EXPECT_NEAR(accel.lanes[1].centre_d_m, r.road.lanes[0].centre_d_m, 1e-6);
+    EXPECT_NEAR(accel.s_begin_m, 350.0, 3.0);
+    EXPECT_NEAR(r.road.sections[1].s_begin_m, 604.0, 3.0);
+    EXPECT_EQ(r.spec.ego_lane, 0);
+    EXPECT_GE(r.spec.ego_start_s_m, accel.s_begin_m);
+    EXPECT_TRUE(r.ego_lane_change_done) << episode;
+    EXPECT_LT(r.max_av_pose_error_m, 1e-3);
+    for (const auto& row : r.rows) {
+      upstream += row.role == Role::kBackground && row.time_s < 0.15 &&
+                  r.road.reference.to_frenet({row.x_m, row.y_m}).s_m < accel.s_begin_m - 10.0;
+    }
+  }
+  EXPECT_GT(upstream, 0);  // platoon vehicles inserted on the through lanes before the join
+}

@@ -177,7 +177,10 @@ TEST(Encounters, LaneEndPutsTheEgoInTheEndingLaneBesideAPlatoon) {
     EXPECT_GE(static_cast<int>(spec.background.size()), 3);  // 4–8, minus any beyond the road's start
     std::vector<double> lane1 = {spec.target_start_s_m};
     for (const auto& b : spec.background) {
-      EXPECT_EQ(b.lane, 1);
+      // The lane beside the ending one, by its index at the vehicle's own place: 1 before the lane end, 0 on the
+      // two-lane edge after it (until 2026-12-25 index 1 there too, the other lane).
+      EXPECT_EQ(b.lane, b.start_s_m < spec.lane_end_s_m ? 1 : 0) << b.start_s_m;
+      EXPECT_EQ(b.lane, road.lane_at(b.start_s_m, road.lanes[1].centre_d_m));
       lane1.push_back(b.start_s_m);
       ++responses[static_cast<int>(b.response.kind)];
     }
