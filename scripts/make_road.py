@@ -134,8 +134,8 @@ EDGE_LIST_KEYS = {"name", "description", "lane_width_m", "speed_mps", "anchor", 
                   "connections", "routes", "nodes"}
 
 
-def family_to_edges(spec, source):
-    """A family road as an edge list (the same dict form as a hand-written edge-list spec)."""
+def read_family(spec, source):
+    """The checked parameters of a family road (SpecError naming every bad key)."""
     r = Reader(spec, source)
     kind = spec.get("kind")
     if kind not in ("lane_drop", "on_ramp", "lane_change"):
@@ -169,7 +169,32 @@ def family_to_edges(spec, source):
                 r.error("curve", "the curve ends beyond length_m")
             arc = (start, radius, angle)
     r.finish(FAMILY_KEYS)
+    return dict(kind=kind, lanes=lanes, width=width, speed_kmh=speed_kmh, length=length, end=end, accel=accel,
+                turn=turn, spacing=spacing, node_turn=node_turn, arc=arc)
 
+
+def family_to_edges(spec, source):
+    """A family road as an edge list (the same dict form as a hand-written edge-list spec)."""
+    p = read_family(spec, source)
+    kind, lanes, width, length, end, accel = p["kind"], p["lanes"], p["width"], p["length"], p["end"], p["accel"]
+    turn, spacing, node_turn, arc = p["turn"], p["spacing"], p["node_turn"], p["arc"]
+    edges = family_edges(kind, lanes, length, end, accel, turn, spacing, node_turn, arc)
+    connections = []
+    for a, b in zip(edges, edges[1:]):
+        drop = a["lanes"] - b["lanes"]  # lanes ending on the right (the anchor is the left edge)
+        for lane in range(a["lanes"]):
+            connections.append([a["id"], b["id"], lane, max(0, lane - max(drop, 0))])
+    route = [e["id"] for e in edges]
+    out = {"name": spec.get("name", ""), "lane_width_m": width, "speed_mps": round(p["speed_kmh"] / 3.6, 2),
+           "anchor": "left", "edges": edges, "connections": connections, "routes": {"main": route}}
+    if kind == "on_ramp":
+        add_ramp(out, edges, width)
+    return out
+
+
+def family_edges(kind, lanes, length, end, accel, turn, spacing, node_turn, arc):
+    """The edges of a family road along its left edge: cut at the lane end (and an on-ramp's join) and at the
+    OSM-style nodes, each with its lanes and the straight, arc and turn segments between its nodes."""
     # Node positions (arc length along the anchor line): the lane end, the ramp's join, the OSM-style nodes.
     cuts = {}
     if kind == "lane_drop":
@@ -233,17 +258,7 @@ def family_to_edges(spec, source):
             names[i] = "accel"
     for i, e in enumerate(edges):
         e["id"] = names.get(i, f"e{i}")
-    connections = []
-    for a, b in zip(edges, edges[1:]):
-        drop = a["lanes"] - b["lanes"]  # lanes ending on the right (the anchor is the left edge)
-        for lane in range(a["lanes"]):
-            connections.append([a["id"], b["id"], lane, max(0, lane - max(drop, 0))])
-    route = [e["id"] for e in edges]
-    out = {"name": spec.get("name", ""), "lane_width_m": width, "speed_mps": round(speed_kmh / 3.6, 2),
-           "anchor": "left", "edges": edges, "connections": connections, "routes": {"main": route}}
-    if kind == "on_ramp":
-        add_ramp(out, edges, width)
-    return out
+    return edges
 
 
 def add_ramp(out, edges, width):

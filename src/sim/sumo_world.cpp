@@ -45,6 +45,50 @@ void add_vehicle(const std::string& id, const std::string& route, const std::str
                         format("%.3f", speed_mps));
 }
 
+// A vehicle to insert: its route, type, lane index at its place, centre arc length and speed.
+struct Departure {
+  std::string id;
+  std::string route;
+  std::string type;
+  int lane = 0;
+  double centre_s_m = 0.0;
+  double length_m = 4.5;
+  double speed_mps = 0.0;
+};
+
+// A vehicle starting beyond the route's first edge departs from its own edge on a route from there on (SUMO's
+// departPos is a position on the first edge of the vehicle's route). One starting on an edge of the road frame
+// that is not on the route (the through lanes upstream of an on-ramp's join) departs on SUMO's route from that
+// edge to the route's last. Inside a junction (SUMO's internal lanes take no departures) it starts just past it.
+void place_vehicle(const RoadGeometry& road, const std::vector<std::string>& edges, Departure v) {
+  constexpr double kPastJunction_m = 5.0;
+  libsumo::TraCIRoadPosition at;
+  for (int k = 0; k < 5; ++k, v.centre_s_m += kPastJunction_m) {
+    const Point2 xy = road.reference.to_world(v.centre_s_m, road.lane(v.centre_s_m, v.lane).centre_d_m);
+    at = libsumo::Simulation::convertRoad(xy.x_m, xy.y_m);
+    if (at.edgeID.empty() || at.edgeID[0] != ':') {
+      break;
+    }
+  }
+  const auto from = std::find(edges.begin(), edges.end(), at.edgeID);
+  std::vector<std::string> sub;
+  if (from != edges.end() && from != edges.begin()) {
+    sub.assign(from, edges.end());
+  } else if (from == edges.end() && !at.edgeID.empty() && at.edgeID[0] != ':') {
+    sub = libsumo::Simulation::findRoute(at.edgeID, edges.back()).edges;
+  }
+  if (sub.empty()) {
+    add_vehicle(v.id, v.route, v.type, v.lane, v.centre_s_m, v.length_m, v.speed_mps);
+    return;
+  }
+  const std::string sub_route = v.route + "@" + at.edgeID;
+  const auto known = libsumo::Route::getIDList();
+  if (std::find(known.begin(), known.end(), sub_route) == known.end()) {
+    libsumo::Route::add(sub_route, sub);
+  }
+  add_vehicle(v.id, sub_route, v.type, at.laneIndex, at.pos, v.length_m, v.speed_mps);
+}
+
 bool eidm(const SimConfig& config) { return config.driver.car_following_model == "EIDM"; }
 
 std::string hdv_type(const SimConfig& config, const std::string& id) {
@@ -164,40 +208,10 @@ void SumoWorld::insert_vehicles() {
     t.driver = driver;
     tracked_.emplace(id, t);
   };
-  // A vehicle starting beyond the route's first edge departs from its own edge on a route from there on
-  // (SUMO's departPos is a position on the first edge of the vehicle's route). One starting on an edge of the
-  // road frame that is not on the route (the through lanes upstream of an on-ramp's join) departs on SUMO's
-  // route from that edge to the route's last.
   const auto edges = libsumo::Route::getEdges(route_);
   auto place = [&](const std::string& id, const std::string& route, const std::string& type, int lane,
                    double centre_s_m, double length_m, double speed_mps) {
-    // Inside a junction (SUMO's internal lanes take no departures) the vehicle starts just past it.
-    constexpr double kPastJunction_m = 5.0;
-    libsumo::TraCIRoadPosition at;
-    for (int k = 0; k < 5; ++k, centre_s_m += kPastJunction_m) {
-      const Point2 xy = road_.reference.to_world(centre_s_m, road_.lane(centre_s_m, lane).centre_d_m);
-      at = libsumo::Simulation::convertRoad(xy.x_m, xy.y_m);
-      if (at.edgeID.empty() || at.edgeID[0] != ':') {
-        break;
-      }
-    }
-    const auto from = std::find(edges.begin(), edges.end(), at.edgeID);
-    std::vector<std::string> sub;
-    if (from != edges.end() && from != edges.begin()) {
-      sub.assign(from, edges.end());
-    } else if (from == edges.end() && !at.edgeID.empty() && at.edgeID[0] != ':') {
-      sub = libsumo::Simulation::findRoute(at.edgeID, edges.back()).edges;
-    }
-    if (!sub.empty()) {
-      const std::string sub_route = route + "@" + at.edgeID;
-      const auto known = libsumo::Route::getIDList();
-      if (std::find(known.begin(), known.end(), sub_route) == known.end()) {
-        libsumo::Route::add(sub_route, sub);
-      }
-      add_vehicle(id, sub_route, type, at.laneIndex, at.pos, length_m, speed_mps);
-      return;
-    }
-    add_vehicle(id, route, type, lane, centre_s_m, length_m, speed_mps);
+    place_vehicle(road_, edges, {id, route, type, lane, centre_s_m, length_m, speed_mps});
   };
   place(kEgoId, route_, ego_ == EgoDriver::kSumoHdv ? hdv_type(config_, kEgoId) : kTypeAv, spec_.ego_lane,
         spec_.ego_start_s_m, vp.length_m, spec_.ego_speed_mps);
@@ -224,7 +238,11 @@ void SumoWorld::insert_vehicles() {
   }
   libsumo::Simulation::step();
 
-  // 3. The encounter vehicles must be in; blocked background vehicles are dropped, not fatal.
+  check_inserted();
+}
+
+// The encounter vehicles must be in; blocked background vehicles are dropped, not fatal.
+void SumoWorld::check_inserted() {
   const auto present = libsumo::Vehicle::getIDList();
   const std::set<std::string> ids(present.begin(), present.end());
   for (const char* id : {kEgoId, kTargetId}) {

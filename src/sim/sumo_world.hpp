@@ -106,6 +106,7 @@ class SumoWorld {
 
  private:
   void insert_vehicles();
+  void check_inserted();
   void apply_parameters(TrackedVehicle& v);
 
   const SimConfig& config_;
