@@ -392,7 +392,23 @@ void SumoWorld::open_gap(const std::string& id, const std::string& reference, do
 void SumoWorld::close_gap(const std::string& id) { libsumo::Vehicle::deactivateGapControl(id); }
 
 void SumoWorld::push_av(const vehicle::State& av) {
-  const PoseSumo pose = to_sumo({av.x_m, av.y_m, av.yaw_rad}, config_.vehicle.length_m);
+  PoseSumo pose = to_sumo({av.x_m, av.y_m, av.yaw_rad}, config_.vehicle.length_m);
+  // SUMO 1.15 maps a vehicle moved onto a junction's internal lane shorter than a metre (netconvert's junction
+  // at a node where the road turns by a degree, as OSM networks have at every node) onto no lane, and a step
+  // later may abort (MSVehicle::getBackPositionOnLane). Such a front bumper is pushed on to just past the
+  // junction, at most 1.1 m along the AV's heading: SUMO's AV is then that much ahead of the plant for a step.
+  constexpr double kShortJunction_m = 1.0;
+  constexpr double kPastJunction_m = 0.1;
+  const libsumo::TraCIRoadPosition at = libsumo::Simulation::convertRoad(pose.front_x_m, pose.front_y_m);
+  if (!at.edgeID.empty() && at.edgeID[0] == ':') {
+    const double length_m = libsumo::Lane::getLength(at.edgeID + "_" + std::to_string(at.laneIndex));
+    if (length_m < kShortJunction_m) {
+      const double ahead_m = std::max(0.0, length_m - at.pos) + kPastJunction_m;
+      const double angle_rad = pose.angle_deg * 3.14159265358979323846 / 180.0;  // navigational: CW from north
+      pose.front_x_m += ahead_m * std::sin(angle_rad);
+      pose.front_y_m += ahead_m * std::cos(angle_rad);
+    }
+  }
   libsumo::Vehicle::moveToXY(kEgoId, "", -1, pose.front_x_m, pose.front_y_m, pose.angle_deg, 2);
   libsumo::Vehicle::setSpeed(kEgoId, std::max(0.0, av.vx_mps));
 }

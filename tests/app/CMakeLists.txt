@@ -73,3 +73,8 @@ set_tests_properties(shipped_configs_generate PROPERTIES TIMEOUT 900 LABELS sumo
 add_test(NAME make_road
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_make_road.sh ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/make_road)
 set_tests_properties(make_road PROPERTIES TIMEOUT 180 LABELS sumo)
+# The AV across a junction shorter than a metre (held-out road h04, docs/results.md "Held-out roads").
+add_test(NAME junction_mapping
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_junction_mapping.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/junction_mapping)
+set_tests_properties(junction_mapping PROPERTIES TIMEOUT 120 LABELS sumo)
