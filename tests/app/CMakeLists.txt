@@ -68,8 +68,8 @@ add_test(NAME shipped_configs_generate
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_shipped_configs_generate.sh $<TARGET_FILE:iaplan> ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/shipped_configs_generate)
 set_tests_properties(shipped_configs_generate PROPERTIES TIMEOUT 900 LABELS sumo)
-# The road generator: every road of the family rebuilds byte for byte and passes SUMO's checks; sumo-gui opens
-# one; bad specs are refused naming file and key (docs/roads.md).
+# The road generator: every road of the family rebuilds byte for byte and passes SUMO's checks; sumo-gui opens each
+# of them; bad specs are refused naming file and key (docs/roads.md).
 add_test(NAME make_road
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_make_road.sh ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/make_road)
 set_tests_properties(make_road PROPERTIES TIMEOUT 180 LABELS sumo)

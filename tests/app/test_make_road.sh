@@ -3,7 +3,7 @@
 # - every road of the road family's two sets and every shipped road that it replaced a script for rebuilds
 #   from its spec, byte for byte, passing SUMO's own checks (no netconvert warning, one step in SUMO with no
 #   warning or error);
-# - a generated road opens in sumo-gui (under Xvfb) and takes a screenshot;
+# - every rebuilt road opens in sumo-gui (under Xvfb) and takes a screenshot;
 # - bad specs exit 2 naming the file, the key and what was expected, and leave no file under a final name.
 # Usage: test_make_road.sh SOURCE_DIR SCRATCH_DIR
 set -euo pipefail
@@ -47,23 +47,24 @@ for spec in "${specs[@]}"; do
 done
 echo "make_road: ${#specs[@]} roads rebuilt"
 
-# 2. sumo-gui opens a generated road (h01: a tight curve through the lane drop) and takes a screenshot.
-gui="$scratch/rebuilt/h01"
-cat > "$gui/view.xml" <<EOF
-<viewsettings>
-  <viewport zoom="300" x="550" y="0"/>
-  <delay value="0"/>
-  <snapshot file="$gui/h01.png" time="0"/>
-</viewsettings>
-EOF
+# 2. sumo-gui opens every rebuilt road and takes a screenshot of it (under Xvfb).
 if command -v xvfb-run > /dev/null && command -v sumo-gui > /dev/null; then
-  timeout 60 xvfb-run -a -s "-screen 0 1000x700x24" sumo-gui -c "$gui/h01.sumocfg" --gui-settings-file "$gui/view.xml" \
-    --start --quit-on-end --end 1 --window-size 1000,700 > "$scratch/gui.log" 2>&1 || true
-  if [ ! -s "$gui/h01.png" ]; then
-    echo "FAIL: sumo-gui did not open h01.sumocfg (no screenshot):" >&2
-    cat "$scratch/gui.log" >&2
-    fail=1
-  fi
+  opened=0
+  for dir in "$scratch"/rebuilt/*/; do
+    name="$(basename "$dir")"
+    printf '<viewsettings>\n  <viewport zoom="300" x="550" y="0"/>\n  <delay value="0"/>\n  <snapshot file="%s" time="0"/>\n</viewsettings>\n' \
+      "$dir$name.png" > "$dir/view.xml"
+    timeout 60 xvfb-run -a -s "-screen 0 800x600x24" sumo-gui -c "$dir$name.sumocfg" --gui-settings-file "$dir/view.xml" \
+      --start --quit-on-end --end 1 --window-size 800,600 > "$scratch/gui_$name.log" 2>&1 || true
+    if [ -s "$dir$name.png" ]; then
+      opened=$((opened + 1))
+    else
+      echo "FAIL: sumo-gui did not open $name.sumocfg (no screenshot):" >&2
+      cat "$scratch/gui_$name.log" >&2
+      fail=1
+    fi
+  done
+  echo "make_road: sumo-gui opened $opened roads"
 else
   echo "FAIL: xvfb-run or sumo-gui missing (scripts/setup.sh installs xvfb and sumo)" >&2
   fail=1
