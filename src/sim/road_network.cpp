@@ -205,11 +205,11 @@ struct LaneDisagreement {
 };
 
 LaneDisagreement lane_disagreement(const RoadGeometry& road, const std::vector<std::string>& edges,
-                                   const std::vector<std::vector<LaneInfo>>& layouts) {
+                                   const std::vector<std::pair<std::size_t, std::vector<LaneInfo>>>& layouts) {
   constexpr double kSample_m = 5.0;
   LaneDisagreement worst;
   for (std::size_t e = 0; e < edges.size(); ++e) {
-    for (const LaneInfo& lane : layouts[e]) {
+    for (const LaneInfo& lane : layouts[e].second) {
       const std::string id = edges[e] + "_" + std::to_string(lane.index);
       const auto shape = libsumo::Lane::getShape(id).value;
       for (std::size_t i = 0; i + 1 < shape.size(); ++i) {
@@ -267,14 +267,10 @@ RoadGeometry road_from_network(const std::string& route_id) {
     throw InputError("route '" + route_id + "': lane shape has fewer than two points");
   }
   road.reference = ReferenceLine(reference);
-  std::vector<std::vector<LaneInfo>> edge_layouts;
-  for (const auto& layout : layouts) {
-    edge_layouts.push_back(layout.second);
-  }
   // 0.3 m: above the sagitta of SUMO's 20 m chords on the shipped curves (0.17 m at R 300 m), below anything
   // a planner's margin absorbs.
   constexpr double kMaxDisagreement_m = 0.3;
-  const LaneDisagreement worst = lane_disagreement(road, edges, edge_layouts);
+  const LaneDisagreement worst = lane_disagreement(road, edges, layouts);
   if (worst.distance_m > kMaxDisagreement_m) {
     char text[400];
     std::snprintf(text, sizeof text,

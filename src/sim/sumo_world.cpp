@@ -22,6 +22,17 @@ namespace {
 constexpr const char* kTypeAv = "iaplan_av";
 constexpr const char* kTypeHdv = "iaplan_hdv";
 constexpr std::size_t kHistorySteps = 31;  // 3 s at 0.1 s: enough for 16 samples at 5 Hz
+// SUMO 1.15 maps a vehicle moved onto a junction's internal lane shorter than this onto no lane (push_av).
+constexpr double kShortJunction_m = 1.0;
+
+bool has_short_junctions() {
+  for (const std::string& lane : libsumo::Lane::getIDList()) {
+    if (!lane.empty() && lane[0] == ':' && libsumo::Lane::getLength(lane) < kShortJunction_m) {
+      return true;
+    }
+  }
+  return false;
+}
 
 std::string format(const char* fmt, double a) {
   char buf[64];
@@ -61,9 +72,9 @@ struct Departure {
 // that is not on the route (the through lanes upstream of an on-ramp's join) departs on SUMO's route from that
 // edge to the route's last. Inside a junction (SUMO's internal lanes take no departures) it starts just past it.
 void place_vehicle(const RoadGeometry& road, const std::vector<std::string>& edges, Departure v) {
-  constexpr double kPastJunction_m = 5.0;
+  constexpr double kJunctionStep_m = 5.0;
   libsumo::TraCIRoadPosition at;
-  for (int k = 0; k < 5; ++k, v.centre_s_m += kPastJunction_m) {
+  for (int k = 0; k < 5; ++k, v.centre_s_m += kJunctionStep_m) {
     const Point2 xy = road.reference.to_world(v.centre_s_m, road.lane(v.centre_s_m, v.lane).centre_d_m);
     at = libsumo::Simulation::convertRoad(xy.x_m, xy.y_m);
     if (at.edgeID.empty() || at.edgeID[0] != ':') {
@@ -165,7 +176,8 @@ SumoWorld::SumoWorld(const SimConfig& config, const EpisodeSpec& spec, const Roa
       session_(sumo_arguments(config.scenario.sumocfg, config.scenario.step_length_s, spec.sumo_seed,
                               spec.lane_change_duration_s, config.scenario.duration_s + 1.0, fcd_path,
                               config.driver.car_following_model, hdv_types_.path)),
-      route_(resolve_route(config.scenario.route_id)) {
+      route_(resolve_route(config.scenario.route_id)),
+      short_junctions_(has_short_junctions()) {
   hdv_types_.remove();  // SUMO has read it
   insert_vehicles();
 }
@@ -393,20 +405,20 @@ void SumoWorld::close_gap(const std::string& id) { libsumo::Vehicle::deactivateG
 
 void SumoWorld::push_av(const vehicle::State& av) {
   PoseSumo pose = to_sumo({av.x_m, av.y_m, av.yaw_rad}, config_.vehicle.length_m);
-  // SUMO 1.15 maps a vehicle moved onto a junction's internal lane shorter than a metre (netconvert's junction
-  // at a node where the road turns by a degree, as OSM networks have at every node) onto no lane, and a step
-  // later may abort (MSVehicle::getBackPositionOnLane). Such a front bumper is pushed on to just past the
-  // junction, at most 1.1 m along the AV's heading: SUMO's AV is then that much ahead of the plant for a step.
-  constexpr double kShortJunction_m = 1.0;
-  constexpr double kPastJunction_m = 0.1;
-  const libsumo::TraCIRoadPosition at = libsumo::Simulation::convertRoad(pose.front_x_m, pose.front_y_m);
-  if (!at.edgeID.empty() && at.edgeID[0] == ':') {
-    const double length_m = libsumo::Lane::getLength(at.edgeID + "_" + std::to_string(at.laneIndex));
-    if (length_m < kShortJunction_m) {
-      const double ahead_m = std::max(0.0, length_m - at.pos) + kPastJunction_m;
-      const double angle_rad = pose.angle_deg * 3.14159265358979323846 / 180.0;  // navigational: CW from north
-      pose.front_x_m += ahead_m * std::sin(angle_rad);
-      pose.front_y_m += ahead_m * std::cos(angle_rad);
+  // On a junction shorter than kShortJunction_m (netconvert's junction at a node where the road turns by a
+  // degree, as OSM networks have at every node) SUMO maps the moved AV onto no lane, and a step later may abort
+  // (MSVehicle::getBackPositionOnLane). Such a front bumper is pushed on to just past the junction, at most 1.1 m
+  // along the AV's heading: SUMO's AV is then that much ahead of the plant for a step.
+  if (short_junctions_) {
+    constexpr double kPastJunction_m = 0.1;
+    const libsumo::TraCIRoadPosition at = libsumo::Simulation::convertRoad(pose.front_x_m, pose.front_y_m);
+    if (!at.edgeID.empty() && at.edgeID[0] == ':') {
+      const double length_m = libsumo::Lane::getLength(at.edgeID + "_" + std::to_string(at.laneIndex));
+      if (length_m < kShortJunction_m) {
+        const double ahead_m = std::max(0.0, length_m - at.pos) + kPastJunction_m;
+        pose.front_x_m += ahead_m * std::cos(av.yaw_rad);
+        pose.front_y_m += ahead_m * std::sin(av.yaw_rad);
+      }
     }
   }
   libsumo::Vehicle::moveToXY(kEgoId, "", -1, pose.front_x_m, pose.front_y_m, pose.angle_deg, 2);

@@ -128,6 +128,8 @@ class SumoWorld {
   TypeFile hdv_types_;
   SumoSession session_;
   std::string route_;
+  /// The network has a junction whose internal lanes are shorter than kShortJunction_m (push_av).
+  bool short_junctions_ = false;
   std::map<std::string, TrackedVehicle> tracked_;
 };
 
